@@ -1,0 +1,1 @@
+"""Classic curve families: Bézier, Hermite, cubic splines, B-spline/NURBS, rational Bézier."""

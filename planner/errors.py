@@ -1,0 +1,50 @@
+"""Error classes shared by every wireplan module.
+
+Every error a user can provoke derives from :class:`WireplanError`, so the CLI can print
+one line and exit non-zero without a traceback. Messages name the offending value and
+what would be valid.
+"""
+
+from __future__ import annotations
+
+
+class WireplanError(Exception):
+    """Base class of every wireplan error meant for the user."""
+
+
+class ConfigError(WireplanError):
+    """A configuration file (or a value in it) is malformed or out of range.
+
+    ``file`` and ``key`` locate the problem; they may be ``None`` for values given
+    programmatically.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None):
+        where = ""
+        if file is not None:
+            where = f"{file}: "
+        if key is not None:
+            where += f"[{key}] "
+        super().__init__(where + message)
+        self.file = file
+        self.key = key
+
+
+class InfeasibleError(WireplanError):
+    """A request that cannot be satisfied (wire too short, pose out of reach, ...)."""
+
+
+class ConvergenceError(WireplanError):
+    """An iterative solver stopped without meeting its tolerance.
+
+    Carries ``iterations`` and ``residual`` (the last residual norm) for diagnosis.
+    """
+
+    def __init__(self, message: str, *, iterations: int, residual: float):
+        super().__init__(f"{message} (after {iterations} iterations, residual {residual:.3e})")
+        self.iterations = iterations
+        self.residual = residual
+
+
+class LimitError(WireplanError):
+    """A trajectory or command would violate a joint, velocity, acceleration or step limit."""
