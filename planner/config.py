@@ -1,0 +1,461 @@
+"""Cell configurations: TOML files loaded into typed, frozen dataclasses.
+
+Files are written in the units a person types: **millimetres, degrees, seconds**
+(Young's modulus in MPa = N/mm², density in kg/m³). The dataclasses hold millimetres
+and **radians**. Every validation error is a :class:`~planner.errors.ConfigError` that
+names the file, the key, the bad value and what is allowed.
+
+A cell has a ``[cell]`` table (``name``, ``job`` = ``"wire"`` or ``"blade"``), a
+``[bus]`` table (serial port of the Dynamixel bus), one or more ``[[arm]]`` tables with
+``[[arm.joint]]`` sub-tables (one per revolute joint, with its servo), and either
+``[wire]`` + ``[job]`` (wire job) or ``[blade]`` + ``[job]`` (blade job). See
+``configs/wire_cell.toml`` and ``configs/blade_cell.toml``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from planner.errors import ConfigError
+from planner.geometry import Pose
+
+
+@dataclass(frozen=True)
+class ServoModel:
+    """Static facts of a Dynamixel model (Protocol 2.0 control table, e-Manual)."""
+
+    name: str
+    model_number: int
+    ticks_per_revolution: int
+    max_position_tick: int
+    max_speed: float  # rad/s at nominal voltage, no load
+
+
+SERVO_MODELS: dict[str, ServoModel] = {
+    # XM430-W350: model number 1020, 0..4095 per revolution, 46 rpm no-load at 12 V.
+    "XM430-W350": ServoModel("XM430-W350", 1020, 4096, 4095, 46.0 * 2 * math.pi / 60),
+    # XL430-W250: model number 1060, 0..4095 per revolution, 57 rpm no-load at 11.1 V.
+    "XL430-W250": ServoModel("XL430-W250", 1060, 4096, 4095, 57.0 * 2 * math.pi / 60),
+}
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    """The servo driving one joint.
+
+    ``offset`` (rad) is the joint angle at which the servo reads its centre tick
+    (ticks_per_revolution / 2); ``direction`` is +1 when positive joint angles increase
+    the tick count, -1 otherwise.
+    """
+
+    id: int
+    model: ServoModel
+    offset: float
+    direction: int
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """A revolute joint: position limits (rad), velocity (rad/s) and acceleration (rad/s²) limits."""
+
+    name: str
+    lower: float
+    upper: float
+    max_velocity: float
+    max_acceleration: float
+    servo: ServoSpec
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """A planar serial arm: base pose (mm, rad), link lengths (mm, one per joint), joints.
+
+    Joint i rotates link i; the tool frame is at the end of the last link, its heading the
+    sum of the base heading and all joint angles.
+    """
+
+    name: str
+    base: Pose
+    links: tuple[float, ...]
+    joints: tuple[JointSpec, ...]
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([j.lower for j in self.joints])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([j.upper for j in self.joints])
+
+    @property
+    def max_velocity(self) -> np.ndarray:
+        return np.array([j.max_velocity for j in self.joints])
+
+    @property
+    def max_acceleration(self) -> np.ndarray:
+        return np.array([j.max_acceleration for j in self.joints])
+
+
+@dataclass(frozen=True)
+class BusSpec:
+    """The Dynamixel bus: serial port, baud rate, Protocol 2.0 settings and fault policy."""
+
+    port: str
+    baudrate: int
+    return_delay_us: int
+    torque_off_on_close: bool
+    retries: int
+    max_consecutive_failures: int
+
+
+@dataclass(frozen=True)
+class WireSpec:
+    """The elastic wire: length and radius (mm), Young's modulus (MPa = N/mm²),
+    yield strain (dimensionless), density (kg/m³)."""
+
+    length: float
+    radius: float
+    youngs_modulus: float
+    yield_strain: float
+    density: float
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI in N·mm² for a solid round section, I = π r⁴ / 4."""
+        return self.youngs_modulus * math.pi * self.radius**4 / 4.0
+
+    @property
+    def weight_per_length(self) -> float:
+        """Weight per unit length in N/mm (g = 9.81 m/s²)."""
+        area_m2 = math.pi * (self.radius * 1e-3) ** 2
+        return self.density * area_m2 * 9.81 * 1e-3
+
+
+@dataclass(frozen=True)
+class BladeSpec:
+    """The flexible blade carried by the cutting arm (mm)."""
+
+    length: float
+    width: float
+    thickness: float
+
+
+@dataclass(frozen=True)
+class WireJob:
+    """Move the two grippers from ``start`` to ``goal`` (pairs of poses, mm and rad) in ``steps``
+    quasi-static equilibrium steps; stream at ``rate_hz``."""
+
+    start: tuple[Pose, Pose]
+    goal: tuple[Pose, Pose]
+    steps: int
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class BladeJob:
+    """Cut along the CBS through ``points`` (mm) with end headings (rad), at ``feed_speed`` (mm/s),
+    with straight lead-in/lead-out (mm), discretised to ``max_chord_error`` (mm), streamed at
+    ``rate_hz``."""
+
+    points: tuple[tuple[float, float], ...]
+    start_heading: float
+    end_heading: float
+    feed_speed: float
+    lead_in: float
+    lead_out: float
+    max_chord_error: float
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """A whole cell: where it was loaded from, its bus, arms and job."""
+
+    name: str
+    path: str
+    job_kind: Literal["wire", "blade"]
+    bus: BusSpec
+    arms: tuple[ArmSpec, ...]
+    job: WireJob | BladeJob
+    wire: WireSpec | None = None
+    blade: BladeSpec | None = None
+
+    @property
+    def joints(self) -> tuple[JointSpec, ...]:
+        """All joints of all arms, in arm order."""
+        return tuple(j for arm in self.arms for j in arm.joints)
+
+
+class _Table:
+    """A TOML table with typed, validated accessors that raise ConfigError with file and key."""
+
+    def __init__(self, data: Any, file: str, key: str):
+        if not isinstance(data, dict):
+            raise ConfigError(f"must be a table, got {data!r}", file=file, key=key or "<top>")
+        self.data = data
+        self.file = file
+        self.key = key
+
+    def _path(self, name: str) -> str:
+        return f"{self.key}.{name}" if self.key else name
+
+    def error(self, name: str, message: str) -> ConfigError:
+        return ConfigError(message, file=self.file, key=self._path(name))
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = ...) -> Any:
+        if name not in self.data:
+            if default is ...:
+                raise self.error(name, "is missing")
+            return default
+        return self.data[name]
+
+    def number(self, name: str, default: Any = ..., *, low: float | None = None,
+               high: float | None = None, positive: bool = False) -> float:
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.error(name, f"must be a finite number, got {value!r}")
+        value = float(value)
+        if positive and not value > 0:
+            raise self.error(name, f"must be positive, got {value!r}")
+        if low is not None and value < low:
+            raise self.error(name, f"must be at least {low:g}, got {value!r}")
+        if high is not None and value > high:
+            raise self.error(name, f"must be at most {high:g}, got {value!r}")
+        return value
+
+    def integer(self, name: str, default: Any = ..., *, low: int | None = None,
+                high: int | None = None, choices: tuple[int, ...] | None = None) -> int:
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"must be an integer, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(name, f"must be one of {', '.join(map(str, choices))}, got {value!r}")
+        if low is not None and value < low:
+            raise self.error(name, f"must be at least {low}, got {value!r}")
+        if high is not None and value > high:
+            raise self.error(name, f"must be at most {high}, got {value!r}")
+        return value
+
+    def boolean(self, name: str, default: Any = ...) -> bool:
+        value = self.raw(name, default)
+        if not isinstance(value, bool):
+            raise self.error(name, f"must be true or false, got {value!r}")
+        return value
+
+    def string(self, name: str, default: Any = ..., *, choices: tuple[str, ...] | None = None) -> str:
+        value = self.raw(name, default)
+        if not isinstance(value, str) or not value:
+            raise self.error(name, f"must be a non-empty string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(name, f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}")
+        return value
+
+    def table(self, name: str) -> "_Table":
+        return _Table(self.raw(name), self.file, self._path(name))
+
+    def tables(self, name: str) -> list["_Table"]:
+        value = self.raw(name)
+        if not isinstance(value, list) or not value:
+            raise self.error(name, f"must be a non-empty array of tables ([[{name}]]), got {value!r}")
+        return [_Table(v, self.file, f"{self._path(name)}[{i}]") for i, v in enumerate(value)]
+
+    def vector(self, name: str, length: int | None = None, *, positive: bool = False,
+               default: Any = ...) -> tuple[float, ...]:
+        value = self.raw(name, default)
+        what = f"an array of {length} numbers" if length else "a non-empty array of numbers"
+        if (not isinstance(value, list) or not value or (length is not None and len(value) != length)
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                       for v in value)):
+            raise self.error(name, f"must be {what}, got {value!r}")
+        if positive and any(v <= 0 for v in value):
+            raise self.error(name, f"must contain only positive numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def pose(self, name: str) -> Pose:
+        x, y, heading_deg = self.vector(name, 3)
+        return Pose(x, y, math.radians(heading_deg))
+
+    def pose_pair(self, name: str) -> tuple[Pose, Pose]:
+        value = self.raw(name)
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.error(name, f"must be two poses [[x, y, heading_deg], [x, y, heading_deg]], got {value!r}")
+        holder = _Table({"first": value[0], "second": value[1]}, self.file, self._path(name))
+        return holder.pose("first"), holder.pose("second")
+
+    def reject_unknown(self, allowed: set[str]) -> None:
+        extra = sorted(set(self.data) - allowed)
+        if extra:
+            raise self.error(extra[0], f"is not a known key here; allowed keys: {', '.join(sorted(allowed))}")
+
+
+def _servo(t: _Table) -> ServoSpec:
+    model_name = t.string("model", choices=tuple(SERVO_MODELS))
+    return ServoSpec(
+        id=t.integer("servo_id", low=0, high=252),
+        model=SERVO_MODELS[model_name],
+        offset=math.radians(t.number("offset", 0.0)),
+        direction=t.integer("direction", 1, choices=(1, -1)),
+    )
+
+
+def _joint(t: _Table) -> JointSpec:
+    t.reject_unknown({"name", "servo_id", "model", "min", "max", "max_velocity",
+                      "max_acceleration", "offset", "direction"})
+    lower = t.number("min", low=-360.0, high=360.0)
+    upper = t.number("max", low=-360.0, high=360.0)
+    if not upper > lower:
+        raise t.error("max", f"must be greater than min ({lower:g} deg), got {upper:g} deg")
+    servo = _servo(t)
+    span = math.degrees(abs(upper - lower))
+    if upper - lower >= 360.0 + 1e-9:
+        raise t.error("max", f"joint range {span:g} deg exceeds one servo revolution (360 deg)")
+    vmax = math.radians(t.number("max_velocity", positive=True))
+    if vmax > servo.model.max_speed:
+        raise t.error("max_velocity",
+                      f"{math.degrees(vmax):g} deg/s exceeds the {servo.model.name} no-load speed "
+                      f"{math.degrees(servo.model.max_speed):.0f} deg/s")
+    return JointSpec(
+        name=t.string("name"),
+        lower=math.radians(lower),
+        upper=math.radians(upper),
+        max_velocity=vmax,
+        max_acceleration=math.radians(t.number("max_acceleration", positive=True)),
+        servo=servo,
+    )
+
+
+def _arm(t: _Table) -> ArmSpec:
+    t.reject_unknown({"name", "base", "links", "joint"})
+    links = t.vector("links", positive=True)
+    joints = tuple(_joint(j) for j in t.tables("joint"))
+    if len(joints) != len(links):
+        raise t.error("joint", f"has {len(joints)} joints but links has {len(links)} lengths; give one joint per link")
+    return ArmSpec(name=t.string("name"), base=t.pose("base"), links=links, joints=joints)
+
+
+def _bus(t: _Table) -> BusSpec:
+    t.reject_unknown({"port", "baudrate", "protocol", "return_delay_us", "torque_off_on_close",
+                      "retries", "max_consecutive_failures"})
+    if t.has("protocol") and t.number("protocol") != 2.0:
+        raise t.error("protocol", f"only Dynamixel Protocol 2.0 is supported, got {t.raw('protocol')!r}")
+    return BusSpec(
+        port=t.string("port"),
+        baudrate=t.integer("baudrate", choices=(9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)),
+        return_delay_us=t.integer("return_delay_us", 0, low=0, high=508),
+        torque_off_on_close=t.boolean("torque_off_on_close", False),
+        retries=t.integer("retries", 2, low=0, high=10),
+        max_consecutive_failures=t.integer("max_consecutive_failures", 3, low=1, high=100),
+    )
+
+
+def _wire(t: _Table) -> WireSpec:
+    t.reject_unknown({"length", "radius", "youngs_modulus", "yield_strain", "density"})
+    return WireSpec(
+        length=t.number("length", positive=True),
+        radius=t.number("radius", positive=True),
+        youngs_modulus=t.number("youngs_modulus", positive=True),
+        yield_strain=t.number("yield_strain", positive=True, high=0.2),
+        density=t.number("density", 7850.0, positive=True),
+    )
+
+
+def _blade(t: _Table) -> BladeSpec:
+    t.reject_unknown({"length", "width", "thickness"})
+    return BladeSpec(length=t.number("length", positive=True), width=t.number("width", positive=True),
+                     thickness=t.number("thickness", positive=True))
+
+
+def _wire_job(t: _Table) -> WireJob:
+    t.reject_unknown({"start", "goal", "steps", "rate_hz"})
+    return WireJob(start=t.pose_pair("start"), goal=t.pose_pair("goal"),
+                   steps=t.integer("steps", 100, low=1, high=100000),
+                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0))
+
+
+def _blade_job(t: _Table) -> BladeJob:
+    t.reject_unknown({"points", "start_heading", "end_heading", "feed_speed", "lead_in", "lead_out",
+                      "max_chord_error", "rate_hz"})
+    raw = t.raw("points")
+    if not isinstance(raw, list) or len(raw) < 2:
+        raise t.error("points", f"must be at least two [x, y] points, got {raw!r}")
+    holder = _Table({str(i): p for i, p in enumerate(raw)}, t.file, t._path("points"))
+    points = tuple(holder.vector(str(i), 2) for i in range(len(raw)))
+    for i in range(1, len(points)):
+        if points[i] == points[i - 1]:
+            raise t.error("points", f"points {i - 1} and {i} coincide at {list(points[i])}; consecutive points must differ")
+    return BladeJob(
+        points=points,
+        start_heading=math.radians(t.number("start_heading")),
+        end_heading=math.radians(t.number("end_heading")),
+        feed_speed=t.number("feed_speed", positive=True),
+        lead_in=t.number("lead_in", 0.0, low=0.0),
+        lead_out=t.number("lead_out", 0.0, low=0.0),
+        max_chord_error=t.number("max_chord_error", 0.1, positive=True),
+        rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0),
+    )
+
+
+def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
+    """Validate an already-parsed TOML document (``source`` names it in errors)."""
+    top = _Table(data, source, "")
+    top.reject_unknown({"cell", "bus", "arm", "wire", "blade", "job"})
+    cell = top.table("cell")
+    cell.reject_unknown({"name", "job", "description"})
+    kind = cell.string("job", choices=("wire", "blade"))
+    arms = tuple(_arm(a) for a in top.tables("arm"))
+    names = [a.name for a in arms]
+    if len(set(names)) != len(names):
+        raise top.error("arm", f"arm names must be unique, got {names}")
+    joint_names = [j.name for a in arms for j in a.joints]
+    if len(set(joint_names)) != len(joint_names):
+        raise top.error("arm", f"joint names must be unique across arms, got {joint_names}")
+    ids = [j.servo.id for a in arms for j in a.joints]
+    if len(set(ids)) != len(ids):
+        raise top.error("arm", f"servo IDs must be unique on the bus, got {ids}")
+    job_table = top.table("job")
+    if kind == "wire":
+        if len(arms) != 2:
+            raise top.error("arm", f"a wire cell needs exactly two arms (one per gripper), got {len(arms)}")
+        return CellConfig(name=cell.string("name"), path=source, job_kind=kind, bus=_bus(top.table("bus")),
+                          arms=arms, job=_wire_job(job_table), wire=_wire(top.table("wire")))
+    if len(arms) != 1:
+        raise top.error("arm", f"a blade cell needs exactly one arm, got {len(arms)}")
+    return CellConfig(name=cell.string("name"), path=source, job_kind=kind, bus=_bus(top.table("bus")),
+                      arms=arms, job=_blade_job(job_table), blade=_blade(top.table("blade")))
+
+
+def load_config(path: str | Path) -> CellConfig:
+    """Load and validate a cell configuration file (TOML; mm, degrees, seconds)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from exc
+    return load_config_text(text, str(path))
+
+
+def load_config_text(text: str, source: str = "<string>") -> CellConfig:
+    """Parse and validate TOML text (``source`` names it in errors)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"is not valid TOML: {exc}", file=source) from exc
+    return parse_config(data, source)
+
+
+def builtin_config_dir() -> Path:
+    """The folder with the example cells shipped with wireplan (``configs/`` of the source tree)."""
+    return Path(__file__).resolve().parent.parent / "configs"
