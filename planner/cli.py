@@ -1,0 +1,301 @@
+"""The ``wireplan`` command.
+
+Angles on the command line are in **degrees** (counter-clockwise from +x); lengths are in
+the user's unit (the configs use millimetres). ``--json`` prints a machine-readable
+summary on stdout. A user error (bad value, impossible request, solver failure, hardware
+fault) prints one line on stderr and exits with status 2; nothing prints a traceback.
+
+This is the only planner module that imports ``drivers`` or ``sim``, and only lazily,
+inside the subcommands that need them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from planner.errors import WireplanError
+from planner.geometry import Pose
+
+EXIT_USER_ERROR = 2
+
+
+class _Fail(WireplanError):
+    """A command-line usage error found after argparse (e.g. inconsistent options)."""
+
+
+def _numbers(text: str, counts: tuple[int, ...], what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be numbers separated by commas, got {text!r}") from None
+    if len(values) not in counts or not all(math.isfinite(v) for v in values):
+        expected = " or ".join(str(c) for c in counts)
+        raise argparse.ArgumentTypeError(f"{what} needs {expected} finite numbers, got {text!r}")
+    return values
+
+
+def pose_arg(text: str) -> Pose:
+    """Parse ``X,Y,DEG`` into a Pose (heading given in degrees)."""
+    x, y, deg = _numbers(text, (3,), "a pose X,Y,DEG")
+    return Pose.from_degrees(x, y, deg)
+
+
+def point_arg(text: str) -> tuple[float, float, float | None]:
+    """Parse ``X,Y`` or ``X,Y,DEG`` (heading in degrees, optional)."""
+    values = _numbers(text, (2, 3), "a point X,Y[,DEG]")
+    return values[0], values[1], (math.radians(values[2]) if len(values) == 3 else None)
+
+
+def _config_path(text: str) -> Path:
+    """A config path as given, or the name of a built-in cell (``wire_cell``, ``blade_cell.toml``)."""
+    from planner.config import builtin_config_dir
+
+    path = Path(text)
+    if path.exists():
+        return path
+    for candidate in (builtin_config_dir() / text, builtin_config_dir() / f"{text}.toml"):
+        if candidate.exists():
+            return candidate
+    return path  # load_config reports the missing file
+
+
+def _emit(args: argparse.Namespace, summary: dict[str, Any], human: Callable[[], None]) -> None:
+    if getattr(args, "json", False):
+        json.dump(summary, sys.stdout, indent=2, default=_json_default)
+        sys.stdout.write("\n")
+    else:
+        human()
+
+
+def _json_default(value: Any) -> Any:
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot serialise {type(value).__name__}")
+
+
+# --------------------------------------------------------------------------- fairness
+def _cmd_fairness(args: argparse.Namespace) -> None:
+    from planner import fairness
+    from planner.curves import bezier
+
+    curves = [bezier.cubic_between(args.start, args.end, d, d).to_curve(label=f"BZ {d:g}") for d in args.bezier]
+    if args.cbs:
+        from planner import cbs
+
+        curves.append(cbs.solve([args.start, args.end]))
+    if args.gnb:
+        from planner import gnb
+
+        curves.extend(gnb.solve(args.start, args.end, length=L) for L in args.gnb)
+    if not curves:
+        raise _Fail("nothing to compare: give --bezier D [D ...], --cbs and/or --gnb L [L ...]")
+    rows = fairness.compare(curves)
+    files = []
+    if args.plot:
+        from planner import plots
+
+        files.append(plots.plot_comparison(curves, args.plot))
+    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end),
+               "curves": [row.as_dict() for row in rows], "files": [str(f) for f in files]}
+    _emit(args, summary, lambda: print(fairness.format_table(rows)))
+
+
+def _pose_dict(p: Pose) -> dict[str, float]:
+    return {"x": p.x, "y": p.y, "heading_deg": math.degrees(p.heading)}
+
+
+# --------------------------------------------------------------------------- cbs / gnb
+def _cmd_cbs(args: argparse.Namespace) -> None:
+    from planner import cbs, fairness
+
+    if len(args.point) < 2:
+        raise _Fail(f"give at least two --point X,Y[,DEG] (got {len(args.point)})")
+    inner = [i for i, p in enumerate(args.point[1:-1], start=1) if p[2] is not None]
+    if inner:
+        raise _Fail(f"a heading is only used at the ends; --point {inner[0] + 1} has one")
+    xy = [(p[0], p[1]) for p in args.point]
+    start_heading, end_heading = args.point[0][2], args.point[-1][2]
+    if args.closed and (start_heading is not None or end_heading is not None):
+        raise _Fail("a closed contour takes no end headings: give the points as X,Y")
+    curve = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading, closed=args.closed)
+    _finish_curve(args, curve, fairness)
+
+
+def _cmd_gnb(args: argparse.Namespace) -> None:
+    from planner import fairness, gnb
+
+    result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei)
+    _finish_curve(args, result, fairness, extra=result.summary())
+
+
+def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: dict[str, Any] | None = None) -> None:
+    files = []
+    if args.plot:
+        from planner import plots
+
+        files.append(plots.plot_comparison([curve], args.plot))
+    if args.csv:
+        from planner import export
+
+        files.append(export.to_csv(curve, args.csv))
+    summary = {"label": curve.label, "length": curve.length, "bending_energy": fairness.bending_energy(curve),
+               "curvature_variation": fairness.curvature_variation(curve),
+               "start": _pose_dict(curve.start), "end": _pose_dict(curve.end),
+               "report": dict(curve.info), **(extra or {}), "files": [str(f) for f in files]}
+
+    def human() -> None:
+        for key in ("label", "length", "bending_energy", "curvature_variation"):
+            print(f"{key:>20}: {summary[key]}")
+        for key, value in summary["report"].items():
+            print(f"{key:>20}: {value}")
+        for key, value in (extra or {}).items():
+            print(f"{key:>20}: {value}")
+        for f in files:
+            print(f"{'wrote':>20}: {f}")
+
+    _emit(args, summary, human)
+
+
+# --------------------------------------------------------------------------- plan / run
+def _cmd_plan(args: argparse.Namespace) -> None:
+    from planner import jobs
+    from planner.config import load_config
+
+    config = load_config(_config_path(args.config))
+    plan = jobs.plan(config, progress=not args.json)
+    files = jobs.write_plan(config, plan, Path(args.out))
+    summary = jobs.summary(config, plan, files)
+    _emit(args, summary, lambda: print(jobs.format_summary(summary)))
+
+
+def _cmd_run(args: argparse.Namespace) -> None:
+    from drivers import run as run_mod
+    from planner.config import load_config
+
+    config = load_config(_config_path(args.config))
+    summary = run_mod.run(config, driver=args.driver, port=args.port, realtime=args.realtime,
+                          out_dir=Path(args.out), video=args.video, progress=not args.json)
+    _emit(args, summary, lambda: print(run_mod.format_summary(summary)))
+
+
+def _cmd_emulate(args: argparse.Namespace) -> None:
+    from drivers import emulator
+
+    emulator.run_emulator(args.ids, baudrate=args.baudrate, announce=print)
+
+
+def _cmd_synthesize(args: argparse.Namespace) -> None:
+    from planner import synthesis
+
+    summary = synthesis.run_cli(args.problem, out_dir=Path(args.out), announce=None if args.json else print)
+    _emit(args, summary, lambda: None)
+
+
+def _ids_arg(text: str) -> list[int]:
+    try:
+        ids = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"servo IDs must be integers separated by commas, got {text!r}") from None
+    if not ids or any(not 0 <= i <= 252 for i in ids) or len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"servo IDs must be distinct integers 0..252, got {text!r}")
+    return ids
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``wireplan`` command (angles in degrees)."""
+    parser = argparse.ArgumentParser(
+        prog="wireplan",
+        description="Plan motions for robot cells handling elastic strips: wire shapes (GNB), fair blade "
+                    "paths (CBS), joint trajectories, and streaming to Dynamixel servos or MuJoCo. "
+                    "Angles are in degrees, counter-clockwise from +x.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(name: str, handler: Callable[[argparse.Namespace], None], help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(handler=handler)
+        return p
+
+    def outputs(p: argparse.ArgumentParser, csv: bool = True) -> None:
+        p.add_argument("--plot", metavar="FILE", help="write a PNG plot (curve and curvature profile)")
+        if csv:
+            p.add_argument("--csv", metavar="FILE", help="write the sampled curve (s, x, y, heading, curvature)")
+        p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+    p = add("fairness", _cmd_fairness, "Compare the fairness (bending energy) of curves between two poses.")
+    p.add_argument("--start", type=pose_arg, required=True, metavar="X,Y,DEG", help="start pose (heading in degrees)")
+    p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end pose (heading in degrees)")
+    p.add_argument("--bezier", type=float, nargs="+", default=[], metavar="D",
+                   help="cubic Bezier curves with inner control points at distance D along the end tangents")
+    p.add_argument("--cbs", action="store_true", help="add the corotational beam spline")
+    p.add_argument("--gnb", type=float, nargs="+", default=[], metavar="L",
+                   help="add the wire equilibrium (GNB) of each length L")
+    outputs(p, csv=False)
+
+    p = add("cbs", _cmd_cbs, "Fair path through points by the corotational beam spline.")
+    p.add_argument("--point", type=point_arg, action="append", default=[], metavar="X,Y[,DEG]",
+                   help="a design point; DEG (degrees) at the first/last point clamps the end heading")
+    p.add_argument("--closed", action="store_true", help="closed contour through the points")
+    outputs(p)
+
+    p = add("gnb", _cmd_gnb, "Equilibrium shape of a wire of given length held at two gripper poses.")
+    p.add_argument("--start", type=pose_arg, required=True, metavar="X,Y,DEG", help="start gripper pose (degrees)")
+    p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end gripper pose (degrees)")
+    p.add_argument("--length", type=float, required=True, metavar="L", help="wire length")
+    p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
+    outputs(p)
+
+    p = add("plan", _cmd_plan, "Plan the job of a cell config into joint trajectories and plots.")
+    p.add_argument("config", help="cell config (TOML; mm, degrees), or a built-in cell name: wire_cell, blade_cell")
+    p.add_argument("--out", default="wireplan-plan", metavar="DIR", help="output folder (default wireplan-plan)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+    p = add("run", _cmd_run, "Plan a cell's job and stream it to the simulated cell or the servos.")
+    p.add_argument("config", help="cell config (TOML; mm, degrees), or a built-in cell name: wire_cell, blade_cell")
+    p.add_argument("--driver", choices=("sim", "dynamixel"), default="sim", help="where to stream (default sim)")
+    p.add_argument("--port", metavar="PORT",
+                   help="serial port for --driver dynamixel (default from the config); 'emulator' starts "
+                        "the built-in servo emulator")
+    p.add_argument("--realtime", action="store_true", help="run the simulation in real time (default: as fast as possible)")
+    p.add_argument("--out", default="wireplan-run", metavar="DIR", help="report folder (default wireplan-run)")
+    p.add_argument("--video", metavar="FILE", help="render the simulated run to a video (needs offscreen OpenGL)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+    p = add("emulate", _cmd_emulate, "Run a Dynamixel Protocol 2.0 servo bus emulator on a pseudo-terminal.")
+    p.add_argument("--ids", type=_ids_arg, default=[1, 2, 3], metavar="1,2,3", help="servo IDs (default 1,2,3)")
+    p.add_argument("--baudrate", type=int, default=1000000, help="nominal baud rate (default 1000000)")
+
+    p = add("synthesize", _cmd_synthesize, "Newton synthesis of a closed curve with prescribed curvature (seed 001).")
+    p.add_argument("problem", help="synthesis problem (TOML)")
+    p.add_argument("--out", default="wireplan-synthesis", metavar="DIR", help="output folder")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the process exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.handler(args)
+    except (WireplanError, ValueError) as exc:
+        print(f"wireplan {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print(f"wireplan {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
