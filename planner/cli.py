@@ -169,10 +169,11 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
 
 # --------------------------------------------------------------------------- plan / run
 def _cmd_plan(args: argparse.Namespace) -> None:
-    from planner import jobs
     from planner.config import load_config
 
     config = load_config(_config_path(args.config))
+    from planner import jobs
+
     plan = jobs.plan(config, progress=not args.json)
     files = jobs.write_plan(config, plan, Path(args.out))
     summary = jobs.summary(config, plan, files)
@@ -180,10 +181,11 @@ def _cmd_plan(args: argparse.Namespace) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> None:
-    from drivers import run as run_mod
     from planner.config import load_config
 
     config = load_config(_config_path(args.config))
+    from drivers import run as run_mod
+
     summary = run_mod.run(config, driver=args.driver, port=args.port, realtime=args.realtime,
                           out_dir=Path(args.out), video=args.video, progress=not args.json)
     _emit(args, summary, lambda: print(run_mod.format_summary(summary)))

@@ -1,0 +1,42 @@
+"""The wireplan command: argument parsing in degrees and one-line errors without tracebacks."""
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from planner.cli import main, point_arg, pose_arg
+
+
+def test_pose_and_point_arguments_are_degrees():
+    p = pose_arg("1,2,90")
+    assert (p.x, p.y) == (1.0, 2.0) and p.heading == pytest.approx(math.pi / 2)
+    assert point_arg("3,4") == (3.0, 4.0, None)
+    assert point_arg("3,4,-90")[2] == pytest.approx(-math.pi / 2)
+
+
+@pytest.mark.parametrize("text", ["1,2", "a,b,c", "1,2,nan", "1,2,3,4"])
+def test_bad_pose_is_a_usage_error(text, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["gnb", "--start", text, "--end", "150,0,-90", "--length", "240"])
+    assert info.value.code == 2
+    assert "X,Y,DEG" in capsys.readouterr().err
+
+
+def test_config_error_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "cell.toml"
+    bad.write_text("[cell]\nname = 'x'\njob = 'paint'\n")
+    assert main(["plan", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cell.job" in err and "Traceback" not in err
+
+
+def test_missing_config_file_names_it(capsys):
+    assert main(["run", "/nonexistent/cell.toml"]) == 2
+    assert "/nonexistent/cell.toml" in capsys.readouterr().err
+
+
+def test_console_script_help_mentions_degrees():
+    out = subprocess.run([sys.executable, "-m", "planner.cli", "--help"], capture_output=True, text=True, check=True)
+    assert "degrees" in out.stdout
