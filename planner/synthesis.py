@@ -1,0 +1,660 @@
+"""Curvature sensitivities and Newton synthesis of closed plane curves (seed ``001``).
+
+The closed curve through the supporting points P_0 .. P_{n-1} (the first point is *not*
+repeated at the end) is the periodic cubic spline with chord-length parametrisation of
+the seed (Angeles 1981, eq. 1-11): on [t_k, t_k + Δt_k], Δt_k = |P_{k+1} - P_k| (indices
+cyclic),
+
+    x(t) = a_k (t - t_k)^3 + b_k (t - t_k)^2 + c_k (t - t_k) + d_k,   likewise y(t),
+
+with the second derivatives at the nodes solving the cyclic tridiagonal system
+``A ẍ = -6 Jᵀ H⁻¹ J x`` (eq. 11). :func:`spline_sensitivities` returns the node
+derivatives ẋ, ẏ, ẍ, ÿ and their exact derivatives with respect to every coordinate
+(eq. 12-35); :func:`curvature_sensitivity` the curvature at the nodes and ∂κ/∂x, ∂κ/∂y
+(eq. 36-42); :func:`parameter_sensitivity` the derivatives with respect to free
+parameters z through x = Vz + a, y = Wz + b (eq. 43-46). The matrix A is factored once
+per curve (banded Cholesky of its tridiagonal part plus a rank-2 Woodbury correction for
+the two corner entries) and the factors are reused for every right-hand side, as the seed
+does with DECOMP/SOLVE.
+
+:func:`synthesize` runs Newton-Raphson on f(z) = κ(z) - c = 0 (seed Example 2), typically
+with the polar radii at fixed angles as free parameters (:func:`polar_parametrisation`,
+with the mirror symmetries the user declares). :func:`load_problem` reads such a problem
+from a small TOML file; :func:`solve_problem` runs it.
+
+Conventions: curvature is signed, positive for a counter-clockwise turn (so a circle
+traversed counter-clockwise has κ = +1/r); angles are radians in the API, degrees in TOML.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+from numpy.typing import ArrayLike
+
+from planner.errors import ConfigError, ConvergenceError
+from planner.geometry import Curve, FloatArray, check_finite, check_points, curve_from_parametric
+
+#: ∂κ/∂z counts as singular when its smallest singular value is below this fraction of
+#: ‖[∂κ/∂x ∂κ/∂y]‖·‖[V; W]‖ (the size it would have if z moved the points effectively).
+SINGULAR_RTOL = 1e-10
+
+SYMMETRIES = ("none", "x", "y", "xy")
+
+
+# ---------------------------------------------------------------------------------------
+# The periodic chord-length spline and its factored system matrix
+# ---------------------------------------------------------------------------------------
+
+
+class _CyclicSolver:
+    """Solves A u = r for the seed's cyclic tridiagonal A (eq. 7), factored once.
+
+    A has 2(Δt_{k-1} + Δt_k) on the diagonal, Δt_k at (k, k+1) and (k+1, k), and the
+    corner entries A[0, n-1] = A[n-1, 0] = Δt_{n-1}. It is split as A = T + U C Uᵀ
+    with T tridiagonal (Cholesky-factored in banded form; T is symmetric, diagonally
+    dominant, hence positive definite) and U = [e_0, e_{n-1}], C = [[0, g], [g, 0]],
+    g = Δt_{n-1}; the Woodbury identity handles the rank-2 correction.
+    """
+
+    def __init__(self, dt: FloatArray):
+        n = len(dt)
+        diag = 2.0 * (np.roll(dt, 1) + dt)
+        upper = np.concatenate([[0.0], dt[:-1]])  # banded upper form: ab[0, 1:] = superdiagonal
+        self._chol = la.cholesky_banded(np.vstack([upper, diag]))
+        self._n = n
+        g = dt[-1]
+        u = np.zeros((n, 2))
+        u[0, 0] = 1.0
+        u[-1, 1] = 1.0
+        self._tinv_u = la.cho_solve_banded((self._chol, False), u)
+        c_inv = np.array([[0.0, 1.0 / g], [1.0 / g, 0.0]])
+        self._capacitance = la.lu_factor(c_inv + self._tinv_u[[0, -1], :])
+
+    def solve(self, rhs: FloatArray) -> FloatArray:
+        """A⁻¹ rhs for a vector (n,) or a matrix (n, k) of right-hand sides."""
+        y = la.cho_solve_banded((self._chol, False), rhs)
+        corr = la.lu_solve(self._capacitance, y[[0, -1]])
+        return y - self._tinv_u @ corr
+
+
+def _validated_xy(x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    xa = check_finite("x", x)
+    ya = check_finite("y", y)
+    if xa.ndim != 1 or ya.shape != xa.shape:
+        raise ValueError(f"x and y must be 1-D arrays of equal length, got shapes {xa.shape} and {ya.shape}")
+    pts = check_points("supporting points", np.column_stack([xa, ya]), min_points=3, closed=True)
+    return pts[:, 0].copy(), pts[:, 1].copy()
+
+
+@dataclass(frozen=True)
+class SplineSensitivities:
+    """Node derivatives of the periodic chord-length spline and their sensitivities.
+
+    ``dt`` are the chord lengths Δt_k = |P_{k+1} - P_k|; ``xd, yd`` (ẋ, ẏ) and
+    ``xdd, ydd`` (ẍ, ÿ) are the first and second derivatives with respect to t at the
+    nodes. ``dxd_dx[i, j]`` = ∂ẋ_i/∂x_j (eq. 35a), and likewise ``dxd_dy`` (35b),
+    ``dyd_dx`` (35c), ``dyd_dy`` (35d), ``dxdd_dx`` (27a), ``dxdd_dy`` (27b), ``dydd_dx``
+    (27c), ``dydd_dy`` (27d).
+    """
+
+    x: FloatArray
+    y: FloatArray
+    dt: FloatArray
+    xd: FloatArray
+    yd: FloatArray
+    xdd: FloatArray
+    ydd: FloatArray
+    dxd_dx: FloatArray
+    dxd_dy: FloatArray
+    dyd_dx: FloatArray
+    dyd_dy: FloatArray
+    dxdd_dx: FloatArray
+    dxdd_dy: FloatArray
+    dydd_dx: FloatArray
+    dydd_dy: FloatArray
+
+    @property
+    def kappa(self) -> FloatArray:
+        """Curvature at the nodes (eq. 36)."""
+        return (self.xd * self.ydd - self.xdd * self.yd) / np.hypot(self.xd, self.yd) ** 3
+
+
+def _cyclic(n: int, offsets_values: Sequence[tuple[int, FloatArray]]) -> sp.csr_matrix:
+    """Sparse n x n matrix with ``values[k]`` at (k, (k + offset) mod n) for each pair."""
+    rows = np.concatenate([np.arange(n)] * len(offsets_values))
+    cols = np.concatenate([(np.arange(n) + off) % n for off, _ in offsets_values])
+    data = np.concatenate([np.broadcast_to(v, (n,)) for _, v in offsets_values])
+    return sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+
+
+def spline_sensitivities(x: ArrayLike, y: ArrayLike) -> SplineSensitivities:
+    """Node derivatives of the closed spline through (x, y) and their exact sensitivities.
+
+    Implements eq. 11 (second derivatives), 28 (first derivatives), 27 and 35 (their
+    derivatives with respect to the coordinates). In the seed's notation, with
+    c_k = Δx_k/Δt_k, s_k = Δy_k/Δt_k and g_x = c, g_y = s, every block is
+
+        ∂ü/∂v = A⁻¹ [6 Jᵀ G_uv J - B_uv J],                   (27)
+        ∂u̇/∂v = -[G_uv + C_uv / 6] J - H K (∂ü/∂v) / 6,       (35)
+
+    for u, v ∈ {x, y}, where G_uv = diag((g_u g_v - δ_uv)/Δt) (so G_xx =
+    H⁻¹(H⁻¹A₁₁ - I) and G_xy = H⁻²A₁₂), B_uv = P_u diag(g_v) with P_u the cyclic
+    bidiagonal matrix of eq. 24-25, and C_uv = diag((2ü_k + ü_{k+1}) g_v,k) (eq. 32-33).
+    """
+    xs, ys = _validated_xy(x, y)
+    n = len(xs)
+    dx = np.roll(xs, -1) - xs
+    dy = np.roll(ys, -1) - ys
+    dt = np.hypot(dx, dy)
+    g = {"x": dx / dt, "y": dy / dt}
+    solver = _CyclicSolver(dt)
+
+    jmat = _cyclic(n, [(0, -1.0), (1, 1.0)])               # (J u)_k = u_{k+1} - u_k
+    hk = _cyclic(n, [(0, 2.0 * dt), (1, dt)])               # H K
+    second = {u: solver.solve(6.0 * (g[u] - np.roll(g[u], 1))) for u in "xy"}  # eq. 11
+    first = {u: g[u] - dt * (np.roll(second[u], -1) + 2.0 * second[u]) / 6.0 for u in "xy"}  # eq. 28
+
+    d_second: dict[tuple[str, str], FloatArray] = {}
+    d_first: dict[tuple[str, str], FloatArray] = {}
+    for u in "xy":
+        udd = second[u]
+        p_u = _cyclic(n, [(-1, np.roll(udd, 1) + 2.0 * udd), (0, 2.0 * udd + np.roll(udd, -1))])
+        q_u = 2.0 * udd + np.roll(udd, -1)                  # (K ü)_k
+        for v in "xy":
+            g_uv = (g[u] * g[v] - (1.0 if u == v else 0.0)) / dt
+            lhs = (6.0 * jmat.T @ sp.diags(g_uv) @ jmat - p_u @ sp.diags(g[v]) @ jmat).toarray()
+            dudd = solver.solve(lhs)                        # eq. 27
+            d_second[u, v] = dudd
+            d_first[u, v] = -(sp.diags(g_uv + q_u * g[v] / 6.0) @ jmat).toarray() - hk @ dudd / 6.0  # eq. 35
+    return SplineSensitivities(
+        x=xs, y=ys, dt=dt, xd=first["x"], yd=first["y"], xdd=second["x"], ydd=second["y"],
+        dxd_dx=d_first["x", "x"], dxd_dy=d_first["x", "y"],
+        dyd_dx=d_first["y", "x"], dyd_dy=d_first["y", "y"],
+        dxdd_dx=d_second["x", "x"], dxdd_dy=d_second["x", "y"],
+        dydd_dx=d_second["y", "x"], dydd_dy=d_second["y", "y"],
+    )
+
+
+def curvature_sensitivity(x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Curvature at the supporting points and its derivatives (seed eq. 36-42).
+
+    ``x, y``: coordinates of the n >= 3 supporting points of the closed curve, the first
+    point not repeated. Returns ``(kappa, dk_dx, dk_dy)``: ``kappa`` (n,) the signed
+    curvature of the periodic chord-length cubic spline at each point, ``dk_dx[i, j]`` =
+    ∂κ_i/∂x_j and ``dk_dy[i, j]`` = ∂κ_i/∂y_j, both (n, n). Units: 1/length and
+    1/length².
+    """
+    sens = spline_sensitivities(x, y)
+    xd, yd, xdd, ydd = sens.xd, sens.yd, sens.xdd, sens.ydd
+    v2 = xd**2 + yd**2
+    d = ((yd**2 - 2.0 * xd**2) * ydd + 3.0 * xd * yd * xdd) / v2**2.5   # ∂κ/∂ẋ, eq. 41a
+    e = -((xd**2 - 2.0 * yd**2) * xdd + 3.0 * xd * yd * ydd) / v2**2.5  # ∂κ/∂ẏ, eq. 41b
+    f = -yd / v2**1.5                                                    # ∂κ/∂ẍ, eq. 42a
+    gg = xd / v2**1.5                                                    # ∂κ/∂ÿ, eq. 42b
+    dk_dx = d[:, None] * sens.dxd_dx + e[:, None] * sens.dyd_dx + f[:, None] * sens.dxdd_dx + gg[:, None] * sens.dydd_dx
+    dk_dy = d[:, None] * sens.dxd_dy + e[:, None] * sens.dyd_dy + f[:, None] * sens.dxdd_dy + gg[:, None] * sens.dydd_dy
+    return sens.kappa, dk_dx, dk_dy
+
+
+def parameter_sensitivity(
+    z: ArrayLike, v: ArrayLike, w: ArrayLike, a: ArrayLike | None = None, b: ArrayLike | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Curvature at the supporting points and ∂κ/∂z for x = Vz + a, y = Wz + b (eq. 43-46).
+
+    ``v, w``: (n, m) constant matrices; ``a, b``: (n,) constant vectors (default 0).
+    Returns ``(kappa (n,), dk_dz (n, m))``.
+    """
+    vm, wm = check_finite("V", v), check_finite("W", w)
+    zv = check_finite("z", z).reshape(-1)
+    if vm.ndim != 2 or wm.shape != vm.shape or vm.shape[1] != zv.size:
+        raise ValueError(f"V and W must both be (n, {zv.size}) matrices, got {vm.shape} and {wm.shape}")
+    av = np.zeros(vm.shape[0]) if a is None else check_finite("a", a)
+    bv = np.zeros(vm.shape[0]) if b is None else check_finite("b", b)
+    kappa, dk_dx, dk_dy = curvature_sensitivity(vm @ zv + av, wm @ zv + bv)
+    return kappa, dk_dx @ vm + dk_dy @ wm
+
+
+class ClosedChordSpline:
+    """The seed's periodic chord-length cubic spline as a :class:`ParametricCurve`.
+
+    Parameter t in [0, T], T the closed polygon's perimeter; t_k = cumulative chord length,
+    so t = t_k at supporting point k and t = T back at point 0.
+    """
+
+    def __init__(self, x: ArrayLike, y: ArrayLike):
+        xs, ys = _validated_xy(x, y)
+        dx = np.roll(xs, -1) - xs
+        dy = np.roll(ys, -1) - ys
+        dt = np.hypot(dx, dy)
+        solver = _CyclicSolver(dt)
+        pts = np.column_stack([xs, ys])
+        chord = np.column_stack([dx, dy]) / dt[:, None]
+        second = solver.solve(6.0 * (chord - np.roll(chord, 1, axis=0)))
+        second_next = np.roll(second, -1, axis=0)
+        # Taylor coefficients per interval, eq. 5: a (t-t_k)^3 + b (t-t_k)^2 + c (t-t_k) + d.
+        self._coef = np.stack([
+            (second_next - second) / (6.0 * dt[:, None]),
+            second / 2.0,
+            chord - dt[:, None] * (second_next + 2.0 * second) / 6.0,
+            pts,
+        ])
+        self._knots = np.concatenate([[0.0], np.cumsum(dt)])
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        return (0.0, float(self._knots[-1]))
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        return self._knots.copy()
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        return self.derivative(t, 0)
+
+    def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
+        if order < 0:
+            raise ValueError(f"derivative order must be >= 0, got {order}")
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        lo, hi = self.domain
+        if np.any(tt < lo - 1e-12 * hi) or np.any(tt > hi * (1 + 1e-12)):
+            raise ValueError(f"parameter outside the domain [0, {hi:g}]")
+        k = np.clip(np.searchsorted(self._knots, tt, side="right") - 1, 0, len(self._knots) - 2)
+        u = (tt - self._knots[k])[:, None]
+        a, b, c, d = (self._coef[i][k] for i in range(4))
+        if order == 0:
+            return ((a * u + b) * u + c) * u + d
+        if order == 1:
+            return (3.0 * a * u + 2.0 * b) * u + c
+        if order == 2:
+            return 6.0 * a * u + 2.0 * b
+        if order == 3:
+            return 6.0 * a + 0.0 * u
+        return np.zeros((len(tt), 2))
+
+
+# ---------------------------------------------------------------------------------------
+# Free parameters and symmetries
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Parametrisation:
+    """Supporting points as affine functions of free parameters: x = Vz + a, y = Wz + b.
+
+    ``rows[j]`` is the supporting point whose curvature the j-th equation of the
+    synthesis prescribes (one per free parameter). ``angles`` are the polar angles of
+    all supporting points (radians) when the parametrisation is polar, else ``None``.
+    """
+
+    v: FloatArray
+    w: FloatArray
+    a: FloatArray
+    b: FloatArray
+    rows: tuple[int, ...]
+    angles: FloatArray | None = None
+
+    @property
+    def free(self) -> int:
+        """Number m of free parameters."""
+        return self.v.shape[1]
+
+    def points(self, z: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Supporting-point coordinates (x, y) for the free parameters z."""
+        zv = np.asarray(z, dtype=float).reshape(-1)
+        return self.v @ zv + self.a, self.w @ zv + self.b
+
+    def sensitivity(self, z: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Curvature at all supporting points and ∂κ/∂z (n, m), eq. 46."""
+        return parameter_sensitivity(z, self.v, self.w, self.a, self.b)
+
+
+def _mirror_images(phi: float, symmetry: str) -> list[float]:
+    images = [phi]
+    if symmetry in ("x", "xy"):
+        images += [-p for p in images]
+    if symmetry in ("y", "xy"):
+        images += [math.pi - p for p in images]
+    return images
+
+
+def polar_parametrisation(
+    angles: ArrayLike, symmetry: str = "none", center: tuple[float, float] = (0.0, 0.0)
+) -> Parametrisation:
+    """Free parameters = polar radii ρ_j at the fixed angles ``angles`` (radians).
+
+    ``symmetry``: ``"none"``, ``"x"`` (mirror about the x-axis through ``center``),
+    ``"y"`` (mirror about the y-axis) or ``"xy"`` (both, the seed's doubly symmetric
+    case). The angles are those of the free points in the fundamental domain: [0, 2π)
+    for ``"none"``, [0, π] for ``"x"``, [-π/2, π/2] for ``"y"``, [0, π/2] for ``"xy"``.
+    The mirror images are added (a point on a mirror axis is its own image) and all
+    supporting points are ordered counter-clockwise by angle, so a positive radius
+    vector gives a counter-clockwise curve with positive curvature where it is convex.
+    """
+    if symmetry not in SYMMETRIES:
+        raise ValueError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
+    phi = check_finite("angles", angles).reshape(-1)
+    domains = {"none": (0.0, 2.0 * math.pi), "x": (0.0, math.pi), "y": (-math.pi / 2, math.pi / 2),
+               "xy": (0.0, math.pi / 2)}
+    lo, hi = domains[symmetry]
+    tol = 1e-9
+    for p in phi:
+        if not lo - tol <= p <= hi + tol or (symmetry == "none" and p >= hi - tol):
+            raise ValueError(f"angle {math.degrees(p):g} deg is outside the fundamental domain "
+                             f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg of symmetry {symmetry!r}")
+    entries: list[tuple[float, int]] = []   # (angle in [0, 2pi), free index)
+    for j, p in enumerate(phi):
+        for img in _mirror_images(float(p), symmetry):
+            ang = img % (2.0 * math.pi)
+            dup = [e for e in entries if abs((e[0] - ang + math.pi) % (2 * math.pi) - math.pi) < 1e-9]
+            if dup and dup[0][1] != j:
+                raise ValueError(f"angles {math.degrees(phi[dup[0][1]]):g} and {math.degrees(p):g} deg "
+                                 "give the same supporting point")
+            if not dup:
+                entries.append((ang, j))
+    entries.sort()
+    n, m = len(entries), len(phi)
+    if n < 3:
+        raise ValueError(f"these angles and symmetry give only {n} supporting points; at least 3 are needed")
+    ang = np.array([e[0] for e in entries])
+    owner = np.array([e[1] for e in entries])
+    v = np.zeros((n, m))
+    w = np.zeros((n, m))
+    v[np.arange(n), owner] = np.cos(ang)
+    w[np.arange(n), owner] = np.sin(ang)
+    rows = tuple(int(np.flatnonzero(np.abs((ang - p % (2 * math.pi) + math.pi) % (2 * math.pi) - math.pi) < 1e-9)[0])
+                 for p in phi)
+    return Parametrisation(v=v, w=w, a=np.full(n, float(center[0])), b=np.full(n, float(center[1])),
+                           rows=rows, angles=ang)
+
+
+def ellipse_radii(angles: ArrayLike, a: float, b: float) -> FloatArray:
+    """Polar radii of the ellipse x²/a² + y²/b² = 1 at the given angles (radians)."""
+    if not (a > 0 and b > 0):
+        raise ValueError(f"ellipse semi-axes must be positive, got a={a!r}, b={b!r}")
+    phi = np.asarray(angles, dtype=float)
+    return a * b / np.hypot(b * np.cos(phi), a * np.sin(phi))
+
+
+# ---------------------------------------------------------------------------------------
+# Newton-Raphson synthesis
+# ---------------------------------------------------------------------------------------
+
+
+class SingularJacobianError(ConvergenceError):
+    """∂κ/∂z is singular: the prescribed curvatures do not determine the free parameters."""
+
+
+@dataclass(frozen=True)
+class Iteration:
+    """One Newton step: parameters ``z`` before the step, curvature ``residual`` κ(z) - c
+    at the prescribed points, and the correction ``step`` applied (max-norms in the fields
+    ``residual_norm`` and ``step_norm``)."""
+
+    z: FloatArray
+    residual: FloatArray
+    step: FloatArray
+
+    @property
+    def residual_norm(self) -> float:
+        return float(np.max(np.abs(self.residual)))
+
+    @property
+    def step_norm(self) -> float:
+        return float(np.max(np.abs(self.step)))
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisResult(Curve):
+    """The synthesised closed curve (sampled periodic spline) and what Newton did.
+
+    ``z`` the free parameters found, ``support`` the (n, 2) supporting points,
+    ``kappa_support`` the spline curvature at them, ``target`` the prescribed curvatures
+    at ``Parametrisation.rows``, ``history`` one :class:`Iteration` per Newton step
+    (``iterations`` = len(history)), ``residual`` the final max |κ - c|.
+    """
+
+    z: FloatArray = field(default_factory=lambda: np.zeros(0))
+    support: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    kappa_support: FloatArray = field(default_factory=lambda: np.zeros(0))
+    target: FloatArray = field(default_factory=lambda: np.zeros(0))
+    history: tuple[Iteration, ...] = ()
+    residual: float = math.nan
+
+    @property
+    def iterations(self) -> int:
+        return len(self.history)
+
+
+def spline_curve(x: ArrayLike, y: ArrayLike, *, samples: int = 401, label: str = "") -> Curve:
+    """The closed chord-length spline through (x, y), sampled as a :class:`Curve`."""
+    return curve_from_parametric(ClosedChordSpline(x, y), samples, label=label, closed=True)
+
+
+def synthesize(
+    param: Parametrisation,
+    target: ArrayLike,
+    z0: ArrayLike,
+    *,
+    tol: float = 1e-4,
+    max_iterations: int = 30,
+    damped: bool = False,
+    samples: int = 401,
+) -> SynthesisResult:
+    """Find free parameters z with κ(z) = target at the points ``param.rows`` (Newton-Raphson).
+
+    ``target``: prescribed curvatures (one per free parameter, or one number for all).
+    ``z0``: initial guess. Stops when the max-norm of the Newton correction is below
+    ``tol`` (the seed's criterion). Plain Newton by default, as in the seed; with
+    ``damped`` the step is halved (up to 20 times) until max |κ - c| decreases, which
+    widens the basin of convergence (e.g. a target far from the initial curvature).
+
+    Raises :class:`SingularJacobianError` if ∂κ/∂z is singular (relative smallest
+    singular value below ``SINGULAR_RTOL``) and :class:`ConvergenceError` carrying the last residual
+    max |κ - c| if the iteration does not converge within ``max_iterations``, diverges
+    (iterates growing beyond 1e8 times the initial scale) or leaves the admissible set
+    (coincident supporting points).
+    """
+    m = param.free
+    c = check_finite("target curvature", target).reshape(-1)
+    if c.size == 1:
+        c = np.full(m, float(c[0]))
+    if c.size != m:
+        raise ValueError(f"target has {c.size} curvatures but there are {m} free parameters")
+    z = check_finite("z0", z0).reshape(-1).astype(float)
+    if z.size != m:
+        raise ValueError(f"z0 has {z.size} values but there are {m} free parameters")
+    if not tol > 0:
+        raise ValueError(f"tol must be positive, got {tol!r}")
+    if max_iterations < 1:
+        raise ValueError(f"max_iterations must be at least 1, got {max_iterations!r}")
+    rows = list(param.rows)
+    bound = 1e8 * (1.0 + float(np.max(np.abs(np.concatenate([z, param.a, param.b])))))
+    history: list[Iteration] = []
+    last = math.inf
+
+    def evaluate(zz: FloatArray, it: int) -> tuple[FloatArray, FloatArray]:
+        if not np.max(np.abs(zz)) < bound:
+            raise ConvergenceError(f"Newton iteration diverged (|z| reached {np.max(np.abs(zz)):.3g}); "
+                                   "the target is probably unreachable", iterations=it, residual=last)
+        try:
+            kappa, dk_dx, dk_dy = curvature_sensitivity(*param.points(zz))
+        except ValueError as exc:
+            raise ConvergenceError(f"Newton iterate left the admissible curves: {exc}",
+                                   iterations=it, residual=last) from exc
+        jac = dk_dx[rows] @ param.v + dk_dy[rows] @ param.w
+        size = np.linalg.norm(np.hstack([dk_dx[rows], dk_dy[rows]]), 2) * np.linalg.norm(np.vstack([param.v, param.w]), 2)
+        sigma = np.linalg.svd(jac, compute_uv=False)
+        if not sigma[-1] > SINGULAR_RTOL * size:
+            raise SingularJacobianError(
+                f"Jacobian dkappa/dz is singular (smallest singular value {sigma[-1]:.3g}, "
+                f"{sigma[-1] / size:.3g} relative) at z = {np.array2string(zz, precision=6)}; "
+                "the prescribed curvatures do not determine these free parameters",
+                iterations=it, residual=last)
+        return kappa[rows] - c, jac
+
+    f, jac = evaluate(z, 0)
+    last = float(np.max(np.abs(f)))
+    for it in range(max_iterations):
+        full = -np.linalg.solve(jac, f)
+        scale = 1.0
+        while True:
+            try:
+                f_new, jac_new = evaluate(z + scale * full, it)
+            except SingularJacobianError:
+                raise
+            except ConvergenceError:
+                if not damped or scale < 2.0**-20:
+                    raise
+                scale /= 2.0
+                continue
+            if not damped or np.max(np.abs(f_new)) < last or scale < 2.0**-20:
+                break
+            scale /= 2.0
+        history.append(Iteration(z=z.copy(), residual=f, step=scale * full))
+        z = z + scale * full
+        f, jac = f_new, jac_new
+        last = float(np.max(np.abs(f)))
+        if np.max(np.abs(full)) < tol:
+            break
+    else:
+        raise ConvergenceError(f"Newton iteration did not reach a correction below {tol:g}; "
+                               f"last correction {history[-1].step_norm:.3e}, the target may be unreachable",
+                               iterations=max_iterations, residual=last)
+    x, y = param.points(z)
+    kappa, _ = param.sensitivity(z)
+    curve = spline_curve(x, y, samples=samples, label="synthesis")
+    base = {f.name: getattr(curve, f.name) for f in fields(Curve)}
+    base["info"] = {"iterations": len(history), "residual": last}
+    return SynthesisResult(**base, z=z, support=np.column_stack([x, y]), kappa_support=kappa,
+                           target=c, history=tuple(history), residual=last)
+
+
+# ---------------------------------------------------------------------------------------
+# TOML problem description
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SynthesisProblem:
+    """A polar synthesis problem: free radii at ``angles`` (radians) with ``symmetry``.
+
+    ``target`` the prescribed curvatures (1/length) at the free points, ``z0`` the
+    initial radii, ``tol`` and ``max_iterations`` the Newton controls, ``samples`` the
+    number of samples of the output curve.
+    """
+
+    angles: FloatArray
+    symmetry: str
+    center: tuple[float, float]
+    target: FloatArray
+    z0: FloatArray
+    tol: float = 1e-4
+    max_iterations: int = 30
+    samples: int = 401
+
+    def parametrisation(self) -> Parametrisation:
+        return polar_parametrisation(self.angles, self.symmetry, self.center)
+
+
+_KEYS = {"angles_deg", "symmetry", "center", "target_curvature", "initial_radii", "initial_ellipse",
+         "tolerance", "max_iterations", "samples"}
+
+
+def _number_list(table: Mapping[str, Any], key: str, file: str, *, length: int | None = None) -> FloatArray:
+    value = table[key]
+    items = value if isinstance(value, list) else [value]
+    if not items or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                            for v in items):
+        raise ConfigError(f"expected a finite number or a list of finite numbers, got {value!r}",
+                          file=file, key=f"synthesis.{key}")
+    arr = np.array(items, dtype=float)
+    if length is not None and arr.size not in (1, length):
+        raise ConfigError(f"expected 1 or {length} values (one per angle), got {arr.size}: {value!r}",
+                          file=file, key=f"synthesis.{key}")
+    return arr if length is None else np.broadcast_to(arr, (length,)).copy()
+
+
+def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> SynthesisProblem:
+    """Build a :class:`SynthesisProblem` from the ``[synthesis]`` table of a parsed TOML.
+
+    Keys: ``angles_deg`` (list, degrees CCW, required), ``symmetry`` ("none" | "x" | "y" |
+    "xy", default "none"), ``center`` ([x, y], default [0, 0]), ``target_curvature``
+    (number or list, required), exactly one of ``initial_radii`` (number or list) and
+    ``initial_ellipse`` ([a, b] semi-axes), ``tolerance`` (default 1e-4),
+    ``max_iterations`` (default 30), ``samples`` (default 401).
+    """
+    table = data.get("synthesis")
+    if not isinstance(table, Mapping):
+        raise ConfigError("missing [synthesis] table", file=file, key="synthesis")
+    unknown = sorted(set(table) - _KEYS)
+    if unknown:
+        raise ConfigError(f"unknown key {unknown[0]!r}; valid keys are {sorted(_KEYS)}",
+                          file=file, key=f"synthesis.{unknown[0]}")
+    for key in ("angles_deg", "target_curvature"):
+        if key not in table:
+            raise ConfigError("required key is missing", file=file, key=f"synthesis.{key}")
+    angles = np.radians(_number_list(table, "angles_deg", file))
+    m = angles.size
+    symmetry = table.get("symmetry", "none")
+    if symmetry not in SYMMETRIES:
+        raise ConfigError(f"must be one of {SYMMETRIES}, got {symmetry!r}", file=file, key="synthesis.symmetry")
+    center = _number_list(table, "center", file) if "center" in table else np.zeros(2)
+    if center.size != 2:
+        raise ConfigError(f"must be [x, y], got {table['center']!r}", file=file, key="synthesis.center")
+    target = _number_list(table, "target_curvature", file, length=m)
+    if ("initial_radii" in table) == ("initial_ellipse" in table):
+        raise ConfigError("give exactly one of initial_radii and initial_ellipse", file=file,
+                          key="synthesis.initial_radii")
+    if "initial_radii" in table:
+        z0 = _number_list(table, "initial_radii", file, length=m)
+        if np.any(z0 <= 0):
+            raise ConfigError(f"radii must be positive, got {table['initial_radii']!r}", file=file,
+                              key="synthesis.initial_radii")
+    else:
+        semi = _number_list(table, "initial_ellipse", file)
+        if semi.size != 2 or np.any(semi <= 0):
+            raise ConfigError(f"must be [a, b] with positive semi-axes, got {table['initial_ellipse']!r}",
+                              file=file, key="synthesis.initial_ellipse")
+        z0 = ellipse_radii(angles, semi[0], semi[1])
+    tol = float(_number_list(table, "tolerance", file)[0]) if "tolerance" in table else 1e-4
+    if not tol > 0:
+        raise ConfigError(f"must be positive, got {table['tolerance']!r}", file=file, key="synthesis.tolerance")
+    ints = {}
+    for key, default, least in (("max_iterations", 30, 1), ("samples", 401, 2)):
+        value = table.get(key, default)
+        if not isinstance(value, int) or isinstance(value, bool) or value < least:
+            raise ConfigError(f"must be an integer >= {least}, got {value!r}", file=file, key=f"synthesis.{key}")
+        ints[key] = value
+    problem = SynthesisProblem(angles=angles, symmetry=symmetry, center=(float(center[0]), float(center[1])),
+                               target=target, z0=z0, tol=tol, **ints)
+    try:
+        problem.parametrisation()
+    except ValueError as exc:
+        raise ConfigError(str(exc), file=file, key="synthesis.angles_deg") from exc
+    return problem
+
+
+def load_problem(path: str | Path) -> SynthesisProblem:
+    """Read a synthesis problem from a TOML file (see :func:`problem_from_mapping`)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise ConfigError("file not found", file=str(p)) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"invalid TOML: {exc}", file=str(p)) from exc
+    return problem_from_mapping(data, file=str(p))
+
+
+def solve_problem(problem: SynthesisProblem) -> SynthesisResult:
+    """Run :func:`synthesize` on a :class:`SynthesisProblem`."""
+    return synthesize(problem.parametrisation(), problem.target, problem.z0, tol=problem.tol,
+                      max_iterations=problem.max_iterations, samples=problem.samples)
