@@ -1,0 +1,79 @@
+"""Collision checks of the wire job: the sampled wire against itself and the arms' links.
+
+Everything is planar and uses *proper* segment crossings (the two segments cut each
+other at interior points): touching end points, or collinear overlap, do not count. The
+wire is the polyline through its samples (its radius, 0.4 mm in the demo cell, is far
+below the sample spacing and is ignored); a link is the segment between its two joints.
+The wire leaves each clamp along the axis of the last link, so the wire's first (last)
+segment is not tested against the left (right) arm's last link, which it touches at the
+clamp by construction; every other pair is tested.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """z-component of (a − o) × (b − o), broadcasting over leading axes."""
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+
+
+def crossing_pairs(p: FloatArray, q: FloatArray) -> NDArray[np.bool_]:
+    """Boolean matrix (len(p), len(q)): segment ``p[i]`` properly crosses segment ``q[j]``.
+
+    ``p`` and ``q`` are arrays of segments, shape (n, 2, 2) = (segment, end, xy).
+    """
+    p1, p2 = p[:, None, 0], p[:, None, 1]
+    q1, q2 = q[None, :, 0], q[None, :, 1]
+    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
+    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
+    return (d1 * d2 < 0) & (d3 * d4 < 0)
+
+
+def polyline_segments(points: FloatArray) -> FloatArray:
+    """Segments (n − 1, 2, 2) of the polyline through ``points`` (n, 2)."""
+    pts = np.asarray(points, dtype=float)
+    return np.stack([pts[:-1], pts[1:]], axis=1)
+
+
+def self_crossing(points: FloatArray) -> tuple[int, int] | None:
+    """First pair (i, j), i < j − 1, of non-adjacent wire segments that cross, or None."""
+    seg = polyline_segments(points)
+    hits = np.triu(crossing_pairs(seg, seg), k=2)
+    if not hits.any():
+        return None
+    i, j = np.argwhere(hits)[0]
+    return int(i), int(j)
+
+
+def wire_link_crossing(points: FloatArray, arms: Sequence[FloatArray]) -> tuple[int, int, int] | None:
+    """First (wire segment, arm index, link index) where the wire crosses an arm link, or None.
+
+    ``arms`` are the joint positions of each arm, base first and clamp last, shape
+    (links + 1, 2): arm 0 holds the wire's start, arm 1 its end.
+    """
+    seg = polyline_segments(points)
+    for a, joints in enumerate(arms):
+        links = polyline_segments(joints)
+        hits = crossing_pairs(seg, links)
+        clamp_segment = 0 if a == 0 else len(seg) - 1
+        hits[clamp_segment, -1] = False
+        if hits.any():
+            i, j = np.argwhere(hits)[0]
+            return int(i), a, int(j)
+    return None
+
+
+def arm_arm_crossing(arms: Sequence[FloatArray]) -> tuple[int, int] | None:
+    """First (link of arm 0, link of arm 1) that cross each other, or None."""
+    hits = crossing_pairs(polyline_segments(arms[0]), polyline_segments(arms[1]))
+    if not hits.any():
+        return None
+    i, j = np.argwhere(hits)[0]
+    return int(i), int(j)

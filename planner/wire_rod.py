@@ -1,0 +1,161 @@
+"""The planar Kirchhoff rod in base-costate coordinates (Bretl & McCarthy).
+
+A wire of length ``L`` clamped at a base pose (the left gripper) is in static
+equilibrium, whatever happens at its other end, exactly when it solves
+
+    x' = cos θ,  y' = sin θ,  θ' = m / EI,  m' = n_x sin θ − n_y cos θ,   n constant,
+
+where ``m`` is the bending moment and ``n`` the force the part beyond ``s`` exerts on the
+part before ``s``. Every choice of the three *base costates* ``(m(0), n_x, n_y)`` gives an
+equilibrium; the end pose (the right gripper) follows by integrating. Written in the
+base frame (x along the base heading) and made dimensionless with the length,
+
+    a = (m(0) L / EI,  n_x L² / EI,  n_y L² / EI)      (n in the base frame),
+
+the shape relative to the base depends on ``a`` only (not on EI, the length scales it).
+This is the chart in which Bretl & McCarthy ("Quasi-static manipulation of a Kirchhoff
+elastic rod based on a geometric analysis of equilibrium configurations", IJRR 2014)
+plan: the set of stable ``a`` is open and path-connected, and the equilibrium ``a`` is
+stable iff ``det J(u) ≠ 0`` for all ``u ∈ (0, 1]``, with ``J = ∂(x, y, θ)(u) / ∂a`` (no
+conjugate point). ``J`` comes from the variational equations integrated alongside.
+
+The integrator is classic fixed-step RK4 on the dimensionless arc length ``u = s / L``,
+vectorised over many costates at once (the planner integrates a whole path of them in
+one call). Its error is O(h⁴): with the default 256 steps it is below 1e-7·L for shapes
+turning up to a few full turns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.geometry import Pose
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_STEPS = 256
+# Below this u = s/L the sign of det J is dominated by round-off (det J ~ u^9 near the base).
+_SIGN_FROM_U = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class RodShapes:
+    """Equilibria of ``K`` costates sampled at ``steps + 1`` values of ``u = s / L``.
+
+    ``x, y, heading`` (world frame, length units, radians) and ``curvature`` (1/length)
+    have shape (K, steps + 1). ``jac`` (K, steps + 1, 3, 3) is ``∂(x, y, θ)/∂a`` in the
+    base frame and dimensionless; ``det_j`` its determinant.
+    """
+
+    base: Pose
+    length: float
+    costates: FloatArray
+    u: FloatArray
+    x: FloatArray
+    y: FloatArray
+    heading: FloatArray
+    curvature: FloatArray
+    jac: FloatArray
+    det_j: FloatArray
+
+    @property
+    def end_poses(self) -> list[Pose]:
+        """The pose of the free end (the right gripper's wire pose) of each equilibrium."""
+        return [Pose(float(x), float(y), float(h))
+                for x, y, h in zip(self.x[:, -1], self.y[:, -1], self.heading[:, -1])]
+
+    @property
+    def stability_margin(self) -> FloatArray:
+        """Per costate: ``det J(1)`` divided by the product of the column norms of ``J(1)``
+        (a number in [-1, 1], 0 where a conjugate point reaches the end) and signed so that
+        it is positive when ``det J`` keeps its sign near the base; set to ``-1`` where
+        ``det J`` changes sign inside the wire (a conjugate point before the end).
+
+        Signs are read for ``u ≥ 0.02`` only: closer to the base ``det J ~ u⁹`` is below
+        round-off, and a conjugate point there would need forces beyond ``(π/0.02)² EI/L²``.
+        """
+        keep = self.u >= _SIGN_FROM_U
+        d = self.det_j[:, keep]
+        sign = np.where(d[:, 0] < 0, -1.0, 1.0)
+        inside = np.all(d[:, :-1] * sign[:, None] > 0, axis=1)
+        j1 = self.jac[:, -1]
+        hadamard = self.det_j[:, -1] / np.prod(np.linalg.norm(j1, axis=1), axis=1)
+        return np.where(inside, sign * hadamard, -1.0)
+
+    @property
+    def stable(self) -> NDArray[np.bool_]:
+        """Per costate: no conjugate point on (0, 1] (det J keeps its sign)."""
+        return self.stability_margin > 0
+
+
+def _rhs(z: FloatArray, a2: FloatArray, a3: FloatArray) -> FloatArray:
+    """Derivative of the state stack z (16, K): x, y, θ, μ and the 3 columns of (δx, δy, δθ, δμ)."""
+    th, mu = z[2], z[3]
+    c, s = np.cos(th), np.sin(th)
+    out = np.empty_like(z)
+    out[0], out[1], out[2], out[3] = c, s, mu, a2 * s - a3 * c
+    k = a2 * c + a3 * s
+    for j in range(3):
+        dx, dy, dth, dmu = z[4 + 4 * j: 8 + 4 * j]
+        out[4 + 4 * j] = -s * dth
+        out[5 + 4 * j] = c * dth
+        out[6 + 4 * j] = dmu
+        out[7 + 4 * j] = k * dth + (s if j == 1 else 0.0) - (c if j == 2 else 0.0)
+    return out
+
+
+def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS) -> RodShapes:
+    """Integrate the equilibria of the dimensionless base costates ``costates`` (K, 3) or (3,).
+
+    ``base`` is the clamp pose at ``s = 0`` (world frame), ``length`` the wire length.
+    """
+    a = np.atleast_2d(np.asarray(costates, dtype=float))
+    if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
+        raise ValueError(f"costates must be finite (m0, nx, ny) triples, got shape {np.shape(costates)}")
+    if not length > 0:
+        raise ValueError(f"length must be positive, got {length!r}")
+    if steps < 8:
+        raise ValueError(f"steps must be at least 8, got {steps}")
+    k = a.shape[0]
+    h = 1.0 / steps
+    z = np.zeros((16, k))
+    z[3] = a[:, 0]
+    z[7] = 1.0  # δμ(0)/δa1
+    a2, a3 = a[:, 1], a[:, 2]
+    hist = np.empty((steps + 1, 16, k))
+    hist[0] = z
+    for i in range(steps):
+        k1 = _rhs(z, a2, a3)
+        k2 = _rhs(z + 0.5 * h * k1, a2, a3)
+        k3 = _rhs(z + 0.5 * h * k2, a2, a3)
+        k4 = _rhs(z + h * k3, a2, a3)
+        z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        hist[i + 1] = z
+    hist = np.moveaxis(hist, 2, 0)  # (K, steps+1, 16)
+    px, py, th, mu = hist[..., 0], hist[..., 1], hist[..., 2], hist[..., 3]
+    jac = np.stack([hist[..., [4 + 4 * j, 5 + 4 * j, 6 + 4 * j]] for j in range(3)], axis=-1)
+    c0, s0 = np.cos(base.heading), np.sin(base.heading)
+    return RodShapes(
+        base=base, length=float(length), costates=a, u=np.linspace(0.0, 1.0, steps + 1),
+        x=base.x + length * (c0 * px - s0 * py), y=base.y + length * (s0 * px + c0 * py),
+        heading=base.heading + th, curvature=mu / length, jac=jac, det_j=np.linalg.det(jac))
+
+
+def costates_from_shape(base: Pose, s: ArrayLike, x: ArrayLike, y: ArrayLike, curvature: ArrayLike,
+                        length: float) -> FloatArray:
+    """Dimensionless base costates of a sampled equilibrium shape, by linear least squares.
+
+    Moment balance with constant force gives ``κ(s) L = a1 + a2 η(s) − a3 ξ(s)`` with
+    ``(ξ, η)`` the position relative to the base in the base frame, divided by ``L``
+    (from ``μ' = a2 sin θ − a3 cos θ`` and ``ξ' = cos θ``, ``η' = sin θ``).
+    """
+    c0, s0 = np.cos(base.heading), np.sin(base.heading)
+    dx, dy = np.asarray(x) - base.x, np.asarray(y) - base.y
+    xi = (c0 * dx + s0 * dy) / length
+    eta = (-s0 * dx + c0 * dy) / length
+    A = np.column_stack([np.ones_like(xi), eta, -xi])
+    sol, *_ = np.linalg.lstsq(A, np.asarray(curvature) * length, rcond=None)
+    return sol
