@@ -1,0 +1,167 @@
+"""planner.kinematics: FK against hand computation, FK∘IK round trips, continuity, clear failures."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.config import load_config
+from planner.geometry import Pose
+from planner.kinematics import PlanarArm, UnreachableError
+from planner.errors import InfeasibleError
+
+DEG = math.pi / 180
+
+
+def arm(links, base=Pose(0, 0, 0), limit=170.0):
+    n = len(links)
+    return PlanarArm(links=tuple(links), base=base, lower=(-limit * DEG,) * n, upper=(limit * DEG,) * n,
+                     joint_names=tuple(f"j{i}" for i in range(n)))
+
+
+ARM2 = arm([100.0, 80.0], Pose(10, -20, 0.3))
+ARM3 = arm([180.0, 150.0, 50.0], Pose(0, -250, math.pi / 2))
+ARM4 = arm([100.0, 90.0, 70.0, 40.0], Pose(5, 5, -0.2))
+
+
+def test_fk_by_hand():
+    a = arm([2.0, 1.0], Pose(1.0, 1.0, math.pi / 2))
+    # base heading 90°: q = (0, 0) points straight up; q = (-90°, 90°) goes right then up.
+    np.testing.assert_allclose(a.fk([0.0, 0.0]), [1.0, 4.0, math.pi / 2], atol=1e-12)
+    np.testing.assert_allclose(a.fk([-math.pi / 2, math.pi / 2]), [3.0, 2.0, math.pi / 2], atol=1e-12)
+    # vectorised over a batch with leading dimensions
+    q = np.zeros((4, 5, 2))
+    assert a.fk(q).shape == (4, 5, 3)
+
+
+def test_jacobian_matches_finite_differences():
+    q = np.array([0.3, -0.7, 1.1, 0.4])
+    J = ARM4.jacobian(q)
+    h = 1e-6
+    fd = np.column_stack([(ARM4.fk(q + h * e) - ARM4.fk(q - h * e)) / (2 * h) for e in np.eye(4)])
+    np.testing.assert_allclose(J, fd, atol=1e-6)
+
+
+joint = st.floats(-165 * DEG, 165 * DEG)
+
+
+@settings(max_examples=50, deadline=None)
+@given(joint, joint.filter(lambda v: abs(v) > 0.02))
+def test_round_trip_two_joints(q1, q2):
+    q = np.array([q1, q2])
+    pose = ARM2.fk(q)
+    sol = ARM2.ik(Pose(*pose), branch=int(np.sign(q2)))
+    np.testing.assert_allclose(ARM2.fk(sol)[:2], pose[:2], atol=1e-9)
+    np.testing.assert_allclose(sol, q, atol=1e-7)  # same branch and inside the limits: the same angles
+
+
+@settings(max_examples=50, deadline=None)
+@given(joint, joint.filter(lambda v: abs(v) > 0.02), joint)
+def test_round_trip_three_joints(q1, q2, q3):
+    q = np.array([q1, q2, q3])
+    pose = ARM3.fk(q)
+    sol = ARM3.ik(Pose(*pose), branch=int(np.sign(q2)))
+    got = ARM3.fk(sol)
+    np.testing.assert_allclose(got[:2], pose[:2], atol=1e-8)
+    assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-9
+    np.testing.assert_allclose(sol, q, atol=1e-7)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1.2, 1.2), min_size=4, max_size=4), st.lists(st.floats(-0.1, 0.1), min_size=4, max_size=4))
+def test_round_trip_dls_four_joints(q, dq):
+    q = np.array(q)
+    pose = ARM4.fk(q)
+    sol = ARM4.ik(Pose(*pose), q_start=q + np.array(dq))
+    got = ARM4.fk(sol)
+    np.testing.assert_allclose(got[:2], pose[:2], atol=1e-6)
+    assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-8
+
+
+def both_branches_exist(a, poses):
+    return {b: a.ik_path(poses, branch=b) for b in (1, -1)}
+
+
+def circle_poses(n=400, radius=60.0, centre=(0.0, 0.0), turn=2 * math.pi):
+    phi = np.linspace(0, turn, n)
+    return np.column_stack([centre[0] + radius * np.cos(phi), centre[1] + radius * np.sin(phi), phi + math.pi / 2])
+
+
+@pytest.mark.parametrize("a", [ARM3, ARM4], ids=["closed-form", "dls"])
+def test_branch_continuity_along_a_path(a):
+    poses = circle_poses(turn=math.pi)  # the tool heading turns by 180° (the wrist range allows it)
+    q = a.ik_path(poses)
+    step = np.hypot(*np.diff(poses[:, :2], axis=0).T).max()  # ~0.94 mm between poses
+    # no jumps: joint steps stay of the order of the pose step over the distance to the joints
+    assert np.max(np.abs(np.diff(q, axis=0))) < step / 10.0
+    np.testing.assert_allclose(a.fk(q)[:, :2], poses[:, :2], atol=1e-6)
+    heading_err = np.remainder(a.fk(q)[:, 2] - poses[:, 2] + math.pi, 2 * math.pi) - math.pi
+    assert np.max(np.abs(heading_err)) < 1e-7
+    if a is ARM3:
+        assert np.all(q[:, 1] > 0) or np.all(q[:, 1] < 0)  # one elbow branch all along
+
+
+def test_heading_unwrapped_through_a_full_turn():
+    """The tool heading turns by 2π along the circle; the wrist joint follows without a 2π jump
+    as long as it stays inside its ±170° range, which a full turn would not: IK must fail."""
+    a = arm([180.0, 150.0, 50.0], Pose(0, -250, math.pi / 2), limit=350.0 / 2)
+    with pytest.raises(UnreachableError) as exc:
+        a.ik_path(circle_poses(radius=60.0))
+    assert exc.value.reason == "joint limit" and exc.value.index > 0
+
+
+def test_other_branch_used_when_first_leaves_limits():
+    lim = PlanarArm(links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-3.0, -2.5), upper=(3.0, -0.05),
+                    joint_names=("a", "b"))
+    poses = np.array([[120.0, 30.0, 0.0], [110.0, 50.0, 0.0]])
+    q = lim.ik_path(poses)
+    assert np.all(q[:, 1] < 0)
+    np.testing.assert_allclose(lim.fk(q)[:, :2], poses[:, :2], atol=1e-9)
+
+
+def test_out_of_reach_names_waypoint_pose_and_reason():
+    poses = circle_poses(radius=60.0)
+    poses[7, :2] = [900.0, 0.0]
+    with pytest.raises(InfeasibleError) as exc:
+        ARM3.ik_path(poses)
+    err = exc.value
+    assert isinstance(err, UnreachableError)
+    assert err.index == 7 and err.reason == "out of reach"
+    assert "waypoint 7" in str(err) and "x=900.000" in str(err) and "reachable distances" in str(err)
+
+
+def test_singular_stretched_arm():
+    a = arm([100.0, 80.0])
+    with pytest.raises(UnreachableError) as exc:
+        a.ik(Pose(180.0, 0.0, 0.0))
+    assert exc.value.reason == "singular"
+
+
+def test_joint_limit_reason():
+    lim = PlanarArm(links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-0.5, -2.0), upper=(0.5, 2.0),
+                    joint_names=("shoulder", "elbow"))
+    with pytest.raises(UnreachableError) as exc:
+        lim.ik_path(np.array([[170.0, 0.0, 0.0], [0.0, 150.0, 0.0]]))
+    assert exc.value.reason == "joint limit" and exc.value.index == 1
+    assert "shoulder" in str(exc.value)
+
+
+def test_from_config():
+    cfg = load_config("configs/blade_cell.toml")
+    a = PlanarArm.from_spec(cfg.arms[0])
+    assert a.dof == 3 and a.joint_names == ("shoulder", "elbow", "wrist")
+    q = a.ik(Pose(0.0, 10.0, 0.3))
+    np.testing.assert_allclose(a.fk(q), [0.0, 10.0, 0.3], atol=1e-9)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="at least 2 joints"):
+        arm([100.0])
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        ARM3.ik_path(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="branch"):
+        ARM3.ik_path(np.zeros((1, 3)), branch=2)
