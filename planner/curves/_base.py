@@ -35,7 +35,7 @@ def parameter_array(t: ArrayLike, domain: tuple[float, float]) -> FloatArray:
     slack = _DOMAIN_SLACK * max(1.0, abs(lo), abs(hi))
     bad = (arr < lo - slack) | (arr > hi + slack)
     if np.any(bad):
-        raise ValueError(f"parameter t = {arr[bad][0]!r} is outside the curve's domain [{lo:g}, {hi:g}]")
+        raise ValueError(f"parameter t = {float(arr[bad][0]):g} is outside the curve's domain [{lo:g}, {hi:g}]")
     return np.clip(arr, lo, hi)
 
 
@@ -64,7 +64,7 @@ def check_weights(weights: ArrayLike, count: int) -> FloatArray:
     bad = np.flatnonzero(w <= 0.0)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"weights must be positive, got weights[{i}] = {w[i]!r}")
+        raise ValueError(f"weights must be positive, got weights[{i}] = {float(w[i]):g}")
     return w
 
 

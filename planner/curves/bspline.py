@@ -65,21 +65,21 @@ def _check_knots(knots: ArrayLike, n_control: int, order: int) -> FloatArray:
     dec = np.flatnonzero(np.diff(u) < 0)
     if dec.size:
         i = int(dec[0])
-        raise ValueError(f"knots must be non-decreasing, got knots[{i}] = {u[i]!r} > knots[{i + 1}] = {u[i + 1]!r}")
+        raise ValueError(f"knots must be non-decreasing, got knots[{i}] = {float(u[i]):g} > knots[{i + 1}] = {float(u[i + 1]):g}")
     values, counts = np.unique(u, return_counts=True)
     over = np.flatnonzero(counts > order)
     if over.size:
-        raise ValueError(f"knot {values[over[0]]!r} repeats {int(counts[over[0]])} times; at most k = {order}")
+        raise ValueError(f"knot {float(values[over[0]]):g} repeats {int(counts[over[0]])} times; at most k = {order}")
     interior = (values > u[order - 1]) & (values < u[n_control])
     too_many = np.flatnonzero(interior & (counts > order - 1))
     if too_many.size:
         v = values[too_many[0]]
         raise ValueError(
-            f"interior knot {v!r} repeats {int(counts[too_many[0]])} times; at most k - 1 = {order - 1} "
+            f"interior knot {float(v):g} repeats {int(counts[too_many[0]])} times; at most k - 1 = {order - 1} "
             "keeps the curve continuous"
         )
     if not u[order - 1] < u[n_control]:
-        raise ValueError(f"empty domain: knots[k-1] = {u[order - 1]!r} must be < knots[n+1] = {u[n_control]!r}")
+        raise ValueError(f"empty domain: knots[k-1] = {float(u[order - 1]):g} must be < knots[n+1] = {float(u[n_control]):g}")
     return u
 
 

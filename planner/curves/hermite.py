@@ -37,7 +37,7 @@ def check_knots_increasing(name: str, knots: ArrayLike, count: int) -> FloatArra
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"{name} must be strictly increasing, got {name}[{i}] = {t[i]!r} >= {name}[{i + 1}] = {t[i + 1]!r}")
+        raise ValueError(f"{name} must be strictly increasing, got {name}[{i}] = {float(t[i]):g} >= {name}[{i + 1}] = {float(t[i + 1]):g}")
     return t
 
 
