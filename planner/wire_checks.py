@@ -11,6 +11,7 @@ clamp by construction; every other pair is tested.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -42,8 +43,16 @@ def polyline_segments(points: FloatArray) -> FloatArray:
     return np.stack([pts[:-1], pts[1:]], axis=1)
 
 
-def self_crossing(points: FloatArray) -> tuple[int, int] | None:
-    """First pair (i, j), i < j − 1, of non-adjacent wire segments that cross, or None."""
+def self_crossing(points: FloatArray, heading: FloatArray | None = None) -> tuple[int, int] | None:
+    """First pair (i, j), i < j − 1, of non-adjacent wire segments that cross, or None.
+
+    With the sampled (unwrapped) ``heading`` a curve whose total absolute turning is at
+    most π is accepted without the pairwise test: if two points of a curve coincide, the
+    arc between them closes a loop with one corner of exterior angle < π, and a closed
+    loop turns by 2π in total, so that arc must turn by more than π.
+    """
+    if heading is not None and float(np.sum(np.abs(np.diff(heading)))) <= math.pi:
+        return None
     seg = polyline_segments(points)
     hits = np.triu(crossing_pairs(seg, seg), k=2)
     if not hits.any():

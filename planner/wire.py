@@ -1,0 +1,387 @@
+"""The wire job: two arms move an elastic wire quasi-statically from one shape to another.
+
+Conventions
+-----------
+*Wire poses* (``[job]`` of ``wire_cell.toml``): the clamp position and the wire's tangent
+there, pointing along the wire from the left (start) gripper to the right (end) one.
+
+*Tool frames* (the end of each arm's last link, heading = base heading + Σ joints, see
+:mod:`planner.kinematics`): the clamp point is the tool point and the tool's x-axis (the
+direction from the wrist joint to the clamp) points **into the wire** at both grippers.
+The gripper body is on the far side of the clamp, behind the wire's end. Hence
+
+* left tool pose  = (x_start, y_start, θ_start)        — the wire leaves along +x_tool;
+* right tool pose = (x_end,   y_end,   θ_end + π)      — the wire arrives along −x_tool,
+  i.e. it also leaves the right clamp along +x_tool.
+
+A MuJoCo gripper therefore puts its clamp at the tool point with its jaws along the tool's
+x-axis, holding a wire that extends along +x_tool.
+
+Planning
+--------
+``job.steps`` quasi-static steps: at each one the wire is the GNB equilibrium
+(:func:`planner.gnb.solve`, warm-started from the previous step — continuation) and must
+be stable (GNB's second-variation criterion), elastic (max |κ|·r below the yield strain),
+free of self-crossings, of crossings with the arms' links and of jumps (a warm start that
+lands far from the previous shape is a snap-through), with both tool poses reachable on a
+continuous elbow branch inside the joint limits. The first attempt moves both grippers
+along the straight interpolation of their poses. If a step fails, the planner searches in
+the chart of the wire's base costates (:mod:`planner.wire_rod`, Bretl & McCarthy): the
+left gripper keeps its straight path, the costates go from the start shape's to the goal
+shape's along a straight line or, failing that, through one via point; the right
+gripper's poses follow by integration. Costate paths are screened for stability, strain
+and self-crossings in one vectorised integration before the GNB continuation re-checks
+everything. When nothing works, :class:`~planner.errors.InfeasibleError` names the step
+and the reason of each attempt. The joint path of both arms (6 joints) is then
+time-parametrised as one path (:func:`planner.timing.parametrize`), which keeps the two
+arms synchronised.
+
+Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner import gnb, timing, wire_checks
+from planner.config import CellConfig, WireJob, WireSpec
+from planner.errors import ConvergenceError, InfeasibleError
+from planner.geometry import Pose, wrap_angle
+from planner.gnb import GNBResult
+from planner.kinematics import PlanarArm, UnreachableError
+from planner.trajectory import JointTrajectory
+from planner.wire_rod import costates_from_shape, integrate
+
+FloatArray = NDArray[np.float64]
+Progress = Callable[[str, int, int], None]
+
+#: Largest sample displacement between consecutive steps, as a fraction of the length,
+#: before a step counts as a snap-through (a jump to another equilibrium branch).
+MAX_JUMP = 0.05
+#: Via points tried by the costate search, and how many of the best screened paths are
+#: followed with GNB.
+VIA_CANDIDATES = 48
+#: Segments of the polyline used for the self-crossing test (every k-th sample; with the
+#: default 96 GNB elements, the element nodes: chord error κh²/8 < 0.05 mm in the demo cell).
+SELF_CHECK_SEGMENTS = 128
+VIA_ATTEMPTS = 4
+
+
+@dataclass(frozen=True, eq=False)
+class WireStep:
+    """One quasi-static step: wire poses at both clamps, the equilibrium, the joints."""
+
+    index: int
+    time: float                 # s, when the trajectory passes this step
+    left: Pose                  # wire pose at the left clamp
+    right: Pose                 # wire pose at the right clamp
+    shape: GNBResult
+    q: FloatArray               # (6,) joint positions, rad, in config order
+    energy: float               # N·mm, ½∫EIκ²ds
+    max_strain: float           # max |κ|·r
+    stability_margin: float     # GNB's dimensionless criterion (> 0: stable)
+
+
+@dataclass(frozen=True, eq=False)
+class WirePlan:
+    """The planned wire job: steps (shapes) and one trajectory for both arms."""
+
+    config: CellConfig
+    steps: tuple[WireStep, ...]
+    trajectory: JointTrajectory
+    method: str
+    attempts: tuple[str, ...] = ()
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+class StepFailure(InfeasibleError):
+    """A step of a candidate gripper path is not admissible (index and reason)."""
+
+    def __init__(self, index: int, steps: int, reason: str):
+        super().__init__(f"step {index} of {steps}: {reason}")
+        self.index = index
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class _Cell:
+    arms: tuple[PlanarArm, PlanarArm]
+    wire: WireSpec
+    EI: float
+    steps: int
+
+    @classmethod
+    def from_config(cls, config: CellConfig) -> "_Cell":
+        if config.job_kind != "wire" or config.wire is None or not isinstance(config.job, WireJob):
+            raise ValueError(f"config {config.name!r} is a {config.job_kind} cell, not a wire cell")
+        left, right = (PlanarArm.from_spec(a) for a in config.arms)
+        return cls((left, right), config.wire, config.wire.bending_stiffness, config.job.steps)
+
+
+def tool_poses(left: Sequence[Pose], right: Sequence[Pose]) -> tuple[FloatArray, FloatArray]:
+    """Tool poses (N, 3) of the left and right arm for wire poses at the two clamps."""
+    lt = np.array([[p.x, p.y, p.heading] for p in left])
+    rt = np.array([[p.x, p.y, p.heading + math.pi] for p in right])
+    return lt, rt
+
+
+def interpolate_poses(a: Pose, b: Pose, steps: int) -> list[Pose]:
+    """``steps + 1`` poses from ``a`` to ``b``: straight in position, shortest turn in heading."""
+    dh = wrap_angle(b.heading - a.heading)
+    return [Pose(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.heading + u * dh)
+            for u in np.linspace(0.0, 1.0, steps + 1)]
+
+
+def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index: int) -> GNBResult:
+    try:
+        return gnb.solve(left, right, cell.wire.length, EI=cell.EI, guess=guess,
+                         radius=cell.wire.radius, yield_strain=cell.wire.yield_strain)
+    except (ConvergenceError, InfeasibleError) as exc:
+        raise StepFailure(index, cell.steps, f"no wire equilibrium: {exc}") from exc
+
+
+def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
+    n = cell.steps
+    if not w.stable:
+        raise StepFailure(index, n, f"the wire equilibrium is unstable (stability margin "
+                                    f"{w.stability_margin:.3g} ≤ 0: a conjugate point, it would snap)")
+    if not w.elastic:
+        raise StepFailure(index, n, f"bending strain {w.max_strain:.4g} exceeds the yield strain "
+                                    f"{cell.wire.yield_strain:g} (max curvature {w.max_curvature:.4g}/mm, "
+                                    f"radius {cell.wire.radius:g} mm): the wire would be bent permanently")
+    every = max(1, math.ceil((len(w.s) - 1) / SELF_CHECK_SEGMENTS))
+    idx = np.unique(np.append(np.arange(0, len(w.s), every), len(w.s) - 1))
+    hit = wire_checks.self_crossing(w.points[idx], w.heading[idx])
+    if hit is not None:
+        i, j = idx[hit[0]], idx[hit[1]]
+        raise StepFailure(index, n, f"the wire crosses itself (near s = {w.s[i]:.1f} and {w.s[j]:.1f} mm)")
+    if prev is not None:
+        jump = float(np.max(np.hypot(w.x - prev.x, w.y - prev.y)))
+        if jump > MAX_JUMP * cell.wire.length:
+            raise StepFailure(index, n, f"the wire jumps {jump:.1f} mm from the previous step (snap-through "
+                                        f"to another equilibrium); the previous shape is at a fold")
+
+
+def follow(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
+           progress: Progress | None = None, label: str = "") -> tuple[list[GNBResult], FloatArray]:
+    """Continue the equilibrium along the gripper poses and check every step.
+
+    Returns the shapes and the joint path (N, 6); raises :class:`StepFailure` at the first
+    inadmissible step.
+    """
+    shapes: list[GNBResult] = []
+    prev: GNBResult | None = None
+    total = len(left)
+    for k, (a, b) in enumerate(zip(left, right)):
+        w = _solve(cell, a, b, prev, k)
+        _check_shape(cell, w, prev, k)
+        shapes.append(w)
+        prev = w
+        if progress is not None and (k % 20 == 0 or k == total - 1):
+            progress(label, k + 1, total)
+    q = _joint_path(cell, left, right, shapes)
+    return shapes, q
+
+
+def _joint_path(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
+                shapes: Sequence[GNBResult]) -> FloatArray:
+    """Joint path of both arms on the elbow branches that keep the links off the wire."""
+    lt, rt = tool_poses(left, right)
+    per_arm: list[list[FloatArray]] = []
+    for arm, poses in zip(cell.arms, (lt, rt)):
+        options, errors = [], []
+        for branch in (1, -1):
+            try:
+                options.append(arm.ik_path(poses, branch=branch))
+            except UnreachableError as exc:
+                errors.append(exc)
+        if not options:
+            worst = max(errors, key=lambda e: e.index or 0)
+            raise StepFailure(worst.index or 0, cell.steps, f"the {arm.name} arm cannot reach its tool pose: {worst}")
+        per_arm.append(options)
+    failure: StepFailure | None = None
+    for ql in per_arm[0]:
+        for qr in per_arm[1]:
+            hit = _first_collision(cell, ql, qr, shapes)
+            if hit is None:
+                return np.hstack([ql, qr])
+            if failure is None or hit.index > failure.index:
+                failure = hit
+    assert failure is not None
+    raise failure
+
+
+def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray,
+                     shapes: Sequence[GNBResult]) -> StepFailure | None:
+    left_pts = cell.arms[0].joint_points(ql)
+    right_pts = cell.arms[1].joint_points(qr)
+    names = (cell.arms[0].name, cell.arms[1].name)
+    for k, w in enumerate(shapes):
+        arms = (left_pts[k], right_pts[k])
+        hit = wire_checks.wire_link_crossing(w.points, arms)
+        if hit is not None:
+            i, a, j = hit
+            return StepFailure(k, cell.steps, f"the wire (near s = {w.s[i]:.1f} mm) crosses link {j + 1} "
+                                              f"of the {names[a]} arm")
+        cross = wire_checks.arm_arm_crossing(arms)
+        if cross is not None:
+            return StepFailure(k, cell.steps, f"link {cross[0] + 1} of the {names[0]} arm crosses link "
+                                              f"{cross[1] + 1} of the {names[1]} arm")
+    return None
+
+
+# --------------------------------------------------------------------------- costate search
+def _relative(base: Pose, p: Pose) -> FloatArray:
+    c, s = math.cos(base.heading), math.sin(base.heading)
+    dx, dy = p.x - base.x, p.y - base.y
+    return np.array([c * dx + s * dy, -s * dx + c * dy, p.heading - base.heading])
+
+
+def _costates(w: GNBResult) -> FloatArray:
+    return costates_from_shape(w.start, w.s, w.x, w.y, w.curvature, w.length)
+
+
+def _screen(cell: _Cell, path: FloatArray) -> tuple[float, str | None]:
+    """Screen a costate path (K, 3): (min stability margin, first problem or None)."""
+    r = integrate(Pose(0.0, 0.0, 0.0), path, cell.wire.length)
+    margin = r.stability_margin
+    strain = np.max(np.abs(r.curvature), axis=1) * cell.wire.radius
+    bad_stab = np.flatnonzero(margin <= 0)
+    if bad_stab.size:
+        return float(np.min(margin)), f"step {int(bad_stab[0])} of the costate path is unstable"
+    bad_strain = np.flatnonzero(strain > cell.wire.yield_strain)
+    if bad_strain.size:
+        return float(np.min(margin)), (f"step {int(bad_strain[0])} of the costate path exceeds the yield strain "
+                                       f"({strain[bad_strain[0]]:.4g})")
+    return float(np.min(margin)), None
+
+
+def _costate_path(a0: FloatArray, a1: FloatArray, via: FloatArray | None, steps: int) -> FloatArray:
+    u = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    if via is None:
+        return a0 + u * (a1 - a0)
+    first = np.minimum(u, 0.5) * 2.0
+    second = np.maximum(u - 0.5, 0.0) * 2.0
+    return a0 + first * (via - a0) + second * (a1 - via)
+
+
+def _right_poses(cell: _Cell, left: Sequence[Pose], path: FloatArray) -> list[Pose]:
+    r = integrate(Pose(0.0, 0.0, 0.0), path, cell.wire.length)
+    out = []
+    for base, x, y, h in zip(left, r.x[:, -1], r.y[:, -1], r.heading[:, -1]):
+        c, s = math.cos(base.heading), math.sin(base.heading)
+        out.append(Pose(base.x + c * x - s * y, base.y + s * x + c * y, base.heading + h))
+    return out
+
+
+def costate_search(cell: _Cell, left: Sequence[Pose], start: GNBResult, goal: GNBResult,
+                   progress: Progress | None = None) -> tuple[list[GNBResult], FloatArray, list[Pose], str]:
+    """Plan in the base-costate chart from the start shape to the goal shape.
+
+    Returns shapes, joint path, right-gripper poses and a description of the path used;
+    raises :class:`InfeasibleError` listing why each candidate failed.
+    """
+    n = len(left) - 1
+    a0, a1 = _costates(start), _costates(goal)
+    rng = np.random.default_rng(20140101)
+    spread = max(float(np.linalg.norm(a1 - a0)), 1.0)
+    mid = 0.5 * (a0 + a1)
+    candidates: list[tuple[float, FloatArray | None]] = []
+    reasons: list[str] = []
+    vias: list[FloatArray | None] = [None] + [mid + 0.5 * spread * rng.standard_normal(3)
+                                              for _ in range(VIA_CANDIDATES)]
+    for via in vias:
+        margin, problem = _screen(cell, _costate_path(a0, a1, via, n))
+        if problem is None:
+            candidates.append((margin, via))
+        elif via is None:
+            reasons.append(f"straight costate path: {problem}")
+    if not candidates:
+        reasons.append(f"none of {VIA_CANDIDATES} via points gives a stable, elastic costate path")
+        raise InfeasibleError("; ".join(reasons))
+    direct = [c for c in candidates if c[1] is None]
+    ranked = direct + sorted((c for c in candidates if c[1] is not None), key=lambda c: -c[0])
+    for margin, via in ranked[:VIA_ATTEMPTS]:
+        path = _costate_path(a0, a1, via, n)
+        right = _right_poses(cell, left, path)
+        what = "straight costate path" if via is None else (
+            "costate path via (m0, nx, ny) = (" + ", ".join(f"{v:.3g}" for v in via) + ") [dimensionless]")
+        try:
+            shapes, q = follow(cell, left, right, progress, what)
+        except StepFailure as exc:
+            reasons.append(f"{what}: {exc}")
+            continue
+        return shapes, q, right, what
+    raise InfeasibleError("; ".join(reasons))
+
+
+# --------------------------------------------------------------------------- the job
+def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
+    """Plan the wire job of ``config`` (see the module docstring).
+
+    ``progress(label, done, total)`` is called now and then. Raises
+    :class:`~planner.errors.InfeasibleError` (naming the step and the reason of every
+    attempt) when no admissible motion is found; nothing is written in that case.
+    """
+    cell = _Cell.from_config(config)
+    job = config.job
+    assert isinstance(job, WireJob)
+    n = job.steps
+    left = interpolate_poses(job.start[0], job.goal[0], n)
+    right = interpolate_poses(job.start[1], job.goal[1], n)
+    start = _solve(cell, left[0], right[0], None, 0)
+    try:
+        _check_shape(cell, start, None, 0)
+    except StepFailure as exc:
+        raise InfeasibleError(f"the start state is not admissible: {exc.reason}") from exc
+    attempts: list[str] = []
+    try:
+        shapes, q = follow(cell, left, right, progress, "straight gripper interpolation")
+        method = "straight interpolation of the gripper poses"
+    except StepFailure as first:
+        attempts.append(f"straight interpolation of the gripper poses fails at {first}")
+        goal = _solve(cell, left[-1], right[-1], None, n)
+        try:
+            _check_shape(cell, goal, None, n)
+        except StepFailure as exc:
+            raise InfeasibleError(f"the goal state is not admissible: {exc.reason} "
+                                  f"(and {attempts[0]})") from exc
+        try:
+            shapes, q, right, method = costate_search(cell, left, start, goal, progress)
+        except InfeasibleError as exc:
+            raise InfeasibleError(f"no admissible wire motion: {attempts[0]}; the search in the wire's "
+                                  f"base costates found no alternative ({exc})") from exc
+    return _assemble(config, cell, left, right, shapes, q, method, tuple(attempts))
+
+
+def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
+              shapes: Sequence[GNBResult], q: FloatArray, method: str, attempts: tuple[str, ...]) -> WirePlan:
+    job = config.job
+    assert isinstance(job, WireJob)
+    joints = config.joints
+    traj = timing.parametrize(q, np.array([j.max_velocity for j in joints]),
+                              np.array([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
+                              joint_names=tuple(j.name for j in joints))
+    times = step_times(traj, q)
+    steps = tuple(WireStep(index=k, time=float(times[k]), left=left[k], right=right[k], shape=w, q=q[k],
+                           energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),
+                           stability_margin=float(w.stability_margin))
+                  for k, w in enumerate(shapes))
+    return WirePlan(config=config, steps=steps, trajectory=traj, method=method, attempts=attempts,
+                    info={"EI": cell.EI, "length": cell.wire.length})
+
+
+def step_times(traj: JointTrajectory, q: FloatArray) -> FloatArray:
+    """Time (s) at which the trajectory passes each waypoint of the joint path ``q`` (N, dof).
+
+    :func:`planner.timing.parametrize` follows the spline through the waypoints at the
+    cumulative joint-space distance ``path_s``; its ``info["path_s"]`` gives the path
+    parameter of every sample, which is interpolated in time.
+    """
+    s_way = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
+    return np.interp(s_way, np.asarray(traj.info["path_s"]), traj.t)
