@@ -1,0 +1,349 @@
+"""Corotational beam spline (CBS): fair curves through points by the transfer-matrix method.
+
+Seed ``000_dc2dcba210429c17.txt`` ("Short introduction to CBS"). The user's points are
+*real* points; *imaginary* points are inserted between them and move freely. Consecutive
+points are joined by straight sections with local frames (eq. 4); each section is a
+linear beam (state Z = (W, theta, M, Q), field matrix (7)); the misalignment angles psi
+between sections (eq. 5) are the "load". :mod:`planner.cbs_tmm` solves one linear step
+with the imaginary points eliminated (eqs. 13-16) in O(n). The iteration here moves every
+imaginary point by its W along the vertex normal and recomputes psi until max |W| < tol,
+inserting a new imaginary point in the middle of every section whose end angle |theta|
+exceeds ``theta_max`` (pi/30 in the seed).
+
+Two ways to finish (``finish=``):
+
+* ``"cbs"`` - the seed's result: the converged polygon, with the exact differential-
+  geometry curvature of the deformed local beam y = W(x) of each section,
+  ``kappa = W'' / (1 + W'^2)^(3/2)`` (evaluated at each vertex from both adjacent
+  sections and averaged) and arc length ``int sqrt(1 + W'^2) dx`` per section. Its
+  length and energy converge to the limit at second order in the section size.
+* ``"clothoid"`` (default) - the converged CBS is the starting point of a Newton solve of
+  its own limit (infinitely many imaginary points): a G2 piecewise clothoid, curvature
+  linear in arc length between real points (see :mod:`planner.cbs_clothoid`). This gives
+  machine-precision length and energy at a fraction of the cost of the thousands of
+  imaginary points the seed's scheme would need for 1e-5.
+
+Angles are radians CCW from +x (the seed's clockwise angles are converted: its Task 1
+"-90 deg at B1, +90 deg at B2" is ``start_heading=+pi/2, end_heading=-pi/2``). Lengths are
+in the caller's unit; EI = 1; ``stiffness`` k is in 1/length^3 (force -k W at a real point).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import cbs_clothoid
+from .cbs_tmm import END_CONDITIONS, EndSpec, Polygon, StepResult, linear_step, vertex_normals
+from .errors import ConvergenceError
+from .geometry import Curve, FloatArray, Pose, check_points
+
+FINISHES = ("clothoid", "cbs")
+#: Default convergence of max |W| (relative to the longest chord). The clothoid finish only
+#: needs a starting point inside Newton's basin; the seed's finish is iterated to the end.
+_DEFAULT_TOL = {"clothoid": 1e-3, "cbs": 1e-10}
+_GX, _GW = np.polynomial.legendre.leggauss(4)
+_GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
+
+
+@dataclass(frozen=True, eq=False)
+class CBSResult(Curve):
+    """A CBS curve (a :class:`~planner.geometry.Curve`) plus the solver report.
+
+    ``iterations`` CBS iterations; ``imaginary_points`` number of imaginary points at
+    convergence; ``max_w`` final max |W| (length unit); ``real_indices`` sample index of each
+    real point; ``start_condition``/``end_condition`` ("clamped", "natural", "zero_shear",
+    or "periodic"); ``finish`` ("clothoid" or "cbs"); ``bending_energy`` int kappa^2 ds (EI = 1,
+    exact for the sampled piecewise-linear curvature); ``fitted_points`` (n, 2) positions of
+    the real points on the curve (equal to the input unless ``stiffness`` is given).
+    """
+
+    iterations: int = 0
+    imaginary_points: int = 0
+    max_w: float = 0.0
+    real_indices: FloatArray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    start_condition: str = "clamped"
+    end_condition: str = "clamped"
+    finish: str = "clothoid"
+    bending_energy: float = 0.0
+    fitted_points: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+
+
+def solve(
+    points: Sequence[Pose] | ArrayLike,
+    start_heading: float | None = None,
+    end_heading: float | None = None,
+    closed: bool = False,
+    stiffness: float | ArrayLike | None = None,
+    *,
+    start_condition: str | None = None,
+    end_condition: str | None = None,
+    finish: str = "clothoid",
+    theta_max: float = math.pi / 30,
+    imaginary_per_span: int = 0,
+    tol: float | None = None,
+    max_iter: int = 200,
+    max_points: int | None = None,
+    max_turn: float = math.pi / 90,
+    label: str = "CBS",
+) -> CBSResult:
+    """Fair curve through ``points`` by the corotational beam spline.
+
+    ``points``: a sequence of :class:`Pose` (the first/last headings become clamped end
+    tangents unless ``start_heading``/``end_heading`` override them) or an (N, 2) array of
+    (x, y). ``start_condition``/``end_condition``: "clamped" (needs a heading; the default
+    when one is given), "natural" (zero moment; the default otherwise) or "zero_shear"
+    (zero transverse force). ``closed=True``: periodic contour, no end conditions or
+    headings. ``stiffness``: None interpolates; a scalar or per-point array k > 0
+    (``inf`` = fixed) puts real points on springs (approximation of noisy points).
+
+    Solver knobs: ``theta_max`` insertion threshold (rad); ``imaginary_per_span`` initial
+    imaginary points per span (evenly on the chords); ``tol`` convergence of max |W|
+    relative to the largest chord (default 1e-3 with the clothoid finish, whose Newton
+    polish then converges to 1e-12, and 1e-10 with ``finish="cbs"``); ``max_iter``; ``max_points`` cap on the polygon size;
+    ``finish`` ("clothoid" or "cbs", see the module doc); ``max_turn`` heading change per
+    output sample for the clothoid finish (rad).
+
+    Raises ``ValueError`` for bad input and :class:`ConvergenceError` (with iterations and
+    residual) when the iteration does not converge.
+    """
+    xy, h0, h1 = _parse_points(points, start_heading, end_heading, closed)
+    n = len(xy)
+    if closed:
+        if start_condition is not None or end_condition is not None:
+            raise ValueError("a closed contour takes no start_condition/end_condition (it is periodic)")
+        ends = None
+        conds = ("periodic", "periodic")
+    else:
+        conds = (_condition("start", start_condition, h0), _condition("end", end_condition, h1))
+        if n == 2 and conds == ("zero_shear", "zero_shear"):
+            raise ValueError("zero_shear at both ends of a single span leaves the curvature undetermined; "
+                             "give a heading or use 'natural' at one end")
+        ends = EndSpec(conds[0], conds[1], h0, h1)
+    if finish not in FINISHES:
+        raise ValueError(f"finish must be one of {FINISHES}, got {finish!r}")
+    if not (0 < theta_max <= math.pi / 2):
+        raise ValueError(f"theta_max must be in (0, pi/2], got {theta_max!r}")
+    if tol is None:
+        tol = _DEFAULT_TOL[finish] if finish in _DEFAULT_TOL else 1.0
+    if not (tol > 0):
+        raise ValueError(f"tol must be positive, got {tol!r}")
+    if imaginary_per_span < 0:
+        raise ValueError(f"imaginary_per_span must be >= 0, got {imaginary_per_span!r}")
+    k = _stiffness(stiffness, n)
+    nspan = n if closed else n - 1
+    if max_points is None:
+        max_points = max(20_000, 400 * nspan)
+
+    chords = np.hypot(*np.diff(np.vstack([xy, xy[:1]]) if closed else xy, axis=0).T)
+    scale = float(np.max(chords))
+    poly, step, iterations, max_w = _iterate(xy, closed, ends, k, theta_max, imaginary_per_span,
+                                             tol * scale, max_iter, max_points)
+    cbs_curve = _cbs_samples(poly, step, h0 if conds[0] == "clamped" else None)
+    report = dict(iterations=iterations, imaginary_points=int(np.count_nonzero(~poly.real)),
+                  max_w=max_w, start_condition=conds[0], end_condition=conds[1], finish=finish,
+                  fitted_points=poly.xy[poly.real].copy())
+    if finish == "cbs":
+        s, x, y, heading, kappa, ridx = cbs_curve
+        energy = _energy(s, kappa)
+        info = dict(report, bending_energy=energy)
+    else:
+        spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed)
+        s, x, y, heading, kappa, ridx = cbs_clothoid.sample(spline, max_turn)
+        energy = spline.bending_energy
+        info = dict(report, bending_energy=energy, newton_iterations=spline.iterations,
+                    newton_residual=spline.residual, cbs_bending_energy=_energy(cbs_curve[0], cbs_curve[4]),
+                    cbs_length=float(cbs_curve[0][-1]))
+    return CBSResult(s=s, x=x, y=y, heading=heading, curvature=kappa, closed=closed, label=label,
+                     info=info, real_indices=np.asarray(ridx), bending_energy=energy, **report)
+
+
+def _parse_points(points, start_heading, end_heading, closed):
+    pts = list(points) if not isinstance(points, np.ndarray) else points
+    h0 = None if start_heading is None else float(start_heading)
+    h1 = None if end_heading is None else float(end_heading)
+    if len(pts) and all(isinstance(p, Pose) for p in pts):
+        if closed:
+            raise ValueError("a closed contour takes no headings: pass (x, y) points, not Poses")
+        xy = np.array([[p.x, p.y] for p in pts], dtype=float)
+        h0 = pts[0].heading if h0 is None else h0
+        h1 = pts[-1].heading if h1 is None else h1
+    else:
+        xy = np.asarray(pts, dtype=float)
+    if closed and (h0 is not None or h1 is not None):
+        raise ValueError("a closed contour takes no start_heading/end_heading (it is periodic)")
+    for name, h in (("start_heading", h0), ("end_heading", h1)):
+        if h is not None and not math.isfinite(h):
+            raise ValueError(f"{name} must be finite, got {h!r}")
+    xy = check_points("points", xy, min_points=3 if closed else 2, closed=closed)
+    return xy, h0, h1
+
+
+def _condition(which: str, given: str | None, heading: float | None) -> str:
+    if given is None:
+        return "clamped" if heading is not None else "natural"
+    if given not in END_CONDITIONS:
+        raise ValueError(f"{which}_condition must be one of {END_CONDITIONS}, got {given!r}")
+    if given == "clamped" and heading is None:
+        raise ValueError(f"{which}_condition='clamped' needs a {which} heading (Pose or {which}_heading)")
+    return given
+
+
+def _stiffness(stiffness, n: int) -> FloatArray:
+    if stiffness is None:
+        return np.full(n, np.inf)
+    k = np.broadcast_to(np.asarray(stiffness, dtype=float), (n,)).copy() if np.ndim(stiffness) == 0 \
+        else np.asarray(stiffness, dtype=float)
+    if k.shape != (n,):
+        raise ValueError(f"stiffness must be a scalar or one value per point ({n}), got shape {k.shape}")
+    if np.any(np.isnan(k)) or np.any(k <= 0):
+        raise ValueError(f"stiffness must be > 0 (inf = fixed point), got {k}")
+    return k
+
+
+def _initial_polygon(xy: FloatArray, closed: bool, per_span: int) -> Polygon:
+    nxt = np.roll(xy, -1, axis=0) if closed else xy[1:]
+    start = xy if closed else xy[:-1]
+    frac = np.arange(per_span + 1) / (per_span + 1)
+    verts = (start[:, None, :] + (nxt - start)[:, None, :] * frac[None, :, None]).reshape(-1, 2)
+    real = np.zeros(len(verts), bool)
+    real[:: per_span + 1] = True
+    if not closed:
+        verts = np.vstack([verts, xy[-1:]])
+        real = np.append(real, True)
+    return Polygon(verts, real, closed)
+
+
+def _iterate(xy, closed, ends, k, theta_max, per_span, tol, max_iter, max_points):
+    """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max."""
+    poly = _initial_polygon(xy, closed, per_span)
+    springs = np.isfinite(k)
+    measured = xy
+    offset = np.zeros(len(xy))
+    residual = math.inf
+    for it in range(max_iter + 1):
+        try:
+            step = linear_step(poly, ends, k, offset)
+        except np.linalg.LinAlgError as exc:
+            raise ConvergenceError(f"CBS linear system became singular ({exc})", iterations=it,
+                                   residual=residual) from None
+        movable = ~poly.real
+        if springs.any():
+            movable = movable.copy()
+            movable[np.flatnonzero(poly.real)[springs]] = True
+        residual = float(np.max(np.abs(step.W[movable]), initial=0.0))
+        worst = np.maximum(np.abs(step.theta_start), np.abs(step.theta_end))
+        pieces = np.ceil(worst / theta_max).astype(int) if np.all(np.isfinite(worst)) else worst
+        if not math.isfinite(residual) or not np.all(np.isfinite(worst)):
+            break
+        added = int(np.sum(pieces[pieces > 1] - 1))
+        if residual < tol and added == 0:
+            return poly, step, it, residual
+        if it == max_iter:
+            break
+        if len(poly.xy) + added > max_points:
+            raise ConvergenceError(f"CBS needs more than max_points={max_points} control points",
+                                   iterations=it, residual=residual)
+        poly = _advance(poly, step, movable, pieces)
+        if springs.any():
+            offset = _spring_offsets(poly, measured)
+    raise ConvergenceError("CBS iteration did not converge (max |W| above tolerance)",
+                           iterations=min(it, max_iter), residual=residual)
+
+
+def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.ndarray) -> Polygon:
+    """Move the movable vertices by W along their normals and split sections.
+
+    Section m is cut into ``pieces[m]`` equal parts by new imaginary points placed on its
+    deflected shape W(x) (the seed inserts one point where |theta| > theta_max; cutting
+    into ceil(|theta| / theta_max) parts at once does in one iteration what repeated
+    halving does in several, since theta at a section end scales with its length).
+    """
+    xy = poly.xy.copy()
+    xy[movable] += step.W[movable, None] * step.normal[movable]
+    real = poly.real
+    split = np.flatnonzero(pieces > 1)
+    if split.size:
+        q = pieces[split]
+        sec = np.repeat(split, q - 1)
+        first = np.concatenate(([0], np.cumsum(q - 1)))[:-1]
+        frac = (np.arange(len(sec)) - np.repeat(first, q - 1) + 1) / np.repeat(q, q - 1)
+        seg = poly.sections[sec]
+        l = step.length[sec]
+        x = frac * l
+        W = step.W[sec] + step.theta_start[sec] * x + step.M[sec] * x**2 / 2 + step.Q[sec] * x**3 / 6
+        new = poly.xy[sec] + seg * frac[:, None] + (W / l)[:, None] * np.column_stack([-seg[:, 1], seg[:, 0]])
+        xy = np.insert(xy, sec + 1, new, axis=0)
+        real = np.insert(real, sec + 1, False)
+    return Polygon(xy, real, poly.closed)
+
+
+def _spring_offsets(poly: Polygon, measured: FloatArray) -> FloatArray:
+    """Normal offset of each real vertex from its measured position (spring elongation)."""
+    seg = poly.sections
+    tan = seg / np.hypot(seg[:, 0], seg[:, 1])[:, None]
+    nrm = vertex_normals(tan, poly.closed)[poly.real]
+    return np.einsum("ij,ij->i", poly.xy[poly.real] - measured, nrm)
+
+
+def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
+    """The seed's CBS curve sampled at the polygon vertices (closing vertex repeated).
+
+    Arc length of a section: that of its deformed local beam, ``l_arc = int_0^l
+    sqrt(1 + theta(x)^2) dx`` (4-point Gauss; theta is quadratic in x). Curvature
+    refinement ("exact differential geometry"): the linear beam turns by ``M dx`` per unit
+    *chord* length, the curve by ``kappa ds``, so ``kappa = M dx/ds``; with dx/ds averaged
+    over a section this is ``kappa = M l / l_arc``, and at a vertex the mean of its two
+    sections. Measured against the exact limit this beats the raw M, the pointwise
+    ``M cos(theta)``, the graph curvature ``W''/(1+W'^2)^1.5`` and the circle through three
+    vertices (docs/cbs.md); energy and length then converge at second order.
+    """
+    l = step.length
+    nsec = len(l)
+    M_start = step.M[:nsec]
+    M_end = np.roll(step.M, -1)[:nsec] if poly.closed else step.M[1:]
+    xq = l[:, None] * _GX[None, :]
+    th = step.theta_start[:, None] + M_start[:, None] * xq + ((M_end - M_start) / (2 * l))[:, None] * xq**2
+    arc = (np.sqrt(1 + th * th) @ _GW) * l
+    ratio = l / arc
+    if poly.closed:
+        at_vertex = 0.5 * (np.roll(ratio, 1) + ratio)
+    else:
+        at_vertex = np.concatenate((ratio[:1], 0.5 * (ratio[:-1] + ratio[1:]), ratio[-1:]))
+    kap = step.M * at_vertex
+    s = np.concatenate(([0.0], np.cumsum(arc)))
+    head = np.empty(nsec + 1)
+    head[:nsec] = step.direction + step.theta_out[:nsec]
+    head[nsec] = step.direction[-1] + step.theta_end[-1]
+    head = np.unwrap(head)
+    if h0 is not None:
+        head += 2 * math.pi * round((h0 - head[0]) / (2 * math.pi))
+    xy = poly.xy
+    if poly.closed:
+        kap = np.append(kap, kap[0])
+        xy = np.vstack([xy, xy[:1]])
+    return s, xy[:, 0].copy(), xy[:, 1].copy(), head, kap, np.flatnonzero(poly.real)
+
+
+def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool) -> cbs_clothoid.ClothoidSpline:
+    """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid)."""
+    s, _, _, heading, kappa, ridx = cbs_curve
+    pts = poly.xy[poly.real]
+    bounds = np.append(ridx, len(s) - 1) if closed else ridx
+    phi0 = heading[ridx].copy()
+    if conds[0] == "clamped":
+        phi0[0] = h0
+    if conds[1] == "clamped":
+        phi0[-1] += float(np.pi - np.mod(np.pi - (h1 - phi0[-1]), 2 * np.pi))
+    turning = round((heading[-1] - heading[0]) / (2 * math.pi)) if closed else 0
+    return cbs_clothoid.fit(pts, phi0, kappa[ridx], np.diff(s[bounds]), closed=closed,
+                            start=conds[0], end=conds[1], turning=turning)
+
+
+def _energy(s: FloatArray, k: FloatArray) -> float:
+    """int kappa^2 ds for curvature linear between samples (exact for that)."""
+    return float(np.sum(np.diff(s) * (k[:-1] ** 2 + k[:-1] * k[1:] + k[1:] ** 2)) / 3.0)

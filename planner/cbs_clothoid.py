@@ -1,0 +1,243 @@
+"""Exact limit of the corotational beam spline: the G2 piecewise-clothoid spline.
+
+Between two real points the converged CBS carries a constant transverse force Q (eq. 6,
+Q is continuous through imaginary points), so its moment - the curvature - is linear in
+arc length: in the limit of infinitely many imaginary points each span is a clothoid
+(Cornu spiral) and the spline is G2 (heading and curvature continuous at the real
+points, eqs. 9-10). This module solves that limit exactly, starting from a converged
+CBS, by Newton's method on
+
+    per span j (P_j -> P_{j+1}, start heading phi_j, curvatures kappa_j -> kappa_{j+1}, length L_j):
+        L_j * int_0^1 cos(phi_j(t)) dt = x_{j+1} - x_j
+        L_j * int_0^1 sin(phi_j(t)) dt = y_{j+1} - y_j
+        phi_j + L_j (kappa_j + kappa_{j+1}) / 2 = phi_{j+1}
+    with phi_j(t) = phi_j + L_j kappa_j t + L_j (kappa_{j+1} - kappa_j) t^2 / 2,
+
+plus one condition per open end (clamped: phi = heading; natural: kappa = 0; zero shear:
+d kappa/ds = 0) or, for a closed contour, periodicity with heading advancing by
+2 pi * (turning number). The integrals are composite 8-point Gauss-Legendre (panels are
+chosen so the phase changes by at most 1.5 rad per panel: error < 1e-14). Unknowns are
+ordered (phi_0, kappa_0, L_0, phi_1, ...): the Jacobian is banded with 3 sub- and 4
+super-diagonals and is solved with ``scipy.linalg.solve_banded`` (sparse LU for the
+periodic corner of a closed contour), so each Newton step is O(n).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.linalg.lapack
+import scipy.sparse
+import scipy.sparse.linalg
+
+from .errors import ConvergenceError
+from .geometry import FloatArray
+
+_GX, _GW = np.polynomial.legendre.leggauss(8)
+_GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
+_SX, _SW = np.polynomial.legendre.leggauss(6)
+_SX, _SW = 0.5 * (_SX + 1.0), 0.5 * _SW
+_PANEL_PHASE = 1.5
+
+
+@dataclass(frozen=True)
+class ClothoidSpline:
+    """Piecewise clothoid through ``points``: headings/curvatures at points, span lengths."""
+
+    points: FloatArray
+    phi: FloatArray
+    kappa: FloatArray
+    lengths: FloatArray
+    closed: bool
+    iterations: int
+    residual: float
+
+    @property
+    def bending_energy(self) -> float:
+        """Exact int kappa^2 ds = sum L (k0^2 + k0 k1 + k1^2) / 3."""
+        k0, k1 = self.kappa[: len(self.lengths)], np.roll(self.kappa, -1)[: len(self.lengths)]
+        if not self.closed:
+            k1 = self.kappa[1:]
+        return float(np.sum(self.lengths * (k0 * k0 + k0 * k1 + k1 * k1)) / 3.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _quadrature(panels: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Composite 8-point Gauss-Legendre on [0, 1]: nodes t and weights w, w t, w t^2."""
+    edges = np.arange(panels)[:, None] / panels
+    t = (edges + _GX[None, :] / panels).ravel()
+    w = np.tile(_GW / panels, panels)
+    return t, w, w * t, w * t * t
+
+
+def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
+    """Moments int cos/sin(phi(t)) t^p dt, p = 0, 1, 2, for every span."""
+    dk = k1 - k0
+    max_phase = float(np.max(np.abs(k0) * L + np.abs(dk) * L))
+    t, w, w1, w2 = _quadrature(max(1, int(math.ceil(max_phase / _PANEL_PHASE))))
+    ph = phi[:, None] + (L * k0)[:, None] * t + (L * dk / 2)[:, None] * (t * t)
+    c, s = np.cos(ph), np.sin(ph)
+    cw, sw = c @ np.column_stack([w, w1, w2]), s @ np.column_stack([w, w1, w2])
+    return cw[:, 0], sw[:, 0], cw[:, 1], sw[:, 1], cw[:, 2], sw[:, 2]
+
+
+def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: FloatArray, *,
+        closed: bool, start: str = "clamped", end: str = "clamped",
+        turning: int = 0, tol: float = 1e-12, max_iter: int = 30) -> ClothoidSpline:
+    """Newton solve of the G2 clothoid spline from an initial guess (a converged CBS).
+
+    ``phi0`` (n,) unwrapped headings at the points (for clamped ends ``phi0[0]`` and
+    ``phi0[-1]`` are the prescribed headings, kept fixed), ``kappa0`` (n,) curvatures,
+    ``lengths0`` (spans,) span arc lengths. ``turning``: for a closed contour, the heading
+    gain over the loop in units of 2 pi. ``tol`` bounds the final residual (positions
+    relative to the longest chord, headings in rad). Raises :class:`ConvergenceError`
+    when Newton stalls.
+    """
+    n = len(points)
+    nspan = n if closed else n - 1
+    nxt = (np.arange(nspan) + 1) % n
+    d = points[nxt] - points[:nspan]
+    scale = float(np.max(np.hypot(d[:, 0], d[:, 1])))
+    size = 3 * n if closed else 3 * n - 1
+    x = np.empty(size)
+    x[0::3], x[1::3] = phi0, kappa0
+    x[2::3] = lengths0
+    lift = np.zeros(nspan)
+    if closed:
+        lift[-1] = 2.0 * math.pi * turning
+    off = 0 if closed else 1
+    j = np.arange(nspan)
+    r1, r2, r3 = off + 3 * j, off + 3 * j + 1, off + 3 * j + 2
+    cphi, ck, cL = 3 * j, 3 * j + 1, 3 * j + 2
+    cphin, ckn = (3 * nxt) % size, (3 * nxt + 1) % size
+    rows = [r1, r1, r1, r1, r2, r2, r2, r2, r3, r3, r3, r3, r3]
+    cols = [cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphin]
+    ones = np.ones(nspan)
+    if not closed:
+        cs, vs = _end_row(start, 0, 1, 4)
+        ce, ve = _end_row(end, size - 2, size - 1, size - 4)
+        rows += [np.zeros(len(cs), dtype=int), np.full(len(ce), size - 1)]
+        cols += [np.array(cs), np.array(ce)]
+        end_vals = [np.array(vs, dtype=float), np.array(ve, dtype=float)]
+        end_target = np.zeros(size)
+        if start == "clamped":
+            end_target[0] = phi0[0]
+        if end == "clamped":
+            end_target[-1] = phi0[-1]
+        bc_rows = np.array([0, size - 1])
+        bc_cols = np.array([cs[0], ce[0]])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    if not closed:
+        kl, ku = 3, 4
+        flat = (kl + ku + r - c) * size + c
+    residual = math.inf
+    for it in range(1, max_iter + 1):
+        phi, kap, L = x[0::3], x[1::3], x[2::3]
+        k0, k1 = kap[:nspan], kap[nxt]
+        C0, S0, C1, S1, C2, S2 = _span_terms(phi[:nspan], k0, k1, L)
+        dk = k1 - k0
+        F = np.empty(size)
+        F[r1] = (L * C0 - d[:, 0]) / scale
+        F[r2] = (L * S0 - d[:, 1]) / scale
+        F[r3] = phi[:nspan] + L * (k0 + k1) / 2 - phi[nxt] - lift
+        if not closed:
+            # boundary rows: x[col] - target (clamped, natural) or kappa difference (zero shear)
+            F[bc_rows] = x[bc_cols] - end_target[bc_rows]
+            if start == "zero_shear":
+                F[0] = x[1] - x[4]
+            if end == "zero_shear":
+                F[-1] = x[size - 1] - x[size - 4]
+        residual = float(np.max(np.abs(F)))
+        if residual < tol:
+            return ClothoidSpline(points, x[0::3].copy(), x[1::3].copy(), x[2::3].copy(),
+                                  closed, it - 1, residual)
+        Ls = L / scale
+        vals = [-Ls * S0, -Ls * L * (S1 - S2 / 2), -Ls * L * S2 / 2,
+                (C0 - L * (k0 * S1 + dk * S2 / 2)) / scale,
+                Ls * C0, Ls * L * (C1 - C2 / 2), Ls * L * C2 / 2,
+                (S0 + L * (k0 * C1 + dk * C2 / 2)) / scale,
+                ones, L / 2, L / 2, (k0 + k1) / 2, -ones]
+        v = np.concatenate(vals if closed else vals + end_vals)
+        step = _solve(r, c, v, F, size, closed, flat if not closed else None)
+        if not np.all(np.isfinite(step)):
+            raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it,
+                                   residual=residual)
+        # Keep span lengths positive: at most halve any length in one step.
+        dl = step[2::3]
+        shrink = float(np.max(dl / (0.5 * L), initial=0.0))
+        x -= step / max(1.0, shrink)
+    raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter,
+                           residual=residual)
+
+
+def _solve(r, c, v, F, size, closed, flat):
+    """Newton system: LAPACK banded (gbsv, kl=3, ku=4) when open, sparse LU when periodic."""
+    if closed:
+        A = scipy.sparse.csc_matrix((v, (r, c)), shape=(size, size))
+        return scipy.sparse.linalg.spsolve(A, F)
+    ab = np.zeros((11, size))
+    ab.flat[flat] = v
+    _, _, step, info = scipy.linalg.lapack.dgbsv(3, 4, ab, F)
+    return step if info == 0 else np.full(size, np.nan)
+
+
+def _end_row(cond: str, phi_c: int, k_c: int, k_other: int) -> tuple[list[int], list[float]]:
+    """Boundary row (columns, values): clamped phi, natural kappa, zero shear kappa - kappa'."""
+    if cond == "clamped":
+        return [phi_c], [1.0]
+    if cond == "natural":
+        return [k_c], [1.0]
+    return [k_c, k_other], [1.0, -1.0]
+
+
+def sample(spline: ClothoidSpline, max_turn: float = math.pi / 90) -> tuple[FloatArray, ...]:
+    """Sample the spline: returns s, x, y, heading, curvature, real-point sample indices.
+
+    Each span is cut into equal arc-length steps turning at most ``max_turn`` rad; the
+    real points are samples, so curvature is linear between consecutive samples and the
+    piecewise-linear energy rule is exact on them. Positions are integrated per step with
+    6-point Gauss-Legendre (phase change per step <= max_turn: error ~1e-16 relative).
+    """
+    n = len(spline.points)
+    nspan = len(spline.lengths)
+    nxt = (np.arange(nspan) + 1) % n
+    phi, kap, L = spline.phi, spline.kappa, spline.lengths
+    k0, k1 = kap[:nspan], kap[nxt]
+    m = np.maximum(1, np.ceil(np.maximum(np.abs(k0), np.abs(k1)) * L / max_turn)).astype(int)
+    total = int(m.sum())
+    span = np.repeat(np.arange(nspan), m)
+    first = np.concatenate(([0], np.cumsum(m)))
+    k_in = np.arange(total) - first[span]
+    h = (L / m)[span]
+    sa = k_in * h
+    dk_ds = ((k1 - k0) / L)[span]
+    q = sa[:, None] + h[:, None] * _SX[None, :]
+    ph = phi[span][:, None] + k0[span][:, None] * q + dk_ds[:, None] * q * q / 2
+    dx = (np.cos(ph) @ _SW) * h
+    dy = (np.sin(ph) @ _SW) * h
+    cx, cy = np.cumsum(dx), np.cumsum(dy)
+    base = first[span]
+    # Restart the running sum at each span's real point so errors never accumulate.
+    cx0 = np.concatenate(([0.0], cx))[base]
+    cy0 = np.concatenate(([0.0], cy))[base]
+    px = spline.points[span, 0] + cx - cx0
+    py = spline.points[span, 1] + cy - cy0
+    end_pt = spline.points[nxt]
+    last = first[1:] - 1
+    px[last], py[last] = end_pt[:, 0], end_pt[:, 1]
+    sb = sa + h
+    x = np.concatenate(([spline.points[0, 0]], px))
+    y = np.concatenate(([spline.points[0, 1]], py))
+    S = np.concatenate(([0.0], np.cumsum(L)))
+    s = np.concatenate(([0.0], S[span] + sb))
+    s[first[1:]] = S[1:]
+    heading = np.concatenate(([phi[0]], phi[span] + k0[span] * sb + dk_ds * sb * sb / 2))
+    curvature = np.concatenate(([k0[0]], k0[span] + dk_ds * sb))
+    heading[first[1:]] = phi[:nspan] + L * (k0 + k1) / 2
+    curvature[first[1:]] = k1
+    return s, x, y, heading, curvature, first
