@@ -1,0 +1,275 @@
+"""Time parametrisation of a joint-space path under velocity and acceleration limits.
+
+:func:`parametrize` turns waypoints q_k (N, dof) into a :class:`JointTrajectory` sampled at
+``rate_hz`` that follows the geometric path through them, starts and ends at rest and
+keeps |q̇_j| ≤ vmax_j, |q̈_j| ≤ amax_j for every joint (and, optionally, the path speed
+ṡ ≤ ``tool_speed`` when the path parameter is the tool's arc length).
+
+Method
+------
+The path is the C² cubic spline q(s) (scipy ``CubicSpline``, not-a-knot ends) through the
+waypoints at path parameters s_k (``path_s``, e.g. tool arc length in mm; by default the
+cumulative joint-space distance in rad). With x = ṡ² and u = s̈,
+
+    q̇ = q'(s) ṡ,        q̈ = q''(s) x + q'(s) u,
+
+so the limits are, at each s, linear in (x, u): x ≤ (vmax_j / |q'_j|)², and
+-amax_j ≤ q''_j x + q'_j u ≤ amax_j, i.e. u ∈ [-w_j - r_j x, w_j - r_j x] with
+w_j = amax_j / |q'_j|, r_j = q''_j / q'_j. On a uniform grid s_0 < ... < s_M with u
+constant on each interval (x_{i+1} = x_i + 2 Δ u_i), every interval must satisfy the
+acceleration limits at both of its ends (at s_i with x_i and at s_{i+1} with x_{i+1},
+toppra's "interpolation" discretisation; both are linear in (x_i, u_i)). The time-optimal
+profile is then found by the classical two passes of reachability analysis (TOPP-RA,
+Pham & Pham 2018; here in closed form, as each step is a one-dimensional problem):
+
+1. backward: K_M = 0 and K_i = the largest x ≤ MVC_i from which some admissible u_i
+   reaches [0, K_{i+1}] (the maximum velocity curve MVC combines the velocity limits,
+   the tool speed and the requirement that the u-interval be non-empty);
+2. forward: x_0 = 0 and x_{i+1} = min(x_i + 2 Δ u_max(i, x_i), K_{i+1}).
+
+Every step is then admissible at its two grid points. Between grid points the limits are
+met to O(Δ²); the limits are shrunk by a small ``margin`` and the *sampled* output is checked
+against the true limits. If a sample exceeds them the margin is increased and the profile
+recomputed; after a few attempts :class:`~planner.errors.LimitError` is raised. The path
+ends at rest at time T, generally between two samples; the arm then waits there, so the
+last sample (the first at or after T) is exactly at the end of the path, at rest.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import CubicSpline
+
+from planner.errors import LimitError
+from planner.geometry import FloatArray
+from planner.trajectory import JointTrajectory
+
+__all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "Progress"]
+
+Progress = Callable[[str, float], None]
+"""A progress callback: ``progress(stage, fraction_done)``."""
+
+_ATTEMPTS = 6
+_REL_TOL = 1e-9  # relative slack when comparing samples with the limits (round-off only)
+
+
+def _per_joint(name: str, value: ArrayLike, dof: int) -> FloatArray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (dof,)).copy() if np.ndim(value) == 0 else np.asarray(value, float)
+    if arr.shape != (dof,):
+        raise ValueError(f"{name} must be a scalar or {dof} values (one per joint), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"{name} must be positive and finite, got {arr.tolist()}")
+    return arr
+
+
+def path_spline(waypoints: ArrayLike, path_s: ArrayLike | None = None) -> CubicSpline:
+    """The geometric path used by :func:`parametrize`: a not-a-knot cubic spline q(s).
+
+    ``path_s`` (N,) must increase strictly; by default it is the cumulative joint-space
+    distance between waypoints (rad). Raises ``ValueError`` for repeated waypoints."""
+    W = np.asarray(waypoints, dtype=float)
+    if W.ndim != 2 or len(W) < 2:
+        raise ValueError(f"waypoints must be an (N, dof) array with N >= 2, got shape {W.shape}")
+    if not np.all(np.isfinite(W)):
+        raise ValueError("waypoints must be finite")
+    if path_s is None:
+        gaps = np.linalg.norm(np.diff(W, axis=0), axis=1)
+        if np.any(gaps == 0):
+            i = int(np.flatnonzero(gaps == 0)[0])
+            raise ValueError(f"waypoints {i} and {i + 1} are equal; give path_s or remove the repeat")
+        ss = np.concatenate([[0.0], np.cumsum(gaps)])
+    else:
+        ss = np.asarray(path_s, dtype=float)
+        if ss.shape != (len(W),) or not np.all(np.isfinite(ss)):
+            raise ValueError(f"path_s must be {len(W)} finite values, got shape {ss.shape}")
+        if np.any(np.diff(ss) <= 0):
+            i = int(np.flatnonzero(np.diff(ss) <= 0)[0])
+            raise ValueError(f"path_s must increase strictly, but path_s[{i + 1}] = {ss[i + 1]!r} <= "
+                             f"path_s[{i}] = {ss[i]!r}")
+    return CubicSpline(ss, W, bc_type="not-a-knot")
+
+
+def _bounds(a: FloatArray, b: FloatArray, A: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Rows of -A <= b x + a u <= A as u in [-w - r x, w - r x]: w = A/|a|, r = b/a; rows with
+    a ≈ 0 give no bound on u (w = inf, r = 0) but x <= A/|b|, returned as the third array."""
+    absa = np.abs(a)
+    moving = absa > 1e-12 * max(float(np.max(absa)), 1e-300)
+    safe = np.where(moving, a, 1.0)
+    w = np.where(moving, A / np.abs(safe), np.inf)
+    r = np.where(moving, b / safe, 0.0)
+    with np.errstate(divide="ignore"):
+        still = np.where(~moving & (np.abs(b) > 0), A / np.abs(b), np.inf)
+    return w, r, np.min(still, axis=-1)
+
+
+def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray,
+                  tool_speed: float | None) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits at s_i
+    (with x_i) and at s_{i+1} (with x_{i+1} = x_i + 2 Δ u_i, "interpolation" discretisation),
+    as u in [-w - r x, w - r x] (w, r of shape (M - 1, 2 dof)), and the largest x_i for which
+    these u-intervals intersect and the velocity and tool-speed limits hold at s_i."""
+    two = 2.0 * np.diff(grid)[:, None]
+    w0, r0, x0 = _bounds(d1[:-1], d2[:-1], A)
+    w1, r1, x1 = _bounds(d1[1:] + two * d2[1:], d2[1:], A)
+    w, r = np.concatenate([w0, w1], axis=1), np.concatenate([r0, r1], axis=1)
+    absd = np.abs(d1[:-1])
+    with np.errstate(divide="ignore"):
+        xlim = np.min((V / absd) ** 2, axis=1)
+    xlim = np.minimum(xlim, np.minimum(x0, x1))
+    diff = r[:, None, :] - r[:, :, None]  # [i, j, k] = r_k - r_j: lower bound j below upper bound k
+    with np.errstate(invalid="ignore"):
+        wsum = w[:, None, :] + w[:, :, None]
+        pair = np.where(diff > 0, wsum / np.where(diff > 0, diff, 1.0), np.inf)
+    xlim = np.minimum(xlim, np.min(pair, axis=(1, 2)))
+    if tool_speed is not None:
+        xlim = np.minimum(xlim, tool_speed**2)
+    return w, r, xlim
+
+
+def _passes(ds: FloatArray, w: FloatArray, r: FloatArray, xlim: FloatArray) -> FloatArray:
+    """Backward (controllable sets) then forward (greedy) pass; returns x = ṡ² on the grid."""
+    M = len(xlim) + 1
+    W, R, X, D = w.tolist(), r.tolist(), xlim.tolist(), ds.tolist()
+    K = [0.0] * M
+    for i in range(M - 2, -1, -1):
+        two = 2.0 * D[i]
+        bound, nxt = X[i], K[i + 1]
+        for wj, rj in zip(W[i], R[i]):
+            if wj == math.inf:
+                continue
+            c = 1.0 - two * rj
+            if c > 0.0:
+                bound = min(bound, (nxt + two * wj) / c)  # lowest u still reaches x <= K_{i+1}
+            else:
+                bound = min(bound, two * wj / -c)  # highest u still keeps x_{i+1} >= 0
+        K[i] = max(bound, 0.0)
+    x = [0.0] * M
+    for i in range(M - 1):
+        xi = x[i]
+        umax = min((wj - rj * xi for wj, rj in zip(W[i], R[i]) if wj != math.inf), default=math.inf)
+        x[i + 1] = max(0.0, min(xi + 2.0 * D[i] * umax, K[i + 1]))
+    x[-1] = 0.0
+    return np.array(x)
+
+
+def check_limits(traj: JointTrajectory, vmax: ArrayLike, amax: ArrayLike, *, qmin: ArrayLike | None = None,
+                 qmax: ArrayLike | None = None) -> None:
+    """Raise :class:`LimitError` naming the joint, time, value and limit of the first sample of
+    ``traj`` outside |qd| ≤ vmax, |qdd| ≤ amax or qmin ≤ q ≤ qmax."""
+    dof = traj.dof
+    checks = [("velocity", np.abs(traj.qd), _per_joint("vmax", vmax, dof), "rad/s"),
+              ("acceleration", np.abs(traj.qdd), _per_joint("amax", amax, dof), "rad/s^2")]
+    for what, values, limit, unit in checks:
+        bad = values > limit * (1.0 + _REL_TOL)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise LimitError(f"joint '{traj.joint_names[j]}' {what} {values[k, j]:.6g} {unit} at t = {traj.t[k]:.3f} s "
+                             f"exceeds its limit {limit[j]:.6g} {unit}")
+    for what, bound, sign in (("below its lower", qmin, -1.0), ("above its upper", qmax, 1.0)):
+        if bound is None:
+            continue
+        b = np.broadcast_to(np.asarray(bound, dtype=float), (dof,))
+        bad = sign * (traj.q - b) > 1e-12
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise LimitError(f"joint '{traj.joint_names[j]}' position {math.degrees(traj.q[k, j]):.4f} deg at "
+                             f"t = {traj.t[k]:.3f} s is {what} limit {math.degrees(b[j]):.4f} deg")
+
+
+def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz: float = 100.0, *,
+                path_s: ArrayLike | None = None, tool_speed: float | None = None,
+                joint_names: Sequence[str] | None = None, gridpoints: int | None = None,
+                qmin: ArrayLike | None = None, qmax: ArrayLike | None = None, margin: float = 2e-3,
+                progress: Progress | None = None) -> JointTrajectory:
+    """Near time-optimal trajectory along the spline through ``waypoints`` (N, dof), rad.
+
+    ``vmax`` (rad/s) and ``amax`` (rad/s²): scalars or one per joint. ``rate_hz``: output
+    sample rate. ``path_s`` (N,): path parameter of each waypoint; give the tool's arc length
+    (mm) to use ``tool_speed`` (mm/s), a cap on ṡ. ``gridpoints``: size of the TOPP grid
+    (default max(1000, 4 (N - 1) + 1)). ``qmin``/``qmax``: position limits also checked on
+    the samples. ``margin``: initial relative shrink of the limits (grown automatically if
+    a sample would exceed the true limits). Returns a :class:`JointTrajectory` whose
+    ``info`` holds the path parameter ``path_s`` and speed ``path_speed`` at each sample,
+    the peak |qd| and |qdd| per joint and how the profile was computed.
+    """
+    spline = path_spline(waypoints, path_s)
+    dof = spline.c.shape[-1]
+    V, A = _per_joint("vmax", vmax, dof), _per_joint("amax", amax, dof)
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
+    if tool_speed is not None:
+        if path_s is None:
+            raise ValueError("tool_speed needs path_s (the tool's arc length at each waypoint)")
+        if not (math.isfinite(tool_speed) and tool_speed > 0):
+            raise ValueError(f"tool_speed must be positive, got {tool_speed!r}")
+    names = tuple(joint_names) if joint_names is not None else tuple(f"j{i}" for i in range(dof))
+    if len(names) != dof:
+        raise ValueError(f"joint_names must name {dof} joints, got {len(names)}")
+    n_way = len(spline.x)
+    M = int(gridpoints) if gridpoints is not None else max(1000, 4 * (n_way - 1) + 1)
+    if M < 2:
+        raise ValueError(f"gridpoints must be at least 2, got {gridpoints!r}")
+    grid = np.linspace(spline.x[0], spline.x[-1], M)
+    d1, d2 = spline(grid, 1), spline(grid, 2)
+    shrink = float(margin)
+    for attempt in range(1, _ATTEMPTS + 1):
+        if progress is not None:
+            progress("time parametrisation", (attempt - 1) / _ATTEMPTS)
+        w, r, xlim = _limit_curves(grid, d1, d2, V * (1 - shrink), A * (1 - shrink), tool_speed)
+        if not np.all(np.isfinite(xlim)):
+            raise ValueError("the path does not move any joint somewhere and no tool_speed bounds it")
+        x = _passes(np.diff(grid), w, r, xlim)
+        traj = _sample(spline, grid, x, rate_hz, names)
+        try:
+            check_limits(traj, V, A, qmin=qmin, qmax=qmax)
+        except LimitError as exc:
+            if "position" in str(exc) or attempt == _ATTEMPTS:
+                raise
+            over = max(float(np.max(np.abs(traj.qd) / V)), float(np.max(np.abs(traj.qdd) / A)))
+            shrink = min(0.5, max(2.0 * shrink, 2.0 * (over - 1.0) + shrink))
+            continue
+        if progress is not None:
+            progress("time parametrisation", 1.0)
+        info = dict(traj.info)
+        info.update(method="TOPP reachability passes on a uniform grid", gridpoints=M, margin=shrink,
+                    attempts=attempt, vmax=V.tolist(), amax=A.tolist(), tool_speed=tool_speed,
+                    peak_velocity=np.max(np.abs(traj.qd), axis=0).tolist(),
+                    peak_acceleration=np.max(np.abs(traj.qdd), axis=0).tolist())
+        return JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, names, rate_hz, info)
+    raise AssertionError("unreachable")  # the loop returns or raises
+
+
+def _sample(spline: CubicSpline, grid: FloatArray, x: FloatArray, rate_hz: float,
+            names: tuple[str, ...]) -> JointTrajectory:
+    """Integrate s(t) from x = ṡ² (constant s̈ per interval) and sample q, qd, qdd at rate_hz."""
+    v = np.sqrt(x)
+    ds = np.diff(grid)
+    speed_sum = v[:-1] + v[1:]
+    if np.any(speed_sum <= 0):
+        i = int(np.flatnonzero(speed_sum <= 0)[0])
+        raise LimitError(f"the path cannot be traversed: the speed profile is zero on [{grid[i]:g}, {grid[i + 1]:g}]")
+    dt = 2.0 * ds / speed_sum
+    u = (x[1:] - x[:-1]) / (2.0 * ds)
+    T = np.concatenate([[0.0], np.cumsum(dt)])
+    duration = float(T[-1])
+    steps = max(1, math.ceil(duration * rate_hz - 1e-9))
+    t_out = np.arange(steps + 1) / rate_hz
+    tau = np.minimum(t_out, duration)
+    i = np.clip(np.searchsorted(T, tau, side="right") - 1, 0, len(dt) - 1)
+    dtau = tau - T[i]
+    s = np.clip(grid[i] + v[i] * dtau + 0.5 * u[i] * dtau**2, grid[i], grid[i + 1])
+    sd = np.maximum(v[i] + u[i] * dtau, 0.0)
+    sdd = u[i].copy()
+    rest = t_out >= duration  # the path ends between two samples: wait there at rest
+    rest[-1] = True
+    s[rest], sd[rest], sdd[rest] = grid[-1], 0.0, 0.0
+    sd[0] = 0.0
+    q1 = spline(s, 1)
+    qd = q1 * sd[:, None]
+    qdd = spline(s, 2) * (sd**2)[:, None] + q1 * sdd[:, None]
+    return JointTrajectory(t_out, spline(s), qd, qdd, names, rate_hz,
+                           {"path_s": s, "path_speed": sd, "duration_continuous": duration})
