@@ -70,7 +70,7 @@ _WK = np.concatenate([_WK_HALF[:-1], _WK_HALF[::-1]])
 _WG = np.concatenate([_WG_HALF[:-1], _WG_HALF[::-1]])
 _GL4_X, _GL4_W = np.polynomial.legendre.leggauss(4)
 _MAX_LEVELS = 50
-_MAX_INTERVALS = 200_000
+_MAX_INTERVALS = 20_000
 
 
 def _adaptive(f: Callable[[FloatArray], FloatArray], edges: FloatArray, rtol: float, atol: float) -> float:
@@ -85,7 +85,12 @@ def _adaptive(f: Callable[[FloatArray], FloatArray], edges: FloatArray, rtol: fl
     for level in range(_MAX_LEVELS):
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         x = mid[:, None] + half[:, None] * _XK[None, :]
-        fx = f(x.ravel()).reshape(x.shape)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fx = f(x.ravel()).reshape(x.shape)
+        if not np.all(np.isfinite(fx)):
+            bad = float(x[~np.isfinite(fx)][0])
+            raise ValueError(f"the integrand is not finite at t = {bad:.6g}: the curve has a singular point "
+                             "(zero parametric speed) there")
         k15 = half * (fx @ _WK)
         err = np.abs(k15 - half * (fx @ _WG))
         tol = max(rtol * abs(done + k15.sum()), atol)
