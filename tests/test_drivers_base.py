@@ -1,0 +1,253 @@
+"""drivers.base: limit checks before anything moves, the fixed-rate loop, the controlled stop."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from drivers import DriverError
+from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, joint_limits, stream
+from planner.config import SERVO_MODELS, JointSpec, ServoSpec
+from planner.errors import LimitError
+from planner.trajectory import JointTrajectory
+
+XM = SERVO_MODELS["XM430-W350"]
+
+
+def joint(name: str, sid: int, lower=-2.0, upper=2.0, vmax=1.5, amax=10.0) -> JointSpec:
+    return JointSpec(name, lower, upper, vmax, amax, ServoSpec(sid, XM, 0.0, 1))
+
+
+JOINTS = (joint("a", 1), joint("b", 2, lower=-1.0, upper=1.0, vmax=1.0))
+
+
+def smooth(amplitudes, duration=0.5, rate=200.0, names=("a", "b")) -> JointTrajectory:
+    """Quintic rest-to-rest move 0 → amplitudes (rad); peak speed 1.875·A/T (closed form)."""
+    n = int(round(duration * rate)) + 1
+    t = np.arange(n) / rate
+    s = t / t[-1]
+    a = np.asarray(amplitudes, dtype=float)
+    shape = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dshape = (30 * s**2 - 60 * s**3 + 30 * s**4) / t[-1]
+    ddshape = (60 * s - 180 * s**2 + 120 * s**3) / t[-1] ** 2
+    return JointTrajectory(t, shape[:, None] * a, dshape[:, None] * a, ddshape[:, None] * a, names, rate)
+
+
+class FakeDriver(DriverBase):
+    """Records every call; the measured position lags the command by one cycle."""
+
+    def __init__(self, names=("a", "b"), fail_at: int | None = None, exc: BaseException | None = None,
+                 on_send=None):
+        self.joint_names = tuple(names)
+        self.calls: list[str] = []
+        self.sent: list[np.ndarray] = []
+        self.q = np.zeros(len(names))
+        self.fail_at, self.exc, self.on_send = fail_at, exc, on_send
+
+    def open(self):
+        self.calls.append("open")
+
+    def enable(self):
+        self.calls.append("enable")
+
+    def send(self, q):
+        k = len(self.sent)
+        if self.on_send is not None:
+            self.on_send(k)
+        if self.fail_at is not None and k == self.fail_at:
+            raise self.exc
+        self.sent.append(np.array(q))
+
+    def read(self):
+        measured = self.q.copy()
+        self.q = self.sent[-1].copy()
+        return measured
+
+    def stop(self):
+        self.calls.append("stop")
+
+    def close(self):
+        self.calls.append("close")
+
+
+class SimDriver(FakeDriver):
+    simulated_time = True
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.advanced: list[float] = []
+
+    def advance(self, dt):
+        self.advanced.append(dt)
+
+
+def test_fake_driver_satisfies_protocol():
+    assert isinstance(FakeDriver(), Driver)
+
+
+def test_stream_completes_and_logs_commanded_and_measured():
+    traj = smooth([0.3, -0.2])
+    drv = FakeDriver()
+    log = stream(drv, traj, JOINTS, realtime=False)
+    assert drv.calls == ["open", "enable", "stop", "close"]
+    assert log.ended == "completed" and log.cycles == len(traj)
+    np.testing.assert_array_equal(log.commanded, traj.q)
+    np.testing.assert_array_equal(np.array(drv.sent), traj.q)
+    np.testing.assert_array_equal(log.measured[1:], traj.q[:-1])  # one-cycle lag of the fake
+    s = log.summary()
+    # tracking error of a one-cycle lag = the largest step, known in closed form for the quintic
+    # (peak speed 1.875 A / T times the period, up to sampling): check against the data directly
+    np.testing.assert_allclose(s["max_tracking_error_rad"]["a"], np.abs(np.diff(traj.q[:, 0])).max())
+    assert s["cycles"] == len(traj) and s["ended"] == "completed"
+    assert s["jitter_p99_ms"] is None  # real-time jitter is undefined when not paced
+
+
+@pytest.mark.parametrize("bad, match", [
+    ("position", "position .* joint 'b'"),
+    ("velocity", "velocity .* joint 'a'"),
+    ("fd_velocity", "finite-difference velocity"),
+])
+def test_limit_violation_refused_before_driver_is_touched(bad, match):
+    traj = smooth([0.3, -0.2])
+    q, qd = traj.q.copy(), traj.qd.copy()
+    if bad == "position":
+        q[40, 1] = 1.2      # b is limited to ±1 rad
+    elif bad == "velocity":
+        qd[10, 0] = 1.6     # a is limited to 1.5 rad/s
+    else:
+        q[50:, 0] += 0.05   # a jump of 0.05 rad in 5 ms = 10 rad/s
+    bad_traj = JointTrajectory(traj.t, q, qd, traj.qdd, traj.joint_names, traj.rate_hz)
+    drv = FakeDriver()
+    with pytest.raises(LimitError, match=match):
+        stream(drv, bad_traj, JOINTS)
+    assert drv.calls == [] and drv.sent == []
+
+
+def test_step_limit_checked_separately():
+    traj = smooth([0.3, -0.2])
+    step = np.abs(np.diff(traj.q, axis=0)).max()
+    with pytest.raises(LimitError, match="step per cycle"):
+        stream(FakeDriver(), traj, JOINTS, max_step=0.5 * step)
+    check_trajectory(traj, JOINTS, max_step=1.01 * step)  # no error
+
+
+def test_check_command_rejects_out_of_range_and_big_steps():
+    lim = joint_limits(("a", "b"), JOINTS, 100.0)
+    check_command(np.array([2.0, -1.0]), None, lim)  # exactly on the limits is allowed
+    with pytest.raises(LimitError, match="joint 'a'"):
+        check_command(np.array([2.001, 0.0]), None, lim)
+    with pytest.raises(LimitError, match="step"):
+        check_command(np.array([0.0, 0.02]), np.array([0.0, 0.0]), lim)  # 1 rad/s · 10 ms = 0.01 rad
+    with pytest.raises(LimitError, match="finite"):
+        check_command(np.array([np.nan, 0.0]), None, lim)
+
+
+def test_mismatched_joint_names_is_a_value_error():
+    with pytest.raises(ValueError, match="differ"):
+        stream(FakeDriver(names=("b", "a")), smooth([0.1, 0.1]), JOINTS)
+    with pytest.raises(ValueError, match="no joint spec"):
+        stream(FakeDriver(names=("a", "c")), smooth([0.1, 0.1], names=("a", "c")), JOINTS)
+
+
+def test_error_mid_stream_stops_closes_and_reraises_with_log():
+    drv = FakeDriver(fail_at=7, exc=DriverError("bus fault", servo_id=2, address=132, result=-3001))
+    with pytest.raises(DriverError, match="bus fault") as info:
+        stream(drv, smooth([0.3, -0.2]), JOINTS, realtime=False)
+    assert drv.calls == ["open", "enable", "stop", "close"]
+    log = info.value.stream_log
+    assert log.cycles == 7 and log.ended == "error: bus fault"
+
+
+def test_keyboard_interrupt_is_a_controlled_stop():
+    drv = FakeDriver(fail_at=5, exc=KeyboardInterrupt())
+    log = stream(drv, smooth([0.3, -0.2]), JOINTS, realtime=False)
+    assert log.ended == "interrupted" and log.cycles == 5
+    assert drv.calls == ["open", "enable", "stop", "close"]
+
+
+def test_sigint_stops_between_cycles():
+    traj = smooth([0.3, -0.2], duration=2.0, rate=100.0)
+    timer = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    drv = FakeDriver()
+    try:
+        log = stream(drv, traj, JOINTS, realtime=True)
+    finally:
+        timer.cancel()
+    assert log.ended == "interrupted"
+    assert 5 <= log.cycles < len(traj) // 2
+    assert drv.calls == ["open", "enable", "stop", "close"]
+    assert len(drv.sent) == log.cycles  # nothing sent after the stop
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+
+
+def test_failing_stop_does_not_hide_the_first_error():
+    class BadStop(FakeDriver):
+        def stop(self):
+            super().stop()
+            raise DriverError("port gone")
+
+    drv = BadStop(fail_at=3, exc=DriverError("first"))
+    with pytest.raises(DriverError, match="first") as info:
+        stream(drv, smooth([0.1, 0.1]), JOINTS, realtime=False)
+    assert "close" in drv.calls
+    assert any("port gone" in note for note in info.value.__notes__)
+
+
+def test_realtime_schedule_has_no_drift():
+    """A driver whose cycles take a random 0-3 ms at 200 Hz: absolute deadlines keep cycle k
+    starting at k/200 s (a relative sleep would accumulate the work time)."""
+    rng = np.random.default_rng(1)
+    traj = smooth([0.3, -0.2], duration=1.0, rate=200.0)
+    drv = FakeDriver(on_send=lambda k: time.sleep(rng.uniform(0, 0.003)))
+    log = stream(drv, traj, JOINTS, realtime=True)
+    assert log.ended == "completed"
+    ideal = np.arange(log.cycles) / traj.rate_hz
+    late = log.t - ideal
+    # no drift: the lateness of the last tenth is no larger than typical scheduling noise
+    assert np.median(late[-20:]) < 2e-3
+    np.testing.assert_allclose(log.jitter, late, atol=1e-4)
+    assert log.summary()["achieved_rate_hz"] == pytest.approx(200.0, rel=0.02)
+
+
+def test_simulated_time_driver_is_advanced_one_period_per_cycle():
+    traj = smooth([0.3, -0.2], rate=500.0)
+    drv = SimDriver()
+    t0 = time.perf_counter()
+    log = stream(drv, traj, JOINTS, realtime=False)
+    assert time.perf_counter() - t0 < traj.duration  # faster than real time
+    assert drv.advanced == [pytest.approx(1 / 500.0)] * len(traj)
+    np.testing.assert_allclose(log.t, traj.t)
+    assert np.all(log.jitter == 0.0)
+
+
+def test_progress_and_csv(tmp_path):
+    seen = []
+    log = stream(FakeDriver(), smooth([0.1, 0.2]), JOINTS, realtime=False, progress=lambda k, n: seen.append((k, n)))
+    assert seen[0] == (1, log.cycles) and seen[-1] == (log.cycles, log.cycles)
+    path = log.to_csv(tmp_path / "log.csv")
+    rows = path.read_text().splitlines()
+    assert rows[0] == "t,jitter,cmd_a,cmd_b,meas_a,meas_b"
+    assert len(rows) == log.cycles + 1
+    data = np.genfromtxt(path, delimiter=",", skip_header=1)
+    np.testing.assert_allclose(data[:, 2:4], log.commanded)
+
+
+def test_summary_of_known_log():
+    t = np.arange(5) * 0.01
+    cmd = np.zeros((5, 1))
+    meas = np.array([[0.0], [0.1], [-0.3], [0.0], [0.2]])
+    jit = np.array([0.0, 1e-3, 2e-3, 3e-3, 4e-3])
+    log = StreamLog(t, cmd, meas, jit, 5, "completed", ("a",), 100.0)
+    s = log.summary()
+    assert s["max_tracking_error_rad"]["a"] == pytest.approx(0.3)
+    assert s["jitter_p50_ms"] == pytest.approx(2.0)
+    assert s["achieved_rate_hz"] == pytest.approx(100.0)
+    assert s["duration_s"] == pytest.approx(0.04)
+    assert math.isclose(s["jitter_max_ms"], 4.0)
