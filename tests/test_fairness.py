@@ -13,7 +13,6 @@ from planner import fairness as F
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import NURBS
 from planner.curves.hermite import HermiteSpline
-from planner.curves.rational import circular_arc
 from planner.errors import ConvergenceError
 from planner.geometry import Curve, Pose
 

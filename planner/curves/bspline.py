@@ -96,16 +96,14 @@ def _spans(knots: FloatArray, order: int, n_control: int, u: FloatArray) -> Floa
 def de_boor(control: FloatArray, knots: FloatArray, order: int, u: FloatArray) -> FloatArray:
     """Evaluate the order-``order`` B-spline of ``control`` (m, d) on ``knots`` at ``u`` (N,)."""
     k = order
-    j = _spans(knots, k, len(control), u)
-    idx = j[:, None] - k + 1 + np.arange(k)[None, :]
-    d = control[idx]  # (N, k, dim)
+    base = _spans(knots, k, len(control), u) - k + 1  # first control point of each span
+    d = [control[base + r] for r in range(k)]  # k arrays (N, dim)
     for level in range(1, k):
-        i = idx[:, level:]
-        left = knots[i]
-        right = knots[i + k - level]
-        alpha = ((u[:, None] - left) / (right - left))[:, :, None]
-        d[:, level:] = (1.0 - alpha) * d[:, level - 1:-1] + alpha * d[:, level:]
-    return d[:, -1]
+        for r in range(k - 1, level - 1, -1):
+            left = knots[base + r]
+            alpha = ((u - left) / (knots[base + r + k - level] - left))[:, None]
+            d[r] = d[r - 1] + alpha * (d[r] - d[r - 1])
+    return d[-1]
 
 
 def derivative_control(control: FloatArray, knots: FloatArray, order: int) -> tuple[FloatArray, FloatArray]:
