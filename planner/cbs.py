@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import cbs_clothoid
+from .cbs_start import initial_polygon
 from .cbs_tmm import END_CONDITIONS, EndSpec, Polygon, StepResult, linear_step, vertex_normals
 from .errors import ConvergenceError
 from .geometry import Curve, FloatArray, Pose, check_points
@@ -46,6 +47,8 @@ FINISHES = ("clothoid", "cbs")
 #: Default convergence of max |W| (relative to the longest chord). The clothoid finish only
 #: needs a starting point inside Newton's basin; the seed's finish is iterated to the end.
 _DEFAULT_TOL = {"clothoid": 1e-3, "cbs": 1e-10}
+_MAX_PIECES = 4              # a section is split into at most this many parts per iteration
+_MAX_ROTATION = 0.25         # rad, trust region of one move (see _damping)
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
 
@@ -84,7 +87,7 @@ def solve(
     end_condition: str | None = None,
     finish: str = "clothoid",
     theta_max: float = math.pi / 30,
-    imaginary_per_span: int = 0,
+    imaginary_per_span: int | None = None,
     tol: float | None = None,
     max_iter: int = 200,
     max_points: int | None = None,
@@ -102,7 +105,8 @@ def solve(
     (``inf`` = fixed) puts real points on springs (approximation of noisy points).
 
     Solver knobs: ``theta_max`` insertion threshold (rad); ``imaginary_per_span`` initial
-    imaginary points per span (evenly on the chords); ``tol`` convergence of max |W|
+    imaginary points per span (default: from the turning of the starting guess and
+    ``theta_max``, see :mod:`planner.cbs_start`); ``tol`` convergence of max |W|
     relative to the largest chord (default 1e-3 with the clothoid finish, whose Newton
     polish then converges to 1e-12, and 1e-10 with ``finish="cbs"``); ``max_iter``; ``max_points`` cap on the polygon size;
     ``finish`` ("clothoid" or "cbs", see the module doc); ``max_turn`` heading change per
@@ -132,7 +136,7 @@ def solve(
         tol = _DEFAULT_TOL[finish] if finish in _DEFAULT_TOL else 1.0
     if not (tol > 0):
         raise ValueError(f"tol must be positive, got {tol!r}")
-    if imaginary_per_span < 0:
+    if imaginary_per_span is not None and imaginary_per_span < 0:
         raise ValueError(f"imaginary_per_span must be >= 0, got {imaginary_per_span!r}")
     k = _stiffness(stiffness, n)
     nspan = n if closed else n - 1
@@ -141,8 +145,9 @@ def solve(
 
     chords = np.hypot(*np.diff(np.vstack([xy, xy[:1]]) if closed else xy, axis=0).T)
     scale = float(np.max(chords))
-    poly, step, iterations, max_w = _iterate(xy, closed, ends, k, theta_max, imaginary_per_span,
-                                             tol * scale, max_iter, max_points)
+    start = initial_polygon(xy, closed, h0 if conds[0] == "clamped" else None,
+                            h1 if conds[1] == "clamped" else None, theta_max, imaginary_per_span)
+    poly, step, iterations, max_w = _iterate(start, ends, k, theta_max, tol * scale, max_iter, max_points)
     cbs_curve = _cbs_samples(poly, step, h0 if conds[0] == "clamped" else None)
     report = dict(iterations=iterations, imaginary_points=int(np.count_nonzero(~poly.real)),
                   max_w=max_w, start_condition=conds[0], end_condition=conds[1], finish=finish,
@@ -205,25 +210,11 @@ def _stiffness(stiffness, n: int) -> FloatArray:
     return k
 
 
-def _initial_polygon(xy: FloatArray, closed: bool, per_span: int) -> Polygon:
-    nxt = np.roll(xy, -1, axis=0) if closed else xy[1:]
-    start = xy if closed else xy[:-1]
-    frac = np.arange(per_span + 1) / (per_span + 1)
-    verts = (start[:, None, :] + (nxt - start)[:, None, :] * frac[None, :, None]).reshape(-1, 2)
-    real = np.zeros(len(verts), bool)
-    real[:: per_span + 1] = True
-    if not closed:
-        verts = np.vstack([verts, xy[-1:]])
-        real = np.append(real, True)
-    return Polygon(verts, real, closed)
-
-
-def _iterate(xy, closed, ends, k, theta_max, per_span, tol, max_iter, max_points):
+def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points):
     """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max."""
-    poly = _initial_polygon(xy, closed, per_span)
     springs = np.isfinite(k)
-    measured = xy
-    offset = np.zeros(len(xy))
+    measured = poly.xy[poly.real].copy()
+    offset = np.zeros(len(measured))
     residual = math.inf
     for it in range(max_iter + 1):
         try:
@@ -237,9 +228,12 @@ def _iterate(xy, closed, ends, k, theta_max, per_span, tol, max_iter, max_points
             movable[np.flatnonzero(poly.real)[springs]] = True
         residual = float(np.max(np.abs(step.W[movable]), initial=0.0))
         worst = np.maximum(np.abs(step.theta_start), np.abs(step.theta_end))
-        pieces = np.ceil(worst / theta_max).astype(int) if np.all(np.isfinite(worst)) else worst
         if not math.isfinite(residual) or not np.all(np.isfinite(worst)):
             break
+        gamma = _damping(poly, step, movable)
+        # Insert only on trusted steps: while the move is damped, large theta is the
+        # pending deformation, not a too-coarse polygon.
+        pieces = np.minimum(np.ceil(worst / theta_max), _MAX_PIECES if gamma == 1.0 else 1).astype(int)
         added = int(np.sum(pieces[pieces > 1] - 1))
         if residual < tol and added == 0:
             return poly, step, it, residual
@@ -248,15 +242,26 @@ def _iterate(xy, closed, ends, k, theta_max, per_span, tol, max_iter, max_points
         if len(poly.xy) + added > max_points:
             raise ConvergenceError(f"CBS needs more than max_points={max_points} control points",
                                    iterations=it, residual=residual)
-        poly = _advance(poly, step, movable, pieces)
+        poly = _advance(poly, step, movable, pieces, gamma)
         if springs.any():
             offset = _spring_offsets(poly, measured)
     raise ConvergenceError("CBS iteration did not converge (max |W| above tolerance)",
                            iterations=min(it, max_iter), residual=residual)
 
 
-def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.ndarray) -> Polygon:
-    """Move the movable vertices by W along their normals and split sections.
+def _damping(poly: Polygon, step: StepResult, movable: np.ndarray) -> float:
+    """Fraction of the computed move to apply: the move may rotate no section by more than
+    ``_MAX_ROTATION`` rad (beyond that the linearised step (3) is not trustworthy; near the
+    solution the factor is 1 and the seed's iteration is unchanged)."""
+    W = np.where(movable, step.W, 0.0)
+    dW = (np.roll(W, -1) - W) if poly.closed else np.diff(W)
+    rot = float(np.max(np.abs(dW) / step.length))
+    return 1.0 if rot <= _MAX_ROTATION else _MAX_ROTATION / rot
+
+
+def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.ndarray,
+             gamma: float = 1.0) -> Polygon:
+    """Move the movable vertices by gamma * W along their normals and split sections.
 
     Section m is cut into ``pieces[m]`` equal parts by new imaginary points placed on its
     deflected shape W(x) (the seed inserts one point where |theta| > theta_max; cutting
@@ -264,7 +269,7 @@ def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.nd
     halving does in several, since theta at a section end scales with its length).
     """
     xy = poly.xy.copy()
-    xy[movable] += step.W[movable, None] * step.normal[movable]
+    xy[movable] += gamma * step.W[movable, None] * step.normal[movable]
     real = poly.real
     split = np.flatnonzero(pieces > 1)
     if split.size:
@@ -275,7 +280,7 @@ def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.nd
         seg = poly.sections[sec]
         l = step.length[sec]
         x = frac * l
-        W = step.W[sec] + step.theta_start[sec] * x + step.M[sec] * x**2 / 2 + step.Q[sec] * x**3 / 6
+        W = gamma * (step.W[sec] + step.theta_start[sec] * x + step.M[sec] * x**2 / 2 + step.Q[sec] * x**3 / 6)
         new = poly.xy[sec] + seg * frac[:, None] + (W / l)[:, None] * np.column_stack([-seg[:, 1], seg[:, 0]])
         xy = np.insert(xy, sec + 1, new, axis=0)
         real = np.insert(real, sec + 1, False)

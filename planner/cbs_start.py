@@ -1,0 +1,125 @@
+"""Initial placement of the CBS imaginary points.
+
+The seed leaves the first positions of the imaginary points free ("arbitrarily placed
+between the real ones ... naturally refined during the calculation"). Placing them on the
+chords makes the first linear step see the full end-tangent misalignment as the
+deformational angle theta; beyond ~90 deg the linearisation (3) is useless there and the
+iteration runs away. We therefore start them on a smooth guess that already honours the
+tangents, so every linear step sees small angles:
+
+* tangent directions at the real points: the prescribed end headings; elsewhere the
+  circle through the point and its two neighbours (heading = incoming chord direction +
+  psi * d_in / (d_in + d_out)); at a free open end, the same circle's tangent there;
+* each span: the heading varies quadratically along it, phi(t) = phi0 + (phi1 - phi0 - a) t
+  + a t^2 (angles to the chord, t in [0, 1]) with the small-angle closure
+  ``a = 3 (phi0 + phi1)`` (the classic starting value of G1 clothoid fitting); the
+  curve is integrated from it and its end mismatch (nonzero beyond small angles) is
+  removed by a linear-in-t blend, so it is only a guess - the CBS iteration does the rest;
+* the imaginary points sit at equal steps of t (equal arc length of the guess), as many
+  per span as its turning divided by ``theta_max`` (or exactly ``per_span`` when given).
+
+Everything is vectorised over spans.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .cbs_tmm import Polygon, misalignment
+from .geometry import FloatArray
+
+_GX, _GW = np.polynomial.legendre.leggauss(4)
+_GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
+
+
+def guess_tangents(xy: FloatArray, closed: bool, h0: float | None, h1: float | None) -> FloatArray:
+    """Tangent heading (rad) at every real point (see module doc)."""
+    seg = (np.roll(xy, -1, axis=0) - xy) if closed else np.diff(xy, axis=0)
+    d = np.hypot(seg[:, 0], seg[:, 1])
+    tan = seg / d[:, None]
+    ang = np.arctan2(tan[:, 1], tan[:, 0])
+    n = len(xy)
+    if closed:
+        psi = misalignment(np.roll(tan, 1, axis=0), tan)
+        d_in = np.roll(d, 1)
+        return np.roll(ang, 1) + psi * d_in / (d_in + d)
+    head = np.empty(n)
+    if n > 2:
+        psi = misalignment(tan[:-1], tan[1:])
+        head[1:-1] = ang[:-1] + psi * d[:-1] / (d[:-1] + d[1:])
+        head[0] = ang[0] - psi[0] * d[0] / (d[0] + d[1])
+        head[-1] = ang[-1] + psi[-1] * d[-1] / (d[-2] + d[-1])
+    else:
+        head[:] = ang[0]
+    if h0 is not None:
+        head[0] = h0
+    if h1 is not None:
+        head[-1] = h1
+    return head
+
+
+def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | None,
+                    theta_max: float, per_span: int | None) -> Polygon:
+    """Real points plus imaginary points on the smooth guess (see module doc)."""
+    head = guess_tangents(xy, closed, h0, h1)
+    p1 = np.roll(xy, -1, axis=0) if closed else xy[1:]
+    p0 = xy if closed else xy[:-1]
+    ha, hb = (head, np.roll(head, -1)) if closed else (head[:-1], head[1:])
+    chord = p1 - p0
+    c = np.hypot(chord[:, 0], chord[:, 1])
+    cdir = np.arctan2(chord[:, 1], chord[:, 0])
+    f0, f1 = _wrap(ha - cdir), _wrap(hb - cdir)
+    a = 3.0 * (f0 + f1)
+    b = f1 - f0 - a
+    turn = _abs_turn(b, a)
+    if per_span is None:
+        count = np.maximum(np.ceil(turn / (1.5 * theta_max)).astype(int) - 1, 0)
+    else:
+        count = np.full(len(c), per_span)
+    nspan = len(c)
+    m = count + 1                                   # steps of the guess per span
+    span = np.repeat(np.arange(nspan), m)
+    first = np.concatenate(([0], np.cumsum(m)))
+    k = np.arange(len(span)) - first[span[:]] if len(span) else np.zeros(0, int)
+    ta, tb = k / m[span], (k + 1) / m[span]
+    q = ta[:, None] + (tb - ta)[:, None] * _GX[None, :]
+    ph = f0[span, None] + b[span, None] * q + a[span, None] * q * q
+    dx = (np.cos(ph) @ _GW) * (tb - ta)
+    dy = (np.sin(ph) @ _GW) * (tb - ta)
+    cx, cy = np.cumsum(dx), np.cumsum(dy)
+    start = np.concatenate(([0.0], cx))[first[span]], np.concatenate(([0.0], cy))[first[span]]
+    ux, uy = cx - start[0], cy - start[1]          # guess in the unit-chord frame, from t=0 to tb
+    ex, ey = ux[first[1:] - 1], uy[first[1:] - 1]   # its end (should be (1, 0))
+    ux = ux - tb * (ex[span] - 1.0)
+    uy = uy - tb * ey[span]
+    cs, sn = np.cos(cdir)[span], np.sin(cdir)[span]
+    gx = p0[span, 0] + c[span] * (cs * ux - sn * uy)
+    gy = p0[span, 1] + c[span] * (sn * ux + cs * uy)
+    # Keep every step's end except each span's last (that is the next real point).
+    keep = np.ones(len(span), bool)
+    keep[first[1:] - 1] = False
+    total = nspan + int(count.sum()) + (0 if closed else 1)
+    verts = np.empty((total, 2))
+    real = np.zeros(total, bool)
+    real_pos = first[:-1]
+    verts[real_pos] = p0
+    real[real_pos] = True
+    imag = np.flatnonzero(keep)
+    verts[imag + 1] = np.column_stack([gx[imag], gy[imag]])
+    if not closed:
+        verts[-1] = xy[-1]
+        real[-1] = True
+    return Polygon(verts, real, closed)
+
+
+def _abs_turn(b: FloatArray, a: FloatArray) -> FloatArray:
+    """int_0^1 |phi'(t)| dt for phi' = b + 2 a t (heading rate of the guess)."""
+    t0 = np.clip(-b / np.where(a == 0, 1.0, 2 * a), 0.0, 1.0)
+    g = lambda t: b * t + a * t * t  # noqa: E731  (antiderivative of phi')
+    return np.abs(g(t0)) + np.abs(g(1.0) - g(t0))
+
+
+def _wrap(x: FloatArray) -> FloatArray:
+    return np.pi - np.mod(np.pi - x, 2 * np.pi)
