@@ -3,10 +3,12 @@
 * :func:`bending_energy` E = int kappa^2 ds (EI = 1; seed 000 eq. (1)), the strain energy
   of a thin elastic beam bent into the curve (times 2/EI);
 * :func:`curvature_variation` int (d kappa / ds)^2 ds;
-* :func:`reduced_quality` E / E_reference (seed 000 divides by the ideal circle's energy);
+* :func:`reduced_quality` E / E_reference (seed 000 divides by the ideal circle's energy,
+  :func:`arc_reference` gives it for two poses);
 * :func:`stiffness_functional` alpha int |x''|^2 dt + beta int |x'''|^2 dt (seed 003
   eq. 3.4), which depends on the parametrisation;
-* :func:`compare` one :class:`FairnessRow` per curve for tables and JSON.
+* :func:`compare` one :class:`FairnessRow` per curve for JSON (``as_dict``) and
+  :func:`format_table`.
 
 What is integrated
 ------------------
@@ -47,7 +49,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from planner.errors import ConvergenceError
-from planner.geometry import Curve, FloatArray, ParametricCurve
+from planner.geometry import Curve, FloatArray, ParametricCurve, Pose, wrap_angle
 
 RTOL = 1e-10
 _RULES = ("cubic", "linear")
@@ -243,6 +245,25 @@ def _reference_energy(reference: Curve | ParametricCurve | float) -> float:
     return ref
 
 
+def arc_reference(start: Pose, end: Pose, *, tol: float = 1e-9) -> float | None:
+    """Bending energy of the circular arc from ``start`` to ``end`` honouring both headings.
+
+    Such an arc exists when the chord makes equal angles with both headings; it turns by
+    phi = 2 wrap(chord angle - start heading) and its energy is |phi| / R with
+    R = chord / (2 |sin(phi / 2)|), i.e. 2 |phi sin(phi/2)| / chord (seed 000: pi/75 for
+    Task 1, 0.02418 for Task 2). Returns ``None`` when no arc fits (within ``tol``
+    radians) or it is a straight segment (energy 0, no use as a reference).
+    """
+    chord = start.distance_to(end)
+    if chord == 0.0:
+        return None
+    a = math.atan2(end.y - start.y, end.x - start.x)
+    phi = 2.0 * float(wrap_angle(a - start.heading))
+    if abs(float(wrap_angle(start.heading + phi - end.heading))) > tol or abs(phi) <= tol:
+        return None
+    return 2.0 * abs(phi * math.sin(0.5 * phi)) / chord
+
+
 def stiffness_functional(c: ParametricCurve | Curve, alpha: float, beta: float) -> float:
     """Seed 003 eq. 3.4: alpha int |x''(t)|^2 dt + beta int |x'''(t)|^2 dt over the domain.
 
@@ -301,3 +322,21 @@ def compare(curves: Sequence[Curve], reference: Curve | ParametricCurve | float 
             max_abs_curvature=float(np.max(np.abs(c.curvature))),
         ))
     return rows
+
+
+def format_table(rows: Sequence[FairnessRow]) -> str:
+    """Fixed-width text table of :func:`compare` rows: curve, length, energy, reduced,
+    int kappa'^2 ds, max |kappa| ("-" for a missing reduced value)."""
+    header = ("curve", "length", "energy", "reduced", "curv. variation", "max |kappa|")
+    body = [
+        (r.label or f"curve {i + 1}", f"{r.length:.4f}", f"{r.energy:.6g}",
+         "-" if r.reduced is None else f"{r.reduced:.5f}", f"{r.curvature_variation:.4g}",
+         f"{r.max_abs_curvature:.6g}")
+        for i, r in enumerate(rows)
+    ]
+    widths = [max(len(line[j]) for line in [header, *body]) for j in range(len(header))]
+
+    def fmt(line: tuple[str, ...]) -> str:
+        return "  ".join(cell.ljust(w) if j == 0 else cell.rjust(w) for j, (cell, w) in enumerate(zip(line, widths)))
+
+    return "\n".join([fmt(header), "  ".join("-" * w for w in widths), *map(fmt, body)])

@@ -2,10 +2,12 @@
 
 * :func:`plot_curves` the curves in the plane (equal axes, start/end marked);
 * :func:`plot_curvature` signed curvature versus arc length, as in seed 000 figs. 4, 7, 9, 11;
-* :func:`plot_comparison` both panels side by side in one figure;
-* :func:`format_table` a plain-text table of :class:`planner.fairness.FairnessRow`.
+* :func:`plot_comparison` both panels side by side in one figure.
 
-Figures are written to ``path`` (PNG by default; the format follows the file suffix). They
+(The comparison table is :func:`planner.fairness.format_table`.)
+
+Each function writes ``path`` (PNG by default; the format follows the file suffix) and
+returns it as a :class:`pathlib.Path`. Figures
 are built on :class:`matplotlib.figure.Figure` directly, so no pyplot state or interactive
 backend is involved.
 """
@@ -13,12 +15,12 @@ backend is involved.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Sequence
 
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from planner.fairness import FairnessRow
 from planner.geometry import Curve
 
 
@@ -57,50 +59,34 @@ def _draw_curvature(ax: Axes, curves: list[Curve]) -> None:
     ax.legend(fontsize="small")
 
 
-def _save(fig: Figure, path: str | os.PathLike[str], title: str | None) -> None:
+def _save(fig: Figure, path: str | os.PathLike[str], title: str | None) -> Path:
     if title:
         fig.suptitle(title)
     fig.savefig(path, dpi=120)
+    return Path(path)
 
 
-def plot_curves(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> None:
+def plot_curves(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> Path:
     """Draw ``curves`` in the x-y plane and save the figure to ``path``."""
     items = _check_curves(curves)
     fig = Figure(figsize=(6.4, 5.0), layout="constrained")
     _draw_curves(fig.add_subplot(), items)
-    _save(fig, path, title)
+    return _save(fig, path, title)
 
 
-def plot_curvature(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> None:
+def plot_curvature(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> Path:
     """Plot curvature versus arc length of ``curves`` and save the figure to ``path``."""
     items = _check_curves(curves)
     fig = Figure(figsize=(6.4, 4.2), layout="constrained")
     _draw_curvature(fig.add_subplot(), items)
-    _save(fig, path, title)
+    return _save(fig, path, title)
 
 
-def plot_comparison(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> None:
+def plot_comparison(curves: Sequence[Curve], path: str | os.PathLike[str], *, title: str | None = None) -> Path:
     """One figure: the curves (left) and their curvature versus arc length (right)."""
     items = _check_curves(curves)
     fig = Figure(figsize=(12.0, 4.8), layout="constrained")
     left, right = fig.subplots(1, 2)
     _draw_curves(left, items)
     _draw_curvature(right, items)
-    _save(fig, path, title)
-
-
-def format_table(rows: Sequence[FairnessRow]) -> str:
-    """Fixed-width text table: curve, length, energy, reduced, int kappa'^2 ds, max |kappa|."""
-    header = ("curve", "length", "energy", "reduced", "curv. variation", "max |kappa|")
-    body = [
-        (r.label or f"curve {i + 1}", f"{r.length:.4f}", f"{r.energy:.6g}",
-         "-" if r.reduced is None else f"{r.reduced:.5f}", f"{r.curvature_variation:.4g}",
-         f"{r.max_abs_curvature:.6g}")
-        for i, r in enumerate(rows)
-    ]
-    widths = [max(len(line[j]) for line in [header, *body]) for j in range(len(header))]
-
-    def fmt(line: tuple[str, ...]) -> str:
-        return "  ".join(cell.ljust(w) if j == 0 else cell.rjust(w) for j, (cell, w) in enumerate(zip(line, widths)))
-
-    return "\n".join([fmt(header), "  ".join("-" * w for w in widths), *map(fmt, body)])
+    return _save(fig, path, title)

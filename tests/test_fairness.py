@@ -13,6 +13,7 @@ from planner import fairness as F
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import NURBS
 from planner.curves.hermite import HermiteSpline
+from planner.curves.rational import circular_arc
 from planner.errors import ConvergenceError
 from planner.geometry import Curve, Pose
 
@@ -230,3 +231,20 @@ def test_bad_arguments():
         F.compare([b.to_curve(10)], reference=Bezier([(0, 0), (1, 1), (2, 2)]))
     with pytest.raises(TypeError, match="Curve objects"):
         F.compare([b])
+
+
+def test_arc_reference_of_the_seed_tasks():
+    d = math.radians
+    assert F.arc_reference(Pose(0, 0, d(90)), Pose(150, 0, d(-90))) == pytest.approx(math.pi / 75, rel=1e-14)
+    assert round(F.arc_reference(Pose(0, 0, d(60)), Pose(150, 0, d(-60))), 5) == 0.02418  # seed 000, Task 2
+    # poses taken from a known circle (centre (2, -1), r = 3, from polar angle 0.4 through -2.5 rad)
+    c, r, a0, phi = np.array([2.0, -1.0]), 3.0, 0.4, -2.5
+    p0 = c + r * np.array([math.cos(a0), math.sin(a0)])
+    p1 = c + r * np.array([math.cos(a0 + phi), math.sin(a0 + phi)])
+    start, end = Pose(*p0, a0 - math.pi / 2), Pose(*p1, a0 + phi - math.pi / 2)
+    exact = F.bending_energy(circular_arc(c, r, a0, phi))
+    assert exact == pytest.approx(abs(phi) / r, rel=1e-10)
+    assert F.arc_reference(start, end) == pytest.approx(exact, rel=1e-10)
+    assert F.arc_reference(Pose(0, 0, d(-60)), Pose(150, 150, d(-60))) is None  # Task 3: no arc
+    assert F.arc_reference(Pose(0, 0, 0), Pose(5, 0, 0)) is None  # straight
+    assert F.arc_reference(Pose(0, 0, 0), Pose(0, 0, 1)) is None

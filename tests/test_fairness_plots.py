@@ -20,7 +20,7 @@ def curves():
 @pytest.mark.parametrize("fn", [plots.plot_curves, plots.plot_curvature, plots.plot_comparison])
 def test_plots_write_png(tmp_path, curves, fn):
     path = tmp_path / f"{fn.__name__}.png"
-    fn(curves, path, title="Task 2")
+    assert fn(curves, path, title="Task 2") == path
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     img = mpimg.imread(path)
     assert img.shape[0] > 300 and img.shape[1] > 500
@@ -36,9 +36,9 @@ def test_plot_errors(tmp_path):
 
 def test_format_table(curves):
     rows = F.compare(curves, reference=0.02418)
-    text = plots.format_table(rows)
+    text = F.format_table(rows)
     lines = text.splitlines()
     assert lines[0].split()[:4] == ["curve", "length", "energy", "reduced"]
     assert len(lines) == 2 + len(curves)
     assert lines[2].startswith("BZ 67") and "0.0241457" in lines[2]
-    assert plots.format_table(F.compare(curves[:1])).splitlines()[2].split()[4] == "-"
+    assert F.format_table(F.compare(curves[:1])).splitlines()[2].split()[4] == "-"
