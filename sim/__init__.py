@@ -1,1 +1,27 @@
-"""wireplan sim: MuJoCo models of the cell (arms, grippers, blade, wire) built from the configs."""
+"""wireplan sim: MuJoCo models of the cell (arms, grippers, blade, wire) built from the configs.
+
+* :mod:`sim.cell` — ``build_model(config) -> (model, data, handles)``, joint/tool/clamp getters.
+* :mod:`sim.wire` — the wire as a 1D flexcomp clamped to two bodies; its centreline;
+  a fixture with two fixed clamps; settling; deviation from a curve.
+* :mod:`sim.servo` — servo and link parameters and where they come from.
+* :mod:`sim.render` — optional offscreen video.
+
+This package module does not import ``mujoco`` itself, so :func:`prefer_offscreen_gl` can
+still choose the OpenGL backend.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+
+def prefer_offscreen_gl(backend: str = "egl") -> str:
+    """Default ``MUJOCO_GL`` to a headless backend (``egl`` or ``osmesa``) when it is unset and
+    ``mujoco`` has not been imported yet (MuJoCo reads it once, at import). Returns the
+    backend in effect (``'<unset>'`` when mujoco was already imported without one)."""
+    if backend not in ("egl", "osmesa"):
+        raise ValueError(f"backend must be 'egl' or 'osmesa', got {backend!r}")
+    if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules:
+        os.environ["MUJOCO_GL"] = backend
+    return os.environ.get("MUJOCO_GL", "<unset>")

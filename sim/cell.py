@@ -1,0 +1,342 @@
+"""The MuJoCo model of a cell, built from a :class:`~planner.config.CellConfig`.
+
+The model is generated as MJCF (with default classes per servo model and per part, the
+way MuJoCo Menagerie models are organised), parsed into a :class:`mujoco.MjSpec`, edited
+(the wire's far edge moved to the second clamp, :mod:`sim.wire`) and compiled.
+
+Frames and units: MuJoCo works in SI; the world x, y are the config's table coordinates
+(mm → m), z is up. Every arm moves in the horizontal plane ``z = PLANE_HEIGHT`` above the
+table top (z = 0): hinge joints about z, so gravity (−z, kept on) loads only the bearings.
+
+* Arm ``a`` with links ``L_1..L_n``: static body ``a_base`` at the config's base pose, then
+  ``a_link1..a_linkn``, each turned by the hinge joint named as in the config (its range
+  the config's limits), each link an aluminium tube with the next joint's servo at its end
+  (:mod:`sim.servo` has the masses, gains and their sources). The site ``a_tool`` is the end
+  of the last link: its pose is the planner's tool pose (``planner.kinematics.PlanarArm.fk``).
+* One position actuator per joint (named like the joint), class = servo model: gain,
+  force limit and joint damping/armature as derived in :mod:`sim.servo`; ctrl = target
+  angle (rad), limited to the joint range.
+* Wire cell: a gripper on each tool; in it the body ``a_clamp`` holds the wire. The clamp
+  frame's x axis is the wire tangent (pointing from the first arm's gripper to the
+  second's), turned from the tool frame by :data:`CLAMP_YAW` — the left arm's last link
+  continues along the wire, the right arm's points back against it, so neither link lies
+  along the wire. The wire (:mod:`sim.wire`) must be straight in ``qpos0``: the arms are
+  built in a *rest posture* holding the wire straight (found by inverse kinematics) and
+  their joints' ``ref`` are those angles, so ``qpos`` still equals the config's joint angle.
+* Blade cell: the blade hangs below the tool point (its width along the tool heading, i.e.
+  tangent to the cut), ``length × width × thickness`` from the config.
+* No contacts are simulated (the planner checks collisions); geoms are for rendering.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.config import ArmSpec, CellConfig, WireJob
+from planner.errors import InfeasibleError
+from planner.geometry import Pose
+from planner.kinematics import PlanarArm
+from sim import servo as sv
+from sim import wire as wr
+
+FloatArray = NDArray[np.float64]
+MM = wr.MM
+PLANE_HEIGHT = 0.08  # m above the table top
+#: Tool heading minus wire heading at the first and the second gripper (rad).
+CLAMP_YAW = (0.0, math.pi)
+GRIPPER_MASS = 0.05  # kg, a small two-jaw gripper (estimate)
+STEEL_DENSITY = 7850.0  # kg/m³, the blade
+WIRE_NAME = "wire"
+#: Newton iterations; the default 100 is too few for the effective-metric solve of a wire
+#: of more than ~40 edges whose ends ride on articulated arms (MuJoCo then warns that the
+#: M + h²K solve is under-converged).
+SOLVER_ITERATIONS = 1000
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """How the cell is simulated: ``timestep`` (s), wire discretisation (``wire_edges``,
+    ``wire_end_fraction``, see :class:`sim.wire.WireMesh`) and ``wire_damping`` (s)."""
+
+    timestep: float = 1e-3
+    wire_edges: int = wr.DEFAULT_EDGES
+    wire_end_fraction: float = wr.DEFAULT_END_FRACTION
+    wire_damping: float = wr.DEFAULT_WIRE_DAMPING
+
+    def __post_init__(self) -> None:
+        if not (0 < self.timestep <= 0.01):
+            raise ValueError(f"timestep must be in (0, 0.01] s, got {self.timestep!r}")
+        if self.wire_damping < 0:
+            raise ValueError(f"wire_damping must be >= 0 s, got {self.wire_damping!r}")
+
+
+@dataclass(frozen=True)
+class ArmHandles:
+    """Indices of one arm in the compiled model."""
+
+    name: str
+    joint_names: tuple[str, ...]
+    qpos_adr: NDArray[np.int64]
+    dof_adr: NDArray[np.int64]
+    actuator_ids: NDArray[np.int64]
+    tool_site: int
+
+
+@dataclass(frozen=True)
+class CellHandles:
+    """Indices of the compiled cell: all arm joints in config order (``joint_names``,
+    ``qpos_adr``, ``dof_adr``, ``actuator_ids``), the arms, ``rest_q`` (rad, the joints'
+    ``ref`` posture) and the wire (None in a blade cell)."""
+
+    joint_names: tuple[str, ...]
+    qpos_adr: NDArray[np.int64]
+    dof_adr: NDArray[np.int64]
+    actuator_ids: NDArray[np.int64]
+    arms: tuple[ArmHandles, ...]
+    rest_q: FloatArray
+    wire: wr.WireHandles | None = None
+    info: dict = field(default_factory=dict)
+
+
+def _f(*values: float) -> str:
+    return " ".join(f"{v:.12g}" for v in values)
+
+
+def _quat_z(angle: float) -> str:
+    return _f(math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
+
+
+def _add_defaults(root: ET.Element, config: CellConfig) -> None:
+    default = ET.SubElement(ET.SubElement(root, "default"), "default", {"class": "cell"})
+    ET.SubElement(default, "geom", {"contype": "0", "conaffinity": "0", "group": "2"})
+    ET.SubElement(default, "site", {"group": "4", "size": "0.004"})
+    models = sorted({j.servo.model.name: j.servo.model for j in config.joints}.items())
+    for name, model in models:
+        dyn = sv.servo_dynamics(model)
+        cls = ET.SubElement(default, "default", {"class": name})
+        ET.SubElement(cls, "joint", {"type": "hinge", "axis": "0 0 1", "damping": _f(dyn.damping),
+                                     "armature": _f(dyn.armature)})
+        ET.SubElement(cls, "position", {"kp": _f(dyn.kp), "forcerange": _f(-dyn.stall_torque, dyn.stall_torque),
+                                        "inheritrange": "1"})
+    for cls_name, attrs in {
+        "tube": {"type": "capsule", "size": _f(sv.TUBE_OUTER_RADIUS), "material": "aluminium"},
+        "servo": {"type": "box", "size": _f(*(0.5 * np.array(sv.SERVO_SIZE))), "material": "servo"},
+        "gripper": {"type": "box", "material": "gripper"},
+    }.items():
+        ET.SubElement(ET.SubElement(default, "default", {"class": cls_name}), "geom", attrs)
+
+
+def _add_assets(root: ET.Element) -> None:
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(asset, "texture", {"name": "grid", "type": "2d", "builtin": "checker", "width": "512",
+                                     "height": "512", "rgb1": "0.82 0.8 0.76", "rgb2": "0.74 0.72 0.68"})
+    ET.SubElement(asset, "material", {"name": "table", "texture": "grid", "texrepeat": "8 8"})
+    for name, rgba in {"aluminium": "0.7 0.72 0.75 1", "servo": "0.12 0.12 0.14 1", "gripper": "0.9 0.45 0.1 1",
+                       "blade": "0.85 0.2 0.15 1"}.items():
+        ET.SubElement(asset, "material", {"name": name, "rgba": rgba})
+
+
+def _add_arm(world: ET.Element, arm: ArmSpec, q_rest: FloatArray) -> ET.Element:
+    """The arm's bodies posed at ``q_rest`` (joint ``ref``); returns the last link's body."""
+    base = ET.SubElement(world, "body", {"name": f"{arm.name}_base", "childclass": "cell",
+                                         "pos": _f(arm.base.x * MM, arm.base.y * MM, PLANE_HEIGHT),
+                                         "quat": _quat_z(arm.base.heading)})
+    ET.SubElement(base, "geom", {"class": "servo", "mass": _f(sv.servo_dynamics(arm.joints[0].servo.model).mass)})
+    ET.SubElement(base, "geom", {"type": "cylinder", "size": _f(0.03, PLANE_HEIGHT / 2), "material": "servo",
+                                 "pos": _f(0, 0, -PLANE_HEIGHT / 2 - 0.017)})
+    parent, offset = base, 0.0
+    for i, (length_mm, joint) in enumerate(zip(arm.links, arm.joints)):
+        length = length_mm * MM
+        body = ET.SubElement(parent, "body", {"name": f"{arm.name}_link{i + 1}", "pos": _f(offset, 0, 0),
+                                              "quat": _quat_z(float(q_rest[i]))})
+        ET.SubElement(body, "joint", {"name": joint.name, "class": joint.servo.model.name,
+                                      "range": _f(joint.lower, joint.upper), "ref": _f(float(q_rest[i]))})
+        ET.SubElement(body, "geom", {"class": "tube", "fromto": _f(0, 0, 0, length, 0, 0),
+                                     "mass": _f(sv.tube_mass(length))})
+        if i + 1 < arm.dof:
+            nxt = arm.joints[i + 1].servo.model
+            ET.SubElement(body, "geom", {"class": "servo", "pos": _f(length, 0, 0),
+                                         "mass": _f(sv.servo_dynamics(nxt).mass)})
+        parent, offset = body, length
+    ET.SubElement(parent, "site", {"name": f"{arm.name}_tool", "pos": _f(offset, 0, 0)})
+    return parent
+
+
+def _add_gripper(link: ET.Element, arm: ArmSpec, clamp_yaw: float) -> str:
+    """A two-jaw gripper at the tool; returns the name of its clamp body."""
+    end = arm.links[-1] * MM
+    grip = ET.SubElement(link, "body", {"name": f"{arm.name}_gripper", "pos": _f(end, 0, 0)})
+    ET.SubElement(grip, "geom", {"class": "gripper", "size": _f(0.012, 0.016, 0.012), "pos": _f(-0.012, 0, 0),
+                                 "mass": _f(GRIPPER_MASS * 0.6)})
+    for side in (-1, 1):
+        ET.SubElement(grip, "geom", {"class": "gripper", "size": _f(0.006, 0.003, 0.01),
+                                     "pos": _f(0.004, side * 0.0035, 0), "mass": _f(GRIPPER_MASS * 0.2)})
+    clamp = f"{arm.name}_clamp"
+    ET.SubElement(grip, "body", {"name": clamp, "quat": _quat_z(-clamp_yaw)})
+    return clamp
+
+
+def _add_blade(link: ET.Element, arm: ArmSpec, config: CellConfig) -> None:
+    blade = config.blade
+    assert blade is not None
+    end = arm.links[-1] * MM
+    body = ET.SubElement(link, "body", {"name": f"{arm.name}_blade", "pos": _f(end, 0, 0)})
+    ET.SubElement(body, "geom", {"class": "gripper", "size": _f(0.01, 0.006, 0.012), "mass": "0.03"})
+    half = 0.5 * MM * np.array([blade.width, blade.thickness, blade.length])
+    ET.SubElement(body, "geom", {"type": "box", "material": "blade", "size": _f(*half),
+                                 "pos": _f(0, 0, -0.012 - half[2]),
+                                 "mass": _f(STEEL_DENSITY * 8 * float(np.prod(half)))})
+
+
+def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
+    """Where the wire lies straight in ``qpos0``: its first point (mm, rad) and the arms'
+    joint angles (rad, config order) holding it there.
+
+    The straight wire is centred on the midpoint of the job's start clamps, along their
+    chord, shifted across the chord by up to ± the wire length until both arms reach it
+    within their joint limits. Raises ``InfeasibleError`` if no such layout exists.
+    """
+    assert config.wire is not None and isinstance(config.job, WireJob)
+    a, b = config.job.start
+    mid = 0.5 * (a.xy + b.xy)
+    chord = b.xy - a.xy
+    heading = math.atan2(chord[1], chord[0]) if np.hypot(*chord) > 0 else a.heading
+    t = np.array([math.cos(heading), math.sin(heading)])
+    n = np.array([-t[1], t[0]])
+    half = 0.5 * config.wire.length
+    arms = [PlanarArm.from_spec(arm) for arm in config.arms]
+    for shift in sorted(np.linspace(-config.wire.length, config.wire.length, 49), key=abs):
+        c = mid + shift * n
+        ends = (Pose(*(c - half * t), heading + CLAMP_YAW[0]), Pose(*(c + half * t), heading + CLAMP_YAW[1]))
+        try:
+            q = np.concatenate([arm.ik(pose) for arm, pose in zip(arms, ends)])
+        except InfeasibleError:
+            continue
+        return Pose(*(c - half * t), heading), q
+    raise InfeasibleError(f"no straight layout of the {config.wire.length:g} mm wire near the start clamps "
+                          f"{a} and {b} is reachable by both arms; the wire must be straight in the model's rest state")
+
+
+def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[str, FloatArray, Pose | None]:
+    """The cell as MJCF text (before the wire's far edge is moved to its clamp), the rest
+    joint angles (rad) and the wire's straight rest pose (None in a blade cell)."""
+    root = ET.Element("mujoco", {"model": config.name})
+    ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
+    ET.SubElement(root, "option", {"timestep": _f(options.timestep), "integrator": "discrete",
+                                   "solver": "Newton", "iterations": str(SOLVER_ITERATIONS),
+                                   "gravity": "0 0 -9.81"})
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(visual, "global", {"offwidth": "1280", "offheight": "720"})
+    _add_defaults(root, config)
+    _add_assets(root)
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", {"pos": "0 0 1.5", "dir": "0 0 -1", "directional": "true"})
+    ET.SubElement(world, "geom", {"name": "table", "type": "plane", "size": "0.8 0.8 0.05", "material": "table",
+                                  "contype": "0", "conaffinity": "0"})
+    ET.SubElement(world, "camera", {"name": "top", "pos": _f(0.05, -0.05, 1.1), "quat": "1 0 0 0", "fovy": "55"})
+    rest_pose: Pose | None = None
+    if config.job_kind == "wire":
+        rest_pose, rest_q = straight_rest(config)
+    else:
+        rest_q = np.zeros(len(config.joints))
+    col = 0
+    for k, arm in enumerate(config.arms):
+        link = _add_arm(world, arm, rest_q[col:col + arm.dof])
+        col += arm.dof
+        if config.job_kind == "wire":
+            _add_gripper(link, arm, CLAMP_YAW[k])
+        else:
+            _add_blade(link, arm, config)
+    if config.job_kind == "wire":
+        assert config.wire is not None and rest_pose is not None
+        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
+        wr.add_flexcomp(world, WIRE_NAME, config.wire, mesh, rest_pose, PLANE_HEIGHT, options.wire_damping)
+    actuator = ET.SubElement(root, "actuator")
+    for joint in config.joints:
+        ET.SubElement(actuator, "position", {"name": joint.name, "joint": joint.name,
+                                             "class": joint.servo.model.name})
+    return ET.tostring(root, encoding="unicode"), rest_q, rest_pose
+
+
+def build_spec(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[mujoco.MjSpec, FloatArray]:
+    """The edited spec of the cell (ready to compile) and the rest joint angles (rad)."""
+    xml, rest_q, _ = build_mjcf(config, options)
+    spec = mujoco.MjSpec.from_string(xml)
+    if config.job_kind == "wire":
+        assert config.wire is not None
+        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
+        wr.clamp_ends(spec, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp", f"{config.arms[1].name}_clamp")
+    return spec, rest_q
+
+
+def build_model(config: CellConfig, options: SimOptions = SimOptions()
+                ) -> tuple[mujoco.MjModel, mujoco.MjData, CellHandles]:
+    """Compile the cell of ``config``; return the model, fresh data (at ``qpos0``: the rest
+    posture, actuator targets there) and the handles."""
+    spec, rest_q = build_spec(config, options)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    arms = []
+    for arm in config.arms:
+        names = tuple(j.name for j in arm.joints)
+        jids = [model.joint(n).id for n in names]
+        arms.append(ArmHandles(name=arm.name, joint_names=names,
+                               qpos_adr=np.array([model.jnt_qposadr[j] for j in jids]),
+                               dof_adr=np.array([model.jnt_dofadr[j] for j in jids]),
+                               actuator_ids=np.array([model.actuator(n).id for n in names]),
+                               tool_site=model.site(f"{arm.name}_tool").id))
+    wire = None
+    if config.job_kind == "wire":
+        assert config.wire is not None
+        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
+        wire = wr.wire_handles(model, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp",
+                               f"{config.arms[1].name}_clamp")
+    handles = CellHandles(joint_names=tuple(n for a in arms for n in a.joint_names),
+                          qpos_adr=np.concatenate([a.qpos_adr for a in arms]),
+                          dof_adr=np.concatenate([a.dof_adr for a in arms]),
+                          actuator_ids=np.concatenate([a.actuator_ids for a in arms]),
+                          arms=tuple(arms), rest_q=rest_q, wire=wire)
+    data.ctrl[handles.actuator_ids] = rest_q
+    mujoco.mj_forward(model, data)
+    return model, data, handles
+
+
+def set_joint_positions(model: mujoco.MjModel, data: mujoco.MjData, handles: CellHandles, q: FloatArray) -> None:
+    """Put the arms at ``q`` (rad, config joint order) at rest, with the actuator targets
+    there, and run ``mj_forward``. The wire's free vertices are not moved."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (len(handles.joint_names),) or not np.all(np.isfinite(q)):
+        raise ValueError(f"q must be {len(handles.joint_names)} finite joint angles (rad), got {q!r}")
+    data.qpos[handles.qpos_adr] = q
+    data.qvel[handles.dof_adr] = 0.0
+    data.ctrl[handles.actuator_ids] = q
+    mujoco.mj_forward(model, data)
+
+
+def joint_positions(data: mujoco.MjData, handles: CellHandles) -> FloatArray:
+    """The arms' joint angles (rad, config joint order)."""
+    return data.qpos[handles.qpos_adr].copy()
+
+
+def tool_pose(data: mujoco.MjData, handles: CellHandles, arm: int = 0) -> Pose:
+    """The tool pose of arm number ``arm`` (mm, rad in (−π, π]); valid after ``mj_forward``/``mj_step``."""
+    site = handles.arms[arm].tool_site
+    x, y = data.site_xpos[site][:2] / MM
+    R = data.site_xmat[site].reshape(3, 3)
+    return Pose(float(x), float(y), math.atan2(R[1, 0], R[0, 0]))
+
+
+def clamp_pose(data: mujoco.MjData, handles: CellHandles, end: int) -> Pose:
+    """The wire's end pose held by clamp ``end`` (0: first, 1: second), mm and rad."""
+    if handles.wire is None:
+        raise ValueError("this cell has no wire")
+    body = handles.wire.clamp_bodies[end]
+    x, y = data.xpos[body][:2] / MM
+    R = data.xmat[body].reshape(3, 3)
+    return Pose(float(x), float(y), math.atan2(R[1, 0], R[0, 0]))

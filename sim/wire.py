@@ -1,0 +1,291 @@
+"""The elastic wire as a MuJoCo 4 1D ``flexcomp``, clamped at both ends.
+
+Model (SI inside MuJoCo, millimetres in every function of this module that takes or
+returns positions — the planner's unit):
+
+* A ``flexcomp type="direct" dim="1"`` of ``edges`` capsules with ``<elasticity young=E>``
+  (discrete elastic rod: bending energy ``E I |κb − κb₀|² / (ℓ₀ + ℓ₁)`` per interior vertex,
+  ``I = π r⁴/4`` from the flex radius) and ``<edge equality="true">`` (inextensible edges).
+* **Clamping.** A flexcomp pins points only to its parent body. The wire is declared in
+  the world body with its first two and last two points pinned; after parsing, the flex's
+  vertex bodies of points 0, 1 are moved to the first clamp body and of points n−1, n to
+  the second (vertex coordinates in the clamp frames). A clamp frame's x axis is the wire
+  tangent there, pointing from the first gripper to the second; point 0 (n) sits at the
+  first (second) clamp's origin. The pinned end edges carry no twist joint: they fix the
+  rod's end tangents — the clamped boundary condition of the GNB.
+* **Short end edges.** The clamped edge is rigid, so the boundary condition acts over its
+  whole length; uniform edges make the shape converge only to first order in the edge
+  length. The points are ``0, e, e + h, …, L − e, L`` with ``e = end_fraction · h``: the
+  error then falls like ``e + h²``.
+* **Rest shape.** Vertices bent in ``qpos0`` keep their bend as rest curvature, so the
+  wire is laid out *straight* in the model (``qpos0``) and the curved shape is set through
+  ``qpos`` (:func:`set_wire_shape`).
+* **Plane and gravity.** ``dof="2d"``: each free vertex has two slide joints, x and y of the
+  world — the wire moves in the table plane, as if supported on a frictionless surface.
+  Gravity (−z) then does no work on it; the GNB comparison is without in-plane load.
+* **Integrator.** ``discrete`` with the Newton solver: rod elasticity and the edge
+  constraints are implicit in position, so the quasi-static shape is reached in a few
+  tens of 1 ms steps (each step is close to a Newton step on the elastic energy).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from planner.config import WireSpec
+from planner.errors import ConvergenceError, InfeasibleError
+from planner.geometry import Curve, Pose
+
+FloatArray = NDArray[np.float64]
+
+MM = 1e-3  # metres per millimetre
+DEFAULT_EDGES = 60
+DEFAULT_END_FRACTION = 0.05
+#: Rayleigh damping of the rod's elasticity (s): damping ratio ≈ 0.2 at the first bending
+#: mode of the demo wire (≈ 60 Hz); the quasi-static shapes do not depend on it.
+DEFAULT_WIRE_DAMPING = 1e-3
+#: Edge-equality solref: the stiffest time constant; the residual edge-length error (the
+#: solver's regularisation) is reported in docs/sim.md (≈ 1e-4 relative).
+EDGE_SOLREF = (1e-6, 1.0)
+POISSON = 0.3  # steel; enters only the torsional stiffness, which a planar wire does not load
+
+
+@dataclass(frozen=True)
+class WireMesh:
+    """Arc length (mm) of the wire's ``edges + 1`` points: ``0, e, e + h, …, L − e, L``."""
+
+    length: float
+    edges: int
+    end_fraction: float
+
+    def __post_init__(self) -> None:
+        if not (self.length > 0 and math.isfinite(self.length)):
+            raise ValueError(f"wire length must be positive and finite, got {self.length!r}")
+        if not (isinstance(self.edges, int) and self.edges >= 4):
+            raise ValueError(f"wire edges must be an integer >= 4, got {self.edges!r}")
+        if not 0 < self.end_fraction <= 1:
+            raise ValueError(f"end_fraction must be in (0, 1], got {self.end_fraction!r}")
+
+    @property
+    def interior_edge(self) -> float:
+        """Length h (mm) of the interior edges."""
+        return self.length / (self.edges - 2 + 2 * self.end_fraction)
+
+    @property
+    def end_edge(self) -> float:
+        """Length e (mm) of the two clamped end edges."""
+        return self.end_fraction * self.interior_edge
+
+    @property
+    def s(self) -> FloatArray:
+        e, h = self.end_edge, self.interior_edge
+        s = np.concatenate([[0.0], e + h * np.arange(self.edges - 1), [self.length]])
+        s[-2] = self.length - e  # exact, free of round-off
+        return s
+
+
+@dataclass(frozen=True)
+class WireHandles:
+    """Indices of the compiled wire: flex ``flex_id`` with ``nvert`` vertices from
+    ``vert_adr``; free vertex i (2 ≤ i ≤ n−2) has its x, y slides at ``qpos_adr[i-2]`` and
+    ``qpos_adr[i-2] + 1``, measured from ``rest_xy[i-2]`` (m); ``mesh`` gives the arc lengths."""
+
+    name: str
+    flex_id: int
+    vert_adr: int
+    nvert: int
+    qpos_adr: NDArray[np.int64]
+    dof_adr: NDArray[np.int64]
+    rest_xy: FloatArray
+    clamp_bodies: tuple[int, int]
+    mesh: WireMesh
+
+
+def add_flexcomp(parent: ET.Element, name: str, wire: WireSpec, mesh: WireMesh, rest: Pose, height: float,
+                 damping: float = DEFAULT_WIRE_DAMPING) -> ET.Element:
+    """Append the wire's ``flexcomp`` to the MJCF body element ``parent`` (the world body).
+
+    The wire is laid straight from ``rest`` (mm, rad) along its heading at ``height`` (m);
+    its end points are pinned here and moved to the clamps by :func:`clamp_ends`.
+    """
+    s = mesh.s * MM
+    c, sn = math.cos(rest.heading), math.sin(rest.heading)
+    pts = np.column_stack([rest.x * MM + c * s, rest.y * MM + sn * s, np.full_like(s, height)])
+    n = mesh.edges
+    mass = wire.density * math.pi * (wire.radius * MM) ** 2 * wire.length * MM
+    fc = ET.SubElement(parent, "flexcomp", {
+        "name": name, "type": "direct", "dim": "1", "dof": "2d",
+        "point": " ".join(f"{v:.12g}" for v in pts.ravel()),
+        "element": " ".join(f"{i} {i + 1}" for i in range(n)),
+        "radius": f"{wire.radius * MM:.12g}", "mass": f"{mass:.12g}", "rgba": "0.75 0.75 0.8 1",
+    })
+    ET.SubElement(fc, "edge", {"equality": "true", "solref": f"{EDGE_SOLREF[0]:g} {EDGE_SOLREF[1]:g}"})
+    ET.SubElement(fc, "elasticity", {"young": f"{wire.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}",
+                                     "damping": f"{damping:g}"})
+    ET.SubElement(fc, "pin", {"id": f"0 1 {n - 1} {n}"})
+    ET.SubElement(fc, "contact", {"contype": "0", "conaffinity": "0", "selfcollide": "none"})
+    return fc
+
+
+def clamp_ends(spec: mujoco.MjSpec, name: str, mesh: WireMesh, clamp_a: str, clamp_b: str) -> None:
+    """Move the wire's first edge to body ``clamp_a`` and its last edge to ``clamp_b``
+    (vertex coordinates along each clamp's x axis), editing the parsed spec in place."""
+    flex = spec.flex(name)
+    if flex is None:
+        raise ValueError(f"the spec has no flex named {name!r}")
+    bodies = list(flex.vertbody)
+    if len(bodies) != mesh.edges + 1:
+        raise ValueError(f"flex {name!r} has {len(bodies)} vertices, the mesh {mesh.edges + 1}")
+    for body in (clamp_a, clamp_b):
+        if spec.body(body) is None:
+            raise ValueError(f"the spec has no clamp body named {body!r}")
+    e = mesh.end_edge * MM
+    vert = np.array(flex.vert, dtype=float).reshape(-1, 3)
+    bodies[0] = bodies[1] = clamp_a
+    bodies[-2] = bodies[-1] = clamp_b
+    vert[0], vert[1] = (0.0, 0.0, 0.0), (e, 0.0, 0.0)
+    vert[-2], vert[-1] = (-e, 0.0, 0.0), (0.0, 0.0, 0.0)
+    flex.vertbody = bodies
+    flex.vert = vert.ravel()
+
+
+def wire_handles(model: mujoco.MjModel, name: str, mesh: WireMesh, clamp_a: str, clamp_b: str) -> WireHandles:
+    """Look up the compiled wire ``name`` (built by :func:`add_flexcomp` + :func:`clamp_ends`)."""
+    fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, name)
+    if fid < 0:
+        raise ValueError(f"the model has no flex named {name!r}")
+    qadr, dadr, rest = [], [], []
+    for i in range(2, mesh.edges - 1):
+        body = model.body(f"{name}_{i}")
+        j = body.jntadr[0]
+        if body.jntnum[0] != 2:
+            raise ValueError(f"vertex body {name}_{i} has {body.jntnum[0]} joints, expected 2 (dof='2d')")
+        qadr.append(model.jnt_qposadr[j])
+        dadr.append(model.jnt_dofadr[j])
+        rest.append(model.body_pos[body.id][:2].copy())
+    return WireHandles(name=name, flex_id=fid, vert_adr=int(model.flex_vertadr[fid]),
+                       nvert=int(model.flex_vertnum[fid]), qpos_adr=np.array(qadr), dof_adr=np.array(dadr),
+                       rest_xy=np.array(rest), clamp_bodies=(model.body(clamp_a).id, model.body(clamp_b).id),
+                       mesh=mesh)
+
+
+def wire_centreline(data: mujoco.MjData, wire: WireHandles) -> FloatArray:
+    """The wire's points (mm, shape (edges + 1, 2)) at arc lengths ``wire.mesh.s``.
+
+    Valid after ``mj_forward``/``mj_step`` (reads ``flexvert_xpos``).
+    """
+    xyz = data.flexvert_xpos[wire.vert_adr:wire.vert_adr + wire.nvert]
+    return xyz[:, :2] / MM
+
+
+def set_wire_shape(model: mujoco.MjModel, data: mujoco.MjData, wire: WireHandles, xy: FloatArray) -> None:
+    """Place the free vertices at ``xy`` (mm, shape (edges + 1, 2), one row per mesh point;
+    the four clamped rows are ignored: the clamps place them), zero their velocities and
+    run ``mj_forward``."""
+    xy = np.asarray(xy, dtype=float)
+    if xy.shape != (wire.nvert, 2) or not np.all(np.isfinite(xy)):
+        raise ValueError(f"wire shape must be finite with shape ({wire.nvert}, 2), got {xy.shape}")
+    free = xy[2:-2] * MM - wire.rest_xy
+    data.qpos[wire.qpos_adr] = free[:, 0]
+    data.qpos[wire.qpos_adr + 1] = free[:, 1]
+    data.qvel[wire.dof_adr] = 0.0
+    data.qvel[wire.dof_adr + 1] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def sample_curve(curve: Curve, mesh: WireMesh) -> FloatArray:
+    """Points (mm) of ``curve`` at the mesh's arc lengths, scaled to the curve's length."""
+    s = mesh.s * (curve.length / mesh.length)
+    return np.column_stack([np.interp(s, curve.s, curve.x), np.interp(s, curve.s, curve.y)])
+
+
+def hermite_shape(start: Pose, end: Pose, length: float, s: FloatArray) -> FloatArray:
+    """An initial wire shape independent of any rod model: the cubic Hermite curve between
+    the two clamp poses whose end-tangent magnitude makes its arc length ``length`` (mm),
+    sampled by arc length at ``s`` (mm). Raises ``InfeasibleError`` when the clamps are
+    farther apart than ``length``."""
+    p0, p1 = start.xy, end.xy
+    chord = float(np.hypot(*(p1 - p0)))
+    if not chord < length:
+        raise InfeasibleError(f"the clamps are {chord:.6g} mm apart, not less than the wire length {length:.6g} mm")
+    u = np.linspace(0.0, 1.0, 4001)[:, None]
+    basis = (2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2)
+
+    def points(d: float) -> FloatArray:
+        return basis[0] * p0 + basis[1] * d * start.tangent + basis[2] * p1 + basis[3] * d * end.tangent
+
+    def arc(d: float) -> FloatArray:
+        return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points(d), axis=0).T))])
+
+    d = brentq(lambda d: arc(d)[-1] - length, 1e-9 * length, 20.0 * length, xtol=1e-12 * length)
+    pts, sc = points(d), arc(d)
+    return np.column_stack([np.interp(s, sc, pts[:, 0]), np.interp(s, sc, pts[:, 1])])
+
+
+def settle(model: mujoco.MjModel, data: mujoco.MjData, *, tol: float = 1e-8, min_steps: int = 5,
+           max_steps: int = 20000) -> int:
+    """Step until every generalized velocity is below ``tol`` (m/s or rad/s); return the
+    number of steps. Raises ``ConvergenceError`` after ``max_steps``."""
+    for k in range(1, max_steps + 1):
+        mujoco.mj_step(model, data)
+        vmax = float(np.max(np.abs(data.qvel))) if model.nv else 0.0
+        if k >= min_steps and vmax < tol:
+            return k
+    raise ConvergenceError(f"the simulation did not settle in {max_steps} steps: max |qvel| = {vmax:.3g} > {tol:g}",
+                           iterations=max_steps, residual=vmax)
+
+
+def max_deviation(points: FloatArray, curve: Curve) -> float:
+    """Largest distance (mm) from ``points`` (N, 2) to the polyline through ``curve``'s samples."""
+    pts = np.asarray(points, dtype=float)
+    a = np.column_stack([curve.x[:-1], curve.y[:-1]])
+    b = np.column_stack([curve.x[1:], curve.y[1:]])
+    ab = b - a
+    best = np.full(len(pts), np.inf)
+    for start in range(0, len(pts), 256):  # chunks keep the (points × segments) arrays small
+        p = pts[start:start + 256, None, :]
+        t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+        d = np.hypot(*(p - (a + t[..., None] * ab)).transpose(2, 0, 1))
+        best[start:start + 256] = d.min(axis=1)
+    return float(best.max())
+
+
+def _pose_quat(heading: float) -> FloatArray:
+    return np.array([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)])
+
+
+def build_clamped_wire(wire: WireSpec, start: Pose, end: Pose, *, edges: int = DEFAULT_EDGES,
+                       end_fraction: float = DEFAULT_END_FRACTION, timestep: float = 1e-3
+                       ) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
+    """A wire between two fixed clamps at ``start`` and ``end`` (mm, rad), for checking the
+    simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
+    straight and the clamps are then moved to their poses. The returned data has the
+    clamps in place and the free vertices on :func:`hermite_shape` (not yet settled).
+    MuJoCo supports mocap clamps of an elastic rod only without elastic damping, so the rod
+    here is undamped; the ``discrete`` integrator's own dissipation settles it.
+    """
+    mesh = WireMesh(wire.length, edges, end_fraction)
+    root = ET.Element("mujoco", {"model": "clamped_wire"})
+    ET.SubElement(root, "option", {"timestep": f"{timestep:g}", "integrator": "discrete", "solver": "Newton"})
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "body", {"name": "clamp_a", "mocap": "true"})
+    ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{wire.length * MM:.12g} 0 0"})
+    add_flexcomp(world, "wire", wire, mesh, Pose(0.0, 0.0, 0.0), 0.0, damping=0.0)
+    spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
+    clamp_ends(spec, "wire", mesh, "clamp_a", "clamp_b")
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    handles = wire_handles(model, "wire", mesh, "clamp_a", "clamp_b")
+    for body, pose in zip(handles.clamp_bodies, (start, end)):
+        mocap = model.body_mocapid[body]
+        data.mocap_pos[mocap] = (pose.x * MM, pose.y * MM, 0.0)
+        data.mocap_quat[mocap] = _pose_quat(pose.heading)
+    set_wire_shape(model, data, handles, hermite_shape(start, end, wire.length, mesh.s))
+    return model, data, handles
