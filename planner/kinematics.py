@@ -41,7 +41,8 @@ class UnreachableError(InfeasibleError):
     """An arm cannot take a requested tool pose.
 
     ``index`` is the waypoint index (None for a single request), ``pose`` the (x, y, heading)
-    asked for, ``reason`` one of ``"out of reach"``, ``"joint limit"``, ``"singular"``.
+    asked for, ``reason`` one of ``"out of reach"``, ``"joint limit"``, ``"singular"``,
+    ``detail`` the explanation (distances, the joint and its limits).
     """
 
     def __init__(self, message: str, *, index: int | None, pose: Pose, reason: str):
@@ -51,6 +52,7 @@ class UnreachableError(InfeasibleError):
         self.index = index
         self.pose = pose
         self.reason = reason
+        self.detail = message
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ cumulative joint-space distance in rad). With x = ṡ² and u = s̈,
 
 so the limits are, at each s, linear in (x, u): x ≤ (vmax_j / |q'_j|)², and
 -amax_j ≤ q''_j x + q'_j u ≤ amax_j, i.e. u ∈ [-w_j - r_j x, w_j - r_j x] with
-w_j = amax_j / |q'_j|, r_j = q''_j / q'_j. On a uniform grid s_0 < ... < s_M with u
+w_j = amax_j / |q'_j|, r_j = q''_j / q'_j. On a grid s_0 < ... < s_M (uniform, plus the waypoints) with u
 constant on each interval (x_{i+1} = x_i + 2 Δ u_i), every interval must satisfy the
 acceleration limits at both of its ends (at s_i with x_i and at s_{i+1} with x_{i+1},
 toppra's "interpolation" discretisation; both are linear in (x_i, u_i)). The time-optimal
@@ -106,6 +106,17 @@ def _bounds(a: FloatArray, b: FloatArray, A: FloatArray) -> tuple[FloatArray, Fl
     return w, r, np.min(still, axis=-1)
 
 
+def _grid(knots: FloatArray, M: int) -> FloatArray:
+    """About ``M`` points with spacing at most (s_end - s_0) / (M - 1) that include every knot of
+    the spline and at least two intervals between knots, so q'' (linear between knots) is resolved: where ṡ is constant (e.g. held at
+    the tool speed) the acceleration is then linear across each grid interval and meeting the
+    limits at both of its ends meets them all along it."""
+    h = (knots[-1] - knots[0]) / (M - 1)
+    pieces = np.maximum(2, np.ceil(np.diff(knots) / h * (1 - 1e-12))).astype(int)
+    parts = [np.linspace(a, b, n, endpoint=False) for a, b, n in zip(knots[:-1], knots[1:], pieces)]
+    return np.concatenate(parts + [knots[-1:]])
+
+
 def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray,
                   tool_speed: float | None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits at s_i
@@ -144,7 +155,7 @@ def _passes(ds: FloatArray, w: FloatArray, r: FloatArray, xlim: FloatArray) -> F
             c = 1.0 - two * rj
             if c > 0.0:
                 bound = min(bound, (nxt + two * wj) / c)  # lowest u still reaches x <= K_{i+1}
-            else:
+            elif c < 0.0:
                 bound = min(bound, two * wj / -c)  # highest u still keeps x_{i+1} >= 0
         K[i] = max(bound, 0.0)
     x = [0.0] * M
@@ -189,8 +200,8 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
 
     ``vmax`` (rad/s) and ``amax`` (rad/s²): scalars or one per joint. ``rate_hz``: output
     sample rate. ``path_s`` (N,): path parameter of each waypoint; give the tool's arc length
-    (mm) to use ``tool_speed`` (mm/s), a cap on ṡ. ``gridpoints``: size of the TOPP grid
-    (default max(1000, 4 (N - 1) + 1)). ``qmin``/``qmax``: position limits also checked on
+    (mm) to use ``tool_speed`` (mm/s), a cap on ṡ. ``gridpoints``: size of the uniform part of the TOPP
+    grid, which also contains every waypoint (default max(1000, 4 (N - 1) + 1)). ``qmin``/``qmax``: position limits also checked on
     the samples. ``margin``: initial relative shrink of the limits (grown automatically if
     a sample would exceed the true limits). Returns a :class:`JointTrajectory` whose
     ``info`` holds the path parameter ``path_s`` and speed ``path_speed`` at each sample,
@@ -213,7 +224,7 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
     M = int(gridpoints) if gridpoints is not None else max(1000, 4 * (n_way - 1) + 1)
     if M < 2:
         raise ValueError(f"gridpoints must be at least 2, got {gridpoints!r}")
-    grid = np.linspace(spline.x[0], spline.x[-1], M)
+    grid = _grid(spline.x, M)
     d1, d2 = spline(grid, 1), spline(grid, 2)
     shrink = float(margin)
     for attempt in range(1, _ATTEMPTS + 1):
