@@ -32,11 +32,10 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import scipy.linalg as la
-import scipy.sparse as sp
 from numpy.typing import ArrayLike
 
 from planner.errors import ConfigError, ConvergenceError
@@ -69,20 +68,18 @@ class _CyclicSolver:
         diag = 2.0 * (np.roll(dt, 1) + dt)
         upper = np.concatenate([[0.0], dt[:-1]])  # banded upper form: ab[0, 1:] = superdiagonal
         self._chol = la.cholesky_banded(np.vstack([upper, diag]))
-        self._n = n
         g = dt[-1]
         u = np.zeros((n, 2))
         u[0, 0] = 1.0
         u[-1, 1] = 1.0
         self._tinv_u = la.cho_solve_banded((self._chol, False), u)
         c_inv = np.array([[0.0, 1.0 / g], [1.0 / g, 0.0]])
-        self._capacitance = la.lu_factor(c_inv + self._tinv_u[[0, -1], :])
+        self._capacitance_inv = np.linalg.inv(c_inv + self._tinv_u[[0, -1], :])  # 2 x 2
 
     def solve(self, rhs: FloatArray) -> FloatArray:
         """A⁻¹ rhs for a vector (n,) or a matrix (n, k) of right-hand sides."""
-        y = la.cho_solve_banded((self._chol, False), rhs)
-        corr = la.lu_solve(self._capacitance, y[[0, -1]])
-        return y - self._tinv_u @ corr
+        y = la.cho_solve_banded((self._chol, False), rhs, check_finite=False)
+        return y - self._tinv_u @ (self._capacitance_inv @ y[[0, -1]])
 
 
 def _validated_xy(x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -127,12 +124,12 @@ class SplineSensitivities:
         return (self.xd * self.ydd - self.xdd * self.yd) / np.hypot(self.xd, self.yd) ** 3
 
 
-def _cyclic(n: int, offsets_values: Sequence[tuple[int, FloatArray]]) -> sp.csr_matrix:
-    """Sparse n x n matrix with ``values[k]`` at (k, (k + offset) mod n) for each pair."""
-    rows = np.concatenate([np.arange(n)] * len(offsets_values))
-    cols = np.concatenate([(np.arange(n) + off) % n for off, _ in offsets_values])
-    data = np.concatenate([np.broadcast_to(v, (n,)) for _, v in offsets_values])
-    return sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+def _diag_times_j(d: FloatArray) -> FloatArray:
+    """The dense matrix diag(d) J, where (J u)_k = u_{k+1} - u_k (indices cyclic)."""
+    n = len(d)
+    out = np.diag(-d)
+    out[np.arange(n), (np.arange(n) + 1) % n] += d
+    return out
 
 
 def spline_sensitivities(x: ArrayLike, y: ArrayLike) -> SplineSensitivities:
@@ -150,15 +147,12 @@ def spline_sensitivities(x: ArrayLike, y: ArrayLike) -> SplineSensitivities:
     bidiagonal matrix of eq. 24-25, and C_uv = diag((2ü_k + ü_{k+1}) g_v,k) (eq. 32-33).
     """
     xs, ys = _validated_xy(x, y)
-    n = len(xs)
     dx = np.roll(xs, -1) - xs
     dy = np.roll(ys, -1) - ys
     dt = np.hypot(dx, dy)
     g = {"x": dx / dt, "y": dy / dt}
     solver = _CyclicSolver(dt)
 
-    jmat = _cyclic(n, [(0, -1.0), (1, 1.0)])               # (J u)_k = u_{k+1} - u_k
-    hk = _cyclic(n, [(0, 2.0 * dt), (1, dt)])               # H K
     second = {u: solver.solve(6.0 * (g[u] - np.roll(g[u], 1))) for u in "xy"}  # eq. 11
     first = {u: g[u] - dt * (np.roll(second[u], -1) + 2.0 * second[u]) / 6.0 for u in "xy"}  # eq. 28
 
@@ -166,14 +160,19 @@ def spline_sensitivities(x: ArrayLike, y: ArrayLike) -> SplineSensitivities:
     d_first: dict[tuple[str, str], FloatArray] = {}
     for u in "xy":
         udd = second[u]
-        p_u = _cyclic(n, [(-1, np.roll(udd, 1) + 2.0 * udd), (0, 2.0 * udd + np.roll(udd, -1))])
-        q_u = 2.0 * udd + np.roll(udd, -1)                  # (K ü)_k
+        p_lower = np.roll(udd, 1) + 2.0 * udd               # P_u[k, k-1], eq. 25
+        p_diag = 2.0 * udd + np.roll(udd, -1)                # P_u[k, k] = (K ü)_k
         for v in "xy":
             g_uv = (g[u] * g[v] - (1.0 if u == v else 0.0)) / dt
-            lhs = (6.0 * jmat.T @ sp.diags(g_uv) @ jmat - p_u @ sp.diags(g[v]) @ jmat).toarray()
+            gj = _diag_times_j(g_uv)                        # G_uv J
+            bj = _diag_times_j(g[v])                        # diag(g_v) J; B_uv J = P_u (diag(g_v) J)
+            # (Jᵀ M)_k = M_{k-1} - M_k and (P_u M)_k = P[k,k-1] M_{k-1} + P[k,k] M_k, row-wise
+            lhs = 6.0 * (np.roll(gj, 1, axis=0) - gj) - (p_lower[:, None] * np.roll(bj, 1, axis=0)
+                                                         + p_diag[:, None] * bj)
             dudd = solver.solve(lhs)                        # eq. 27
             d_second[u, v] = dudd
-            d_first[u, v] = -(sp.diags(g_uv + q_u * g[v] / 6.0) @ jmat).toarray() - hk @ dudd / 6.0  # eq. 35
+            hk_dudd = dt[:, None] * (2.0 * dudd + np.roll(dudd, -1, axis=0))   # H K (∂ü/∂v)
+            d_first[u, v] = -_diag_times_j(g_uv + p_diag * g[v] / 6.0) - hk_dudd / 6.0  # eq. 35
     return SplineSensitivities(
         x=xs, y=ys, dt=dt, xd=first["x"], yd=first["y"], xdd=second["x"], ydd=second["y"],
         dxd_dx=d_first["x", "x"], dxd_dy=d_first["x", "y"],
@@ -394,11 +393,12 @@ class SingularJacobianError(ConvergenceError):
 
 @dataclass(frozen=True)
 class Iteration:
-    """One Newton step: parameters ``z`` before the step, curvature ``residual`` κ(z) - c
-    at the prescribed points, and the correction ``step`` applied (max-norms in the fields
-    ``residual_norm`` and ``step_norm``)."""
+    """One Newton step: parameters ``z`` and supporting points ``support`` (n, 2) before
+    the step, curvature ``residual`` κ(z) - c at the prescribed points, and the correction
+    ``step`` applied (max-norms: ``residual_norm``, ``step_norm``)."""
 
     z: FloatArray
+    support: FloatArray
     residual: FloatArray
     step: FloatArray
 
@@ -431,6 +431,24 @@ class SynthesisResult(Curve):
     @property
     def iterations(self) -> int:
         return len(self.history)
+
+    def iteration_curves(self, samples: int = 201) -> list[Curve]:
+        """The curve before each Newton step, then the result (the seed's Fig. 6)."""
+        curves = [spline_curve(*it.support.T, samples=samples, label=f"iteration {k}")
+                  for k, it in enumerate(self.history)]
+        return curves + [spline_curve(*self.support.T, samples=samples, label="result")]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready report: iterations, final residual, z, and per-step norms."""
+        return {
+            "iterations": self.iterations,
+            "residual": self.residual,
+            "z": self.z.tolist(),
+            "length": self.length,
+            "supporting_points": len(self.support),
+            "history": [{"iteration": k, "residual": it.residual_norm, "correction": it.step_norm}
+                        for k, it in enumerate(self.history)],
+        }
 
 
 def spline_curve(x: ArrayLike, y: ArrayLike, *, samples: int = 401, label: str = "") -> Curve:
@@ -518,7 +536,8 @@ def synthesize(
             if not damped or np.max(np.abs(f_new)) < last or scale < 2.0**-20:
                 break
             scale /= 2.0
-        history.append(Iteration(z=z.copy(), residual=f, step=scale * full))
+        history.append(Iteration(z=z.copy(), support=np.column_stack(param.points(z)), residual=f,
+                                 step=scale * full))
         z = z + scale * full
         f, jac = f_new, jac_new
         last = float(np.max(np.abs(f)))
@@ -654,7 +673,48 @@ def load_problem(path: str | Path) -> SynthesisProblem:
     return problem_from_mapping(data, file=str(p))
 
 
-def solve_problem(problem: SynthesisProblem) -> SynthesisResult:
+def problem_from_options(**options: Any) -> SynthesisProblem:
+    """A problem from keyword options named like the TOML keys (``None`` values are
+    dropped), e.g. from command-line arguments; errors name the key as ``synthesis.<key>``."""
+    return problem_from_mapping({"synthesis": {k: v for k, v in options.items() if v is not None}},
+                                file="<options>")
+
+
+def solve_problem(problem: SynthesisProblem, *, damped: bool = False) -> SynthesisResult:
     """Run :func:`synthesize` on a :class:`SynthesisProblem`."""
     return synthesize(problem.parametrisation(), problem.target, problem.z0, tol=problem.tol,
-                      max_iterations=problem.max_iterations, samples=problem.samples)
+                      max_iterations=problem.max_iterations, damped=damped, samples=problem.samples)
+
+
+def run(
+    problem: SynthesisProblem,
+    *,
+    csv: str | Path | None = None,
+    svg: str | Path | None = None,
+    dxf: str | Path | None = None,
+    plot: str | Path | None = None,
+    damped: bool = False,
+) -> dict[str, Any]:
+    """Solve ``problem`` and write the requested files; returns :meth:`SynthesisResult.summary`
+    plus ``"outputs"`` (format -> path) and ``"bending_energy"`` (∫κ²ds of the result).
+
+    ``csv``/``svg``/``dxf``: the result curve (:mod:`planner.export`; DXF needs the ``dxf``
+    extra). ``plot``: a PNG of every Newton iterate and the result, beside curvature
+    against arc length (:func:`planner.plots.plot_comparison`).
+    """
+    from planner import export, fairness
+
+    result = solve_problem(problem, damped=damped)
+    outputs: dict[str, str] = {}
+    for fmt, target in (("csv", csv), ("svg", svg), ("dxf", dxf)):
+        if target is not None:
+            outputs[fmt] = str(export.write(result, target, fmt))
+    if plot is not None:
+        from planner import plots
+
+        outputs["plot"] = str(plots.plot_comparison(result.iteration_curves(), plot,
+                                                    title=f"Newton synthesis: {result.iterations} iterations"))
+    summary = result.summary()
+    summary["bending_energy"] = fairness.bending_energy(result)
+    summary["outputs"] = outputs
+    return summary

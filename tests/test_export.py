@@ -11,7 +11,7 @@ import pytest
 
 from planner import export
 from planner.curves.bspline import NURBS
-from planner.curves.rational import RationalBezier, circular_arc
+from planner.curves.rational import circular_arc
 from planner.geometry import Curve, curve_from_parametric
 from planner.synthesis import spline_curve
 

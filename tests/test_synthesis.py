@@ -300,3 +300,20 @@ def test_symmetry_domain_checked():
         S.polar_parametrisation(np.radians([0, 100]), "xy")
     with pytest.raises(ValueError, match="symmetry"):
         S.polar_parametrisation(np.radians([0, 10]), "z")
+
+
+def test_closed_spline_matches_the_curves_package_periodic_spline():
+    # planner.curves.spline solves the periodic C2 conditions for the tangents instead of the
+    # second derivatives: an independent formulation of the same chord-length spline.
+    from planner.curves import spline as family
+
+    rng = np.random.default_rng(5)
+    phi = np.sort(rng.uniform(0, 2 * np.pi, 7))
+    r = rng.uniform(0.8, 1.5, 7)
+    x, y = r * np.cos(phi), r * np.sin(phi)
+    other = family.cubic_spline(np.column_stack([x, y]), closed=True)
+    mine = S.ClosedChordSpline(x, y)
+    np.testing.assert_allclose(other.breakpoints, mine.breakpoints, rtol=1e-12)
+    t = np.linspace(0, mine.domain[1], 301)[1:-1]
+    for order in range(3):
+        np.testing.assert_allclose(mine.derivative(t, order), other.derivative(t, order), atol=1e-10)

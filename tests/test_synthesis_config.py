@@ -64,3 +64,24 @@ def test_invalid_toml_and_missing_file(tmp_path):
         S.load_problem(write(tmp_path, "[synthesis\n"))
     with pytest.raises(ConfigError, match="not found"):
         S.load_problem(tmp_path / "nope.toml")
+
+
+def test_run_writes_files_and_reports(tmp_path):
+    problem = S.load_problem(write(tmp_path, EXAMPLE2))
+    summary = S.run(problem, csv=tmp_path / "c.csv", svg=tmp_path / "c.svg", plot=tmp_path / "c.png")
+    assert summary["iterations"] == 8 and len(summary["history"]) == 8
+    assert summary["history"][-1]["correction"] < 1e-4
+    assert set(summary["outputs"]) == {"csv", "svg", "plot"}
+    for path in summary["outputs"].values():
+        assert (tmp_path / path).stat().st_size > 0
+    # the result is a circle of radius r = κ_16 (see test_synthesis): energy 2π/r
+    r = summary["z"][0]
+    assert summary["bending_energy"] == pytest.approx(2 * math.pi / r, rel=2e-3)
+
+
+def test_problem_from_options():
+    problem = S.problem_from_options(angles_deg=[0, 45, 90], symmetry="xy", target_curvature=[1, 2, 1],
+                                     initial_radii=1.0, initial_ellipse=None)
+    assert problem.z0.tolist() == [1.0, 1.0, 1.0]
+    with pytest.raises(ConfigError, match="synthesis.symmetry"):
+        S.problem_from_options(angles_deg=[0], symmetry="q", target_curvature=1, initial_radii=1)
