@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import os
 import select
+import termios
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -261,6 +262,7 @@ class DynamixelDriver(DriverBase):
         self._cycles = 0
         self._cycle_start = 0.0
         self._enabled = False
+        self._held = False
         self.stale_reads = 0    # servo readings that fell back to the previous value
         self.retries_used = 0
 
@@ -288,7 +290,7 @@ class DynamixelDriver(DriverBase):
         """Run an SDK call, turning a lost port (OSError, incl. SerialException) into DriverError."""
         try:
             return fn(*args)
-        except OSError as exc:
+        except (OSError, termios.error) as exc:
             raise DriverError(f"serial port {self.port_name} lost during {what}: {exc}", result=str(exc)) from exc
 
     def _register(self, servo_id: int, address: int, size: int, value: int | None = None) -> int:
@@ -449,6 +451,7 @@ class DynamixelDriver(DriverBase):
         q = np.asarray(q, dtype=float)
         check_command(q, None, self._limits)
         self._cycle_start = time.perf_counter()
+        self._held = False
         self._write_goal(self.cal.to_ticks(q))
 
     def _write_goal(self, ticks: NDArray[np.int64]) -> None:
@@ -503,11 +506,11 @@ class DynamixelDriver(DriverBase):
         assert self._sync_read is not None
         values, failures = self._sync_read_once(self._sync_read, 4)
         self._note(values, failures)
-        attempts = 0
-        while failures and attempts < self.bus.retries and self._budget_left():
-            attempts += 1
-            self.retries_used += 1
-            for servo_id in list(failures):
+        for _ in range(self.bus.retries):
+            for servo_id in sorted(failures, key=self.ids.index):
+                if not self._budget_left():
+                    break
+                self.retries_used += 1
                 value, result, error = self._read_once(servo_id)
                 if value is None:
                     failures[servo_id] = (result, error)
@@ -532,16 +535,20 @@ class DynamixelDriver(DriverBase):
         return time.perf_counter() - start + per_try <= self.cycle_budget
 
     def _note(self, values: dict[int, int], failures: dict[int, tuple[int, int]]) -> None:
-        """Count consecutive failed transactions per servo; raise at the configured maximum."""
+        """Count consecutive failed transactions per servo; at the configured maximum raise for
+        the servo with the most (first in bus order on a tie)."""
         for servo_id in values:
             self._failures[servo_id] = 0
-        for servo_id, (result, error) in failures.items():
+        for servo_id in failures:
             self._failures[servo_id] += 1
-            if self._failures[servo_id] >= self.bus.max_consecutive_failures:
-                raise DriverError(
-                    f"servo {servo_id} ({self._joint_of(servo_id)}) failed {self._failures[servo_id]} consecutive "
-                    f"reads of Present Position (address {ADDR_PRESENT_POSITION}): {self._result_text(result, error)}",
-                    servo_id=servo_id, address=ADDR_PRESENT_POSITION, result=result)
+        worst = max(self.ids, key=lambda i: self._failures[i])
+        count = self._failures[worst]
+        if count >= self.bus.max_consecutive_failures:
+            result, error = failures.get(worst, (None, 0))
+            raise DriverError(
+                f"servo {worst} ({self._joint_of(worst)}) failed {count} consecutive reads of Present Position "
+                f"(address {ADDR_PRESENT_POSITION}): {self._result_text(result, error) if result is not None else ''}",
+                servo_id=worst, address=ADDR_PRESENT_POSITION, result=result)
 
     def _check_hardware_errors(self) -> None:
         assert self._hw_read is not None
@@ -558,12 +565,14 @@ class DynamixelDriver(DriverBase):
 
     # -- shutdown
     def stop(self) -> None:
-        """Hold: Goal Position := last measured position (inside the limits). No-op when not enabled."""
-        if self._port is None or not self._enabled:
+        """Hold: Goal Position := last measured position (inside the limits). No-op when not
+        enabled or already holding (no command since the last stop)."""
+        if self._port is None or not self._enabled or self._held:
             return
         try:
             self._ticks = self._read_ticks_with_retries_quiet()
         finally:
+            self._held = True
             self._write_goal(self._hold_ticks())
 
     def _read_ticks_with_retries_quiet(self) -> NDArray[np.int64]:
@@ -586,7 +595,7 @@ class DynamixelDriver(DriverBase):
         for step in ([self.stop] + ([self._torque_off] if self.bus.torque_off_on_close else [])):
             try:
                 step()
-            except (DriverError, OSError) as exc:
+            except (DriverError, OSError, termios.error) as exc:
                 errors.append(exc)
         self._enabled = False
         self._close_port()
@@ -611,8 +620,8 @@ class DynamixelDriver(DriverBase):
         if port is not None and port.ser is not None:
             try:
                 port.closePort()
-            except OSError:
-                pass
+            except (OSError, termios.error):
+                pass  # the port is already gone
 
 
 def open_driver(config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,

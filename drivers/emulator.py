@@ -77,13 +77,16 @@ EXTENDED_POSITION_LIMIT = 1_048_575
 
 @dataclass(frozen=True)
 class WriteRecord:
-    """One applied write: wall time (``time.perf_counter``), instruction, servo, address, raw bytes."""
+    """One applied write: wall time (``time.perf_counter``), instruction, servo, address, raw
+    bytes, and ``seq``, the index of the instruction packet in :attr:`ServoEmulator.received`
+    (the writes of one SYNC_WRITE share it)."""
 
     t: float
     instruction: int
     servo_id: int
     address: int
     data: bytes
+    seq: int = -1
 
     @property
     def value(self) -> int:
@@ -250,6 +253,7 @@ class ServoEmulator:
         self._wake_r = self._wake_w = -1
         self._thread: threading.Thread | None = None
         self._running = False
+        self._idle = True
         self.port = ""
 
     # -- lifecycle
@@ -326,6 +330,17 @@ class ServoEmulator:
         with self.lock:
             return [w.value for w in self.writes if w.servo_id == servo_id and w.address == ADDR_GOAL_POSITION]
 
+    def drain(self, timeout: float = 1.0) -> None:
+        """Wait until every byte written to the port so far has been handled (tests call this
+        before inspecting :attr:`writes`, since the bus runs in its own thread)."""
+        end = time.perf_counter() + timeout
+        while time.perf_counter() < end and self._running:
+            with self.lock:
+                pending = bool(select.select([self._master], [], [], 0)[0])
+                if not pending and self._idle:
+                    return
+            time.sleep(0.001)
+
     def register(self, servo_id: int, address: int, size: int = 4) -> int:
         """A register's current value (signed), after updating the motion."""
         with self.lock:
@@ -336,7 +351,9 @@ class ServoEmulator:
     # -- serving
     def _serve(self) -> None:
         while self._running:
+            self._idle = True
             ready, _, _ = select.select([self._master, self._wake_r], [], [])
+            self._idle = False
             if self._wake_r in ready or not self._running:
                 return
             try:
@@ -346,7 +363,7 @@ class ServoEmulator:
                     continue
                 raise
             with self.lock:
-                self._reader.feed(data)
+                self._reader.feed(data, time.perf_counter())
                 for pkt in self._reader.packets():
                     self.received.append(pkt)
                     self._handle(pkt)
@@ -396,7 +413,7 @@ class ServoEmulator:
     def _record(self, now: float, inst: int, servo: EmulatedServo, address: int, data: bytes) -> int:
         err = servo.write(address, data)
         if err == 0:
-            self.writes.append(WriteRecord(now, inst, servo.id, address, bytes(data)))
+            self.writes.append(WriteRecord(now, inst, servo.id, address, bytes(data), len(self.received) - 1))
         return err
 
     def _ping(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:

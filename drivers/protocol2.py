@@ -24,6 +24,7 @@ HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE
 MAX_ID = 0xFC
 
+MAX_PACKET = 1024  # bytes, as the SDK's RXPACKET_MAX_LEN
 INST_PING = 0x01
 INST_READ = 0x02
 INST_WRITE = 0x03
@@ -125,14 +126,25 @@ class PacketReader:
     ``FF FF FD 00`` synchronises; inside a packet, ``FF FF FD FD`` is unstuffed, while an
     unstuffed ``FF FF FD`` followed by anything but ``FD`` is a new header: the packet being
     received is abandoned and reception restarts there (this is why the sender must stuff).
-    Packets whose CRC does not match are returned with ``crc_ok=False``.
+    Packets whose CRC does not match are returned with ``crc_ok=False``. A length above
+    :data:`MAX_PACKET` is not a header. Like a servo's receive timeout, a partial packet is
+    dropped when the next bytes arrive more than ``gap_reset_s`` seconds later (pass the
+    arrival time ``now`` to :meth:`feed`), so a receiver confused by a corrupt packet
+    resynchronises at the next transaction.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, gap_reset_s: float = 0.002) -> None:
         self._buf = bytearray()
+        self.gap_reset_s = gap_reset_s
+        self._last_feed: float | None = None
         self.discarded = 0  # bytes thrown away while hunting for a header or abandoned packets
 
-    def feed(self, data: bytes) -> None:
+    def feed(self, data: bytes, now: float | None = None) -> None:
+        if now is not None:
+            if self._last_feed is not None and now - self._last_feed > self.gap_reset_s and self._buf:
+                self.discarded += len(self._buf)
+                self._buf.clear()
+            self._last_feed = now
         self._buf.extend(data)
 
     def packets(self) -> Iterator[Packet]:
@@ -158,7 +170,7 @@ class PacketReader:
                 return None
             length = buf[5] | (buf[6] << 8)
             total = 7 + length
-            if length < 3:
+            if length < 3 or length > MAX_PACKET - 7:
                 self.discarded += 1
                 del buf[:1]
                 continue
