@@ -1,0 +1,394 @@
+"""Geometrically nonlinear beam (GNB): the equilibrium of an elastic wire between grippers.
+
+Transfer-matrix method of seed ``000`` ("Main equations of GNB"), made exact and fast:
+the wire is cut into ``elements`` pieces; each element's *basic* solution is a circular
+arc and its *smoothing* solution the linear correction (linearly varying moment) about
+it; the six TMM parameters (x, y, θ, M, n_x, n_y) at the nodes are refined by Newton
+steps on the discrete equations (the linearised element relations are the field transfer
+matrices, the residuals the gap vectors C), scaled by a retardation coefficient
+g ∈ (0, 1] that is halved when a step does not reduce the residual and doubled back after
+success (seed eq. 18). The block system is banded and solved in O(n). The scheme is
+fourth order in the element length; see ``docs/gnb.md`` for the derivation, the measured
+order and the default element count.
+
+Conventions: angles in radians, CCW from +x (the seed measures clockwise, see
+DESIGN.md); lengths in the caller's unit; EI in force·length²; forces in EI/length².
+
+Reactions: ``force``/``moment`` are what the **start gripper applies to the wire** (what
+it must hold); the wire pulls the gripper with the opposite force. ``end_force`` /
+``end_moment`` likewise for the end gripper. Moments are CCW positive.
+
+Energies: ``bending_energy`` is the seed's "quality" ∫κ² ds (geometric, EI-free, the same
+quantity as :func:`planner.fairness.bending_energy`); ``elastic_energy`` is the physical
+strain energy ½∫EIκ² ds.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable, Literal, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.lapack import dgbsv
+
+from planner.errors import ConvergenceError, InfeasibleError
+from planner.geometry import Curve, Pose, wrap_angle
+from planner.gnb_elements import NSTATE, ElementData, chord_positions, element_lengths, quality_per_element, residuals
+from planner.gnb_guess import guess_states
+from planner.gnb_stability import stability_margin
+
+FloatArray = NDArray[np.float64]
+EndCondition = Literal["clamped", "pinned", "free"]
+
+#: Default number of elements (fourth-order scheme: relative energy error ≲ 1e-8 on the
+#: seed's tasks and on loops up to 2π turning; see docs/gnb.md).
+DEFAULT_ELEMENTS = 96
+#: Stability threshold on the dimensionless criterion μ L²/EI.
+STABILITY_THRESHOLD = 1e-6
+_BAND = 8
+
+
+@dataclass(frozen=True, eq=False)
+class GNBResult(Curve):
+    """Equilibrium wire shape (a :class:`Curve`) with the mechanics around it.
+
+    Arrays at the samples: ``axial_force`` (n·t, tension positive), ``shear_force`` (n·ν),
+    ``bending_moment`` (EIκ). ``nodes`` holds the element-node states
+    (x, y, θ, M, n_x, n_y), shape (elements + 1, 6), used for warm starts.
+    """
+
+    force: FloatArray = field(default_factory=lambda: np.zeros(2))
+    moment: float = 0.0
+    end_force: FloatArray = field(default_factory=lambda: np.zeros(2))
+    end_moment: float = 0.0
+    axial_force: FloatArray = field(default_factory=lambda: np.zeros(0))
+    shear_force: FloatArray = field(default_factory=lambda: np.zeros(0))
+    bending_moment: FloatArray = field(default_factory=lambda: np.zeros(0))
+    bending_energy: float = 0.0
+    elastic_energy: float = 0.0
+    reference_length: float = 0.0
+    iterations: int = 0
+    residual: float = 0.0
+    elements: int = 0
+    end_condition: str = "clamped"
+    stable: bool | None = None
+    stability_margin: float = float("nan")
+    max_curvature: float = 0.0
+    max_strain: float | None = None
+    elastic: bool | None = None
+    nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NSTATE)))
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _vector2(name: str, value: ArrayLike | None) -> FloatArray:
+    if value is None:
+        return np.zeros(2)
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape != (2,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be a finite 2-vector (force per length), got {value!r}")
+    return v
+
+
+def _stiffness(EI: float | ArrayLike, elements: int) -> FloatArray:
+    arr = np.asarray(EI, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(elements, float(arr))
+    if arr.shape != (elements,):
+        raise ValueError(f"EI must be a number or one value per element ({elements}), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"EI must be positive and finite, got {arr[~(np.isfinite(arr) & (arr > 0))][0]!r}")
+    return arr
+
+
+@lru_cache(maxsize=32)
+def _band_index(n: int, end_condition: str) -> tuple[FloatArray, FloatArray]:
+    """Flat indices into LAPACK band storage of the element blocks J (6, 12, n) and the BC rows.
+
+    Unknowns are ordered node by node (6 per node); rows are the 3 start conditions, the
+    6 residuals of each element in turn, and the 3 end conditions: bandwidth 8 + 8. The
+    storage is LAPACK's ``gbsv`` layout (2·8 + 8 + 1 rows; row 2·8 + i − j holds a_ij).
+    """
+    r = np.arange(NSTATE)[:, None, None]
+    k = np.arange(2 * NSTATE)[None, :, None]
+    i = np.arange(n)[None, None, :]
+    rows = 3 + NSTATE * i + r + 0 * k
+    cols = NSTATE * i + k + 0 * r
+    bc_rows = np.array([0, 1, 2] + [3 + NSTATE * n + j for j in range(3)])
+    bc_cols = np.array([0, 1, 2] + [NSTATE * n + j for j in _END_STATES[end_condition]])
+    width = NSTATE * (n + 1)
+    return ((2 * _BAND + rows - cols) * width + cols).ravel(), (2 * _BAND + bc_rows - bc_cols) * width + bc_cols
+
+
+_END_STATES = {"clamped": np.array([0, 1, 2]), "pinned": np.array([0, 1, 3]), "free": np.array([3, 4, 5])}
+
+
+def _residual(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
+              R: FloatArray) -> FloatArray:
+    return np.concatenate([X[0, :3] - bc[:3], R.T.ravel(), X[-1, _END_STATES[end_condition]] - bc[3:]])
+
+
+def _newton_step(J: FloatArray, F: FloatArray, end_condition: str) -> FloatArray:
+    """Solve the banded Newton system J dz = −F (LAPACK gbsv, O(n)); J blocks (6, 12, n)."""
+    n = J.shape[2]
+    width = NSTATE * (n + 1)
+    ab = np.zeros((3 * _BAND + 1) * width)
+    flat_el, flat_bc = _band_index(n, end_condition)
+    ab[flat_el] = J.ravel()
+    ab[flat_bc] = 1.0
+    _, _, dz, info = dgbsv(_BAND, _BAND, ab.reshape(3 * _BAND + 1, width), -F,
+                           overwrite_ab=1, overwrite_b=1)
+    if info != 0 or not np.all(np.isfinite(dz)):
+        raise np.linalg.LinAlgError(f"singular Newton system (LAPACK gbsv info {info})")
+    return dz.reshape(n + 1, NSTATE)
+
+
+def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
+            tol: float, max_iterations: int) -> tuple[FloatArray, int, float]:
+    """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
+
+    The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
+    doubled (up to 1) after each accepted step.
+    """
+    R, J = residuals(X, el, True)
+    F = _residual(X, el, bc, end_condition, R)
+    norm = float(np.max(np.abs(F)))
+    g = 1.0
+    it = 0
+    while norm > tol:
+        if it >= max_iterations:
+            raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
+        it += 1
+        try:
+            dz = _newton_step(J, F, end_condition)  # type: ignore[arg-type]
+        except np.linalg.LinAlgError as exc:
+            raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it,
+                                   residual=norm) from exc
+        while True:
+            X_new = X + g * dz
+            R, J = residuals(X_new, el, True)
+            F_new = _residual(X_new, el, bc, end_condition, R)
+            norm_new = float(np.max(np.abs(F_new)))
+            if np.isfinite(norm_new) and (norm_new < norm or norm_new <= tol):
+                g = min(1.0, 2.0 * g)
+                break
+            g *= 0.5
+            if g < 1e-6:
+                raise ConvergenceError("GNB iteration stalled (retardation coefficient below 1e-6)",
+                                       iterations=it, residual=norm)
+        X, F, norm = X_new, F_new, norm_new
+    return X, it, norm
+
+
+def _chord_turning(start: Pose, end: Pose) -> float:
+    """Default total turning: end minus start heading, both measured from the chord in (−π, π]."""
+    chord = math.atan2(end.y - start.y, end.x - start.x)
+    return float(wrap_angle(end.heading - chord) - wrap_angle(start.heading - chord))
+
+
+def _warm_states(guess: GNBResult, start: Pose, sigma: FloatArray, L: float) -> FloatArray:
+    """Guess node states from a previous result, moved rigidly onto ``start`` and rescaled to L."""
+    G = guess.nodes
+    sg = np.linspace(0.0, 1.0, len(G))
+    rot = start.heading - G[0, 2]
+    c, s = math.cos(rot), math.sin(rot)
+    scale = guess.reference_length / L
+    X = np.empty((len(sigma), NSTATE))
+    X[:, 2] = np.interp(sigma, sg, G[:, 2]) + rot
+    X[:, 3] = np.interp(sigma, sg, G[:, 3]) * scale
+    nx, ny = np.interp(sigma, sg, G[:, 4]), np.interp(sigma, sg, G[:, 5])
+    X[:, 4] = (c * nx - s * ny) * scale**2
+    X[:, 5] = (s * nx + c * ny) * scale**2
+    return X
+
+
+def solve(
+    start: Pose,
+    end: Pose | None = None,
+    length: float = 0.0,
+    EI: float | ArrayLike = 1.0,
+    *,
+    end_condition: EndCondition = "clamped",
+    EF: float | None = None,
+    gravity: ArrayLike | None = None,
+    pressure: float = 0.0,
+    elements: int | None = None,
+    winding: int = 0,
+    guess: GNBResult | None = None,
+    radius: float | None = None,
+    yield_strain: float | None = None,
+    stability: bool = True,
+    samples_per_element: int = 4,
+    tol: float = 1e-12,
+    max_iterations: int = 60,
+    label: str = "",
+) -> GNBResult:
+    """Equilibrium of an elastic wire of ``length`` clamped at ``start``.
+
+    ``end_condition``: ``"clamped"`` (held at ``end``: position and heading — two grippers),
+    ``"pinned"`` (position held, moment free) or ``"free"`` (cantilever; ``end`` unused).
+    ``EI``: a number or one value per element. ``EF``: axial stiffness (default:
+    inextensible). ``gravity``: dead load per unit length as a vector (e.g. ``(0, -w)``).
+    ``pressure``: normal pressure per unit length, positive towards the right-hand side of
+    the direction of travel (it tensions a wire that turns left).
+    ``winding``: extra full turns added to the default turning (other branches; default
+    turning = end minus start heading, each measured from the chord in (−π, π]).
+    ``guess``: a previous result to warm-start from (its branch is followed: the end heading
+    is unwrapped to the value nearest the guess's).
+    ``radius`` and ``yield_strain`` (both or neither): report ``max_strain`` = max|κ|·r and
+    ``elastic`` = max_strain ≤ yield_strain.
+    ``tol``: residual tolerance, relative to the length (positions) and absolute in angle.
+
+    Raises :class:`InfeasibleError` if the grippers are farther apart than the wire is long
+    (inextensible), ``ValueError`` for bad numbers, :class:`ConvergenceError` if the
+    iteration fails (with iterations and residual).
+    """
+    if not isinstance(start, Pose):
+        raise ValueError(f"start must be a Pose, got {start!r}")
+    L = _positive("length", length)
+    if end_condition not in ("clamped", "pinned", "free"):
+        raise ValueError(f"end_condition must be 'clamped', 'pinned' or 'free', got {end_condition!r}")
+    if end_condition != "free" and not isinstance(end, Pose):
+        raise ValueError(f"end must be a Pose for a {end_condition} end, got {end!r}")
+    n = int(elements) if elements is not None else (len(guess.nodes) - 1 if guess is not None else DEFAULT_ELEMENTS)
+    if n < 2:
+        raise ValueError(f"elements must be at least 2, got {elements!r}")
+    EIe = _stiffness(EI, n)
+    compliance = 0.0 if EF is None else 1.0 / _positive("EF", EF)
+    f = _vector2("gravity", gravity)
+    P = float(pressure)
+    if not math.isfinite(P):
+        raise ValueError(f"pressure must be finite, got {pressure!r}")
+    if (radius is None) != (yield_strain is None):
+        raise ValueError("give both radius and yield_strain (or neither) to check the strain")
+    if radius is not None:
+        _positive("radius", radius)
+        _positive("yield_strain", yield_strain)  # type: ignore[arg-type]
+    if samples_per_element < 1:
+        raise ValueError(f"samples_per_element must be at least 1, got {samples_per_element!r}")
+    if end_condition != "free":
+        assert end is not None
+        d = start.distance_to(end)
+        if EF is None and d >= L:
+            raise InfeasibleError(
+                f"grippers are {d:g} apart but the wire is only {L:g} long; an inextensible wire "
+                f"needs length > gripper distance")
+
+    # nondimensionalise: length 1, stiffness mean(EI), origin at the start
+    EIr = float(np.mean(EIe))
+    el = ElementData(h=np.full(n, 1.0 / n), EI=EIe / EIr, compliance=compliance * EIr / L**2,
+                     f=f * L**3 / EIr, P=P * L**3 / EIr)
+    sigma = np.linspace(0.0, 1.0, n + 1)
+    th0 = start.heading
+    if guess is not None:
+        if guess.nodes.shape[0] < 2:
+            raise ValueError("guess has no node states (not a GNBResult from gnb.solve)")
+        X = _warm_states(guess, start, sigma, L)
+        X[:, 3] *= L / EIr
+        X[:, 4:] *= L**2 / EIr
+        X[:, 2] -= X[0, 2] - th0
+    if end_condition == "free":
+        bc_end = np.zeros(3)
+        dr = None
+    else:
+        assert end is not None
+        dr = np.array([end.x - start.x, end.y - start.y]) / L
+        th_end = th0 + _chord_turning(start, end) + 2.0 * math.pi * winding
+        if guess is not None:
+            th_end = end.heading + 2.0 * math.pi * round((X[-1, 2] - end.heading) / (2.0 * math.pi))
+        bc_end = np.array([dr[0], dr[1], th_end if end_condition == "clamped" else 0.0])
+    if guess is None:
+        dth = (bc_end[2] - th0) if end_condition == "clamped" else 0.0
+        theta, m, nn = guess_states(th0, dth, dr, el.EI, el.f, end_condition == "clamped")
+        X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
+    X[:, 0], X[:, 1] = chord_positions(X[:, 2], el.h, X[:, 3], el.EI, 0.0, 0.0)
+    bc = np.concatenate([[0.0, 0.0, th0], bc_end])
+    X, iterations, resid = _newton(X, el, bc, end_condition, tol, max_iterations)
+    return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
+                   samples_per_element, radius, yield_strain, label)
+
+
+def _samples(X: FloatArray, el: ElementData, spe: int) -> tuple[FloatArray, ...]:
+    """Sample each element at ``spe`` points (κ: Hermite cubic of M; θ: its integral)."""
+    n = len(el.h)
+    ell = element_lengths(X, el)
+    th, m = X[:, 2], X[:, 3]
+    dp = X[:, 4] * np.sin(th) - X[:, 5] * np.cos(th)
+    u = np.arange(spe) / spe                                # (spe,)
+    a = slice(0, n)
+    b = slice(1, n + 1)
+    l_ = ell[:, None]
+    h00, h10, h01, h11 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2
+    mm = (h00 * m[a, None] + h10 * l_ * dp[a, None] + h01 * m[b, None] + h11 * l_ * dp[b, None])
+    H00, H10 = u - u**3 + u**4 / 2, u**2 / 2 - 2 * u**3 / 3 + u**4 / 4
+    H01, H11 = u**3 - u**4 / 2, -(u**3) / 3 + u**4 / 4
+    EIe = el.EI[:, None]
+    theta = th[a, None] + l_ * (H00 * m[a, None] + l_ * H10 * dp[a, None] + H01 * m[b, None]
+                                + l_ * H11 * dp[b, None]) / EIe
+    s = np.concatenate([[0.0], np.cumsum(ell)])
+    ss = s[a, None] + l_ * u
+    # interior positions: cubic Hermite of x(s), y(s) from the node positions and tangents
+    tx, ty = np.cos(th), np.sin(th)
+    x = (h00 * X[a, 0, None] + h10 * l_ * tx[a, None] + h01 * X[b, 0, None] + h11 * l_ * tx[b, None])
+    y = (h00 * X[a, 1, None] + h10 * l_ * ty[a, None] + h01 * X[b, 1, None] + h11 * l_ * ty[b, None])
+    nx = X[a, 4, None] + u * (X[b, 4, None] - X[a, 4, None])
+    ny = X[a, 5, None] + u * (X[b, 5, None] - X[a, 5, None])
+
+    def flat(arr: FloatArray, last: float) -> FloatArray:
+        return np.concatenate([arr.ravel(), [last]])
+
+    kap = mm / EIe
+    return (flat(ss, s[-1]), flat(x, X[-1, 0]), flat(y, X[-1, 1]), flat(theta, th[-1]),
+            flat(kap, m[-1] / el.EI[-1]), flat(mm, m[-1]), flat(nx, X[-1, 4]), flat(ny, X[-1, 5]))
+
+
+def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
+            resid: float, end_condition: str, stability: bool, spe: int,
+            radius: float | None, yield_strain: float | None, label: str) -> GNBResult:
+    s, x, y, th, kap, mm, nx, ny = _samples(X, el, spe)
+    q = float(np.sum(quality_per_element(X, el)))
+    # dimensional
+    ms, fs = EIr / L, EIr / L**2
+    nodes = X.copy()
+    nodes[:, :2] = nodes[:, :2] * L + start.xy
+    nodes[:, 3] *= ms
+    nodes[:, 4:] *= fs
+    axial = (nx * np.cos(th) + ny * np.sin(th)) * fs
+    shear = (-nx * np.sin(th) + ny * np.cos(th)) * fs
+    kap_d = kap / L
+    margin = float("nan")
+    stable = None
+    if stability:
+        ln = np.concatenate([[0.0], np.cumsum(element_lengths(X, el))])
+        ax_nodes = X[:, 4] * np.cos(X[:, 2]) + X[:, 5] * np.sin(X[:, 2])
+        margin = stability_margin(ln, X[:, 2], ax_nodes, el.EI,
+                                  hold_end_heading=end_condition == "clamped",
+                                  hold_end_position=end_condition != "free")
+        stable = bool(margin > STABILITY_THRESHOLD)
+    kmax = float(np.max(np.abs(kap_d)))
+    max_strain = None if radius is None else kmax * float(radius)
+    elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
+    q_dim = q / L
+    elastic_energy = 0.5 * EIr * float(np.sum(quality_per_element(X, el) * el.EI)) / L
+    return GNBResult(
+        s=s * L, x=x * L + start.x, y=y * L + start.y, heading=th, curvature=kap_d,
+        label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": len(el.h),
+                                           "iterations": iterations, "residual": resid},
+        force=-nodes[0, 4:6].copy(), moment=-float(nodes[0, 3]),
+        end_force=nodes[-1, 4:6].copy(), end_moment=float(nodes[-1, 3]),
+        axial_force=axial, shear_force=shear, bending_moment=mm * ms,
+        bending_energy=q_dim, elastic_energy=elastic_energy, reference_length=L,
+        iterations=iterations, residual=resid, elements=len(el.h), end_condition=end_condition,
+        stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
+        elastic=elastic, nodes=nodes,
+    )
+

@@ -1,0 +1,129 @@
+"""Cold-start initial guess for GNB: a Ritz (few-mode) approximation of the elastica.
+
+Nondimensional (length 1). The heading is sought as
+
+    θ(σ) = θ0 + Δθ σ + Σ_k c_k sin(kπσ)              (end heading prescribed), or
+    θ(σ) = θ0 + Σ_k c_k sin((k − ½)πσ)               (end heading free),
+
+and the total potential  ½∫EI θ'² dσ − ∫ f·r dσ  is made stationary under the closure
+constraint ∫ t(θ) dσ = Δr (when the end position is prescribed) by Newton's method on the
+small KKT system of (c, λ), starting from c = 0 (the circular arc with the prescribed
+turning, or the straight wire). The multiplier λ is the internal force at the end, so the
+guess carries moment m = EI θ' and force n(σ) = λ + (1 − σ) f as well as the shape: all
+six TMM parameters. Starting from the arc with the chord-relative turning (see
+``docs/gnb.md``), the iteration lands on the lowest-energy branch for the seed's tasks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+MODES = 8
+_QX, _QW = np.polynomial.legendre.leggauss(48)
+_QX = 0.5 * (_QX + 1.0)
+_QW = 0.5 * _QW
+_W1 = 1.0 - _QX
+
+
+def _basis(sigma: FloatArray, fixed_end_heading: bool) -> tuple[FloatArray, FloatArray]:
+    k = np.arange(1, MODES + 1)
+    w = np.pi * k if fixed_end_heading else np.pi * (k - 0.5)
+    return np.sin(np.outer(sigma, w)), np.cos(np.outer(sigma, w)) * w
+
+
+_BASIS = {flag: _basis(_QX, flag) for flag in (True, False)}
+
+
+def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
+               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 40
+               ) -> tuple[FloatArray, FloatArray] | None:
+    """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
+
+    ``dr`` is the chord (None: end position free); ``EI_q`` is EI at the quadrature points.
+    The first mode starts with the amplitude that points the mean heading along the chord;
+    Gauss–Newton restoration steps (closure, least energy change) precede the KKT Newton
+    iteration, which takes full steps while the KKT residual decreases.
+    """
+    phi, dphi = _BASIS[fixed_end_heading]
+    lin = dtheta if fixed_end_heading else 0.0
+    c = np.zeros(MODES)
+    lam = np.zeros(2)
+    H0 = (dphi * (_QW * EI_q)[:, None]).T @ dphi
+    if dr is not None:
+        chord = np.arctan2(dr[1], dr[0])
+        mean = theta0 + 0.5 * lin
+        c[0] = 0.5 * np.pi * (np.pi - np.mod(np.pi - (chord - mean), 2.0 * np.pi))
+        for _ in range(8):                               # restoration: closure with least energy
+            th = theta0 + lin * _QX + phi @ c
+            t = np.stack([np.cos(th), np.sin(th)])
+            g = t @ _QW - dr
+            if np.max(np.abs(g)) < 1e-3:
+                break
+            A = (phi * _QW[:, None]).T @ np.stack([-t[1], t[0]]).T
+            Hinv_A = np.linalg.solve(H0, A)
+            mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
+            c = Hinv_A @ mu
+    K = np.zeros((MODES + 2, MODES + 2))
+
+    def system(c: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray]:
+        th = theta0 + lin * _QX + phi @ c
+        dth = lin + dphi @ c
+        cs, sn = np.cos(th), np.sin(th)
+        nx = lam[0] + _W1 * f[0]
+        ny = lam[1] + _W1 * f[1]
+        nnu = -nx * sn + ny * cs
+        nt = nx * cs + ny * sn
+        grad = dphi.T @ (_QW * EI_q * dth) - phi.T @ (_QW * nnu)
+        H = H0 + (phi * (_QW * nt)[:, None]).T @ phi
+        if dr is None:
+            return grad, H
+        A = (phi * _QW[:, None]).T @ np.stack([-sn, cs]).T   # (MODES, 2): ∂(∫t)/∂c
+        K[:MODES, :MODES] = H
+        K[:MODES, MODES:] = -A
+        K[MODES:, :MODES] = -A.T
+        return np.concatenate([grad, dr - np.array([_QW @ cs, _QW @ sn])]), K
+
+    ncon = 0 if dr is None else 2
+    F, Kc = system(c, lam)
+    norm = float(np.max(np.abs(F)))
+    for _ in range(max_iterations):
+        if norm < 1e-9:
+            return c, lam
+        step = np.linalg.lstsq(Kc, -F, rcond=1e-12)[0]
+        g = 1.0
+        while True:
+            c_new = c + g * step[:MODES]
+            lam_new = lam + g * step[MODES:] if ncon else lam
+            F_new, Kc_new = system(c_new, lam_new)
+            norm_new = float(np.max(np.abs(F_new)))
+            if norm_new < norm:
+                break
+            g *= 0.5
+            if g < 1e-3:
+                return None
+        c, lam, F, Kc, norm = c_new, lam_new, F_new, Kc_new, norm_new
+    return (c, lam) if norm < 1e-6 else None
+
+
+def guess_states(theta0: float, dtheta: float, dr: FloatArray | None, EI_elem: FloatArray,
+                 f: FloatArray, fixed_end_heading: bool) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Node headings, moments and forces (n+1,), (n+1,), (n+1, 2) of the Ritz guess.
+
+    ``EI_elem`` has one value per (equal-length) element. Falls back to the plain arc /
+    straight wire (c = 0, λ = 0) if the Ritz iteration fails.
+    """
+    n = len(EI_elem)
+    sigma = np.linspace(0.0, 1.0, n + 1)
+    EI_q = EI_elem[np.minimum((_QX * n).astype(int), n - 1)]
+    EI_nodes = np.concatenate([EI_elem, EI_elem[-1:]])
+    sol = ritz_guess(theta0, dtheta, dr, EI_q, f, fixed_end_heading)
+    c, lam = (np.zeros(MODES), np.zeros(2)) if sol is None else sol
+    phi, dphi = _basis(sigma, fixed_end_heading)
+    lin = dtheta if fixed_end_heading else 0.0
+    theta = theta0 + lin * sigma + phi @ c
+    m = EI_nodes * (lin + dphi @ c)
+    n = lam[None, :] + (1.0 - sigma)[:, None] * f[None, :]
+    return theta, m, n

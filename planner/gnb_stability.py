@@ -1,0 +1,62 @@
+"""Stability of a GNB equilibrium: sign of the second variation of the total potential.
+
+For an inextensible rod under dead loads, with internal force n(s) and axial force
+N = n·t, the second variation about an equilibrium is (perturbing the heading by δθ)
+
+    δ²Π = ∫ [EI δθ'² + N δθ²] ds,
+
+over δθ with δθ(0) = 0 (clamped start), δθ(L) = 0 if the end heading is held, and
+∫ ν δθ ds = 0 if the end position is held (the linearised closure). The equilibrium is
+stable iff δ²Π > 0 on that space — equivalently (Bretl & McCarthy) there is no conjugate
+point. The criterion value is the smallest Rayleigh quotient
+
+    μ = min δ²Π / ∫ δθ² ds, reported dimensionless as μ L² / EI_mean,
+
+computed from a finite-difference discretisation (second order) on at most ``GRID``
+intervals. μ > 0: stable; μ < 0: unstable; μ → 0 at folds and bifurcations. Pressure
+loads are follower loads; their load-stiffness term is not included (see docs/gnb.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+GRID = 64
+
+
+def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
+                     hold_end_heading: bool, hold_end_position: bool) -> float:
+    """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
+
+    ``s``, ``theta``, ``axial`` are node values (n + 1); ``EI_elem`` per element (n).
+    """
+    L = float(s[-1] - s[0])
+    n = len(s) - 1
+    step = max(1, int(np.ceil(n / GRID)))
+    idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
+    sg, th, N = s[idx], theta[idx], axial[idx]
+    mid = 0.5 * (sg[1:] + sg[:-1])
+    EI = EI_elem[np.clip(np.searchsorted(s, mid) - 1, 0, n - 1)]
+    h = np.diff(sg)
+    w = np.zeros(len(sg))
+    w[:-1] += 0.5 * h
+    w[1:] += 0.5 * h
+    # stiffness: Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ²
+    k = EI / h
+    K = np.diag(np.concatenate([k, [0.0]]) + np.concatenate([[0.0], k]) + w * N)
+    K -= np.diag(k, 1) + np.diag(k, -1)
+    free = np.arange(1, len(sg) if not hold_end_heading else len(sg) - 1)
+    K = K[np.ix_(free, free)]
+    winv = 1.0 / np.sqrt(w[free])
+    K = K * winv[:, None] * winv[None, :]
+    if hold_end_position:
+        C = np.stack([-np.sin(th[free]), np.cos(th[free])]) * w[free] * winv
+        _, sv, vt = np.linalg.svd(C, full_matrices=True)
+        rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
+        Z = vt[rank:].T
+        K = Z.T @ K @ Z
+    mu = float(np.linalg.eigvalsh(K)[0])
+    return mu * L**2 / float(np.mean(EI_elem))

@@ -1,0 +1,206 @@
+"""Independent reference for the GNB tests: shooting on the Kirchhoff rod equations.
+
+This module does not import :mod:`planner.gnb` (nor any of its helpers). It solves the
+planar inextensible elastica by single shooting:
+
+    x' = cos θ,  y' = sin θ,  θ' = m / EI,  m' = n_x sin θ − n_y cos θ,
+    n' = −f + P ν(θ)            (f: dead load per length, P: normal pressure, ν = (−sin θ, cos θ))
+    E' = κ² = (m / EI)²         (quality integrand, ∫κ² ds)
+
+with ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-12) and
+``scipy.optimize.root`` on the unknown base costates (m(0), n_x(0), n_y(0)), scaled by
+EI/L and EI/L². The variational equations (the 6×3 sensitivity of the state with respect
+to the costates) are integrated alongside, giving the exact root Jacobian and the
+conjugate-point test of Bretl & McCarthy for clamped–clamped rods: the equilibrium is
+stable iff det ∂(x, y, θ)/∂(m0, n_x, n_y) does not vanish on (0, L].
+
+Initial guess: a discrete elastica (θ at ``nodes`` points, piecewise-constant curvature)
+minimised by SLSQP under the closure constraints, starting from a cubic heading profile
+(a clothoid-like curve) — or a caller-supplied costate guess.
+
+Force convention: n(s) is the force the part beyond s exerts on the part before s; so the
+wire pulls the start gripper with n(0) and the end gripper with −n(L).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize, root
+
+RTOL = 1e-12
+ATOL = 1e-12
+
+
+@dataclass(frozen=True)
+class RodSolution:
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    m: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+    quality: float           # ∫ κ² ds
+    det_j: np.ndarray        # conjugate-point determinant along s (clamped-clamped)
+    residual: float
+
+    @property
+    def stable(self) -> bool:
+        d = self.det_j[1:]
+        return bool(np.all(d > 0) or np.all(d < 0))
+
+    def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.interp(s, self.s, self.x), np.interp(s, self.s, self.y)
+
+
+def _rhs(EI: float, f: np.ndarray, P: float):
+    def rhs(_s, z):
+        x, y, th, m, nx, ny, _e = z[:7]
+        c, sn = math.cos(th), math.sin(th)
+        out = np.empty_like(z)
+        out[0] = c
+        out[1] = sn
+        out[2] = m / EI
+        out[3] = nx * sn - ny * c
+        out[4] = -f[0] - P * sn
+        out[5] = -f[1] + P * c
+        out[6] = (m / EI) ** 2
+        # variational equations, 6 states x 3 parameter columns
+        V = z[7:].reshape(6, 3)
+        dth = V[2]
+        dV = np.empty_like(V)
+        dV[0] = -sn * dth
+        dV[1] = c * dth
+        dV[2] = V[3] / EI
+        dV[3] = V[4] * sn - V[5] * c + (nx * c + ny * sn) * dth
+        dV[4] = -P * c * dth
+        dV[5] = -P * sn * dth
+        out[7:] = dV.ravel()
+        return out
+    return rhs
+
+
+def integrate(start, costates, length, EI=1.0, f=(0.0, 0.0), P=0.0, dense_s=None):
+    """Integrate from the start pose (x, y, θ) with costates (m0, nx0, ny0)."""
+    z0 = np.zeros(7 + 18)
+    z0[:3] = start
+    z0[3:6] = costates
+    V0 = np.zeros((6, 3))
+    V0[3, 0] = V0[4, 1] = V0[5, 2] = 1.0
+    z0[7:] = V0.ravel()
+    return solve_ivp(_rhs(EI, np.asarray(f, float), P), (0.0, length), z0, method="DOP853",
+                     rtol=RTOL, atol=ATOL, t_eval=dense_s)
+
+
+def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=41):
+    """SLSQP-minimised discrete elastica → (m0, nx, ny) guess (independent of planner.gnb)."""
+    h = length / (nodes - 1)
+    th0 = start[2]
+    dth = end_theta - th0
+    sig = np.linspace(0.0, 1.0, nodes)
+    interior = slice(1, nodes - 1)
+    d = np.asarray(end_xy) - np.asarray(start[:2])
+
+    def full(v):
+        th = th0 + dth * sig.copy()
+        th[interior] = v
+        return th
+
+    def energy(v):
+        th = full(v)
+        return float(np.sum(np.diff(th) ** 2) / h)
+
+    def closure(v):
+        th = full(v)
+        mid = 0.5 * (th[1:] + th[:-1])
+        return np.array([h * np.sum(np.cos(mid)) - d[0], h * np.sum(np.sin(mid)) - d[1]])
+
+    v0 = (th0 + dth * (3 * sig**2 - 2 * sig**3))[interior]
+    best = None
+    for bulge in (0.0, 1.0, -1.0, 2.0, -2.0):
+        v_start = v0 + bulge * np.sin(np.pi * sig[interior])
+        res = minimize(energy, v_start, constraints=[{"type": "eq", "fun": closure}],
+                       method="SLSQP", options={"maxiter": 500, "ftol": 1e-12})
+        if res.success and np.max(np.abs(closure(res.x))) < 1e-8 * length:
+            if best is None or res.fun < best.fun:
+                best = res
+    if best is None:
+        raise RuntimeError("discrete elastica guess failed")
+    th = full(best.x)
+    kap = np.diff(th) / h
+    m = EI * kap
+    # m' = nx sin θ − ny cos θ at element joints: least squares for (nx, ny)
+    dm = np.diff(m) / h
+    thj = th[1:-1]
+    A = np.column_stack([np.sin(thj), -np.cos(thj)])
+    n = np.linalg.lstsq(A, dm, rcond=None)[0]
+    m0 = m[0] - h / 2 * (n[0] * math.sin(th0) - n[1] * math.cos(th0))
+    return np.array([m0, n[0], n[1]]), float(best.fun)
+
+
+def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=None,
+                  guess=None, samples=2001):
+    """Clamped–clamped rod between poses ``start`` and ``end`` = (x, y, heading).
+
+    ``end_theta`` is the unwrapped end heading (the branch); default: end[2] as given.
+    ``guess`` = (m0, nx, ny); default from the discrete SLSQP elastica.
+    """
+    start = np.asarray(start, float)
+    end = np.asarray(end, float)
+    eth = end[2] if end_theta is None else end_theta
+    if guess is None:
+        guess, _ = _discrete_guess(start, end[:2], eth, length, EI)
+    scale = np.array([EI / length, EI / length**2, EI / length**2])
+    target = np.array([end[0], end[1], eth])
+    wscale = np.array([length, length, 1.0])
+
+    def fun(u):
+        sol = integrate(start, u * scale, length, EI, f, P)
+        z = sol.y[:, -1]
+        V = z[7:].reshape(6, 3)
+        r = (z[:3] - target) / wscale
+        J = V[:3] * scale[None, :] / wscale[:, None]
+        return r, J
+
+    res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
+               options={"xtol": 1e-14})
+    r, _ = fun(res.x)
+    resid = float(np.max(np.abs(r)))
+    if resid > 1e-10:
+        raise RuntimeError(f"shooting did not converge: residual {resid:.3e}")
+    return _dense(start, res.x * scale, length, EI, f, P, samples, resid)
+
+
+def solve_free(start, length, EI=1.0, f=(0.0, 0.0), guess=(0.0, 0.0, 0.0), samples=2001):
+    """Cantilever clamped at ``start``, free end (m = 0, n = 0 at s = L) under dead load f."""
+    start = np.asarray(start, float)
+    scale = np.array([EI / length, EI / length**2, EI / length**2])
+    mscale = np.array([EI / length, EI / length**2, EI / length**2])
+
+    def fun(u):
+        sol = integrate(start, u * scale, length, EI, f, 0.0)
+        z = sol.y[:, -1]
+        V = z[7:].reshape(6, 3)
+        return z[3:6] / mscale, V[3:6] * scale[None, :] / mscale[:, None]
+
+    res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
+               options={"xtol": 1e-14})
+    r, _ = fun(res.x)
+    resid = float(np.max(np.abs(r)))
+    if resid > 1e-10:
+        raise RuntimeError(f"shooting did not converge: residual {resid:.3e}")
+    return _dense(start, res.x * scale, length, EI, f, 0.0, samples, resid)
+
+
+def _dense(start, costates, length, EI, f, P, samples, resid):
+    s = np.linspace(0.0, length, samples)
+    sol = integrate(start, costates, length, EI, f, P, dense_s=s)
+    z = sol.y
+    V = z[7:].reshape(6, 3, -1)
+    det = np.linalg.det(np.moveaxis(V[:3], -1, 0))
+    return RodSolution(s=s, x=z[0], y=z[1], theta=z[2], m=z[3], nx=z[4], ny=z[5],
+                       quality=float(z[6, -1]), det_j=det, residual=resid)
