@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -64,6 +64,9 @@ class CBSResult(Curve):
     exact for the sampled piecewise-linear curvature); ``fitted_points`` (n, 2) positions of
     the real points on the curve (equal to the input unless ``stiffness`` is given).
     """
+
+    #: read by planner.fairness: curvature is linear in s between samples (exact energy rule)
+    curvature_interpolation: ClassVar[str] = "linear"
 
     iterations: int = 0
     imaginary_points: int = 0
@@ -159,6 +162,7 @@ def solve(
     else:
         spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed)
         s, x, y, heading, kappa, ridx = cbs_clothoid.sample(spline, max_turn)
+        ridx = ridx[:n]
         energy = spline.bending_energy
         info = dict(report, bending_energy=energy, newton_iterations=spline.iterations,
                     newton_residual=spline.residual, cbs_bending_energy=_energy(cbs_curve[0], cbs_curve[4]),
@@ -235,13 +239,14 @@ def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points):
         # pending deformation, not a too-coarse polygon.
         pieces = np.minimum(np.ceil(worst / theta_max), _MAX_PIECES if gamma == 1.0 else 1).astype(int)
         added = int(np.sum(pieces[pieces > 1] - 1))
+        if len(poly.xy) + added > max_points:
+            raise ConvergenceError(f"CBS needs more than max_points={max_points} control points "
+                                   f"(has {len(poly.xy)}, wants {added} more)",
+                                   iterations=it, residual=residual)
         if residual < tol and added == 0:
             return poly, step, it, residual
         if it == max_iter:
             break
-        if len(poly.xy) + added > max_points:
-            raise ConvergenceError(f"CBS needs more than max_points={max_points} control points",
-                                   iterations=it, residual=residual)
         poly = _advance(poly, step, movable, pieces, gamma)
         if springs.any():
             offset = _spring_offsets(poly, measured)

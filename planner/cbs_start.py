@@ -11,10 +11,11 @@ tangents, so every linear step sees small angles:
   circle through the point and its two neighbours (heading = incoming chord direction +
   psi * d_in / (d_in + d_out)); at a free open end, the same circle's tangent there;
 * each span: the heading varies quadratically along it, phi(t) = phi0 + (phi1 - phi0 - a) t
-  + a t^2 (angles to the chord, t in [0, 1]) with the small-angle closure
-  ``a = 3 (phi0 + phi1)`` (the classic starting value of G1 clothoid fitting); the
-  curve is integrated from it and its end mismatch (nonzero beyond small angles) is
-  removed by a linear-in-t blend, so it is only a guess - the CBS iteration does the rest;
+  + a t^2 (angles to the chord, t in [0, 1]) with ``a`` closing the span (started at the
+  small-angle value ``3 (phi0 + phi1)``, the classic starting value of G1 clothoid
+  fitting, and improved by three guarded Newton steps); the curve is integrated from it
+  and mapped by a similarity onto the chord. It is only a guess (it ignores curvature
+  continuity at the real points) - the CBS iteration does the rest;
 * the imaginary points sit at equal steps of t (equal arc length of the guess), as many
   per span as its turning divided by ``theta_max`` (or exactly ``per_span`` when given).
 
@@ -32,6 +33,8 @@ from .geometry import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
+_NX, _NW = np.polynomial.legendre.leggauss(16)
+_NX, _NW = 0.5 * (_NX + 1.0), 0.5 * _NW
 
 
 def guess_tangents(xy: FloatArray, closed: bool, h0: float | None, h1: float | None) -> FloatArray:
@@ -71,7 +74,7 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     c = np.hypot(chord[:, 0], chord[:, 1])
     cdir = np.arctan2(chord[:, 1], chord[:, 0])
     f0, f1 = _wrap(ha - cdir), _wrap(hb - cdir)
-    a = 3.0 * (f0 + f1)
+    a = _closure(f0, f1)
     b = f1 - f0 - a
     turn = _abs_turn(b, a)
     if per_span is None:
@@ -90,10 +93,10 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     dy = (np.sin(ph) @ _GW) * (tb - ta)
     cx, cy = np.cumsum(dx), np.cumsum(dy)
     start = np.concatenate(([0.0], cx))[first[span]], np.concatenate(([0.0], cy))[first[span]]
-    ux, uy = cx - start[0], cy - start[1]          # guess in the unit-chord frame, from t=0 to tb
-    ex, ey = ux[first[1:] - 1], uy[first[1:] - 1]   # its end (should be (1, 0))
-    ux = ux - tb * (ex[span] - 1.0)
-    uy = uy - tb * ey[span]
+    ux, uy = cx - start[0], cy - start[1]          # guess with unit speed, from t=0 to tb
+    ex, ey = ux[first[1:] - 1], uy[first[1:] - 1]   # its end; map it onto the chord (1, 0)
+    e2 = (ex * ex + ey * ey)[span]
+    ux, uy = (ux * ex[span] + uy * ey[span]) / e2, (uy * ex[span] - ux * ey[span]) / e2
     cs, sn = np.cos(cdir)[span], np.sin(cdir)[span]
     gx = p0[span, 0] + c[span] * (cs * ux - sn * uy)
     gy = p0[span, 1] + c[span] * (sn * ux + cs * uy)
@@ -112,6 +115,25 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
         verts[-1] = xy[-1]
         real[-1] = True
     return Polygon(verts, real, closed)
+
+
+def _closure(f0: FloatArray, f1: FloatArray) -> FloatArray:
+    """Quadratic-heading coefficient a closing the span: int_0^1 sin(phi(t)) dt = 0.
+
+    Start a = 3 (f0 + f1) (small angles), then three guarded Newton steps; a step is kept
+    only where it reduces |residual|, so the result is never worse than the start.
+    """
+    a = 3.0 * (f0 + f1)
+    t, w = _NX, _NW
+    for _ in range(3):
+        ph = f0[:, None] + (f1 - f0 - a)[:, None] * t + a[:, None] * t * t
+        F = np.sin(ph) @ w
+        dF = np.cos(ph) @ (w * (t * t - t))
+        trial = a - F / np.where(np.abs(dF) > 1e-12, dF, np.inf)
+        pt = f0[:, None] + (f1 - f0 - trial)[:, None] * t + trial[:, None] * t * t
+        better = np.abs(np.sin(pt) @ w) < np.abs(F)
+        a = np.where(better, trial, a)
+    return a
 
 
 def _abs_turn(b: FloatArray, a: FloatArray) -> FloatArray:

@@ -251,7 +251,7 @@ def test_bad_input(kwargs, match):
 
 def test_non_convergence_raises_with_iterations_and_residual():
     with pytest.raises(ConvergenceError) as err:
-        cbs.solve([Pose(0, 0, 1.5), Pose(100, 0, -1.2)], finish="cbs", max_iter=2)
-    assert err.value.iterations == 2 and err.value.residual > 0
+        cbs.solve([Pose(0, 0, 1.5), Pose(100, 0, -1.2)], finish="cbs", max_iter=1)
+    assert err.value.iterations == 1 and err.value.residual > 1e-10 * 100
     with pytest.raises(ConvergenceError, match="max_points"):
         cbs.solve([Pose(0, 0, 1.5), Pose(100, 0, -1.2)], max_points=5)

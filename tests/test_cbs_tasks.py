@@ -47,7 +47,7 @@ def test_task1_semicircle():
     assert np.allclose(np.hypot(r.x - 75, r.y), 75, atol=1e-8)
     assert piecewise_linear_energy(r.s, r.curvature) == pytest.approx(math.pi / 75, rel=1e-9)
     assert r.start_condition == "clamped" and r.end_condition == "clamped"
-    assert r.imaginary_points > 0 and r.iterations >= 1
+    assert r.imaginary_points > 0 and r.max_w < 1e-3 * 150
 
 
 def test_task2_arc():
