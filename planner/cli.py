@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -70,6 +71,15 @@ def _emit(args: argparse.Namespace, summary: dict[str, Any], human: Callable[[],
         sys.stdout.write("\n")
     else:
         human()
+
+
+def _readable(value: Any) -> str:
+    """Numbers to 10 significant digits (lists element-wise) for the human summaries."""
+    if isinstance(value, float):
+        return f"{value:.10g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_readable(v) for v in value) + "]"
+    return str(value)
 
 
 def _json_default(value: Any) -> Any:
@@ -135,8 +145,20 @@ def _cmd_cbs(args: argparse.Namespace) -> None:
 def _cmd_gnb(args: argparse.Namespace) -> None:
     from planner import fairness, gnb
 
-    result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei)
-    _finish_curve(args, result, fairness, extra=result.summary())
+    result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei, radius=args.radius,
+                       yield_strain=args.yield_strain)
+    _finish_curve(args, result, fairness, extra=_gnb_facts(result))
+
+
+def _gnb_facts(w: Any) -> dict[str, Any]:
+    """What the grippers hold and whether the wire is safe, from a ``GNBResult``."""
+    facts = {"start_force": [float(v) for v in w.force], "start_moment": float(w.moment),
+             "end_force": [float(v) for v in w.end_force], "end_moment": float(w.end_moment),
+             "elastic_energy": float(w.elastic_energy), "stable": w.stable,
+             "stability_margin": float(w.stability_margin)}
+    if w.max_strain is not None:
+        facts.update(max_strain=float(w.max_strain), elastic=w.elastic)
+    return facts
 
 
 def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: dict[str, Any] | None = None) -> None:
@@ -156,11 +178,9 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
 
     def human() -> None:
         for key in ("label", "length", "bending_energy", "curvature_variation"):
-            print(f"{key:>20}: {summary[key]}")
-        for key, value in summary["report"].items():
-            print(f"{key:>20}: {value}")
-        for key, value in (extra or {}).items():
-            print(f"{key:>20}: {value}")
+            print(f"{key:>20}: {_readable(summary[key])}")
+        for key, value in [*summary["report"].items(), *(extra or {}).items()]:
+            print(f"{key:>20}: {_readable(value)}")
         for f in files:
             print(f"{'wrote':>20}: {f}")
 
@@ -255,6 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end gripper pose (degrees)")
     p.add_argument("--length", type=float, required=True, metavar="L", help="wire length")
     p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
+    p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
+    p.add_argument("--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic")
     outputs(p)
 
     p = add("plan", _cmd_plan, "Plan the job of a cell config into joint trajectories and plots.")
@@ -296,6 +318,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"wireplan {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `wireplan ... | head`: the reader left, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     return 0
 
 

@@ -1,0 +1,168 @@
+"""``wireplan run``: plan a cell's job, stream it to the simulated cell or the servos, report.
+
+The report folder holds the plan (trajectory CSV/JSON, shapes or contour, plots), the
+stream log (``log.csv``: commanded and measured joint angles, rad, with timestamps and
+jitter), a tracking plot and ``run.json`` (the summary returned by :func:`run`).
+
+Drivers: ``"sim"`` streams to the MuJoCo model of the cell (:class:`drivers.mujoco.MujocoDriver`),
+with the arms starting at the trajectory's first sample and, in a wire cell, the wire laid on
+the planned first equilibrium; afterwards the simulated wire is compared with every planned
+GNB shape, and the simulated tool tip with the planned cut path. ``"dynamixel"`` streams to
+the servos on ``port`` (default: the config's), or to the built-in emulator with
+``port="emulator"``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from drivers.base import Driver, StreamLog, stream
+from planner import jobs
+from planner.config import CellConfig
+from planner.progress import Progress, StderrProgress, silent
+
+DriverName = Literal["sim", "dynamixel"]
+
+
+def _make_driver(config: CellConfig, plan: Any, driver: str, port: str | None, realtime: bool) -> Driver:
+    q0 = plan.trajectory.q[0]
+    if driver == "sim":
+        from drivers.mujoco import MujocoDriver
+
+        wire = plan.steps[0].shape if config.job_kind == "wire" else None
+        return MujocoDriver(config, realtime=realtime, initial_q=q0, initial_wire=wire)
+    if driver == "dynamixel":
+        from drivers.dynamixel import open_driver
+
+        return open_driver(config, port, initial_q=q0)
+    raise ValueError(f"unknown driver {driver!r}; expected 'sim' or 'dynamixel'")
+
+
+def _start_video(drv: Driver, video: str | Path | None, notes: list[str]) -> None:
+    if video is None:
+        return
+    start = getattr(drv, "start_video", None)
+    if start is None:
+        notes.append(f"no video: the {getattr(drv, 'name', 'chosen')} driver does not render")
+        return
+    from sim.render import RenderUnavailable
+
+    try:
+        start(video)
+    except RenderUnavailable as exc:
+        notes.append(f"no video: {exc}")
+
+
+def _shape_report(config: CellConfig, plan: Any, drv: Driver) -> dict[str, Any]:
+    """Simulated against planned geometry (mm): wire shapes per step, or the tool path."""
+    samples = getattr(drv, "samples", None)
+    if not samples:
+        return {}
+    from sim import evaluate
+
+    if config.job_kind == "wire":
+        err = np.asarray(evaluate.wire_shape_errors(plan, samples))
+        length = config.wire.length
+        return {"wire_shape_error_max_mm": float(err.max()), "wire_shape_error_median_mm": float(np.median(err)),
+                "wire_shape_error_max_percent_of_length": float(100.0 * err.max() / length),
+                "steps_compared": int(err.size)}
+    err = np.asarray(evaluate.tool_path_errors(plan, samples))
+    return {"tool_path_error_max_mm": float(err.max()), "tool_path_error_median_mm": float(np.median(err)),
+            "samples_compared": int(err.size)}
+
+
+def plot_tracking(log: StreamLog, path: str | Path) -> Path:
+    """Commanded and measured joint angles (deg) and their difference against time (s)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_q, ax_e) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    for j, name in enumerate(log.joint_names):
+        line, = ax_q.plot(log.t, np.degrees(log.commanded[:, j]), lw=1.2, label=f"{name} commanded")
+        ax_q.plot(log.t, np.degrees(log.measured[:, j]), lw=0.8, ls="--", color=line.get_color())
+        ax_e.plot(log.t, np.degrees(log.tracking_error[:, j]), lw=1.0, color=line.get_color(), label=name)
+    ax_q.set_ylabel("joint angle (deg); dashed: measured")
+    ax_q.legend(fontsize=7, ncol=3)
+    ax_e.set_ylabel("commanded − measured (deg)")
+    ax_e.set_xlabel("time (s)")
+    ax_e.legend(fontsize=7, ncol=6)
+    ax_q.set_title(f"streamed to {log.driver}: {log.cycles} cycles, {log.ended}")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None, realtime: bool = False,
+        out_dir: str | Path = "wireplan-run", video: str | Path | None = None,
+        progress: bool | Progress = True) -> dict[str, Any]:
+    """Plan ``config``'s job, stream it with ``driver``, write the report folder ``out_dir``.
+
+    Returns the JSON-ready summary (also written to ``run.json``): ``plan`` (see
+    :func:`planner.jobs.summary`), ``stream`` (cycles, durations in s, achieved rate in Hz,
+    jitter p50/p99 in ms, max tracking error per joint in rad, how it ended), ``shape``
+    (simulated vs planned geometry in mm, sim only), ``notes`` and ``files``.
+    A stream that ends with an error still writes its log before the error is raised.
+    """
+    report = progress if callable(progress) else (StderrProgress() if progress else silent)
+    out = Path(out_dir)
+    job_plan = jobs.plan(config, progress=report)
+    files = jobs.write_plan(config, job_plan, out)
+    plan_summary = jobs.summary(config, job_plan, files)
+
+    notes: list[str] = []
+    drv = _make_driver(config, job_plan, driver, port, realtime)
+    _start_video(drv, video, notes)
+    try:
+        log = stream(drv, job_plan.trajectory, config.joints, realtime=realtime,
+                     progress=lambda k, n: report("streaming", k / n))
+    except BaseException as exc:
+        partial = getattr(exc, "stream_log", None)
+        if partial is not None:
+            partial.to_csv(out / "log.csv")
+        raise
+    files += [log.to_csv(out / "log.csv"), plot_tracking(log, out / "tracking.png")]
+    video_path = getattr(drv, "video_path", None)
+    if video_path is not None:
+        files.append(Path(video_path))
+    summary = {"plan": plan_summary, "stream": log.summary(), "shape": _shape_report(config, job_plan, drv),
+               "notes": notes, "files": [str(f) for f in files]}
+    summary_path = out / "run.json"
+    summary["files"].append(str(summary_path))
+    summary_path.write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    return summary
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The human summary of :func:`run`: what was planned, how the stream went, the errors."""
+    st = s["stream"]
+    lines = [jobs.format_summary({**s["plan"], "files": []}), "",
+             f"streamed to {st['driver']}: {st['cycles']} cycles, {st['duration_s']:.2f} s "
+             f"({'simulated' if st['driver'].startswith('sim') else 'wall'} time), "
+             f"{st['wall_time_s']:.2f} s wall, ended: {st['ended']}"]
+    if st.get("jitter_p99_ms") is not None and st.get("achieved_rate_hz"):
+        lines.append(f"  achieved rate {st['achieved_rate_hz']:.1f} Hz, loop jitter p50 {st['jitter_p50_ms']:.3f} ms, "
+                     f"p99 {st['jitter_p99_ms']:.3f} ms")
+    errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
+    lines.append(f"  max tracking error (deg): {errs}")
+    shape = s.get("shape") or {}
+    if "wire_shape_error_max_mm" in shape:
+        lines.append(f"  simulated wire vs planned GNB shapes over {shape['steps_compared']} steps: max "
+                     f"{shape['wire_shape_error_max_mm']:.3f} mm ({shape['wire_shape_error_max_percent_of_length']:.3f} % "
+                     f"of the length), median {shape['wire_shape_error_median_mm']:.3f} mm")
+    if "tool_path_error_max_mm" in shape:
+        lines.append(f"  simulated tool tip vs planned cut path: max {shape['tool_path_error_max_mm']:.3f} mm, "
+                     f"median {shape['tool_path_error_median_mm']:.3f} mm")
+    lines += [f"  note: {n}" for n in s.get("notes", [])]
+    folder = Path(s["files"][-1]).parent if s.get("files") else None
+    if folder is not None:
+        lines.append(f"report: {folder}/ ({len(s['files'])} files: plots, trajectory, log, run.json)")
+    return "\n".join(lines)

@@ -1,0 +1,93 @@
+"""The job of a cell config, whatever its kind: plan it, write it, summarise it.
+
+A config's ``[job]`` is either a wire job (:mod:`planner.wire`: two grippers move a wire
+quasi-statically) or a blade job (:mod:`planner.blade`: one arm cuts a contour). This module
+dispatches on ``config.job_kind`` so the CLI and :mod:`drivers.run` treat both alike.
+
+Units in summaries follow the module that made them: mm, rad, s (keys say which).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Sequence, Union
+
+from planner.config import CellConfig
+from planner.progress import Progress, StderrProgress, silent
+
+JobPlan = Union["planner.blade.BladePlan", "planner.wire.WirePlan"]  # noqa: F821 - names for readers
+
+
+def job_module(config: CellConfig) -> ModuleType:
+    """The planner module of the config's job kind (``planner.wire`` or ``planner.blade``)."""
+    if config.job_kind == "wire":
+        from planner import wire
+
+        return wire
+    if config.job_kind == "blade":
+        from planner import blade
+
+        return blade
+    raise ValueError(f"unknown job kind {config.job_kind!r} in {config.path}; expected 'wire' or 'blade'")
+
+
+def _progress(progress: bool | Progress | None) -> Progress:
+    if progress is True:
+        return StderrProgress()
+    if not progress:
+        return silent
+    return progress
+
+
+def plan(config: CellConfig, progress: bool | Progress | None = False) -> Any:
+    """Plan the job of ``config``; returns a ``WirePlan`` or ``BladePlan``.
+
+    ``progress``: ``True`` prints progress on stderr, a callable ``(stage, fraction)`` gets it.
+    Raises ``InfeasibleError`` (unreachable, unstable, over-strained, ...) before anything
+    is written.
+    """
+    module = job_module(config)
+    planner_fn = module.plan_wire if config.job_kind == "wire" else module.plan_blade
+    return planner_fn(config, progress=_progress(progress))
+
+
+def write_plan(config: CellConfig, job_plan: Any, out_dir: str | Path) -> list[Path]:
+    """Write trajectory, shapes or contour, and plots into ``out_dir``; returns the files."""
+    return list(job_module(config).write_plan(job_plan, out_dir))
+
+
+def summary(config: CellConfig, job_plan: Any, files: Sequence[Path] = ()) -> dict[str, Any]:
+    """JSON-ready summary: duration, samples, per-joint peaks against the limits, files."""
+    return job_module(config).summary(job_plan, list(files))
+
+
+def _joint_lines(joints: Sequence[dict[str, Any]]) -> list[str]:
+    lines = [f"  {'joint':<12}{'peak vel':>10}{'limit':>8}{'peak acc':>11}{'limit':>8}   (deg/s, deg/s²)"]
+    for j in joints:
+        v, vmax = math.degrees(j["peak_velocity_rad_s"]), math.degrees(j["max_velocity_rad_s"])
+        a, amax = math.degrees(j["peak_acceleration_rad_s2"]), math.degrees(j["max_acceleration_rad_s2"])
+        lines.append(f"  {j['name']:<12}{v:10.1f}{vmax:8.1f}{a:11.1f}{amax:8.1f}")
+    return lines
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """A human summary of :func:`summary`'s dictionary (a few lines and a joint table)."""
+    lines = [f"{s['job']} job on cell '{s['cell']}': {s['duration_s']:.2f} s of motion, "
+             f"{s['samples']} samples at {s['rate_hz']:g} Hz"]
+    if s["job"] == "blade":
+        lines.append(f"  contour {s['contour_length_mm']:.1f} mm through {s['poses']} tool poses, "
+                     f"feed {s['feed_speed_mm_s']:g} mm/s, max path deviation {s['max_deviation_mm']:.4f} mm")
+    for key, value in s.items():
+        if key == "wire" and isinstance(value, dict):
+            lines.append("  wire: " + ", ".join(f"{k} {_fmt(v)}" for k, v in value.items()))
+    lines += _joint_lines(s["joints"])
+    lines += [f"  wrote {f}" for f in s.get("files", [])]
+    return "\n".join(lines)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)

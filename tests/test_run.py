@@ -1,0 +1,58 @@
+"""`wireplan run`: plan, stream to the simulated cell or the emulated servos, report folder."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from drivers import run as run_mod
+from planner.cli import main
+from planner.config import builtin_config_dir, load_config
+
+
+def _config(name):
+    return load_config(builtin_config_dir() / f"{name}.toml")
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["blade_cell", "wire_cell"])
+def test_run_on_the_simulated_cell(name, tmp_path):
+    config = _config(name)
+    s = run_mod.run(config, driver="sim", out_dir=tmp_path, progress=False)
+    st = s["stream"]
+    assert st["ended"] == "completed" and st["cycles"] == s["plan"]["samples"]
+    assert st["duration_s"] == pytest.approx(s["plan"]["duration_s"], abs=1.5 / config.job.rate_hz)
+    # the simulated servos follow within a few degrees (servo lag under load)
+    assert max(st["max_tracking_error_rad"].values()) < math.radians(5)
+    shape = s["shape"]
+    if name == "wire_cell":
+        assert shape["wire_shape_error_max_percent_of_length"] < 1.0
+    else:
+        assert shape["tool_path_error_max_mm"] < 2.0
+    for f in ("log.csv", "tracking.png", "run.json", "trajectory.csv"):
+        assert (tmp_path / f).stat().st_size > 0
+    assert json.loads((tmp_path / "run.json").read_text())["stream"]["cycles"] == st["cycles"]
+    text = run_mod.format_summary(s)
+    assert "streamed to" in text and "max tracking error" in text
+
+
+@pytest.mark.emulator
+@pytest.mark.slow
+def test_run_on_the_emulated_servo_bus(tmp_path, capsys):
+    assert main(["run", "blade_cell", "--driver", "dynamixel", "--port", "emulator",
+                 "--out", str(tmp_path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    st = s["stream"]
+    assert st["ended"] == "completed" and st["cycles"] == s["plan"]["samples"]
+    assert s["shape"] == {}
+    # the emulated servos move toward the goal at their profile velocity: they follow closely
+    assert max(st["max_tracking_error_rad"].values()) < math.radians(3)
+    log = np.genfromtxt(tmp_path / "log.csv", delimiter=",", names=True)
+    assert len(log) == st["cycles"]
+
+
+def test_unknown_driver_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="unknown driver"):
+        run_mod.run(_config("blade_cell"), driver="ros", out_dir=tmp_path, progress=False)
