@@ -42,23 +42,24 @@ Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner import gnb, timing, wire_checks
 from planner.config import CellConfig, WireJob, WireSpec
-from planner.errors import ConvergenceError, InfeasibleError
+from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, wrap_angle
 from planner.gnb import GNBResult
 from planner.kinematics import PlanarArm, UnreachableError
+from planner.progress import Progress
 from planner.trajectory import JointTrajectory
-from planner.wire_rod import costates_from_shape, integrate
+from planner.wire_rod import RodShapes, costates_from_shape, integrate
 
 FloatArray = NDArray[np.float64]
-Progress = Callable[[str, int, int], None]
 
 #: Largest sample displacement between consecutive steps, as a fraction of the length,
 #: before a step counts as a snap-through (a jump to another equilibrium branch).
@@ -69,6 +70,15 @@ VIA_CANDIDATES = 48
 #: Segments of the polyline used for the self-crossing test (every k-th sample; with the
 #: default 96 GNB elements, the element nodes: chord error κh²/8 < 0.05 mm in the demo cell).
 SELF_CHECK_SEGMENTS = 128
+#: Largest deviation (fraction of the length) of a GNB shape from the costate chart's
+#: prediction on a costate path (both are accurate to ~1e-6·L; another equilibrium is far).
+BRANCH_TOL = 1e-3
+#: Costate paths are first sampled this many times finer than the job's steps, then
+#: re-sampled at equal increments of gripper motion.
+FINE = 4
+#: RK4 steps of the chart integration when screening costate paths (error ~1e-5·L, far
+#: below ``BRANCH_TOL``; the margins only rank and screen, GNB decides).
+SCREEN_STEPS = 64
 VIA_ATTEMPTS = 4
 
 
@@ -118,7 +128,8 @@ class _Cell:
     @classmethod
     def from_config(cls, config: CellConfig) -> "_Cell":
         if config.job_kind != "wire" or config.wire is None or not isinstance(config.job, WireJob):
-            raise ValueError(f"config {config.name!r} is a {config.job_kind} cell, not a wire cell")
+            raise ConfigError(f"this is a {config.job_kind} cell; the wire planner needs job = \"wire\"",
+                              file=config.path, key="cell.job")
         left, right = (PlanarArm.from_spec(a) for a in config.arms)
         return cls((left, right), config.wire, config.wire.bending_stiffness, config.job.steps)
 
@@ -130,11 +141,11 @@ def tool_poses(left: Sequence[Pose], right: Sequence[Pose]) -> tuple[FloatArray,
     return lt, rt
 
 
-def interpolate_poses(a: Pose, b: Pose, steps: int) -> list[Pose]:
-    """``steps + 1`` poses from ``a`` to ``b``: straight in position, shortest turn in heading."""
+def interpolate_poses(a: Pose, b: Pose, u: FloatArray) -> list[Pose]:
+    """Poses from ``a`` (u = 0) to ``b`` (u = 1) at fractions ``u``: straight in position,
+    shortest turn in heading."""
     dh = wrap_angle(b.heading - a.heading)
-    return [Pose(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.heading + u * dh)
-            for u in np.linspace(0.0, 1.0, steps + 1)]
+    return [Pose(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), a.heading + f * dh) for f in np.asarray(u, float)]
 
 
 def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index: int) -> GNBResult:
@@ -167,25 +178,38 @@ def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) 
                                         f"to another equilibrium); the previous shape is at a fold")
 
 
-def follow(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
-           progress: Progress | None = None, label: str = "") -> tuple[list[GNBResult], FloatArray]:
+def follow(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose], progress: Progress | None = None,
+           label: str = "", expected: FloatArray | None = None) -> tuple[list[GNBResult], FloatArray]:
     """Continue the equilibrium along the gripper poses and check every step.
 
-    Returns the shapes and the joint path (N, 6); raises :class:`StepFailure` at the first
-    inadmissible step.
+    ``expected`` (N, M, 2): the planned wire points at M equally spaced arc lengths (from
+    the costate chart); each GNB shape must stay within ``BRANCH_TOL``·L of them, which
+    proves the continuation stays on the planned equilibrium. Without it, a jump of more
+    than ``MAX_JUMP``·L between steps counts as a snap-through. Returns the shapes and the
+    joint path (N, 6); raises :class:`StepFailure` at the first inadmissible step.
     """
     shapes: list[GNBResult] = []
     prev: GNBResult | None = None
     total = len(left)
     for k, (a, b) in enumerate(zip(left, right)):
         w = _solve(cell, a, b, prev, k)
-        _check_shape(cell, w, prev, k)
+        _check_shape(cell, w, None if expected is not None else prev, k)
+        if expected is not None:
+            _check_planned(cell, w, expected[k], k)
         shapes.append(w)
         prev = w
         if progress is not None and (k % 20 == 0 or k == total - 1):
-            progress(label, k + 1, total)
+            progress(f"equilibria ({label})", (k + 1) / total)
     q = _joint_path(cell, left, right, shapes)
     return shapes, q
+
+
+def _check_planned(cell: _Cell, w: GNBResult, planned: FloatArray, index: int) -> None:
+    x, y, _, _ = w.at(np.linspace(0.0, w.length, len(planned)))
+    dev = float(np.max(np.hypot(x - planned[:, 0], y - planned[:, 1])))
+    if dev > BRANCH_TOL * cell.wire.length:
+        raise StepFailure(index, cell.steps, f"the GNB continuation left the planned equilibrium "
+                                             f"(deviation {dev:.3g} mm)")
 
 
 def _joint_path(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
@@ -246,23 +270,26 @@ def _costates(w: GNBResult) -> FloatArray:
     return costates_from_shape(w.start, w.s, w.x, w.y, w.curvature, w.length)
 
 
-def _screen(cell: _Cell, path: FloatArray) -> tuple[float, str | None]:
-    """Screen a costate path (K, 3): (min stability margin, first problem or None)."""
-    r = integrate(Pose(0.0, 0.0, 0.0), path, cell.wire.length)
+def _screen(cell: _Cell, r: RodShapes) -> tuple[float, str | None]:
+    """Screen the chart shapes of a costate path: (min stability margin, first problem or None)."""
     margin = r.stability_margin
     strain = np.max(np.abs(r.curvature), axis=1) * cell.wire.radius
-    bad_stab = np.flatnonzero(margin <= 0)
+    bad_stab = np.flatnonzero(margin <= 0.0)
     if bad_stab.size:
-        return float(np.min(margin)), f"step {int(bad_stab[0])} of the costate path is unstable"
+        return float(np.min(margin)), f"step {int(bad_stab[0])} is unstable (a conjugate point)"
     bad_strain = np.flatnonzero(strain > cell.wire.yield_strain)
     if bad_strain.size:
-        return float(np.min(margin)), (f"step {int(bad_strain[0])} of the costate path exceeds the yield strain "
-                                       f"({strain[bad_strain[0]]:.4g})")
+        k = int(bad_strain[0])
+        return float(np.min(margin)), f"step {k} exceeds the yield strain ({strain[k]:.4g})"
+    for k in range(len(strain)):
+        if wire_checks.self_crossing(np.column_stack([r.x[k], r.y[k]]), r.heading[k]) is not None:
+            return float(np.min(margin)), f"step {k}: the wire crosses itself"
     return float(np.min(margin)), None
 
 
-def _costate_path(a0: FloatArray, a1: FloatArray, via: FloatArray | None, steps: int) -> FloatArray:
-    u = np.linspace(0.0, 1.0, steps + 1)[:, None]
+def _costate_path(a0: FloatArray, a1: FloatArray, via: FloatArray | None, lam: FloatArray) -> FloatArray:
+    """Costates at path fractions ``lam``: straight from a0 to a1, or through ``via`` at 1/2."""
+    u = np.asarray(lam, float)[:, None]
     if via is None:
         return a0 + u * (a1 - a0)
     first = np.minimum(u, 0.5) * 2.0
@@ -270,53 +297,93 @@ def _costate_path(a0: FloatArray, a1: FloatArray, via: FloatArray | None, steps:
     return a0 + first * (via - a0) + second * (a1 - via)
 
 
-def _right_poses(cell: _Cell, left: Sequence[Pose], path: FloatArray) -> list[Pose]:
-    r = integrate(Pose(0.0, 0.0, 0.0), path, cell.wire.length)
-    out = []
-    for base, x, y, h in zip(left, r.x[:, -1], r.y[:, -1], r.heading[:, -1]):
-        c, s = math.cos(base.heading), math.sin(base.heading)
-        out.append(Pose(base.x + c * x - s * y, base.y + s * x + c * y, base.heading + h))
-    return out
+def _pose_array(poses: Sequence[Pose]) -> FloatArray:
+    return np.array([[p.x, p.y, p.heading] for p in poses], dtype=float).reshape(-1, 3)
 
 
-def costate_search(cell: _Cell, left: Sequence[Pose], start: GNBResult, goal: GNBResult,
-                   progress: Progress | None = None) -> tuple[list[GNBResult], FloatArray, list[Pose], str]:
+def _lerp_pose_array(a: Pose, b: Pose, lam: FloatArray) -> FloatArray:
+    """(K, 3) poses of :func:`interpolate_poses` as an array."""
+    d = np.array([b.x - a.x, b.y - a.y, wrap_angle(b.heading - a.heading)])
+    return np.array([a.x, a.y, a.heading]) + np.asarray(lam, float)[:, None] * d
+
+
+def _compose(left: FloatArray, r: RodShapes) -> tuple[FloatArray, FloatArray]:
+    """World right-gripper poses (K, 3) and wire points (K, M, 2) of the chart shapes
+    (integrated at the origin) placed at the left poses (K, 3)."""
+    c, s = np.cos(left[:, 2:3]), np.sin(left[:, 2:3])
+    px = left[:, 0:1] + c * r.x - s * r.y
+    py = left[:, 1:2] + s * r.x + c * r.y
+    right = np.column_stack([px[:, -1], py[:, -1], left[:, 2] + r.heading[:, -1]])
+    return right, np.stack([px, py], axis=-1)
+
+
+def _uniform_in_motion(cell: _Cell, ends: tuple[Pose, Pose], a0: FloatArray, a1: FloatArray,
+                       vias: Sequence[FloatArray | None], n: int) -> tuple[FloatArray, FloatArray]:
+    """Path fractions (V, n + 1) of ``n + 1`` steps with equal gripper motion (mm, heading
+    weighted by L/4) along each costate path (one per via point), and each path's total
+    gripper motion (V,)."""
+    lam = np.linspace(0.0, 1.0, FINE * n + 1)
+    pl = _lerp_pose_array(ends[0], ends[1], lam)
+    paths = np.concatenate([_costate_path(a0, a1, via, lam) for via in vias])
+    r = integrate(Pose(0.0, 0.0, 0.0), paths, cell.wire.length, steps=SCREEN_STEPS // 2, jacobian=False)
+    w = np.array([1.0, 1.0, 0.25 * cell.wire.length])
+    out, total = np.empty((len(vias), n + 1)), np.empty(len(vias))
+    for v in range(len(vias)):
+        pr, _ = _compose(pl, r.select(np.arange(v * len(lam), (v + 1) * len(lam))))
+        d = np.linalg.norm(np.diff(pl, axis=0) * w, axis=1) + np.linalg.norm(np.diff(pr, axis=0) * w, axis=1)
+        measure = np.concatenate([[0.0], np.cumsum(d)])
+        out[v] = np.interp(np.linspace(0.0, measure[-1], n + 1), measure, lam)
+        total[v] = measure[-1]
+    return out, total
+
+
+def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal: GNBResult,
+                   progress: Progress | None = None
+                   ) -> tuple[list[GNBResult], FloatArray, list[Pose], list[Pose], str]:
     """Plan in the base-costate chart from the start shape to the goal shape.
 
-    Returns shapes, joint path, right-gripper poses and a description of the path used;
-    raises :class:`InfeasibleError` listing why each candidate failed.
+    ``ends``: the left gripper's start and goal wire poses (it moves straight between
+    them). The straight costate path and ``VIA_CANDIDATES`` paths through random via
+    points (seeded: plans are reproducible) are screened in one vectorised integration;
+    the straight one, then the screened ones with the least gripper motion, are
+    followed with GNB (at most ``VIA_ATTEMPTS``). Returns shapes, joint path, left and
+    right gripper poses and a description of the path used; raises
+    :class:`InfeasibleError` listing why each candidate failed.
     """
-    n = len(left) - 1
+    n = cell.steps
     a0, a1 = _costates(start), _costates(goal)
     rng = np.random.default_rng(20140101)
     spread = max(float(np.linalg.norm(a1 - a0)), 1.0)
     mid = 0.5 * (a0 + a1)
-    candidates: list[tuple[float, FloatArray | None]] = []
-    reasons: list[str] = []
     vias: list[FloatArray | None] = [None] + [mid + 0.5 * spread * rng.standard_normal(3)
                                               for _ in range(VIA_CANDIDATES)]
-    for via in vias:
-        margin, problem = _screen(cell, _costate_path(a0, a1, via, n))
+    lams, motion = _uniform_in_motion(cell, ends, a0, a1, vias, n)
+    paths = np.concatenate([_costate_path(a0, a1, via, lam) for via, lam in zip(vias, lams)])
+    shapes_all = integrate(Pose(0.0, 0.0, 0.0), paths, cell.wire.length, steps=SCREEN_STEPS)
+    reasons: list[str] = []
+    screened = []
+    for v, via in enumerate(vias):
+        r = shapes_all.select(np.arange(v * (n + 1), (v + 1) * (n + 1)))
+        _, problem = _screen(cell, r)
+        what = "the straight costate path" if via is None else (
+            "the costate path via (m0, nx, ny) = (" + ", ".join(f"{c:.3g}" for c in via) + ")")
         if problem is None:
-            candidates.append((margin, via))
+            screened.append((via is not None, motion[v], v, what, lams[v], r))
         elif via is None:
-            reasons.append(f"straight costate path: {problem}")
-    if not candidates:
+            reasons.append(f"{what}: {problem}")
+    if not screened:
         reasons.append(f"none of {VIA_CANDIDATES} via points gives a stable, elastic costate path")
         raise InfeasibleError("; ".join(reasons))
-    direct = [c for c in candidates if c[1] is None]
-    ranked = direct + sorted((c for c in candidates if c[1] is not None), key=lambda c: -c[0])
-    for margin, via in ranked[:VIA_ATTEMPTS]:
-        path = _costate_path(a0, a1, via, n)
-        right = _right_poses(cell, left, path)
-        what = "straight costate path" if via is None else (
-            "costate path via (m0, nx, ny) = (" + ", ".join(f"{v:.3g}" for v in via) + ") [dimensionless]")
+    for *_, what, lam, r in sorted(screened, key=lambda c: c[:3])[:VIA_ATTEMPTS]:
+        left = interpolate_poses(ends[0], ends[1], lam)
+        pr, planned = _compose(_pose_array(left), r)
+        right = [Pose(*p) for p in pr]
         try:
-            shapes, q = follow(cell, left, right, progress, what)
+            shapes, q = follow(cell, left, right, progress, what, expected=planned)
         except StepFailure as exc:
             reasons.append(f"{what}: {exc}")
             continue
-        return shapes, q, right, what
+        return shapes, q, left, right, what
     raise InfeasibleError("; ".join(reasons))
 
 
@@ -324,39 +391,82 @@ def costate_search(cell: _Cell, left: Sequence[Pose], start: GNBResult, goal: GN
 def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
     """Plan the wire job of ``config`` (see the module docstring).
 
-    ``progress(label, done, total)`` is called now and then. Raises
-    :class:`~planner.errors.InfeasibleError` (naming the step and the reason of every
-    attempt) when no admissible motion is found; nothing is written in that case.
+    ``progress(stage, fraction)`` (:data:`planner.progress.Progress`) is called now and then.
+    Raises :class:`~planner.errors.ConfigError` (not a wire cell) and
+    :class:`~planner.errors.InfeasibleError` when the start or goal poses are out of reach,
+    the start (or, if needed, goal) equilibrium is unstable or over-strained, or no
+    admissible motion is found (naming the step and the reason of every attempt); nothing
+    is written in those cases.
     """
     cell = _Cell.from_config(config)
     job = config.job
     assert isinstance(job, WireJob)
+    say = progress if progress is not None else (lambda stage, fraction: None)
+    clock: dict[str, float] = {}
+    t0 = time.perf_counter()
     n = job.steps
-    left = interpolate_poses(job.start[0], job.goal[0], n)
-    right = interpolate_poses(job.start[1], job.goal[1], n)
-    start = _solve(cell, left[0], right[0], None, 0)
+    u = np.linspace(0.0, 1.0, n + 1)
+    left = interpolate_poses(job.start[0], job.goal[0], u)
+    right = interpolate_poses(job.start[1], job.goal[1], u)
+    say("end states", 0.0)
+    for which, a, b in (("start", left[0], right[0]), ("goal", left[-1], right[-1])):
+        _check_end_poses(cell, a, b, which)
+    start = _admissible_end(cell, left[0], right[0], None, 0, "start")
+    attempts: tuple[str, ...] = ()
     try:
-        _check_shape(cell, start, None, 0)
-    except StepFailure as exc:
-        raise InfeasibleError(f"the start state is not admissible: {exc.reason}") from exc
-    attempts: list[str] = []
-    try:
-        shapes, q = follow(cell, left, right, progress, "straight gripper interpolation")
+        shapes, q = follow(cell, left, right, say, "straight gripper interpolation")
         method = "straight interpolation of the gripper poses"
     except StepFailure as first:
-        attempts.append(f"straight interpolation of the gripper poses fails at {first}")
-        goal = _solve(cell, left[-1], right[-1], None, n)
+        failed = f"the straight interpolation of the gripper poses fails at {first}"
+        attempts = (failed,)
+        goal = _admissible_end(cell, left[-1], right[-1], start, n, "goal", failed)
         try:
-            _check_shape(cell, goal, None, n)
-        except StepFailure as exc:
-            raise InfeasibleError(f"the goal state is not admissible: {exc.reason} "
-                                  f"(and {attempts[0]})") from exc
-        try:
-            shapes, q, right, method = costate_search(cell, left, start, goal, progress)
+            shapes, q, left, right, method = costate_search(cell, (left[0], left[-1]), start, goal, say)
         except InfeasibleError as exc:
-            raise InfeasibleError(f"no admissible wire motion: {attempts[0]}; the search in the wire's "
-                                  f"base costates found no alternative ({exc})") from exc
-    return _assemble(config, cell, left, right, shapes, q, method, tuple(attempts))
+            raise InfeasibleError(f"no admissible wire motion: {failed}; the search in the wire's base "
+                                  f"costates found no alternative: {exc}") from exc
+    clock["equilibria"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    say("time parametrisation", 0.0)
+    plan = _assemble(config, cell, left, right, shapes, q, method, attempts)
+    clock["time_parametrisation"] = time.perf_counter() - t1
+    clock["total"] = time.perf_counter() - t0
+    say("done", 1.0)
+    return WirePlan(config=plan.config, steps=plan.steps, trajectory=plan.trajectory, method=plan.method,
+                    attempts=plan.attempts, info={**plan.info, "timing_s": clock})
+
+
+def _check_end_poses(cell: _Cell, left: Pose, right: Pose, which: str) -> None:
+    """Raise :class:`InfeasibleError` if the grippers are too far apart for the wire, or an
+    arm cannot take its tool pose, at the start or goal."""
+    d = left.distance_to(right)
+    if d >= cell.wire.length:
+        raise InfeasibleError(f"the {which} state is not admissible: the grippers are {d:.1f} mm apart but the "
+                              f"wire is {cell.wire.length:g} mm long (it must be longer than the distance)")
+    lt, rt = tool_poses([left], [right])
+    for arm, pose in zip(cell.arms, (lt[0], rt[0])):
+        try:
+            arm.ik(Pose(*pose))
+        except UnreachableError as exc:
+            raise InfeasibleError(f"the {which} state is not admissible: the {arm.name} arm cannot hold its "
+                                  f"gripper there: {exc}") from exc
+
+
+def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | None, index: int, which: str,
+                    context: str = "") -> GNBResult:
+    """The equilibrium at the start or goal poses (cold start, else warm from ``other``), checked."""
+    extra = f" ({context})" if context else ""
+    try:
+        try:
+            w = _solve(cell, left, right, None, index)
+        except StepFailure:
+            if other is None:
+                raise
+            w = _solve(cell, left, right, other, index)
+        _check_shape(cell, w, None, index)
+    except StepFailure as exc:
+        raise InfeasibleError(f"the {which} state is not admissible: {exc.reason}{extra}") from exc
+    return w
 
 
 def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
@@ -366,7 +476,9 @@ def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequ
     joints = config.joints
     traj = timing.parametrize(q, np.array([j.max_velocity for j in joints]),
                               np.array([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
-                              joint_names=tuple(j.name for j in joints))
+                              joint_names=tuple(j.name for j in joints),
+                              qmin=np.concatenate([a.lower for a in cell.arms]),
+                              qmax=np.concatenate([a.upper for a in cell.arms]))
     times = step_times(traj, q)
     steps = tuple(WireStep(index=k, time=float(times[k]), left=left[k], right=right[k], shape=w, q=q[k],
                            energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),

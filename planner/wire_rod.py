@@ -37,8 +37,8 @@ from planner.geometry import Pose
 FloatArray = NDArray[np.float64]
 
 DEFAULT_STEPS = 256
-# Below this u = s/L the sign of det J is dominated by round-off (det J ~ u^9 near the base).
-_SIGN_FROM_U = 0.02
+# Below this u = s/L the sign of det J is below the integration error (det J ~ u^9 near the base).
+_SIGN_FROM_U = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +61,13 @@ class RodShapes:
     jac: FloatArray
     det_j: FloatArray
 
+    def select(self, rows: ArrayLike) -> "RodShapes":
+        """The equilibria of the given rows (indices or a slice array) only."""
+        idx = np.asarray(rows)
+        return RodShapes(base=self.base, length=self.length, costates=self.costates[idx], u=self.u,
+                         x=self.x[idx], y=self.y[idx], heading=self.heading[idx],
+                         curvature=self.curvature[idx], jac=self.jac[idx], det_j=self.det_j[idx])
+
     @property
     def end_poses(self) -> list[Pose]:
         """The pose of the free end (the right gripper's wire pose) of each equilibrium."""
@@ -70,20 +77,21 @@ class RodShapes:
     @property
     def stability_margin(self) -> FloatArray:
         """Per costate: ``det J(1)`` divided by the product of the column norms of ``J(1)``
-        (a number in [-1, 1], 0 where a conjugate point reaches the end) and signed so that
-        it is positive when ``det J`` keeps its sign near the base; set to ``-1`` where
-        ``det J`` changes sign inside the wire (a conjugate point before the end).
+        (a number in [-1, 1], 0 where a conjugate point reaches the end) when ``det J > 0``
+        on the whole wire; ``-1`` where ``det J ≤ 0`` somewhere inside (a conjugate point
+        before the end). Positive = stable.
 
-        Signs are read for ``u ≥ 0.02`` only: closer to the base ``det J ~ u⁹`` is below
-        round-off, and a conjugate point there would need forces beyond ``(π/0.02)² EI/L²``.
+        Near the base ``det J > 0`` (it grows like u⁹, or u¹¹ without a base moment), but
+        it is then far below the integration error, so the sign is read for ``u ≥ 0.05``
+        only; a conjugate point closer to the base would need forces beyond
+        ``(π/0.05)² EI/L² ≈ 4000 EI/L²``.
         """
         keep = self.u >= _SIGN_FROM_U
-        d = self.det_j[:, keep]
-        sign = np.where(d[:, 0] < 0, -1.0, 1.0)
-        inside = np.all(d[:, :-1] * sign[:, None] > 0, axis=1)
+        inside = np.all(self.det_j[:, keep] > 0, axis=1)
         j1 = self.jac[:, -1]
-        hadamard = self.det_j[:, -1] / np.prod(np.linalg.norm(j1, axis=1), axis=1)
-        return np.where(inside, sign * hadamard, -1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hadamard = self.det_j[:, -1] / np.prod(np.linalg.norm(j1, axis=1), axis=1)
+        return np.where(inside, np.nan_to_num(hadamard, nan=0.0), -1.0)
 
     @property
     def stable(self) -> NDArray[np.bool_]:
@@ -92,13 +100,14 @@ class RodShapes:
 
 
 def _rhs(z: FloatArray, a2: FloatArray, a3: FloatArray) -> FloatArray:
-    """Derivative of the state stack z (16, K): x, y, θ, μ and the 3 columns of (δx, δy, δθ, δμ)."""
+    """Derivative of the state stack z (4 or 16, K): x, y, θ, μ and, with 16 rows, the
+    3 columns of (δx, δy, δθ, δμ)."""
     th, mu = z[2], z[3]
     c, s = np.cos(th), np.sin(th)
     out = np.empty_like(z)
     out[0], out[1], out[2], out[3] = c, s, mu, a2 * s - a3 * c
     k = a2 * c + a3 * s
-    for j in range(3):
+    for j in range((len(z) - 4) // 4):
         dx, dy, dth, dmu = z[4 + 4 * j: 8 + 4 * j]
         out[4 + 4 * j] = -s * dth
         out[5 + 4 * j] = c * dth
@@ -107,10 +116,13 @@ def _rhs(z: FloatArray, a2: FloatArray, a3: FloatArray) -> FloatArray:
     return out
 
 
-def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS) -> RodShapes:
+def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS, *,
+              jacobian: bool = True) -> RodShapes:
     """Integrate the equilibria of the dimensionless base costates ``costates`` (K, 3) or (3,).
 
     ``base`` is the clamp pose at ``s = 0`` (world frame), ``length`` the wire length.
+    With ``jacobian=False`` the variational equations are skipped (``jac`` and ``det_j``
+    are then NaN; the shapes are the same).
     """
     a = np.atleast_2d(np.asarray(costates, dtype=float))
     if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
@@ -121,11 +133,12 @@ def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAU
         raise ValueError(f"steps must be at least 8, got {steps}")
     k = a.shape[0]
     h = 1.0 / steps
-    z = np.zeros((16, k))
+    z = np.zeros((16 if jacobian else 4, k))
     z[3] = a[:, 0]
-    z[7] = 1.0  # δμ(0)/δa1
+    if jacobian:
+        z[7] = 1.0  # δμ(0)/δa1
     a2, a3 = a[:, 1], a[:, 2]
-    hist = np.empty((steps + 1, 16, k))
+    hist = np.empty((steps + 1,) + z.shape)
     hist[0] = z
     for i in range(steps):
         k1 = _rhs(z, a2, a3)
@@ -136,12 +149,17 @@ def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAU
         hist[i + 1] = z
     hist = np.moveaxis(hist, 2, 0)  # (K, steps+1, 16)
     px, py, th, mu = hist[..., 0], hist[..., 1], hist[..., 2], hist[..., 3]
-    jac = np.stack([hist[..., [4 + 4 * j, 5 + 4 * j, 6 + 4 * j]] for j in range(3)], axis=-1)
+    if jacobian:
+        jac = np.stack([hist[..., [4 + 4 * j, 5 + 4 * j, 6 + 4 * j]] for j in range(3)], axis=-1)
+        det_j = np.linalg.det(jac)
+    else:
+        jac = np.full(px.shape + (3, 3), np.nan)
+        det_j = np.full(px.shape, np.nan)
     c0, s0 = np.cos(base.heading), np.sin(base.heading)
     return RodShapes(
         base=base, length=float(length), costates=a, u=np.linspace(0.0, 1.0, steps + 1),
         x=base.x + length * (c0 * px - s0 * py), y=base.y + length * (s0 * px + c0 * py),
-        heading=base.heading + th, curvature=mu / length, jac=jac, det_j=np.linalg.det(jac))
+        heading=base.heading + th, curvature=mu / length, jac=jac, det_j=det_j)
 
 
 def costates_from_shape(base: Pose, s: ArrayLike, x: ArrayLike, y: ArrayLike, curvature: ArrayLike,
