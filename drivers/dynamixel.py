@@ -51,12 +51,11 @@ from planner.errors import LimitError
 from drivers import DriverError
 from drivers import protocol2 as p2
 from drivers.base import DriverBase, check_command, joint_limits
-from drivers.emulator import (ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE,
-                              ADDR_PRESENT_POSITION, ADDR_PROFILE_ACCELERATION, ADDR_PROFILE_VELOCITY,
-                              ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE, VELOCITY_UNIT_RPM, ServoEmulator)
+from drivers.protocol2 import (ACCELERATION_UNIT_RPM2, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR,
+                               ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PROFILE_ACCELERATION,
+                               ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE, POSITION_MODE,
+                               VELOCITY_UNIT_RPM)
 
-POSITION_MODE = 3
-ACCELERATION_UNIT_RPM2 = 214.577  # rev/min² per Profile Acceleration unit (X series)
 BAUD_ERRORS = "check the cable, power and the baud rate"
 
 
@@ -229,8 +228,7 @@ class DynamixelDriver(DriverBase):
     """
 
     def __init__(self, bus: BusSpec, joints: Sequence[JointSpec], *, port: str | None = None,
-                 rate_hz: float = 100.0, hardware_check_every: int = 10, timeout_ms: float | None = None,
-                 emulator: ServoEmulator | None = None):
+                 rate_hz: float = 100.0, hardware_check_every: int = 10, timeout_ms: float | None = None):
         if not joints:
             raise ValueError("a Dynamixel driver needs at least one joint")
         if not rate_hz > 0:
@@ -244,7 +242,6 @@ class DynamixelDriver(DriverBase):
         self.cycle_budget = 1.0 / rate_hz
         self.hardware_check_every = hardware_check_every
         self.timeout_ms = timeout_ms
-        self.emulator = emulator
         self.cal = Calibration.from_servos([j.servo for j in joints])
         self.ids = self.cal.ids
         self._limits = joint_limits(self.joint_names, self.joints, rate_hz)
@@ -266,10 +263,23 @@ class DynamixelDriver(DriverBase):
         self.stale_reads = 0    # servo readings that fell back to the previous value
         self.retries_used = 0
 
+    @classmethod
+    def from_config(cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
+                    **options) -> "DynamixelDriver":
+        """A (not yet opened) driver for every joint of ``config`` on ``port`` (default
+        ``config.bus.port``; for the built-in emulator pass the path yielded by
+        :func:`drivers.emulator.emulated_bus`). ``rate_hz`` defaults to the job's rate;
+        ``options`` go to the constructor (``hardware_check_every``, ``timeout_ms``)."""
+        if port == "emulator":
+            raise ValueError("port 'emulator': start it with drivers.emulator.emulated_bus(config) and pass "
+                             "the port path it yields")
+        rate = rate_hz if rate_hz is not None else config.job.rate_hz
+        return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
+
     # -- helpers
     @property
     def name(self) -> str:
-        return "dynamixel" if self.emulator is None else "dynamixel (emulator)"
+        return "dynamixel"
 
     def _joint_of(self, servo_id: int) -> str:
         return self.joint_names[self.ids.index(servo_id)]
@@ -585,11 +595,9 @@ class DynamixelDriver(DriverBase):
         return np.array([values.get(i, t) for i, t in zip(self.ids, self._ticks)], dtype=np.int64)
 
     def close(self) -> None:
-        """Hold the last position, torque off if ``bus.torque_off_on_close``, close the port
-        (and the built-in emulator, if any). Idempotent."""
+        """Hold the last position, torque off if ``bus.torque_off_on_close``, close the port.
+        Idempotent."""
         if self._port is None:
-            if self.emulator is not None:
-                self.emulator.close()
             return
         errors: list[Exception] = []
         for step in ([self.stop] + ([self._torque_off] if self.bus.torque_off_on_close else [])):
@@ -599,8 +607,6 @@ class DynamixelDriver(DriverBase):
                 errors.append(exc)
         self._enabled = False
         self._close_port()
-        if self.emulator is not None:
-            self.emulator.close()
         if errors:
             raise errors[0]
 
@@ -624,24 +630,5 @@ class DynamixelDriver(DriverBase):
                 pass  # the port is already gone
 
 
-def open_driver(config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
-                initial_q: NDArray[np.float64] | None = None, **options) -> DynamixelDriver:
-    """A (not yet opened) Dynamixel driver for every joint of ``config``.
-
-    ``port`` overrides ``config.bus.port``; ``'emulator'`` starts the built-in emulator with
-    the config's servo IDs and models (servos at ``initial_q`` rad, default their centre
-    tick) and the driver closes it on ``close()``. ``rate_hz`` defaults to the job's rate.
-    """
-    joints = config.joints
-    rate = rate_hz if rate_hz is not None else config.job.rate_hz
-    emulator = None
-    if port == "emulator":
-        cal = Calibration.from_servos([j.servo for j in joints])
-        initial = {} if initial_q is None else dict(zip(cal.ids, cal.to_ticks(np.asarray(initial_q)).tolist()))
-        emulator = ServoEmulator(cal.ids, {j.servo.id: j.servo.model for j in joints}, initial=initial).start()
-        port = emulator.port
-    return DynamixelDriver(config.bus, joints, port=port, rate_hz=rate, emulator=emulator, **options)
-
-
-__all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler", "Calibration", "open_driver",
+__all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler", "Calibration",
            "profile_velocity_units", "profile_acceleration_units", "usb_latency_ms"]

@@ -21,7 +21,8 @@ min/max position limits gives Data Limit error; a bad instruction CRC gives a CR
 status. While torque is on, the present position moves toward the goal at the profile
 velocity (0.229 rpm units; 0 = the model's no-load speed); profile acceleration is stored
 but not modelled. A hardware error turns torque off and sets the alert bit (0x80) of every
-status packet until REBOOT. Receiving follows :class:`drivers.protocol2.PacketReader`: an
+status packet until REBOOT, which restores the RAM (addresses >= 64) and keeps the EEPROM.
+A WRITE of the ID register moves the servo to the new ID after its reply. Receiving follows :class:`drivers.protocol2.PacketReader`: an
 unstuffed ``FF FF FD`` inside a packet restarts reception (the packet is lost).
 
 Fault injection (:meth:`ServoEmulator.inject`): ``drop`` (no reply), ``corrupt_crc`` (reply
@@ -39,37 +40,24 @@ import select
 import threading
 import time
 import tty
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Mapping
+from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
-from planner.config import SERVO_MODELS, ServoModel
+import numpy as np
+
+from planner.config import SERVO_MODELS, CellConfig, ServoModel
 
 from drivers import protocol2 as p2
-
-# Control-table addresses (X series, Protocol 2.0).
-ADDR_MODEL_NUMBER = 0
-ADDR_FIRMWARE = 6
-ADDR_ID = 7
-ADDR_BAUD = 8
-ADDR_RETURN_DELAY = 9
-ADDR_OPERATING_MODE = 11
-ADDR_MAX_POSITION = 48
-ADDR_MIN_POSITION = 52
-ADDR_TORQUE_ENABLE = 64
-ADDR_LED = 65
-ADDR_HARDWARE_ERROR = 70
-ADDR_PROFILE_ACCELERATION = 108
-ADDR_PROFILE_VELOCITY = 112
-ADDR_GOAL_POSITION = 116
-ADDR_MOVING = 122
-ADDR_PRESENT_VELOCITY = 128
-ADDR_PRESENT_POSITION = 132
-ADDR_PRESENT_TEMPERATURE = 146
+from drivers.protocol2 import (ADDR_BAUD, ADDR_FIRMWARE, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_ID,
+                               ADDR_MAX_POSITION, ADDR_MIN_POSITION, ADDR_MODEL_NUMBER, ADDR_MOVING,
+                               ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PRESENT_TEMPERATURE,
+                               ADDR_PRESENT_VELOCITY, ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY,
+                               ADDR_TORQUE_ENABLE, BAUD_REGISTER, POSITION_MODE, VELOCITY_UNIT_RPM)
 
 TABLE_SIZE = 256
 EEPROM_END = 64
 READ_ONLY = frozenset([*range(0, 7), ADDR_HARDWARE_ERROR, *range(ADDR_MOVING, ADDR_PRESENT_TEMPERATURE + 1)])
-VELOCITY_UNIT_RPM = 0.229
 FIRMWARE_VERSION = 52
 FAULTS = ("drop", "corrupt_crc", "late", "silent", "hardware_error")
 EXTENDED_POSITION_LIMIT = 1_048_575
@@ -118,7 +106,8 @@ class EmulatedServo:
         self.reset_table()
 
     def reset_table(self) -> None:
-        """Factory defaults (return delay 250 = 500 µs, position mode, torque off, goal = present)."""
+        """Factory defaults: EEPROM (ID, baud 57600, return delay 250 = 500 µs, position mode,
+        position limits 0..max tick) and RAM (see :meth:`reset_ram`)."""
         t = self.table
         t[:] = bytes(TABLE_SIZE)
         t[ADDR_MODEL_NUMBER:ADDR_MODEL_NUMBER + 2] = self.model.model_number.to_bytes(2, "little")
@@ -126,11 +115,16 @@ class EmulatedServo:
         t[ADDR_ID] = self.id
         t[ADDR_BAUD] = 1
         t[ADDR_RETURN_DELAY] = 250
-        t[ADDR_OPERATING_MODE] = 3
+        t[ADDR_OPERATING_MODE] = POSITION_MODE
         self.set_u32(ADDR_MAX_POSITION, self.model.max_position_tick)
         self.set_u32(ADDR_MIN_POSITION, 0)
+        self.reset_ram()
+
+    def reset_ram(self) -> None:
+        """Power-on RAM (addresses >= 64): torque off, no hardware error, profiles 0, goal = present."""
+        self.table[EEPROM_END:] = bytes(TABLE_SIZE - EEPROM_END)
         self.set_u32(ADDR_GOAL_POSITION, round(self.position))
-        t[ADDR_PRESENT_TEMPERATURE] = 35
+        self.table[ADDR_PRESENT_TEMPERATURE] = 35
         self._publish()
 
     # -- registers
@@ -199,7 +193,7 @@ class EmulatedServo:
                 return p2.ERR_DATA_LENGTH
             goal = p2.to_signed(int.from_bytes(data, "little"), 4)
             mode = self.table[ADDR_OPERATING_MODE]
-            lo, hi = ((self.u32(ADDR_MIN_POSITION), self.u32(ADDR_MAX_POSITION)) if mode == 3
+            lo, hi = ((self.u32(ADDR_MIN_POSITION), self.u32(ADDR_MAX_POSITION)) if mode == POSITION_MODE
                       else (-EXTENDED_POSITION_LIMIT, EXTENDED_POSITION_LIMIT))
             if not lo <= goal <= hi:
                 return p2.ERR_DATA_LIMIT
@@ -215,19 +209,23 @@ class EmulatedServo:
         self.table[ADDR_TORQUE_ENABLE] = 0
 
     def reboot(self) -> None:
+        """REBOOT: pending faults cleared, RAM back to power-on values, EEPROM kept."""
         self.faults = _Faults()
-        self.reset_table()
+        self.reset_ram()
 
 
 class ServoEmulator:
     """A Protocol 2.0 bus with servos ``ids`` on a pseudo-terminal; use as a context manager.
 
     ``models`` is one model name / :class:`ServoModel` for all servos or a mapping id → model;
-    ``initial`` maps id → starting position (ticks, default the centre tick).
+    ``initial`` maps id → starting position (ticks, default the centre tick); ``baudrate``
+    (bit/s, one of :data:`~drivers.protocol2.BAUD_REGISTER`) is stored in every servo's Baud
+    Rate register (bytes move at memory speed whatever it is). :attr:`bytes_in` /
+    :attr:`bytes_out` count the bytes received from and sent to the port.
     """
 
     def __init__(self, ids: Iterable[int], models: str | ServoModel | Mapping[int, str | ServoModel] = "XM430-W350",
-                 initial: Mapping[int, float] | None = None):
+                 initial: Mapping[int, float] | None = None, baudrate: int = 57600):
         ids = list(ids)
         if not ids or len(set(ids)) != len(ids) or not all(0 <= i <= p2.MAX_ID for i in ids):
             raise ValueError(f"servo ids must be distinct integers 0..252, got {ids}")
@@ -240,11 +238,17 @@ class ServoEmulator:
                 raise ValueError(f"unknown servo model {m!r}; known: {sorted(SERVO_MODELS)}")
             return SERVO_MODELS[m]
 
+        baud_value = {bps: value for value, bps in BAUD_REGISTER.items()}.get(baudrate)
+        if baud_value is None:
+            raise ValueError(f"baudrate {baudrate} is not an X-series rate; choose one of "
+                             f"{', '.join(map(str, BAUD_REGISTER.values()))}")
         initial = dict(initial or {})
         self.servos: dict[int, EmulatedServo] = {}
         for i in sorted(ids):
             model = model_of(i)
             self.servos[i] = EmulatedServo(i, model, float(initial.get(i, model.ticks_per_revolution // 2)))
+            self.servos[i].table[ADDR_BAUD] = baud_value
+        self.bytes_in = self.bytes_out = 0
         self.writes: list[WriteRecord] = []
         self.received: list[p2.Packet] = []
         self.lock = threading.RLock()
@@ -363,6 +367,7 @@ class ServoEmulator:
                     continue
                 raise
             with self.lock:
+                self.bytes_in += len(data)
                 self._reader.feed(data, time.perf_counter())
                 for pkt in self._reader.packets():
                     self.received.append(pkt)
@@ -385,7 +390,7 @@ class ServoEmulator:
         if delay > 0:
             _sleep_precise(delay)
         try:
-            os.write(self._master, bytes(raw))
+            self.bytes_out += os.write(self._master, bytes(raw))
         except BlockingIOError:  # nobody is reading the port: the reply is lost on the wire
             pass
 
@@ -416,6 +421,16 @@ class ServoEmulator:
             self.writes.append(WriteRecord(now, inst, servo.id, address, bytes(data), len(self.received) - 1))
         return err
 
+    def _apply_id_changes(self) -> None:
+        """A servo whose ID register was written answers to the new ID from the next packet on
+        (its reply to the WRITE still carries the old one)."""
+        for old_id, servo in list(self.servos.items()):
+            new_id = servo.table[ADDR_ID]
+            if new_id != old_id:
+                del self.servos[old_id]
+                servo.id = new_id
+                self.servos[new_id] = servo
+
     def _ping(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:
         for servo in targets:
             self._send(servo, servo.model.model_number.to_bytes(2, "little") + bytes([FIRMWARE_VERSION]))
@@ -440,6 +455,8 @@ class ServoEmulator:
             err = self._record(now, pkt.instruction, servo, address, pkt.params[2:])
             if not broadcast:
                 self._send(servo, error=err)
+        if address <= ADDR_ID < address + len(pkt.params) - 2:
+            self._apply_id_changes()
 
     def _sync_read(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:
         if not broadcast or len(pkt.params) < 5:
@@ -503,11 +520,14 @@ def _sleep_precise(seconds: float) -> None:
         pass
 
 
-def run_emulator(ids: Iterable[int], *, models: str | Mapping[int, str] = "XM430-W350",
+def run_emulator(ids: Iterable[int], *, baudrate: int = 1_000_000, models: str | Mapping[int, str] = "XM430-W350",
                  announce: Callable[[str], None] = print) -> None:
-    """Run an emulated bus with servos ``ids`` until Ctrl-C; ``announce`` receives the port path
-    line first (the CLI prints it). Returns normally after KeyboardInterrupt."""
-    with ServoEmulator(ids, models) as emu:
+    """Run an emulated bus with servos ``ids`` until Ctrl-C (``wireplan emulate``).
+
+    ``announce`` receives the port path first (the CLI prints it: connect to that path at
+    ``baudrate``). Returns normally after KeyboardInterrupt.
+    """
+    with ServoEmulator(ids, models, baudrate=baudrate) as emu:
         announce(emu.port)
         try:
             while True:
@@ -516,4 +536,22 @@ def run_emulator(ids: Iterable[int], *, models: str | Mapping[int, str] = "XM430
             return
 
 
-__all__ = ["ServoEmulator", "EmulatedServo", "WriteRecord", "FAULTS", "run_emulator"]
+@contextmanager
+def emulated_bus(config: CellConfig, initial_q: Sequence[float] | None = None) -> Iterator[str]:
+    """Start an emulated bus for the servos of ``config`` (IDs, models, bus baud rate) and
+    yield its port path (``wireplan run --port emulator``); stopped on exit.
+
+    ``initial_q`` (rad, one per joint of ``config.joints``) places the servos; default their
+    centre tick, i.e. each joint at its offset.
+    """
+    from drivers.dynamixel import Calibration  # the joint ↔ tick mapping lives with the driver
+
+    joints = config.joints
+    cal = Calibration.from_servos([j.servo for j in joints])
+    initial = {} if initial_q is None else dict(zip(cal.ids, cal.to_ticks(np.asarray(initial_q, dtype=float)).tolist()))
+    with ServoEmulator(cal.ids, {j.servo.id: j.servo.model for j in joints}, initial=initial,
+                       baudrate=config.bus.baudrate) as emu:
+        yield emu.port
+
+
+__all__ = ["ServoEmulator", "EmulatedServo", "WriteRecord", "FAULTS", "run_emulator", "emulated_bus"]

@@ -11,6 +11,8 @@ extra ``FD`` is inserted (``FF FF FD FD``); the receiver removes it. Status pack
 instruction ``0x55`` followed by an error byte (bit 7 = hardware alert, bits 0-6 = error
 number).
 
+It also names the X-series control-table addresses used by the driver and the emulator.
+
 This module is independent of ``dynamixel_sdk`` (its CRC is computed bit by bit, not from
 the SDK's table) so tests can use it as a reference for the SDK and for the emulator.
 """
@@ -52,6 +54,33 @@ HARDWARE_ERROR_BITS = {
     0x10: "electrical shock error",
     0x20: "overload error",
 }
+
+
+#: X-series (XM430-W350 / XL430-W250) control-table addresses, Protocol 2.0 (e-Manual).
+ADDR_MODEL_NUMBER = 0          # 2 bytes, read-only
+ADDR_FIRMWARE = 6              # read-only
+ADDR_ID = 7
+ADDR_BAUD = 8                  # register value, see BAUD_REGISTER
+ADDR_RETURN_DELAY = 9          # 2 µs units
+ADDR_OPERATING_MODE = 11       # 3 = position, 4 = extended position
+ADDR_MAX_POSITION = 48         # 4 bytes, ticks
+ADDR_MIN_POSITION = 52         # 4 bytes, ticks
+ADDR_TORQUE_ENABLE = 64        # first RAM address; EEPROM (< 64) is writable only with torque off
+ADDR_LED = 65
+ADDR_HARDWARE_ERROR = 70       # read-only, bits in HARDWARE_ERROR_BITS
+ADDR_PROFILE_ACCELERATION = 108  # 4 bytes, 214.577 rev/min² units
+ADDR_PROFILE_VELOCITY = 112    # 4 bytes, 0.229 rpm units
+ADDR_GOAL_POSITION = 116       # 4 bytes, ticks (signed)
+ADDR_MOVING = 122              # read-only
+ADDR_PRESENT_VELOCITY = 128    # 4 bytes, 0.229 rpm units (signed), read-only
+ADDR_PRESENT_POSITION = 132    # 4 bytes, ticks (signed), read-only
+ADDR_PRESENT_TEMPERATURE = 146  # °C, read-only
+POSITION_MODE = 3
+VELOCITY_UNIT_RPM = 0.229
+ACCELERATION_UNIT_RPM2 = 214.577
+#: Baud Rate register (address 8) value → bits per second.
+BAUD_REGISTER = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000,
+                 7: 4_500_000}
 
 
 def crc16(data: bytes | bytearray, crc: int = 0) -> int:

@@ -10,9 +10,9 @@ from dynamixel_sdk.robotis_def import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUC
 
 from drivers import protocol2 as p2
 from drivers.dynamixel import MonotonicPortHandler, StuffingPacketHandler
-from drivers.emulator import (ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE,
-                              ADDR_PRESENT_POSITION, ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY,
-                              ADDR_TORQUE_ENABLE, ServoEmulator, run_emulator)
+from drivers.emulator import ServoEmulator, run_emulator
+from drivers.protocol2 import (ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION,
+                               ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE)
 
 pytestmark = pytest.mark.emulator
 

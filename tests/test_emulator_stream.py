@@ -20,8 +20,9 @@ from dynamixel_sdk.robotis_def import COMM_RX_CORRUPT, COMM_RX_TIMEOUT
 
 from drivers import DriverError
 from drivers.base import stream
-from drivers.dynamixel import DynamixelDriver, open_driver
-from drivers.emulator import ADDR_GOAL_POSITION, ADDR_TORQUE_ENABLE, ServoEmulator
+from drivers.dynamixel import DynamixelDriver
+from drivers.emulator import ServoEmulator, emulated_bus
+from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_TORQUE_ENABLE
 from planner.config import builtin_config_dir, load_config
 from planner.errors import LimitError
 from planner.trajectory import JointTrajectory
@@ -251,15 +252,17 @@ def test_sigint_stops_cleanly_in_process():
 SCRIPT = """
 import json, sys
 from drivers.base import stream
-from drivers.dynamixel import open_driver
+from drivers.dynamixel import DynamixelDriver
+from drivers.emulator import emulated_bus
 from planner.config import builtin_config_dir, load_config
 sys.path.insert(0, {tests!r})
 from test_emulator_stream import quintic
 cfg = load_config(builtin_config_dir() / "wire_cell.toml")
 traj = quintic(rate=50.0, duration=5.0, amplitude_fraction=0.3)
-drv = open_driver(cfg, "emulator", rate_hz=50.0, timeout_ms=20.0)
-print("streaming", flush=True)
-log = stream(drv, traj, cfg.joints, realtime=True)
+with emulated_bus(cfg) as port:
+    drv = DynamixelDriver.from_config(cfg, port, rate_hz=50.0, timeout_ms=20.0)
+    print("streaming", flush=True)
+    log = stream(drv, traj, cfg.joints, realtime=True)
 print(json.dumps(log.summary()), flush=True)
 """
 
@@ -280,11 +283,32 @@ def test_sigint_stops_cleanly_in_a_subprocess():
     assert summary["ended"] == "interrupted" and 0 < summary["cycles"] < 250
 
 
-def test_open_driver_with_builtin_emulator_starts_at_initial_q():
+def test_emulated_bus_and_from_config():
     q0 = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.1])
-    drv = open_driver(CONFIG, "emulator", initial_q=q0, timeout_ms=20.0)
-    with drv:
-        np.testing.assert_allclose(drv.read(), q0, atol=2 * math.pi / 4096)
-        assert drv.emulator is not None and drv.name == "dynamixel (emulator)"
-    assert not drv.emulator._running
+    with emulated_bus(CONFIG, initial_q=q0) as port:
+        drv = DynamixelDriver.from_config(CONFIG, port, timeout_ms=20.0)
+        assert drv.port_name == port and drv.cycle_budget == pytest.approx(1 / CONFIG.job.rate_hz)
+        with drv:
+            np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)  # within half a tick
+            baud = drv.read_register(IDS[0], 8, 1)
+        assert baud == {1_000_000: 3, 2_000_000: 4, 4_000_000: 6}[CONFIG.bus.baudrate]  # e-Manual table
+    assert not _pty_alive(port)  # stopped on exit
+    with pytest.raises(ValueError, match="emulated_bus"):
+        DynamixelDriver.from_config(CONFIG, "emulator")
 
+
+def _pty_alive(port: str) -> bool:
+    """Whether someone still serves the pty (a PING gets an answer)."""
+    from dynamixel_sdk import PortHandler, Protocol2PacketHandler
+    from dynamixel_sdk.robotis_def import COMM_SUCCESS
+
+    ph = PortHandler(port)
+    try:
+        if not ph.openPort():
+            return False
+    except Exception:  # noqa: BLE001 - the device is gone
+        return False
+    try:
+        return Protocol2PacketHandler().ping(ph, IDS[0])[1] == COMM_SUCCESS
+    finally:
+        ph.closePort()
