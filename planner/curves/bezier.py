@@ -48,22 +48,10 @@ def hodograph(control: FloatArray, order: int) -> FloatArray:
     return math.perm(n, order) * np.diff(control, n=order, axis=0)
 
 
-class Bezier(ParametricBase):
-    """Bézier curve of degree ``len(control_points) - 1`` >= 1 on the domain [0, 1].
+class BezierBase(ParametricBase):
+    """What polynomial and rational Bézier curves share: n + 1 control points, t in [0, 1]."""
 
-    The end spans (P_0, P_1) and (P_{n-1}, P_n) must have non-zero length: otherwise the
-    end tangent (and the curvature there) is undefined.
-    """
-
-    def __init__(self, control_points: ArrayLike):
-        pts = check_control_points("control_points", control_points, min_points=2)
-        for i, j in ((0, 1), (len(pts) - 1, len(pts) - 2)):
-            if np.array_equal(pts[i], pts[j]):
-                raise ValueError(
-                    f"control_points {min(i, j)} and {max(i, j)} coincide at ({pts[i, 0]:g}, {pts[i, 1]:g}); "
-                    "the end spans of a Bézier control polygon must have non-zero length"
-                )
-        self._control = frozen(pts)
+    _control: FloatArray
 
     @property
     def control_points(self) -> FloatArray:
@@ -81,6 +69,24 @@ class Bezier(ParametricBase):
     @property
     def breakpoints(self) -> FloatArray:
         return np.array([0.0, 1.0])
+
+
+class Bezier(BezierBase):
+    """Bézier curve of degree ``len(control_points) - 1`` >= 1 on the domain [0, 1].
+
+    The end spans (P_0, P_1) and (P_{n-1}, P_n) must have non-zero length: otherwise the
+    end tangent (and the curvature there) is undefined.
+    """
+
+    def __init__(self, control_points: ArrayLike):
+        pts = check_control_points("control_points", control_points, min_points=2)
+        for i, j in ((0, 1), (len(pts) - 1, len(pts) - 2)):
+            if np.array_equal(pts[i], pts[j]):
+                raise ValueError(
+                    f"control_points {min(i, j)} and {max(i, j)} coincide at ({pts[i, 0]:g}, {pts[i, 1]:g}); "
+                    "the end spans of a Bézier control polygon must have non-zero length"
+                )
+        self._control = frozen(pts)
 
     def evaluate(self, t: ArrayLike) -> FloatArray:
         """Points x(t), shape (N, 2)."""

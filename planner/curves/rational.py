@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.curves._base import (
-    ParametricBase,
     check_control_points,
     check_derivative_order,
     check_positive_length,
@@ -29,11 +28,11 @@ from planner.curves._base import (
     parameter_array,
     rational_derivatives,
 )
-from planner.curves.bezier import de_casteljau, hodograph
+from planner.curves.bezier import BezierBase, de_casteljau, hodograph
 from planner.geometry import FloatArray, check_finite
 
 
-class RationalBezier(ParametricBase):
+class RationalBezier(BezierBase):
     """Rational Bézier curve of degree n >= 1: ``control_points`` (n+1, 2), ``weights`` (n+1,) > 0."""
 
     def __init__(self, control_points: ArrayLike, weights: ArrayLike):
@@ -44,24 +43,9 @@ class RationalBezier(ParametricBase):
         self._homogeneous = frozen(np.column_stack([pts * w[:, None], w]))
 
     @property
-    def control_points(self) -> FloatArray:
-        return self._control
-
-    @property
     def weights(self) -> FloatArray:
+        """Weights, shape (n + 1,) (read-only)."""
         return self._weights
-
-    @property
-    def degree(self) -> int:
-        return self._control.shape[0] - 1
-
-    @property
-    def domain(self) -> tuple[float, float]:
-        return (0.0, 1.0)
-
-    @property
-    def breakpoints(self) -> FloatArray:
-        return np.array([0.0, 1.0])
 
     def _homogeneous_derivative(self, t: FloatArray, order: int) -> FloatArray:
         ctrl = hodograph(self._homogeneous, order)
