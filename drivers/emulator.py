@@ -37,6 +37,7 @@ import errno
 import math
 import os
 import select
+import sys
 import threading
 import time
 import tty
@@ -525,10 +526,12 @@ def run_emulator(ids: Iterable[int], *, baudrate: int = 1_000_000, models: str |
     """Run an emulated bus with servos ``ids`` until Ctrl-C (``wireplan emulate``).
 
     ``announce`` receives the port path first (the CLI prints it: connect to that path at
-    ``baudrate``). Returns normally after KeyboardInterrupt.
+    ``baudrate``); stdout is flushed after it, so a reader on a pipe sees the path at once.
+    Returns normally after KeyboardInterrupt.
     """
     with ServoEmulator(ids, models, baudrate=baudrate) as emu:
         announce(emu.port)
+        sys.stdout.flush()
         try:
             while True:
                 time.sleep(3600)

@@ -135,6 +135,19 @@ def test_packet_timeout_is_short_and_monotonic():
     assert fixed.getCurrentTime() == pytest.approx(time.perf_counter() * 1e3, abs=5.0)
 
 
+def test_wall_clock_step_does_not_time_out_the_fixed_handler(monkeypatch):
+    """Trap 3: the stock timeout runs on time.time(); an NTP step of +1 s mid-transaction makes
+    it time out at once, while the fixed handler (perf_counter) keeps waiting."""
+    stock, fixed = PortHandler("/dev/null"), MonotonicPortHandler("/dev/null", reply_overhead_ms=2.0)
+    for port in (stock, fixed):
+        port.tx_time_per_byte = 0.01
+        port.setPacketTimeout(15)
+    real = time.time
+    monkeypatch.setattr(time, "time", lambda: real() + 1.0)
+    assert stock.isPacketTimeout()
+    assert not fixed.isPacketTimeout()
+
+
 def test_any_baud_rate_accepted():
     assert PortHandler("/dev/null").getCFlagBaud(4_500_000) == -1  # trap 4: the SDK refuses 4.5 Mbps
     assert MonotonicPortHandler("/dev/null").getCFlagBaud(4_500_000) == 4_500_000

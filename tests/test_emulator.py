@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import select
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -11,7 +15,7 @@ from dynamixel_sdk.robotis_def import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUC
 from drivers import protocol2 as p2
 from drivers.dynamixel import MonotonicPortHandler, StuffingPacketHandler
 from drivers.emulator import ServoEmulator, run_emulator
-from drivers.protocol2 import (ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION,
+from drivers.protocol2 import (ADDR_BAUD, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION,
                                ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE)
 
 pytestmark = pytest.mark.emulator
@@ -70,6 +74,38 @@ def test_motion_toward_goal_at_profile_velocity(bus):
     assert 2048 + speed * 0.2 - 15 <= pos <= 2048 + speed * elapsed + 2
     assert ph.read1ByteTxRx(port, 1, 122)[0] == 1  # moving
     assert ph.read4ByteTxRx(port, 2, ADDR_PRESENT_POSITION)[0] == 2048  # torque off: does not move
+
+
+def test_control_table_registers(bus):
+    emu, port, ph = bus
+    assert ph.read2ByteTxRx(port, 1, 0) == (1020, COMM_SUCCESS, 0)                 # model number XM430-W350
+    assert ph.read1ByteTxRx(port, 2, 7) == (2, COMM_SUCCESS, 0)                    # ID
+    assert ph.read1ByteTxRx(port, 1, ADDR_OPERATING_MODE) == (3, COMM_SUCCESS, 0)  # position mode
+    assert ph.read1ByteTxRx(port, 1, 146) == (35, COMM_SUCCESS, 0)                 # present temperature, °C
+    assert ph.write1ByteTxRx(port, 1, 65, 1) == (COMM_SUCCESS, 0)                  # LED on
+    assert ph.read1ByteTxRx(port, 1, 65) == (1, COMM_SUCCESS, 0)
+    assert ph.write4ByteTxRx(port, 1, 108, 17) == (COMM_SUCCESS, 0)                # profile acceleration
+    assert ph.read4ByteTxRx(port, 1, 108) == (17, COMM_SUCCESS, 0)
+    # moving toward a lower goal at profile velocity 50 (0.229 rpm units): present velocity -50
+    ph.write4ByteTxRx(port, 1, ADDR_PROFILE_VELOCITY, 50)
+    ph.write1ByteTxRx(port, 1, ADDR_TORQUE_ENABLE, 1)
+    ph.write4ByteTxRx(port, 1, ADDR_GOAL_POSITION, 0)
+    time.sleep(0.02)
+    velocity, result, _ = ph.read4ByteTxRx(port, 1, 128)
+    assert result == COMM_SUCCESS and p2.to_signed(velocity, 4) == -50
+    assert ph.read1ByteTxRx(port, 1, 122)[0] == 1                                 # moving
+
+
+def test_id_change_and_reboot_keeps_eeprom(bus):
+    emu, port, ph = bus
+    assert ph.write1ByteTxRx(port, 3, 7, 9) == (COMM_SUCCESS, 0)  # the reply still comes from ID 3
+    assert ph.ping(port, 3)[1] == COMM_RX_TIMEOUT and ph.ping(port, 9)[:2] == (1020, COMM_SUCCESS)
+    assert ph.write1ByteTxRx(port, 9, ADDR_RETURN_DELAY, 0) == (COMM_SUCCESS, 0)
+    assert ph.write1ByteTxRx(port, 9, ADDR_TORQUE_ENABLE, 1) == (COMM_SUCCESS, 0)
+    assert ph.reboot(port, 9) == (COMM_SUCCESS, 0)
+    assert ph.read1ByteTxRx(port, 9, ADDR_TORQUE_ENABLE)[0] == 0     # RAM back to power-on values
+    assert ph.read1ByteTxRx(port, 9, ADDR_RETURN_DELAY)[0] == 0      # EEPROM kept
+    assert ph.read1ByteTxRx(port, 9, 7)[0] == 9
 
 
 def test_sync_write_sync_read_bulk_read(bus):
@@ -135,6 +171,21 @@ def test_reply_faults(bus):
     assert ph.ping(port, 2)[1] == COMM_SUCCESS
 
 
+def test_timeout_of_a_missing_reply_stock_vs_fixed():
+    """Trap 3 on the bus: a servo that does not answer costs the stock PortHandler
+    2 × LATENCY_TIMER + 2 = 34 ms; the fixed handler gives up after its reply overhead."""
+    with ServoEmulator([1]) as emu:
+        emu.inject(1, "silent")
+        elapsed = {}
+        for name, port in (("stock", PortHandler(emu.port)), ("fixed", MonotonicPortHandler(emu.port, 2.0))):
+            assert port.openPort() and port.setBaudRate(1_000_000)
+            t0 = time.perf_counter()
+            assert StuffingPacketHandler().ping(port, 1)[1] == COMM_RX_TIMEOUT
+            elapsed[name] = time.perf_counter() - t0
+            port.closePort()
+    assert elapsed["stock"] >= 0.034 > elapsed["fixed"]
+
+
 def test_hardware_error_alert_and_reboot(bus):
     emu, port, ph = bus
     ph.write1ByteTxRx(port, 3, ADDR_TORQUE_ENABLE, 1)
@@ -165,12 +216,28 @@ def test_bad_crc_instruction_gets_crc_error_status(bus):
     assert result == COMM_SUCCESS and rx[8] == p2.ERR_CRC
 
 
-def test_run_emulator_announces_port_and_returns_on_ctrl_c(monkeypatch):
-    ports = []
+def test_wireplan_emulate_standalone_prints_port_and_stops_on_ctrl_c():
+    proc = subprocess.Popen([sys.executable, "-m", "planner.cli", "emulate", "--ids", "1,2,3", "--baudrate",
+                             "4000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], 20.0)
+        assert ready, "no port path printed"
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/")
+        port = MonotonicPortHandler(path, reply_overhead_ms=50.0)
+        assert port.openPort() and port.setBaudRate(4_000_000)
+        ph = StuffingPacketHandler()
+        assert [ph.ping(port, i)[:2] for i in (1, 2, 3)] == [(1020, COMM_SUCCESS)] * 3
+        assert ph.ping(port, 4)[1] == COMM_RX_TIMEOUT
+        assert ph.read1ByteTxRx(port, 2, ADDR_BAUD) == (6, COMM_SUCCESS, 0)  # 4 Mbps in the e-Manual table
+        port.closePort()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
 
-    def interrupt(_seconds):
-        raise KeyboardInterrupt
 
-    monkeypatch.setattr(time, "sleep", interrupt)
-    run_emulator([4, 5], announce=ports.append)
-    assert len(ports) == 1 and ports[0].startswith("/dev/")
+def test_run_emulator_rejects_unknown_baud_rate():
+    with pytest.raises(ValueError, match="57600"):
+        run_emulator([1], baudrate=1234, announce=print)

@@ -22,7 +22,7 @@ from drivers import DriverError
 from drivers.base import stream
 from drivers.dynamixel import DynamixelDriver
 from drivers.emulator import ServoEmulator, emulated_bus
-from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_TORQUE_ENABLE
+from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_OPERATING_MODE, ADDR_TORQUE_ENABLE
 from planner.config import builtin_config_dir, load_config
 from planner.errors import LimitError
 from planner.trajectory import JointTrajectory
@@ -79,6 +79,10 @@ def sync_goal_writes(emu: ServoEmulator) -> np.ndarray:
     return np.array([[row.get(i, -1) for i in IDS] for _, row in sorted(rows.items())])
 
 
+def _u16(params: bytes) -> int:
+    return params[0] | params[1] << 8
+
+
 def assert_all_goals_within_limits(emu: ServoEmulator) -> None:
     emu.drain()
     goals = [(IDS.index(w.servo_id), w.value) for w in emu.writes if w.address == ADDR_GOAL_POSITION]
@@ -105,6 +109,11 @@ def test_stream_puts_commanded_ticks_on_the_wire_every_cycle():
         np.testing.assert_array_equal(goals[1:-1], expected_ticks(traj.q))
         np.testing.assert_array_equal(goals[-1], expected_ticks(traj.q[-1]))  # held where it ended
         assert_all_goals_within_limits(emu)
+        # one sync read of Present Position per cycle (plus one at open and one for the hold),
+        # Hardware Error Status every 10th cycle
+        sync_reads = [_u16(pk.params) for pk in emu.received if pk.instruction == 0x82]
+        assert sync_reads.count(132) == len(traj) + 2
+        assert sync_reads.count(70) == len(traj) // 10
         # the measured positions follow within two cycles of motion at the velocity limit
         vmax = np.array([j.max_velocity for j in JOINTS])
         assert np.all(np.abs(log.tracking_error) <= 2 * vmax / 100.0 + 2 * 2 * math.pi / 4096)
@@ -124,6 +133,22 @@ def test_driver_configures_servos_and_reads_signed_positions():
         assert addresses[(1, 112)] == 66                    # 90 deg/s in 0.229 rpm units, rounded up
         assert addresses[(3, 112)] == math.ceil(20 / 0.229)  # 120 deg/s = 20 rpm
         assert addresses[(1, 108)] == 17                    # 360 deg/s² in 214.577 rev/min² units
+
+
+def test_driver_sets_position_mode_with_torque_off_then_enables():
+    with ServoEmulator(IDS) as emu:
+        servo = emu.servos[3]
+        servo.table[ADDR_OPERATING_MODE] = 4   # extended position mode, torque on: EEPROM locked
+        servo.table[ADDR_TORQUE_ENABLE] = 1
+        with driver_for(emu, 100.0) as drv:
+            drv.enable()
+            emu.drain()
+            order = [(w.address, w.value) for w in emu.writes if w.servo_id == 3]
+        # rev/min² per unit 214.577 (e-Manual), rounded up
+        accel_units = math.ceil(JOINTS[2].max_acceleration / (2 * math.pi) * 3600 / 214.577)
+        assert order[:4] == [(ADDR_TORQUE_ENABLE, 0), (ADDR_OPERATING_MODE, 3), (9, 0), (108, accel_units)]
+        assert (ADDR_TORQUE_ENABLE, 1) in order[4:]
+        assert emu.register(3, ADDR_OPERATING_MODE, 1) == 3
 
 
 def test_torque_off_on_close_only_when_configured():
@@ -199,6 +224,7 @@ def test_transient_fault_is_retried_within_the_cycle(fault):
 
 @pytest.mark.parametrize("fault, kw, result, blamed", [
     ("silent", {}, COMM_RX_TIMEOUT, {4}),
+    ("drop", {"count": 1000}, COMM_RX_TIMEOUT, {4}),
     ("corrupt_crc", {"count": 1000}, COMM_RX_CORRUPT, {4}),
     # a servo answering late holds up the replies queued behind it on the bus (in the
     # emulator as on a real half-duplex bus), so servos 5 and 6 time out as well
