@@ -12,8 +12,10 @@ From a blade :class:`~planner.config.CellConfig`:
    continuous elbow branch inside the joint limits (otherwise an ``UnreachableError`` names
    the pose and where it lies on the path, before anything is written);
 4. :func:`planner.timing.parametrize` times the joint path with the tool's arc length as
-   path parameter, the feed speed as a cap on the tool speed, and the joints' velocity and
-   acceleration limits (which shape the start and stop ramps);
+   path parameter, the feed speed as a cap on the tool point's true speed |J(q) q̇| (the
+   joint spline's tool point runs up to ~0.1 % more than one mm per mm of the parameter
+   between the poses, so capping the parameter's speed would overshoot the feed), and the
+   joints' velocity and acceleration limits (which shape the start and stop ramps);
 5. the tool path the arm really follows (forward kinematics of the joint spline) is
    checked against the contour: its distance to the contour must stay below
    ``max_chord_error`` and its heading must follow the contour's; otherwise the waypoints
@@ -49,6 +51,8 @@ from planner.trajectory import JointTrajectory
 #: Default longest step between tool poses (mm); halved while the followed path deviates too much.
 DEFAULT_MAX_STEP = 5.0
 _REFINEMENTS = 5
+#: A sample counts as "at feed" in the report when its tool speed is within this fraction below it.
+FEED_TOLERANCE = 1e-3
 SEGMENTS = ("lead-in", "contour", "lead-out")
 
 
@@ -275,7 +279,8 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
     t4 = time.perf_counter()
     say("time parametrisation", 0.5)
     traj = parametrize(q, spec.max_velocity, spec.max_acceleration, rate_hz=job.rate_hz,
-                       path_s=path.s, tool_speed=job.feed_speed, joint_names=arm.joint_names,
+                       path_s=path.s, tool_speed=job.feed_speed, tool_speed_of=arm.tool_speed,
+                       joint_names=arm.joint_names,
                        qmin=arm.lower, qmax=arm.upper)
     clock["time_parametrisation"] = time.perf_counter() - t4
     clock["total"] = time.perf_counter() - t0
@@ -293,10 +298,10 @@ def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray,
     job = config.job
     assert isinstance(job, BladeJob)
     s_t = np.asarray(traj.info["path_s"])
-    speed = np.asarray(traj.info["path_speed"])
+    speed = np.asarray(traj.info["tool_speed"])
     lo, hi = job.lead_in, job.lead_in + contour.length
     on = (s_t >= lo) & (s_t <= hi)
-    at_feed = speed[on] >= job.feed_speed * (1 - 1e-6)
+    at_feed = speed[on] >= job.feed_speed * (1 - FEED_TOLERANCE)
     info = getattr(contour, "info", {}) or {}
     return {
         "contour": {"length_mm": contour.length, "design_points": len(job.points),
@@ -312,7 +317,8 @@ def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray,
                           "elbow_branch": int(np.sign(q[0, 1])) if q.shape[1] > 1 else 0},
         "feed": {"feed_speed_mm_s": job.feed_speed,
                  "fraction_of_contour_samples_at_feed": float(np.mean(at_feed)) if at_feed.size else 0.0,
-                 "min_speed_on_contour_mm_s": float(np.min(speed[on])) if np.any(on) else 0.0},
+                 "min_speed_on_contour_mm_s": float(np.min(speed[on])) if np.any(on) else 0.0,
+                 "max_tool_speed_mm_s": float(np.max(speed))},
         "timing_s": clock,
     }
 

@@ -121,6 +121,14 @@ class PlanarArm:
         r = tip - pts[..., :-1, :]  # joint i to tool
         return np.stack([-r[..., 1], r[..., 0], np.ones_like(r[..., 0])], axis=-2)
 
+    def tool_speed(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """Speed of the tool point |J_xy(q) q̇| (mm/s) for positions ``q`` and velocities ``qd``
+        (rad, rad/s) of shape (..., n); result (...). Linear in |q̇|: with q̇ = q'(s) ṡ it is
+        the tool's distance per unit path parameter times ṡ."""
+        J = self.jacobian(q)[..., :2, :]
+        v = np.einsum("...ij,...j->...i", J, np.asarray(qd, dtype=float))
+        return np.hypot(v[..., 0], v[..., 1])
+
     # ------------------------------------------------------------------ inverse
     def _to_base(self, xy: FloatArray) -> FloatArray:
         c, s = math.cos(self.base.heading), math.sin(self.base.heading)

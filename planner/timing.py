@@ -2,8 +2,9 @@
 
 :func:`parametrize` turns waypoints q_k (N, dof) into a :class:`JointTrajectory` sampled at
 ``rate_hz`` that follows the geometric path through them, starts and ends at rest and
-keeps |q̇_j| ≤ vmax_j, |q̈_j| ≤ amax_j for every joint (and, optionally, the path speed
-ṡ ≤ ``tool_speed`` when the path parameter is the tool's arc length).
+keeps |q̇_j| ≤ vmax_j, |q̈_j| ≤ amax_j for every joint and, optionally, a tool speed
+≤ ``tool_speed``: either the path speed ṡ itself, or, given ``tool_speed_of(q, q̇)`` (e.g.
+the tool point's speed |J(q) q̇| of an arm), the tool's true speed.
 
 Method
 ------
@@ -13,7 +14,9 @@ cumulative joint-space distance in rad). With x = ṡ² and u = s̈,
 
     q̇ = q'(s) ṡ,        q̈ = q''(s) x + q'(s) u,
 
-so the limits are, at each s, linear in (x, u): x ≤ (vmax_j / |q'_j|)², and
+so the limits are, at each s, linear in (x, u): x ≤ (vmax_j / |q'_j|)², x ≤ (tool_speed / ρ)²
+with ρ(s) = tool_speed_of(q(s), q'(s)) the tool's speed per unit ṡ (ρ = 1 without
+``tool_speed_of``), and
 -amax_j ≤ q''_j x + q'_j u ≤ amax_j, i.e. u ∈ [-w_j - r_j x, w_j - r_j x] with
 w_j = amax_j / |q'_j|, r_j = q''_j / q'_j. On a grid s_0 < ... < s_M (uniform, plus the waypoints) with u
 constant on each interval (x_{i+1} = x_i + 2 Δ u_i), every interval must satisfy the
@@ -28,9 +31,17 @@ Pham & Pham 2018; here in closed form, as each step is a one-dimensional problem
 2. forward: x_0 = 0 and x_{i+1} = min(x_i + 2 Δ u_max(i, x_i), K_{i+1}).
 
 Every step is then admissible at its two grid points. Between grid points the limits are
-met to O(Δ²); the limits are shrunk by a small ``margin`` and the *sampled* output is checked
-against the true limits. If a sample exceeds them the margin is increased and the profile
-recomputed; after a few attempts :class:`~planner.errors.LimitError` is raised. The path
+met to O(Δ²); the joint limits are shrunk by a small ``margin`` and the *sampled* output is
+checked against the true limits (joints and tool speed). If a sample exceeds them the
+margin of what was exceeded is increased and the profile recomputed; after a few attempts
+:class:`~planner.errors.LimitError` is raised.
+
+Why the tool's true speed: when s is the tool's arc length at the waypoints only, the
+tool point of the joint spline q(s) moves |dp/ds| = ρ(s) ≠ 1 mm per mm of s between
+them (for an arm with poses a few mm apart, ρ - 1 is of order 1e-3), so capping ṡ alone
+would let the tool run faster than ``tool_speed`` by that much. The cap at each grid point
+uses the largest ρ on the two grid intervals next to it (see :func:`_interval_max_rate`),
+so it holds between grid points too, not only on them. The path
 ends at rest at time T, generally between two samples; the arm then waits there, so the
 last sample (the first at or after T) is exactly at the end of the path, at rest.
 """
@@ -48,7 +59,7 @@ from planner.errors import LimitError
 from planner.geometry import FloatArray
 from planner.trajectory import JointTrajectory
 
-__all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "Progress"]
+__all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "Progress", "ToolSpeed"]
 
 Progress = Callable[[str, float], None]
 """A progress callback: ``progress(stage, fraction_done)``."""
@@ -118,11 +129,12 @@ def _grid(knots: FloatArray, M: int) -> FloatArray:
 
 
 def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray,
-                  tool_speed: float | None) -> tuple[FloatArray, FloatArray, FloatArray]:
+                  tool_cap: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits at s_i
     (with x_i) and at s_{i+1} (with x_{i+1} = x_i + 2 Δ u_i, "interpolation" discretisation),
     as u in [-w - r x, w - r x] (w, r of shape (M - 1, 2 dof)), and the largest x_i for which
-    these u-intervals intersect and the velocity and tool-speed limits hold at s_i."""
+    these u-intervals intersect and the velocity limits and ``tool_cap`` (a bound on x at
+    each grid point, or None) hold at s_i."""
     two = 2.0 * np.diff(grid)[:, None]
     w0, r0, x0 = _bounds(d1[:-1], d2[:-1], A)
     w1, r1, x1 = _bounds(d1[1:] + two * d2[1:], d2[1:], A)
@@ -136,8 +148,8 @@ def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArra
         wsum = w[:, None, :] + w[:, :, None]
         pair = np.where(diff > 0, wsum / np.where(diff > 0, diff, 1.0), np.inf)
     xlim = np.minimum(xlim, np.min(pair, axis=(1, 2)))
-    if tool_speed is not None:
-        xlim = np.minimum(xlim, tool_speed**2)
+    if tool_cap is not None:
+        xlim = np.minimum(xlim, tool_cap[:-1])
     return w, r, xlim
 
 
@@ -191,21 +203,76 @@ def check_limits(traj: JointTrajectory, vmax: ArrayLike, amax: ArrayLike, *, qmi
                              f"t = {traj.t[k]:.3f} s is {what} limit {math.degrees(b[j]):.4f} deg")
 
 
+ToolSpeed = Callable[[FloatArray, FloatArray], FloatArray]
+"""``tool_speed_of(q, qd)``: the tool's speed for joint positions and velocities (M, dof),
+shape (M,); it must be homogeneous of degree one in qd (e.g. |J(q) qd|)."""
+
+
+def _tool_rate(tool_speed_of: ToolSpeed, q: FloatArray, d1: FloatArray) -> FloatArray:
+    """ρ = tool_speed_of(q, q'): the tool's speed per unit path speed, checked."""
+    rho = np.asarray(tool_speed_of(q, d1), dtype=float)
+    if rho.shape != (len(q),) or not np.all(np.isfinite(rho)) or np.any(rho < 0):
+        raise ValueError(f"tool_speed_of must return {len(q)} finite non-negative speeds, got shape {rho.shape}")
+    return rho
+
+
+def _interval_max_rate(tool_speed_of: ToolSpeed, spline: CubicSpline, grid: FloatArray) -> FloatArray:
+    """At each grid point, the largest ρ found on the grid intervals next to it (at their ends
+    and midpoints). Capping x_i ≤ (tool_speed / ρ̂_i)² at both ends of an interval caps the
+    tool speed all along it (x is monotone across an interval, ρ² x ≤ max ρ² · max(x_i, x_{i+1})),
+    up to the variation of ρ between the three points where it is evaluated."""
+    mid = 0.5 * (grid[:-1] + grid[1:])
+    rho = _tool_rate(tool_speed_of, spline(grid), spline(grid, 1))
+    rho_mid = _tool_rate(tool_speed_of, spline(mid), spline(mid, 1))
+    per_interval = np.maximum(np.maximum(rho[:-1], rho[1:]), rho_mid)
+    out = rho.copy()
+    out[:-1] = np.maximum(out[:-1], per_interval)
+    out[1:] = np.maximum(out[1:], per_interval)
+    return out
+
+
+def _check_tool_speed(traj: JointTrajectory, speed: FloatArray, tool_speed: float) -> None:
+    """Raise :class:`LimitError` at the first sample whose tool speed exceeds ``tool_speed``."""
+    bad = speed > tool_speed * (1.0 + _REL_TOL)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise LimitError(f"tool speed {speed[k]:.6g} at t = {traj.t[k]:.3f} s exceeds tool_speed {tool_speed:.6g}")
+
+
+def _shrink_locally(shrink: FloatArray, grid: FloatArray, s: FloatArray, ratio: FloatArray) -> FloatArray:
+    """Grow the per-grid-point ``shrink`` at both ends of the grid intervals holding samples
+    (at path parameters ``s``) whose ``ratio`` of value to limit exceeds 1: by twice the
+    excess, and at least doubled where it had been grown before."""
+    bad = ratio > 1.0 + _REL_TOL
+    i = np.clip(np.searchsorted(grid, s[bad], side="right") - 1, 0, len(grid) - 2)
+    excess = ratio[bad] - 1.0
+    out = shrink.copy()
+    for ends in (i, i + 1):
+        grown = np.minimum(0.5, np.maximum(2.0 * shrink[ends], shrink[ends] + 2.0 * excess))
+        np.maximum.at(out, ends, grown)
+    return out
+
+
 def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz: float = 100.0, *,
                 path_s: ArrayLike | None = None, tool_speed: float | None = None,
+                tool_speed_of: ToolSpeed | None = None,
                 joint_names: Sequence[str] | None = None, gridpoints: int | None = None,
                 qmin: ArrayLike | None = None, qmax: ArrayLike | None = None, margin: float = 2e-3,
                 progress: Progress | None = None) -> JointTrajectory:
     """Near time-optimal trajectory along the spline through ``waypoints`` (N, dof), rad.
 
     ``vmax`` (rad/s) and ``amax`` (rad/s²): scalars or one per joint. ``rate_hz``: output
-    sample rate. ``path_s`` (N,): path parameter of each waypoint; give the tool's arc length
-    (mm) to use ``tool_speed`` (mm/s), a cap on ṡ. ``gridpoints``: size of the uniform part of the TOPP
-    grid, which also contains every waypoint (default max(1000, 4 (N - 1) + 1)). ``qmin``/``qmax``: position limits also checked on
-    the samples. ``margin``: initial relative shrink of the limits (grown automatically if
-    a sample would exceed the true limits). Returns a :class:`JointTrajectory` whose
-    ``info`` holds the path parameter ``path_s`` and speed ``path_speed`` at each sample,
-    the peak |qd| and |qdd| per joint and how the profile was computed.
+    sample rate. ``path_s`` (N,): path parameter of each waypoint (e.g. the tool's arc length,
+    mm). ``tool_speed``: a cap on the tool's speed: on the tool speed ``tool_speed_of(q, qd)``
+    when that is given (e.g. :meth:`planner.kinematics.PlanarArm.tool_speed`, mm/s), else on
+    the path speed ṡ (then ``path_s`` must be given). ``gridpoints``: size of the uniform part
+    of the TOPP grid, which also contains every waypoint (default max(1000, 4 (N - 1) + 1)).
+    ``qmin``/``qmax``: position limits also checked on the samples. ``margin``: initial
+    relative shrink of the joint limits (grown automatically if a sample would exceed the
+    true limits; the tool-speed cap starts unshrunk and is shrunk only if a sample exceeds
+    it). Returns a :class:`JointTrajectory` whose ``info`` holds the path parameter
+    ``path_s``, the path speed ``path_speed`` and (with ``tool_speed``) the ``tool_speed``
+    at each sample, the peak |qd| and |qdd| per joint and how the profile was computed.
     """
     spline = path_spline(waypoints, path_s)
     dof = spline.c.shape[-1]
@@ -213,10 +280,12 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
     if tool_speed is not None:
-        if path_s is None:
-            raise ValueError("tool_speed needs path_s (the tool's arc length at each waypoint)")
+        if path_s is None and tool_speed_of is None:
+            raise ValueError("tool_speed needs path_s (the tool's arc length at each waypoint) or tool_speed_of")
         if not (math.isfinite(tool_speed) and tool_speed > 0):
             raise ValueError(f"tool_speed must be positive, got {tool_speed!r}")
+    elif tool_speed_of is not None:
+        raise ValueError("tool_speed_of is given but no tool_speed to cap it at")
     names = tuple(joint_names) if joint_names is not None else tuple(f"j{i}" for i in range(dof))
     if len(names) != dof:
         raise ValueError(f"joint_names must name {dof} joints, got {len(names)}")
@@ -226,28 +295,49 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
         raise ValueError(f"gridpoints must be at least 2, got {gridpoints!r}")
     grid = _grid(spline.x, M)
     d1, d2 = spline(grid, 1), spline(grid, 2)
+    rho = None if tool_speed_of is None else _interval_max_rate(tool_speed_of, spline, grid)
     shrink = float(margin)
+    tool_shrink = np.zeros(len(grid))  # per grid point: the tool cap is shrunk only where exceeded
     for attempt in range(1, _ATTEMPTS + 1):
         if progress is not None:
             progress("time parametrisation", (attempt - 1) / _ATTEMPTS)
-        w, r, xlim = _limit_curves(grid, d1, d2, V * (1 - shrink), A * (1 - shrink), tool_speed)
+        cap = None
+        if tool_speed is not None:
+            with np.errstate(divide="ignore"):
+                cap = (tool_speed * (1 - tool_shrink) / (np.ones(len(grid)) if rho is None else rho)) ** 2
+        w, r, xlim = _limit_curves(grid, d1, d2, V * (1 - shrink), A * (1 - shrink), cap)
         if not np.all(np.isfinite(xlim)):
             raise ValueError("the path does not move any joint somewhere and no tool_speed bounds it")
         x = _passes(np.diff(grid), w, r, xlim)
         traj = _sample(spline, grid, x, rate_hz, names)
+        tool = None
+        if tool_speed is not None:
+            sd = np.asarray(traj.info["path_speed"])
+            tool = sd if tool_speed_of is None else np.asarray(tool_speed_of(traj.q, traj.qd), dtype=float)
         try:
             check_limits(traj, V, A, qmin=qmin, qmax=qmax)
+            if tool is not None and tool_speed is not None:
+                _check_tool_speed(traj, tool, tool_speed)
         except LimitError as exc:
             if "position" in str(exc) or attempt == _ATTEMPTS:
                 raise
             over = max(float(np.max(np.abs(traj.qd) / V)), float(np.max(np.abs(traj.qdd) / A)))
-            shrink = min(0.5, max(2.0 * shrink, 2.0 * (over - 1.0) + shrink))
+            if over > 1.0 + _REL_TOL:
+                shrink = min(0.5, max(2.0 * shrink, 2.0 * (over - 1.0) + shrink))
+            if tool is not None and tool_speed is not None:
+                over_tool = float(np.max(tool)) / tool_speed
+                if over_tool > 1.0 + _REL_TOL:
+                    tool_shrink = _shrink_locally(tool_shrink, grid, np.asarray(traj.info["path_s"]),
+                                                  tool / tool_speed)
             continue
         if progress is not None:
             progress("time parametrisation", 1.0)
         info = dict(traj.info)
+        if tool is not None:
+            info["tool_speed"] = tool
         info.update(method="TOPP reachability passes on a uniform grid", gridpoints=M, margin=shrink,
-                    attempts=attempt, vmax=V.tolist(), amax=A.tolist(), tool_speed=tool_speed,
+                    tool_margin=float(np.max(tool_shrink)), attempts=attempt, vmax=V.tolist(), amax=A.tolist(),
+                    tool_speed_limit=tool_speed,
                     peak_velocity=np.max(np.abs(traj.qd), axis=0).tolist(),
                     peak_acceleration=np.max(np.abs(traj.qdd), axis=0).tolist())
         return JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, names, rate_hz, info)

@@ -46,6 +46,14 @@ def test_jacobian_matches_finite_differences():
     np.testing.assert_allclose(J, fd, atol=1e-6)
 
 
+def test_tool_speed_matches_finite_differences_of_fk():
+    rng = np.random.default_rng(5)
+    q, qd = rng.uniform(-2, 2, size=(6, 4)), rng.normal(size=(6, 4))
+    h = 1e-6
+    fd = (ARM4.fk(q + h * qd)[:, :2] - ARM4.fk(q - h * qd)[:, :2]) / (2 * h)
+    np.testing.assert_allclose(ARM4.tool_speed(q, qd), np.hypot(*fd.T), rtol=1e-7)
+
+
 joint = st.floats(-165 * DEG, 165 * DEG)
 
 

@@ -117,6 +117,36 @@ def test_tool_speed_is_held():
     assert np.mean(np.isclose(traj.info["path_speed"], 25.0, rtol=1e-6)) > 0.9
 
 
+def test_true_tool_speed_closed_form():
+    """One joint turning a tool point at radius R: the cap on |J q̇| = R |q̇| makes it a
+    trapezoid with joint speed v / R (the path parameter here is the joint angle, not mm)."""
+    R, v, angle = 100.0, 25.0, 2.0
+    traj = parametrize(np.array([[0.0], [angle]]), 1.5, 6.0, rate_hz=1000.0, tool_speed=v,
+                       tool_speed_of=lambda q, qd: R * np.abs(qd[:, 0]))
+    expected = angle / (v / R) + (v / R) / 6.0  # D/w + w/a
+    assert expected <= traj.duration <= expected * 1.002 + 1e-3
+    fd = R * np.abs(np.diff(traj.q[:, 0])) * 1000.0
+    assert np.max(fd) <= v * (1 + 1e-9)
+    np.testing.assert_allclose(traj.info["tool_speed"], R * np.abs(traj.qd[:, 0]))
+
+
+def test_arm_tool_speed_cap_holds_where_the_parameter_is_not_arc_length():
+    """Waypoints of an arc, parameterised by their index: the path speed means nothing in mm, the
+    arm's true tool speed is what is capped; checked by finite differences of the forward kinematics."""
+    ss, W = arm_arc_path()
+    from planner.geometry import Pose
+    from planner.kinematics import PlanarArm
+    arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-3.0,) * 3, (3.0,) * 3, ("a", "b", "c"))
+    vmax, amax = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
+    traj = parametrize(W, vmax, amax, rate_hz=100.0, path_s=np.arange(len(W)) ** 1.5, tool_speed=25.0,
+                       tool_speed_of=arm.tool_speed)
+    tool = arm.fk(traj.q)[:, :2]
+    fd = np.hypot(*np.diff(tool, axis=0).T) * 100.0
+    assert np.max(fd) <= 25.0 * (1 + 1e-6)
+    assert np.median(fd) == pytest.approx(25.0, rel=1e-2)  # held near the feed, not merely below it
+    assert_within_limits_by_finite_differences(traj, vmax, amax)
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.sampled_from([50.0, 100.0, 250.0]))
 def test_limits_hold_for_random_paths_and_rates(seed, rate):
@@ -155,5 +185,9 @@ def test_bad_input():
         parametrize(W, VMAX, AMAX, path_s=np.zeros(len(W)))
     with pytest.raises(ValueError, match="are equal"):
         parametrize(np.vstack([W[:2], W[1:2]]), VMAX, AMAX)
+    with pytest.raises(ValueError, match="no tool_speed"):
+        parametrize(W, VMAX, AMAX, tool_speed_of=lambda q, qd: np.abs(qd[:, 0]))
+    with pytest.raises(ValueError, match="tool_speed_of must return"):
+        parametrize(W, VMAX, AMAX, tool_speed=1.0, tool_speed_of=lambda q, qd: qd)
     with pytest.raises(ValueError, match="rate_hz"):
         parametrize(W, VMAX, AMAX, rate_hz=0.0)
