@@ -20,7 +20,8 @@ does with DECOMP/SOLVE.
 :func:`synthesize` runs Newton-Raphson on f(z) = κ(z) - c = 0 (seed Example 2), typically
 with the polar radii at fixed angles as free parameters (:func:`polar_parametrisation`,
 with the mirror symmetries the user declares). :func:`load_problem` reads such a problem
-from a small TOML file; :func:`solve_problem` runs it.
+from a small TOML file; :func:`solve_problem` runs it, :func:`run` also writes the curve
+and a plot, and :func:`run_cli` is the ``wireplan synthesize PROBLEM`` command.
 
 Conventions: curvature is signed, positive for a counter-clockwise turn (so a circle
 traversed counter-clockwise has κ = +1/r); angles are radians in the API, degrees in TOML.
@@ -32,13 +33,13 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import scipy.linalg as la
 from numpy.typing import ArrayLike
 
-from planner.errors import ConfigError, ConvergenceError
+from planner.errors import ConfigError, ConvergenceError, WireplanError
 from planner.geometry import Curve, FloatArray, check_finite, check_points, curve_from_parametric
 
 #: ∂κ/∂z counts as singular when its smallest singular value is below this fraction of
@@ -434,12 +435,15 @@ class SynthesisResult(Curve):
 
     def iteration_curves(self, samples: int = 201) -> list[Curve]:
         """The curve before each Newton step, then the result (the seed's Fig. 6)."""
-        curves = [spline_curve(*it.support.T, samples=samples, label=f"iteration {k}")
-                  for k, it in enumerate(self.history)]
+        def label(k: int) -> str:
+            return "start" if k == 0 else f"after {k} step{'s' if k > 1 else ''}"
+
+        curves = [spline_curve(*it.support.T, samples=samples, label=label(k)) for k, it in enumerate(self.history)]
         return curves + [spline_curve(*self.support.T, samples=samples, label="result")]
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready report: iterations, final residual, z, and per-step norms."""
+        """JSON-ready report: iterations, final residual, z, and per-step max-norms (iteration
+        k = 1, 2, ...: the residual max|κ - c| before step k and the correction of step k)."""
         return {
             "iterations": self.iterations,
             "residual": self.residual,
@@ -447,7 +451,7 @@ class SynthesisResult(Curve):
             "length": self.length,
             "supporting_points": len(self.support),
             "history": [{"iteration": k, "residual": it.residual_norm, "correction": it.step_norm}
-                        for k, it in enumerate(self.history)],
+                        for k, it in enumerate(self.history, start=1)],
         }
 
 
@@ -566,7 +570,8 @@ class SynthesisProblem:
     """A polar synthesis problem: free radii at ``angles`` (radians) with ``symmetry``.
 
     ``target`` the prescribed curvatures (1/length) at the free points, ``z0`` the
-    initial radii, ``tol`` and ``max_iterations`` the Newton controls, ``samples`` the
+    initial radii, ``tol`` and ``max_iterations`` the Newton controls, ``damped`` whether
+    to halve steps that do not reduce the residual (:func:`synthesize`), ``samples`` the
     number of samples of the output curve.
     """
 
@@ -578,13 +583,14 @@ class SynthesisProblem:
     tol: float = 1e-4
     max_iterations: int = 30
     samples: int = 401
+    damped: bool = False
 
     def parametrisation(self) -> Parametrisation:
         return polar_parametrisation(self.angles, self.symmetry, self.center)
 
 
 _KEYS = {"angles_deg", "symmetry", "center", "target_curvature", "initial_radii", "initial_ellipse",
-         "tolerance", "max_iterations", "samples"}
+         "tolerance", "max_iterations", "samples", "damped"}
 
 
 def _number_list(table: Mapping[str, Any], key: str, file: str, *, length: int | None = None) -> FloatArray:
@@ -608,7 +614,8 @@ def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> Sy
     "xy", default "none"), ``center`` ([x, y], default [0, 0]), ``target_curvature``
     (number or list, required), exactly one of ``initial_radii`` (number or list) and
     ``initial_ellipse`` ([a, b] semi-axes), ``tolerance`` (default 1e-4),
-    ``max_iterations`` (default 30), ``samples`` (default 401).
+    ``max_iterations`` (default 30), ``samples`` (default 401), ``damped`` (true/false,
+    default false).
     """
     table = data.get("synthesis")
     if not isinstance(table, Mapping):
@@ -652,8 +659,11 @@ def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> Sy
         if not isinstance(value, int) or isinstance(value, bool) or value < least:
             raise ConfigError(f"must be an integer >= {least}, got {value!r}", file=file, key=f"synthesis.{key}")
         ints[key] = value
+    damped = table.get("damped", False)
+    if not isinstance(damped, bool):
+        raise ConfigError(f"must be true or false, got {damped!r}", file=file, key="synthesis.damped")
     problem = SynthesisProblem(angles=angles, symmetry=symmetry, center=(float(center[0]), float(center[1])),
-                               target=target, z0=z0, tol=tol, **ints)
+                               target=target, z0=z0, tol=tol, damped=damped, **ints)
     try:
         problem.parametrisation()
     except ValueError as exc:
@@ -680,10 +690,11 @@ def problem_from_options(**options: Any) -> SynthesisProblem:
                                 file="<options>")
 
 
-def solve_problem(problem: SynthesisProblem, *, damped: bool = False) -> SynthesisResult:
-    """Run :func:`synthesize` on a :class:`SynthesisProblem`."""
+def solve_problem(problem: SynthesisProblem, *, damped: bool | None = None) -> SynthesisResult:
+    """Run :func:`synthesize` on a :class:`SynthesisProblem` (``damped`` overrides ``problem.damped``)."""
     return synthesize(problem.parametrisation(), problem.target, problem.z0, tol=problem.tol,
-                      max_iterations=problem.max_iterations, damped=damped, samples=problem.samples)
+                      max_iterations=problem.max_iterations,
+                      damped=problem.damped if damped is None else damped, samples=problem.samples)
 
 
 def run(
@@ -693,7 +704,7 @@ def run(
     svg: str | Path | None = None,
     dxf: str | Path | None = None,
     plot: str | Path | None = None,
-    damped: bool = False,
+    damped: bool | None = None,
 ) -> dict[str, Any]:
     """Solve ``problem`` and write the requested files; returns :meth:`SynthesisResult.summary`
     plus ``"outputs"`` (format -> path) and ``"bending_energy"`` (∫κ²ds of the result).
@@ -717,4 +728,47 @@ def run(
     summary = result.summary()
     summary["bending_energy"] = fairness.bending_energy(result)
     summary["outputs"] = outputs
+    return summary
+
+
+def report_lines(summary: Mapping[str, Any], tol: float) -> list[str]:
+    """Human-readable lines for a :func:`run` summary: one per Newton iteration (max-norms of
+    the curvature residual before the step and of the correction), then the result."""
+    lines = [f"{'iteration':>9}  {'max|kappa - c|':>14}  {'max|correction|':>15}"]
+    lines += [f"{h['iteration']:>9}  {h['residual']:>14.3e}  {h['correction']:>15.3e}" for h in summary["history"]]
+    lines.append(f"converged after {summary['iterations']} iterations (last correction "
+                 f"{summary['history'][-1]['correction']:.2e} < {tol:g}); max|kappa - c| = {summary['residual']:.2e}")
+    lines.append(f"free parameters z = [{', '.join(f'{v:.6g}' for v in summary['z'])}]; "
+                 f"{summary['supporting_points']} supporting points; length {summary['length']:.6g}; "
+                 f"bending energy {summary['bending_energy']:.6g}")
+    if summary["outputs"]:
+        lines.append("wrote " + ", ".join(str(v) for v in summary["outputs"].values()))
+    return lines
+
+
+def run_cli(
+    problem: str | Path, *, out_dir: str | Path, announce: Callable[[str], None] | None = None
+) -> dict[str, Any]:
+    """``wireplan synthesize PROBLEM``: load the TOML ``problem`` (:func:`load_problem`), solve
+    it and write ``<stem>.csv``, ``<stem>.svg`` (the curve) and ``<stem>.png`` (every Newton
+    iterate and the result, with curvature against arc length) into ``out_dir`` (created if
+    needed). ``announce`` receives the :func:`report_lines` (e.g. ``print``); returns the
+    :func:`run` summary plus ``"problem"`` (the file).
+
+    Raises :class:`ConfigError` for a bad problem file, :class:`ConvergenceError` (with the
+    last residual) if Newton fails, :class:`WireplanError` if ``out_dir`` cannot be created.
+    """
+    path = Path(problem)
+    spec = load_problem(path)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WireplanError(f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}") from exc
+    stem = path.stem
+    summary = run(spec, csv=out / f"{stem}.csv", svg=out / f"{stem}.svg", plot=out / f"{stem}.png")
+    summary["problem"] = str(path)
+    if announce is not None:
+        for line in report_lines(summary, spec.tol):
+            announce(line)
     return summary

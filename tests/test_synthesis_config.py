@@ -85,3 +85,18 @@ def test_problem_from_options():
     assert problem.z0.tolist() == [1.0, 1.0, 1.0]
     with pytest.raises(ConfigError, match="synthesis.symmetry"):
         S.problem_from_options(angles_deg=[0], symmetry="q", target_curvature=1, initial_radii=1)
+
+
+def test_damped_key_widens_the_basin(tmp_path):
+    from planner.errors import ConvergenceError
+
+    far = EXAMPLE2.replace("target_curvature = 1.0", "target_curvature = 1000.0").replace(
+        "initial_ellipse = [2.0, 1.0]", "initial_radii = 1.0").replace("tolerance = 1e-4", "tolerance = 1e-12")
+    plain = S.load_problem(write(tmp_path, far))
+    assert plain.damped is False
+    with pytest.raises(ConvergenceError):
+        S.solve_problem(plain)
+    damped = S.load_problem(write(tmp_path, far + "damped = true\n"))
+    assert damped.damped is True
+    # 16 points on a circle of radius r: node curvature 1.0131887 / r (closed form, test_synthesis)
+    np.testing.assert_allclose(S.solve_problem(damped).z, 1.0131887099655268 / 1000.0, rtol=1e-9)
