@@ -52,12 +52,16 @@ from numpy.typing import NDArray
 from planner import gnb, timing, wire_checks
 from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
-from planner.geometry import Pose, wrap_angle
+from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
 from planner.kinematics import PlanarArm, UnreachableError
 from planner.progress import Progress
 from planner.trajectory import JointTrajectory
+from planner.wire_output import summary, write_plan
 from planner.wire_rod import RodShapes, costates_from_shape, integrate
+
+__all__ = ["WirePlan", "WireStep", "plan_wire", "write_plan", "summary", "follow", "costate_search",
+           "interpolate_poses", "tool_poses", "step_times", "StepFailure"]
 
 FloatArray = NDArray[np.float64]
 
@@ -297,10 +301,6 @@ def _costate_path(a0: FloatArray, a1: FloatArray, via: FloatArray | None, lam: F
     return a0 + first * (via - a0) + second * (a1 - via)
 
 
-def _pose_array(poses: Sequence[Pose]) -> FloatArray:
-    return np.array([[p.x, p.y, p.heading] for p in poses], dtype=float).reshape(-1, 3)
-
-
 def _lerp_pose_array(a: Pose, b: Pose, lam: FloatArray) -> FloatArray:
     """(K, 3) poses of :func:`interpolate_poses` as an array."""
     d = np.array([b.x - a.x, b.y - a.y, wrap_angle(b.heading - a.heading)])
@@ -376,7 +376,7 @@ def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal:
         raise InfeasibleError("; ".join(reasons))
     for *_, what, lam, r in sorted(screened, key=lambda c: c[:3])[:VIA_ATTEMPTS]:
         left = interpolate_poses(ends[0], ends[1], lam)
-        pr, planned = _compose(_pose_array(left), r)
+        pr, planned = _compose(poses_to_array(left), r)
         right = [Pose(*p) for p in pr]
         try:
             shapes, q = follow(cell, left, right, progress, what, expected=planned)

@@ -1,0 +1,113 @@
+"""Files and summary of a planned wire job (:class:`planner.wire.WirePlan`).
+
+:func:`write_plan` writes, into one folder:
+
+* ``trajectory.csv`` / ``trajectory.json`` — the synchronised joint trajectory of both arms
+  (:class:`~planner.trajectory.JointTrajectory`: s, rad, rad/s, rad/s²);
+* ``wire_shapes.csv`` — every quasi-static step's equilibrium: columns ``step, time_s, s_mm,
+  x_mm, y_mm, heading_rad, curvature_per_mm`` (one row per sample of each shape);
+* ``grippers.csv`` — per step: the wire poses at the left and right clamps (mm, rad), the
+  joint positions (rad), the elastic energy (N·mm), the max bending strain and GNB's
+  stability margin;
+* ``shapes.png``, ``curvature.png``, ``joints.png`` (see :mod:`planner.wire_plots`);
+* ``summary.json`` — :func:`summary` plus the planner's report.
+
+:func:`summary` has the keys of :func:`planner.blade.summary` (``job``, ``cell``,
+``duration_s``, ``samples``, ``rate_hz``, ``joints``, ``files``) and ``wire`` (the wire facts).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from planner.geometry import FloatArray
+from planner.trajectory import JointTrajectory
+
+if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
+    from planner.wire import WirePlan
+
+
+def joint_peaks(traj: JointTrajectory, lower: FloatArray, upper: FloatArray, vmax: FloatArray,
+                amax: FloatArray) -> list[dict[str, Any]]:
+    """Per joint: peak |velocity| and |acceleration| and the position range, beside the limits
+    (rad, rad/s, rad/s²); the entries of the ``joints`` list of a job summary."""
+    peak_v, peak_a = np.max(np.abs(traj.qd), axis=0), np.max(np.abs(traj.qdd), axis=0)
+    lo, hi = np.min(traj.q, axis=0), np.max(traj.q, axis=0)
+    return [{"name": name, "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(vmax[j]),
+             "peak_acceleration_rad_s2": float(peak_a[j]), "max_acceleration_rad_s2": float(amax[j]),
+             "min_position_rad": float(lo[j]), "max_position_rad": float(hi[j]),
+             "lower_limit_rad": float(lower[j]), "upper_limit_rad": float(upper[j])}
+            for j, name in enumerate(traj.joint_names)]
+
+
+def joint_limits(plan: "WirePlan") -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Lower, upper position limits (rad), velocity (rad/s) and acceleration (rad/s²) limits of
+    all joints of both arms, in trajectory order."""
+    arms = plan.config.arms
+    return (np.concatenate([a.lower for a in arms]), np.concatenate([a.upper for a in arms]),
+            np.concatenate([a.max_velocity for a in arms]), np.concatenate([a.max_acceleration for a in arms]))
+
+
+def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
+    """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
+    steps, method, max bending strain against the yield strain, smallest stability margin
+    (GNB's μL²/EI, > 0 stable) and largest elastic energy (N·mm)."""
+    traj = plan.trajectory
+    wire = plan.config.wire
+    assert wire is not None
+    strain = max(s.max_strain for s in plan.steps)
+    facts = {"steps": len(plan.steps) - 1, "method": plan.method, "alternative_search": bool(plan.attempts),
+             "length_mm": wire.length, "max_strain": strain, "yield_strain": wire.yield_strain,
+             "strain_ratio": strain / wire.yield_strain,
+             "min_stability_margin": min(s.stability_margin for s in plan.steps),
+             "max_elastic_energy_Nmm": max(s.energy for s in plan.steps)}
+    return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
+            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, *joint_limits(plan)),
+            "files": [str(f) for f in files]}
+
+
+def shapes_table(plan: "WirePlan") -> FloatArray:
+    """Rows (step, time_s, s, x, y, heading, curvature) of every step's wire shape (mm, rad, 1/mm)."""
+    rows = [np.column_stack([np.full(len(st.shape.s), st.index), np.full(len(st.shape.s), st.time),
+                             st.shape.s, st.shape.x, st.shape.y, st.shape.heading, st.shape.curvature])
+            for st in plan.steps]
+    return np.vstack(rows)
+
+
+def grippers_table(plan: "WirePlan") -> tuple[list[str], FloatArray]:
+    """Header and rows of ``grippers.csv`` (one row per step)."""
+    names = [f"q_{n}_rad" for n in plan.trajectory.joint_names]
+    header = ["step", "time_s", "left_x_mm", "left_y_mm", "left_heading_rad", "right_x_mm", "right_y_mm",
+              "right_heading_rad", *names, "energy_Nmm", "max_strain", "stability_margin"]
+    rows = np.array([[st.index, st.time, st.left.x, st.left.y, st.left.heading, st.right.x, st.right.y,
+                      st.right.heading, *st.q, st.energy, st.max_strain, st.stability_margin]
+                     for st in plan.steps])
+    return header, rows
+
+
+def _write_csv(path: Path, header: list[str], data: FloatArray) -> Path:
+    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    return path
+
+
+def write_plan(plan: "WirePlan", out_dir: str | Path) -> list[Path]:
+    """Write the plan's files into ``out_dir`` (created if needed); returns them (see the module
+    docstring)."""
+    from planner.wire_plots import plot_plan
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
+    files.append(_write_csv(out / "wire_shapes.csv", ["step", "time_s", "s_mm", "x_mm", "y_mm", "heading_rad",
+                                                      "curvature_per_mm"], shapes_table(plan)))
+    files.append(_write_csv(out / "grippers.csv", *grippers_table(plan)))
+    files += plot_plan(plan, out)
+    path = out / "summary.json"
+    files.append(path)
+    report = {"attempts": list(plan.attempts), **{k: v for k, v in plan.info.items()}}
+    path.write_text(json.dumps({**summary(plan, files), "report": report}, indent=2), encoding="utf-8")
+    return files

@@ -1,0 +1,232 @@
+"""Target-shape mode: the gripper poses (and wire length) whose equilibrium best fits a curve.
+
+Bending a wire into a wanted shape, or setting a flexible blade, asks for the inverse of
+the wire job: given a target :class:`~planner.geometry.Curve` (e.g. the CBS through design
+points), find the clamp poses ``P0``, ``P1`` and — when it is free — the length ``L`` whose
+GNB equilibrium is closest to it in the least-squares sense (Brander, Gravesen & Nørbjerg,
+"Approximation by planar elastic curves", Adv. Comput. Math. 2017; ref. [45] of seed 000).
+
+Parametrisation. Every equilibrium of a wire clamped at ``P0`` is given by its three
+dimensionless base costates ``a`` (:mod:`planner.wire_rod`); the shape relative to ``P0`` is
+``L · ξ(u; a)`` with ``u = s / L``. The unknowns are ``(x0, y0, θ0, a1, a2, a3[, L])`` and
+the residuals the distances between the fit and the target at ``samples`` equally spaced
+values of the normalised arc length,
+
+    r_i = P0 + L R(θ0) ξ(u_i; a) − T(u_i L_T),        u_i = i / (samples − 1),
+
+so the fit is matched to the target point by point along its length (the elastica
+approximation problem of Brander et al. with arc-length correspondence). The Jacobian is
+exact: ∂ξ/∂a is the variational solution J integrated with the shape. The start is the
+target's own start pose, length, and the costates of its curvature by linear least
+squares (exact when the target is an equilibrium). ``scipy.optimize.least_squares``
+(Levenberg–Marquardt) solves the problem; the end pose ``P1`` follows from the costates.
+
+Verification. The fitted wire is then re-solved by :func:`planner.gnb.solve` between
+``P0`` and ``P1`` (on the branch with the fit's total turning) and must agree with the
+chart's shape to ``BRANCH_TOL``·L; its stability and strain are reported. The reported
+``max_deviation`` is the symmetric (Hausdorff) distance between the target and the GNB
+shape as polylines; ``rms_deviation`` is the root mean square of the matched residuals.
+
+Units: the target's (mm in the cells), radians; EI in N·mm².
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+
+from planner import gnb
+from planner.errors import ConvergenceError, InfeasibleError
+from planner.geometry import Curve, Pose, wrap_angle
+from planner.gnb import GNBResult
+from planner.wire_rod import costates_from_shape, integrate
+
+FloatArray = NDArray[np.float64]
+
+#: Matched points along the curves in the least-squares problem.
+DEFAULT_SAMPLES = 201
+#: RK4 steps of the chart integration in the fit (error ≲ 1e-7·L, see planner.wire_rod).
+FIT_STEPS = 256
+#: Largest deviation (fraction of L) of GNB's re-solved shape from the chart's fit.
+BRANCH_TOL = 1e-4
+#: Polyline refinement when measuring the Hausdorff deviation (chord error ≲ κ h²/8).
+DENSE_SAMPLES = 4001
+
+
+@dataclass(frozen=True, eq=False)
+class TargetFit:
+    """The best equilibrium for a target curve.
+
+    ``start``/``end``: the wire poses at the two clamps (mm, rad; the tangent points along
+    the wire from start to end, as in the wire job's ``[job]``). ``length``: the wire length
+    (given, or fitted when free). ``costates``: the dimensionless base costates
+    (m0 L/EI, nx L²/EI, ny L²/EI in the start frame). ``shape``: the GNB equilibrium between
+    the poses. ``max_deviation``: Hausdorff distance between target and shape (mm);
+    ``rms_deviation``: RMS of the matched residuals (mm). ``info``: what the solver did.
+    """
+
+    target: Curve
+    shape: GNBResult
+    start: Pose
+    end: Pose
+    length: float
+    length_free: bool
+    costates: FloatArray
+    max_deviation: float
+    rms_deviation: float
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _rotation(theta: float) -> FloatArray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def _target_points(target: Curve, u: FloatArray) -> FloatArray:
+    x, y, _, _ = target.at(target.s[0] + u * target.length)
+    return np.column_stack([x, y])
+
+
+def _model(p: FloatArray, u_index: FloatArray, length: float | None) -> tuple[FloatArray, FloatArray]:
+    """Fit points (M, 2) and their Jacobian (2M, len(p)) for parameters ``p``."""
+    x0, y0, th0 = p[:3]
+    a = p[3:6]
+    L = float(p[6]) if length is None else length
+    r = integrate(Pose(0.0, 0.0, 0.0), a, 1.0, steps=FIT_STEPS)
+    xi = np.column_stack([r.x[0], r.y[0]])[u_index]              # (M, 2), dimensionless, base frame
+    jac = r.jac[0][u_index][:, :2, :]                            # (M, 2, 3) ∂ξ/∂a
+    R = _rotation(th0)
+    dR = np.array([[-R[1, 0], -R[0, 0]], [R[0, 0], -R[1, 0]]])   # ∂R/∂θ
+    pts = np.array([x0, y0]) + L * xi @ R.T
+    cols = [np.tile([1.0, 0.0], len(xi)), np.tile([0.0, 1.0], len(xi)), (L * xi @ dR.T).ravel()]
+    da = L * np.einsum("ij,mjk->mik", R, jac)                    # (M, 2, 3)
+    cols += [da[:, :, k].ravel() for k in range(3)]
+    if length is None:
+        cols.append((xi @ R.T).ravel())
+    return pts, np.column_stack(cols)
+
+
+def _hausdorff(a: FloatArray, b: FloatArray) -> float:
+    """Symmetric distance between two dense polylines (vertex to nearest vertex)."""
+    return float(max(np.max(cKDTree(b).query(a)[0]), np.max(cKDTree(a).query(b)[0])))
+
+
+def _dense(c: Curve) -> FloatArray:
+    x, y, _, _ = c.at(np.linspace(c.s[0], c.s[-1], DENSE_SAMPLES))
+    return np.column_stack([x, y])
+
+
+def _turning_winding(start: Pose, end: Pose, turning: float) -> int:
+    """The ``winding`` of :func:`planner.gnb.solve` that selects total turning ``turning``
+    (its default turning is end minus start heading, each measured from the chord in (−π, π])."""
+    chord = math.atan2(end.y - start.y, end.x - start.x)
+    default = float(wrap_angle(end.heading - chord) - wrap_angle(start.heading - chord))
+    return int(round((turning - default) / (2.0 * math.pi)))
+
+
+def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, samples: int = DEFAULT_SAMPLES,
+               radius: float | None = None, yield_strain: float | None = None,
+               max_iterations: int = 200) -> TargetFit:
+    """The clamp poses (and length, when ``length`` is None) whose wire equilibrium best fits
+    ``target`` in least squares (see the module docstring).
+
+    ``EI``, ``radius``, ``yield_strain``: passed to :func:`planner.gnb.solve` for the reported
+    mechanics (the shape does not depend on EI). Raises ``ValueError`` for a closed or
+    degenerate target or too few samples, :class:`ConvergenceError` if the least-squares
+    problem or the GNB re-solve fails, :class:`InfeasibleError` if the best fit is no
+    equilibrium GNB can hold between the poses (its ends too far apart, another branch).
+    """
+    if target.closed:
+        raise ValueError("the target must be an open curve (a wire held at both ends)")
+    if not target.length > 0:
+        raise ValueError(f"the target must have positive length, got {target.length!r}")
+    if samples < 8:
+        raise ValueError(f"samples must be at least 8, got {samples}")
+    if length is not None and not (math.isfinite(length) and length > 0):
+        raise ValueError(f"length must be positive (or None: free), got {length!r}")
+    u = np.linspace(0.0, 1.0, samples)
+    u_index = np.round(u * FIT_STEPS).astype(int)
+    u = u_index / FIT_STEPS
+    goal = _target_points(target, u)
+    start = target.start
+    L0 = target.length if length is None else float(length)
+    a0 = costates_from_shape(start, target.s - target.s[0], target.x, target.y, target.curvature, target.length)
+    p0 = np.concatenate([[start.x, start.y, start.heading], a0] + ([[L0]] if length is None else []))
+
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+
+    def model(p: FloatArray) -> tuple[FloatArray, FloatArray]:
+        key = p.tobytes()
+        if key not in cache:  # least_squares asks for the residual and Jacobian at the same p
+            cache.clear()
+            cache[key] = _model(p, u_index, length)
+        return cache[key]
+
+    def fun(p: FloatArray) -> FloatArray:
+        return (model(p)[0] - goal).ravel()
+
+    def jac(p: FloatArray) -> FloatArray:
+        return model(p)[1]
+
+    sol = least_squares(fun, p0, jac=jac, method="lm", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14,
+                        max_nfev=max_iterations)
+    if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
+        raise ConvergenceError(f"target-shape least squares failed: {sol.message}", iterations=int(sol.nfev),
+                               residual=float(np.max(np.abs(sol.fun))) if np.all(np.isfinite(sol.fun)) else math.inf)
+    p = sol.x
+    L = float(p[6]) if length is None else float(length)
+    if not L > 0:
+        raise InfeasibleError(f"the best fit has a non-positive wire length {L:g}")
+    chart = integrate(Pose(float(p[0]), float(p[1]), float(p[2])), p[3:6], L, steps=FIT_STEPS)
+    P0, P1 = chart.base, chart.end_poses[0]
+    turning = float(chart.heading[0, -1] - chart.heading[0, 0])
+    try:
+        w = gnb.solve(P0, P1, L, EI=EI, winding=_turning_winding(P0, P1, turning),
+                      radius=radius, yield_strain=yield_strain, label="GNB fit")
+    except InfeasibleError as exc:
+        raise InfeasibleError(f"the best-fitting equilibrium cannot be held by grippers: {exc}") from exc
+    xw, yw, _, _ = w.at(chart.u * L)
+    branch_dev = float(np.max(np.hypot(xw - chart.x[0], yw - chart.y[0])))
+    if branch_dev > BRANCH_TOL * L:
+        raise InfeasibleError(f"GNB between the fitted poses finds another equilibrium ({branch_dev:.3g} mm from "
+                              f"the fitted one): the fit is not the wire's shape for these grip poses")
+    resid = sol.fun.reshape(-1, 2)
+    return TargetFit(
+        target=target, shape=w, start=P0, end=P1, length=L, length_free=length is None, costates=p[3:6].copy(),
+        max_deviation=_hausdorff(_dense(target), _dense(w)),
+        rms_deviation=float(np.sqrt(np.mean(np.sum(resid**2, axis=1)))),
+        info={"method": "Levenberg-Marquardt on base costates and start pose (scipy least_squares)",
+              "evaluations": int(sol.nfev), "samples": samples, "max_matched_deviation":
+              float(np.max(np.hypot(*resid.T))), "gnb_vs_chart_mm": branch_dev,
+              "optimality": float(sol.optimality)})
+
+
+def write_fit(fit: TargetFit, out_dir: str | Path) -> list[Path]:
+    """Write ``target_fit.json`` (poses, length, deviations; mm and degrees), ``target_fit.csv``
+    (the GNB shape: s, x, y, heading, curvature) and ``target_fit.png``; returns the files."""
+    from planner.wire_plots import plot_target_fit
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    w = fit.shape
+    csv = out / "target_fit.csv"
+    np.savetxt(csv, np.column_stack([w.s, w.x, w.y, w.heading, w.curvature]), delimiter=",",
+               header="s_mm,x_mm,y_mm,heading_rad,curvature_per_mm", comments="", fmt="%.10g")
+    files = [csv, plot_target_fit(fit, out / "target_fit.png")]
+    report = {"start": [fit.start.x, fit.start.y, math.degrees(fit.start.heading)],
+              "end": [fit.end.x, fit.end.y, math.degrees(fit.end.heading)],
+              "length_mm": fit.length, "length_free": fit.length_free, "target_length_mm": fit.target.length,
+              "max_deviation_mm": fit.max_deviation, "rms_deviation_mm": fit.rms_deviation,
+              "stable": w.stable, "stability_margin": w.stability_margin, "max_strain": w.max_strain,
+              "elastic": w.elastic, "costates": fit.costates.tolist(), **dict(fit.info)}
+    path = out / "target_fit.json"
+    path.write_text(json.dumps(report, indent=2), encoding="utf-8")
+    return files + [path]
