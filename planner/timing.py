@@ -33,7 +33,8 @@ Pham & Pham 2018; here in closed form, as each step is a one-dimensional problem
 Every step is then admissible at its two grid points. Between grid points the limits are
 met to O(Δ²); the joint limits are shrunk by a small ``margin`` and the *sampled* output is
 checked against the true limits (joints and tool speed). If a sample exceeds them the
-margin of what was exceeded is increased and the profile recomputed; after a few attempts
+margin of what was exceeded is increased, on the grid intervals of the offending samples only, and
+the profile recomputed; after a few attempts
 :class:`~planner.errors.LimitError` is raised.
 
 Why the tool's true speed: when s is the tool's arc length at the waypoints only, the
@@ -130,18 +131,19 @@ def _grid(knots: FloatArray, M: int) -> FloatArray:
 
 def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray,
                   tool_cap: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits at s_i
+    """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits ``A`` at s_i
     (with x_i) and at s_{i+1} (with x_{i+1} = x_i + 2 Δ u_i, "interpolation" discretisation),
     as u in [-w - r x, w - r x] (w, r of shape (M - 1, 2 dof)), and the largest x_i for which
     these u-intervals intersect and the velocity limits and ``tool_cap`` (a bound on x at
-    each grid point, or None) hold at s_i."""
+    each grid point, or None) hold at s_i. ``V`` and ``A`` are given per grid point and joint,
+    shape (M, dof)."""
     two = 2.0 * np.diff(grid)[:, None]
-    w0, r0, x0 = _bounds(d1[:-1], d2[:-1], A)
-    w1, r1, x1 = _bounds(d1[1:] + two * d2[1:], d2[1:], A)
+    w0, r0, x0 = _bounds(d1[:-1], d2[:-1], A[:-1])
+    w1, r1, x1 = _bounds(d1[1:] + two * d2[1:], d2[1:], A[1:])
     w, r = np.concatenate([w0, w1], axis=1), np.concatenate([r0, r1], axis=1)
     absd = np.abs(d1[:-1])
     with np.errstate(divide="ignore"):
-        xlim = np.min((V / absd) ** 2, axis=1)
+        xlim = np.min((V[:-1] / absd) ** 2, axis=1)
     xlim = np.minimum(xlim, np.minimum(x0, x1))
     diff = r[:, None, :] - r[:, :, None]  # [i, j, k] = r_k - r_j: lower bound j below upper bound k
     with np.errstate(invalid="ignore"):
@@ -268,9 +270,9 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
     the path speed ṡ (then ``path_s`` must be given). ``gridpoints``: size of the uniform part
     of the TOPP grid, which also contains every waypoint (default max(1000, 4 (N - 1) + 1)).
     ``qmin``/``qmax``: position limits also checked on the samples. ``margin``: initial
-    relative shrink of the joint limits (grown automatically if a sample would exceed the
-    true limits; the tool-speed cap starts unshrunk and is shrunk only if a sample exceeds
-    it). Returns a :class:`JointTrajectory` whose ``info`` holds the path parameter
+    relative shrink of the joint limits (grown automatically, on the grid intervals where a
+    sample would exceed the true limits; the tool-speed cap starts unshrunk and is shrunk
+    likewise only where a sample exceeds it). Returns a :class:`JointTrajectory` whose ``info`` holds the path parameter
     ``path_s``, the path speed ``path_speed`` and (with ``tool_speed``) the ``tool_speed``
     at each sample, the peak |qd| and |qdd| per joint and how the profile was computed.
     """
@@ -296,24 +298,27 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
     grid = _grid(spline.x, M)
     d1, d2 = spline(grid, 1), spline(grid, 2)
     rho = None if tool_speed_of is None else _interval_max_rate(tool_speed_of, spline, grid)
-    shrink = float(margin)
-    tool_shrink = np.zeros(len(grid))  # per grid point: the tool cap is shrunk only where exceeded
+    # Relative shrink of the limits per grid point, grown only where a sample exceeds them.
+    shrink = np.full(len(grid), float(margin))
+    tool_shrink = np.zeros(len(grid))
     for attempt in range(1, _ATTEMPTS + 1):
         if progress is not None:
             progress("time parametrisation", (attempt - 1) / _ATTEMPTS)
         cap = None
         if tool_speed is not None:
             with np.errstate(divide="ignore"):
-                cap = (tool_speed * (1 - tool_shrink) / (np.ones(len(grid)) if rho is None else rho)) ** 2
-        w, r, xlim = _limit_curves(grid, d1, d2, V * (1 - shrink), A * (1 - shrink), cap)
+                cap = (tool_speed * (1 - tool_shrink) / (1.0 if rho is None else rho)) ** 2
+        keep = (1 - shrink)[:, None]
+        w, r, xlim = _limit_curves(grid, d1, d2, V * keep, A * keep, cap)
         if not np.all(np.isfinite(xlim)):
             raise ValueError("the path does not move any joint somewhere and no tool_speed bounds it")
         x = _passes(np.diff(grid), w, r, xlim)
         traj = _sample(spline, grid, x, rate_hz, names)
+        s_samples = np.asarray(traj.info["path_s"])
         tool = None
         if tool_speed is not None:
-            sd = np.asarray(traj.info["path_speed"])
-            tool = sd if tool_speed_of is None else np.asarray(tool_speed_of(traj.q, traj.qd), dtype=float)
+            tool = (np.asarray(traj.info["path_speed"]) if tool_speed_of is None
+                    else np.asarray(tool_speed_of(traj.q, traj.qd), dtype=float))
         try:
             check_limits(traj, V, A, qmin=qmin, qmax=qmax)
             if tool is not None and tool_speed is not None:
@@ -321,21 +326,17 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
         except LimitError as exc:
             if "position" in str(exc) or attempt == _ATTEMPTS:
                 raise
-            over = max(float(np.max(np.abs(traj.qd) / V)), float(np.max(np.abs(traj.qdd) / A)))
-            if over > 1.0 + _REL_TOL:
-                shrink = min(0.5, max(2.0 * shrink, 2.0 * (over - 1.0) + shrink))
+            joint_ratio = np.maximum(np.max(np.abs(traj.qd) / V, axis=1), np.max(np.abs(traj.qdd) / A, axis=1))
+            shrink = _shrink_locally(shrink, grid, s_samples, joint_ratio)
             if tool is not None and tool_speed is not None:
-                over_tool = float(np.max(tool)) / tool_speed
-                if over_tool > 1.0 + _REL_TOL:
-                    tool_shrink = _shrink_locally(tool_shrink, grid, np.asarray(traj.info["path_s"]),
-                                                  tool / tool_speed)
+                tool_shrink = _shrink_locally(tool_shrink, grid, s_samples, tool / tool_speed)
             continue
         if progress is not None:
             progress("time parametrisation", 1.0)
         info = dict(traj.info)
         if tool is not None:
             info["tool_speed"] = tool
-        info.update(method="TOPP reachability passes on a uniform grid", gridpoints=M, margin=shrink,
+        info.update(method="TOPP reachability passes on a uniform grid", gridpoints=M, margin=float(np.max(shrink)),
                     tool_margin=float(np.max(tool_shrink)), attempts=attempt, vmax=V.tolist(), amax=A.tolist(),
                     tool_speed_limit=tool_speed,
                     peak_velocity=np.max(np.abs(traj.qd), axis=0).tolist(),
