@@ -69,6 +69,31 @@ class JointTrajectory:
             writer.writerows(data.tolist())
         return path
 
+    @classmethod
+    def from_csv(cls, path: str | Path, rate_hz: float | None = None) -> "JointTrajectory":
+        """Read a file written by :meth:`to_csv` (values round-trip exactly). The joint names
+        come from the ``q_<joint>`` columns; ``rate_hz`` (not stored in the CSV) defaults to
+        (N - 1) / (t[-1] - t[0]), and must be given for a single sample."""
+        path = Path(path)
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+        if not rows:
+            raise ValueError(f"{path}: empty file, expected a header row")
+        header = rows[0]
+        n = (len(header) - 1) // 3
+        names = [h[2:] for h in header[1:1 + n]]
+        expected = ["t"] + [f"{p}_{j}" for p in ("q", "qd", "qdd") for j in names]
+        if n < 1 or header != expected:
+            raise ValueError(f"{path}: header {header} is not t, q_<joint>..., qd_<joint>..., qdd_<joint>...")
+        data = np.array(rows[1:], dtype=float).reshape(-1, len(header))
+        t = data[:, 0]
+        if rate_hz is None:
+            if len(t) < 2:
+                raise ValueError(f"{path}: a single sample does not tell the rate; give rate_hz")
+            rate_hz = (len(t) - 1) / float(t[-1] - t[0])
+        return cls(t=t, q=data[:, 1:1 + n], qd=data[:, 1 + n:1 + 2 * n], qdd=data[:, 1 + 2 * n:],
+                   joint_names=tuple(names), rate_hz=float(rate_hz))
+
     def to_dict(self) -> dict[str, Any]:
         return {"rate_hz": self.rate_hz, "joint_names": list(self.joint_names), "t": self.t.tolist(),
                 "q": self.q.tolist(), "qd": self.qd.tolist(), "qdd": self.qdd.tolist()}

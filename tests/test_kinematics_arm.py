@@ -149,6 +149,23 @@ def test_singular_stretched_arm():
     assert exc.value.reason == "singular"
 
 
+def test_singular_waypoint_on_a_path_is_named():
+    a = arm([100.0, 80.0])
+    poses = np.array([[150.0, 0.0, 0.0], [170.0, 0.0, 0.0], [180.0, 0.0, 0.0], [170.0, 10.0, 0.0]])
+    with pytest.raises(UnreachableError) as exc:
+        a.ik_path(poses)
+    assert exc.value.index == 2 and exc.value.reason == "singular"
+    assert "waypoint 2" in str(exc.value) and "x=180.000" in str(exc.value) and "stretched or folded" in str(exc.value)
+
+
+def test_dls_out_of_reach_names_waypoint():
+    reach = sum(ARM4.links)
+    poses = np.array([ARM4.fk([0.3, 0.2, 0.1, 0.0]), ARM4.fk([0.32, 0.2, 0.1, 0.0]), [reach + 50.0, 5.0, 0.0]])
+    with pytest.raises(UnreachableError) as exc:
+        ARM4.ik_path(poses)
+    assert exc.value.index == 2 and exc.value.reason == "out of reach" and "waypoint 2" in str(exc.value)
+
+
 def test_joint_limit_reason():
     lim = PlanarArm(links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-0.5, -2.0), upper=(0.5, 2.0),
                     joint_names=("shoulder", "elbow"))
