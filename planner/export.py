@@ -9,9 +9,11 @@
   points down; coordinates are mirrored (y_svg = y_max - y) so the picture looks as the
   curve does in the plane. The ``viewBox`` is in the curve's length unit.
 * DXF (optional extra ``dxf``: ``pip install 'wireplan[dxf]'``, ezdxf imported lazily):
-  a curve whose exact ``source`` is a NURBS or a rational Bézier becomes an exact SPLINE
-  entity (control points, weights, knots); any other curve an LWPOLYLINE of its samples
-  (closed when the curve is).
+  a curve whose exact ``source`` is a Bézier, rational Bézier, B-spline, NURBS or cubic
+  Hermite / interpolating spline (:func:`spline_form`), sampled over the source's whole
+  domain, becomes an exact SPLINE entity (control points, weights, knots); any other curve
+  (CBS, GNB, synthesis results, plain samples) an LWPOLYLINE of its samples (closed when
+  the curve is).
 """
 
 from __future__ import annotations
@@ -19,13 +21,13 @@ from __future__ import annotations
 import csv
 import io
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, NamedTuple, Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
 
 from planner.errors import WireplanError
-from planner.geometry import Curve
+from planner.geometry import Curve, FloatArray
 
 CSV_COLUMNS = ("s", "x", "y", "heading", "curvature")
 FORMATS = ("csv", "svg", "dxf")
@@ -128,15 +130,58 @@ def _ezdxf():
     return ezdxf
 
 
+class SplineForm(NamedTuple):
+    """A curve as one B-spline (DXF SPLINE data): ``weights`` is ``None`` when polynomial."""
+
+    control_points: FloatArray
+    weights: FloatArray | None
+    degree: int
+    knots: FloatArray
+
+
+def spline_form(curve: Curve) -> SplineForm | None:
+    """The exact (rational) B-spline form of ``curve.source``, or ``None`` if it has none.
+
+    Bézier and rational Bézier curves get the clamped knots (0, …, 0, 1, …, 1); B-splines and
+    NURBS keep their knots; a cubic Hermite spline (also :mod:`planner.curves.spline`) is
+    written as its Bézier pieces, control points P_i, P_i + h_i P'_i/3, P_{i+1} - h_i P'_{i+1}/3,
+    with every interior knot tripled. ``None`` also when the samples cover only part of the
+    source's domain.
+    """
+    from planner.curves.bezier import Bezier
+    from planner.curves.bspline import NURBS, BSpline
+    from planner.curves.hermite import HermiteSpline
+    from planner.curves.rational import RationalBezier
+
+    src = curve.source
+    if src is None:
+        return None
+    if curve.parameter is not None:
+        lo, hi = src.domain
+        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+        if abs(curve.parameter[0] - lo) > tol or abs(curve.parameter[-1] - hi) > tol:
+            return None
+    if isinstance(src, (Bezier, RationalBezier)):
+        n = src.degree
+        knots = np.array([0.0] * (n + 1) + [1.0] * (n + 1))
+        return SplineForm(src.control_points, getattr(src, "weights", None), n, knots)
+    if isinstance(src, (BSpline, NURBS)):
+        return SplineForm(src.control_points, getattr(src, "weights", None), src.degree, src.knots)
+    if isinstance(src, HermiteSpline):
+        p, m, t = src.points, src.tangents, src.knots
+        h = np.diff(t)[:, None] / 3.0
+        inner = np.stack([p[:-1] + h * m[:-1], p[1:] - h * m[1:], p[1:]], axis=1).reshape(-1, 2)
+        knots = np.concatenate([[t[0]] * 4, np.repeat(t[1:-1], 3), [t[-1]] * 4])
+        return SplineForm(np.vstack([p[:1], inner]), None, 3, knots)
+    return None
+
+
 def to_dxf(curves: Curve | Sequence[Curve], path: str | Path, *, layer: str = "PATH", units: str = "mm") -> Path:
     """Write ``curves`` to a DXF file (R2010) at ``path``; returns the path.
 
-    Exact SPLINE entities for NURBS / rational Bézier sources, LWPOLYLINE otherwise
+    Exact SPLINE entities where :func:`spline_form` gives one, LWPOLYLINE otherwise
     (module docstring). ``units``: "mm", "m", "in" or "unitless" (the DXF $INSUNITS).
     """
-    from planner.curves.bspline import NURBS
-    from planner.curves.rational import RationalBezier
-
     ezdxf = _ezdxf()
     unit_codes = {"unitless": 0, "in": 1, "mm": 4, "m": 6}
     if units not in unit_codes:
@@ -146,16 +191,15 @@ def to_dxf(curves: Curve | Sequence[Curve], path: str | Path, *, layer: str = "P
     msp = doc.modelspace()
     attribs = {"layer": layer}
     for c in _curves(curves):
-        src = c.source
-        if isinstance(src, NURBS):
-            msp.add_rational_spline(src.control_points.tolist(), src.weights.tolist(), degree=src.degree,
-                                    knots=src.knots.tolist(), dxfattribs=attribs)
-        elif isinstance(src, RationalBezier):
-            n = src.degree
-            msp.add_rational_spline(src.control_points.tolist(), src.weights.tolist(), degree=n,
-                                    knots=[0.0] * (n + 1) + [1.0] * (n + 1), dxfattribs=attribs)
-        else:
+        form = spline_form(c)
+        if form is None:
             msp.add_lwpolyline(c.points.tolist(), format="xy", close=c.closed, dxfattribs=attribs)
+        elif form.weights is None:
+            msp.add_open_spline(form.control_points.tolist(), degree=form.degree, knots=form.knots.tolist(),
+                                dxfattribs=attribs)
+        else:
+            msp.add_rational_spline(form.control_points.tolist(), form.weights.tolist(), degree=form.degree,
+                                    knots=form.knots.tolist(), dxfattribs=attribs)
     out = Path(path)
     doc.saveas(out)
     return out

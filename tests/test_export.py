@@ -123,3 +123,80 @@ def test_write_dispatch(tmp_path):
         export.write(arc, tmp_path / "a.png")
     with pytest.raises(ValueError, match="one curve"):
         export.write(list(sample_curves()), tmp_path / "b.csv")
+
+
+# --- every curve family -------------------------------------------------------------------
+
+def every_family():
+    """One Curve per family (label = family); the parametric ones keep their exact source."""
+    from planner import cbs
+    from planner.curves import hermite, spline
+    from planner.curves.bezier import Bezier, cubic_between
+    from planner.curves.bspline import BSpline
+    from planner.curves.rational import RationalBezier
+    from planner.geometry import Pose
+
+    pts = [(0, 0), (1, 2), (3, 2.5), (4, 0.5), (6, 1)]
+    parametric = {
+        "bezier": Bezier(pts),
+        "bz": cubic_between(Pose(0, 0, math.pi / 2), Pose(150, 0, -math.pi / 2), 110, 110),
+        "rational": RationalBezier(pts, [1, 2, 0.5, 1.5, 1]),
+        "bspline": BSpline(pts, order=3),
+        "nurbs": NURBS(pts, [1, 2, 0.5, 1.5, 1], order=4),
+        "hermite": hermite.HermiteSpline(pts, [(1, 0), (1, 1), (0, 1), (1, -1), (1, 0)], knots=[0, 1, 2.5, 3, 4]),
+        "spline": spline.cubic_spline(pts),
+        "closed spline": spline.cubic_spline(pts, closed=True),
+        "arc": circular_arc((0.0, 0.0), 2.0, 0.0, 1.0),
+    }
+    curves = {name: pc.to_curve(60, label=name) for name, pc in parametric.items()}
+    curves["cbs"] = cbs.solve(np.array([[0.0, 0.0], [60.0, 40.0], [150.0, 0.0]]),
+                              start_heading=math.pi / 4, end_heading=-math.pi / 4)
+    phi = 2 * np.pi * np.arange(8) / 8
+    curves["synthesis"] = spline_curve(3 * np.cos(phi), 2 * np.sin(phi), samples=80, label="synthesis")
+    return parametric, curves
+
+
+def test_every_family_exports_to_csv_and_svg(tmp_path):
+    _, curves = every_family()
+    for name, c in curves.items():
+        back = export.read_csv(export.write(c, tmp_path / f"{name}.csv"), closed=c.closed)
+        for col in export.CSV_COLUMNS:
+            np.testing.assert_array_equal(getattr(back, col), getattr(c, col), err_msg=name)
+    root = ET.parse(export.write(list(curves.values()), tmp_path / "all.svg")).getroot()
+    paths = root.findall(f"{SVG_NS}path")
+    assert len(paths) == len(curves)
+    y_top = max(float(c.y.max()) for c in curves.values()) + 0.05 * max(
+        float(np.ptp(np.concatenate([c.x for c in curves.values()]))),
+        float(np.ptp(np.concatenate([c.y for c in curves.values()]))))
+    for e, c in zip(paths, curves.values()):
+        nums = np.array(e.get("d").replace("M", " ").replace("C", " ").replace("Z", " ").split(), float)
+        ends = np.vstack([nums[:2], nums[2:].reshape(-1, 3, 2)[:, 2]])  # on-curve points of the segments
+        expected = np.column_stack([c.x, y_top - c.y])  # SVG's y axis points down
+        # six significant digits are written
+        assert np.max(np.abs(ends - expected)) <= 1e-5 * (1 + np.max(np.abs(expected))), c.label
+
+
+def test_every_family_exports_to_dxf_exactly_where_it_can(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
+    parametric, curves = every_family()
+    doc = ezdxf.readfile(export.to_dxf(list(curves.values()), tmp_path / "all.dxf"))
+    ents = dict(zip(curves, doc.modelspace()))
+    for name, pc in parametric.items():
+        assert ents[name].dxftype() == "SPLINE", name
+        lo, hi = pc.domain
+        t = np.linspace(lo, hi, 13)
+        theirs = np.array([(v.x, v.y) for v in ents[name].construction_tool().points(t)])
+        scale = 1 + float(np.max(np.abs(pc.evaluate(t))))
+        np.testing.assert_allclose(theirs, pc.evaluate(t), atol=1e-9 * scale, err_msg=name)
+    for name in ("cbs", "synthesis"):
+        assert ents[name].dxftype() == "LWPOLYLINE"
+        np.testing.assert_allclose(np.array(ents[name].get_points("xy")), curves[name].points)
+        assert ents[name].closed == curves[name].closed
+
+
+def test_partial_curve_is_not_exported_as_its_whole_source(tmp_path):
+    full = circular_arc((0.0, 0.0), 2.0, 0.0, 1.0).to_curve(21)
+    part = Curve(s=full.s[:11], x=full.x[:11], y=full.y[:11], heading=full.heading[:11],
+                 curvature=full.curvature[:11], source=full.source, parameter=full.parameter[:11])
+    assert export.spline_form(full) is not None
+    assert export.spline_form(part) is None
