@@ -39,7 +39,7 @@ from .geometry import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(8)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
-_SX, _SW = np.polynomial.legendre.leggauss(6)
+_SX, _SW = np.polynomial.legendre.leggauss(3)
 _SX, _SW = 0.5 * (_SX + 1.0), 0.5 * _SW
 _PANEL_PHASE = 1.5
 
@@ -66,22 +66,21 @@ class ClothoidSpline:
 
 
 @functools.lru_cache(maxsize=64)
-def _quadrature(panels: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Composite 8-point Gauss-Legendre on [0, 1]: nodes t and weights w, w t, w t^2."""
+def _quadrature(panels: int) -> tuple[FloatArray, FloatArray]:
+    """Composite 8-point Gauss-Legendre on [0, 1]: nodes t and the weight columns w, w t, w t^2."""
     edges = np.arange(panels)[:, None] / panels
     t = (edges + _GX[None, :] / panels).ravel()
     w = np.tile(_GW / panels, panels)
-    return t, w, w * t, w * t * t
+    return t, np.column_stack([w, w * t, w * t * t])
 
 
 def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
     """Moments int cos/sin(phi(t)) t^p dt, p = 0, 1, 2, for every span."""
     dk = k1 - k0
     max_phase = float(np.max(np.abs(k0) * L + np.abs(dk) * L))
-    t, w, w1, w2 = _quadrature(max(1, int(math.ceil(max_phase / _PANEL_PHASE))))
+    t, weights = _quadrature(max(1, int(math.ceil(max_phase / _PANEL_PHASE))))
     ph = phi[:, None] + (L * k0)[:, None] * t + (L * dk / 2)[:, None] * (t * t)
-    c, s = np.cos(ph), np.sin(ph)
-    cw, sw = c @ np.column_stack([w, w1, w2]), s @ np.column_stack([w, w1, w2])
+    cw, sw = np.cos(ph) @ weights, np.sin(ph) @ weights
     return cw[:, 0], sw[:, 0], cw[:, 1], sw[:, 1], cw[:, 2], sw[:, 2]
 
 
@@ -201,7 +200,9 @@ def sample(spline: ClothoidSpline, max_turn: float = math.pi / 90) -> tuple[Floa
     Each span is cut into equal arc-length steps turning at most ``max_turn`` rad; the
     real points are samples, so curvature is linear between consecutive samples and the
     piecewise-linear energy rule is exact on them. Positions are integrated per step with
-    6-point Gauss-Legendre (phase change per step <= max_turn: error ~1e-16 relative).
+    3-point Gauss-Legendre: the heading changes by at most ``max_turn`` = d within a step,
+    so the rule's error is about d^6 / 2e6 of the step (1e-15 at the default 2 deg); each
+    span restarts from its exact real point.
     """
     n = len(spline.points)
     nspan = len(spline.lengths)

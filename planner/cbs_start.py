@@ -16,8 +16,10 @@ tangents, so every linear step sees small angles:
   fitting, and improved by three guarded Newton steps); the curve is integrated from it
   and mapped by a similarity onto the chord. It is only a guess (it ignores curvature
   continuity at the real points) - the CBS iteration does the rest;
-* the imaginary points sit at equal steps of t (equal arc length of the guess), as many
-  per span as its turning divided by ``theta_max`` (or exactly ``per_span`` when given).
+* the imaginary points sit at equal steps of t (equal arc length of the guess), so many per
+  span that no section of the guess turns by more than 1.8 ``theta_max`` (its end angles
+  |theta| then stay below ``theta_max`` and the first step inserts nothing), or exactly
+  ``per_span`` when given.
 
 Everything is vectorised over spans.
 """
@@ -33,7 +35,7 @@ from .geometry import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
-_NX, _NW = np.polynomial.legendre.leggauss(16)
+_NX, _NW = np.polynomial.legendre.leggauss(8)
 _NX, _NW = 0.5 * (_NX + 1.0), 0.5 * _NW
 
 
@@ -76,9 +78,11 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     f0, f1 = _wrap(ha - cdir), _wrap(hb - cdir)
     a = _closure(f0, f1)
     b = f1 - f0 - a
-    turn = _abs_turn(b, a)
     if per_span is None:
-        count = np.maximum(np.ceil(turn / (1.5 * theta_max)).astype(int) - 1, 0)
+        # heading rate phi' = b + 2 a t is extreme at t = 0 or 1; a section turning by d has
+        # |theta| ~ d / 2 at its ends, so equal steps of rate / m keep |theta| <= 0.9 theta_max
+        rate = np.maximum(np.abs(b), np.abs(b + 2.0 * a))
+        count = np.maximum(np.ceil(rate / (1.8 * theta_max)).astype(int) - 1, 0)
     else:
         count = np.full(len(c), per_span)
     nspan = len(c)
@@ -122,25 +126,25 @@ def _closure(f0: FloatArray, f1: FloatArray) -> FloatArray:
 
     Start a = 3 (f0 + f1) (small angles), then three guarded Newton steps; a step is kept
     only where it reduces |residual|, so the result is never worse than the start.
+    (8-point Gauss-Legendre: plenty for a starting guess.)
     """
     a = 3.0 * (f0 + f1)
-    t, w = _NX, _NW
+    t, w, wd = _NX, _NW, _NW * (_NX * _NX - _NX)
+
+    def phase(a: FloatArray) -> FloatArray:
+        return f0[:, None] + (f1 - f0 - a)[:, None] * t + a[:, None] * (t * t)
+
+    ph = phase(a)
+    F, dF = np.sin(ph) @ w, np.cos(ph) @ wd
     for _ in range(3):
-        ph = f0[:, None] + (f1 - f0 - a)[:, None] * t + a[:, None] * t * t
-        F = np.sin(ph) @ w
-        dF = np.cos(ph) @ (w * (t * t - t))
         trial = a - F / np.where(np.abs(dF) > 1e-12, dF, np.inf)
-        pt = f0[:, None] + (f1 - f0 - trial)[:, None] * t + trial[:, None] * t * t
-        better = np.abs(np.sin(pt) @ w) < np.abs(F)
+        ph = phase(trial)
+        Ft = np.sin(ph) @ w
+        better = np.abs(Ft) < np.abs(F)
         a = np.where(better, trial, a)
+        F = np.where(better, Ft, F)
+        dF = np.where(better, np.cos(ph) @ wd, dF)
     return a
-
-
-def _abs_turn(b: FloatArray, a: FloatArray) -> FloatArray:
-    """int_0^1 |phi'(t)| dt for phi' = b + 2 a t (heading rate of the guess)."""
-    t0 = np.clip(-b / np.where(a == 0, 1.0, 2 * a), 0.0, 1.0)
-    g = lambda t: b * t + a * t * t  # noqa: E731  (antiderivative of phi')
-    return np.abs(g(t0)) + np.abs(g(1.0) - g(t0))
 
 
 def _wrap(x: FloatArray) -> FloatArray:

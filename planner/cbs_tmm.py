@@ -334,7 +334,7 @@ def _spring_system(n, L, lo, di, up, rhs, wcoef, closed, stiffness, offset):
     has_next = np.ones(n, bool) if closed else i < n - 1
     has_prev = np.ones(n, bool) if closed else i > 0
     inv_next = np.where(has_next & ~fixed, 1 / L[i % len(L)], 0.0)
-    inv_prev = np.where(has_prev & ~fixed, 1 / L[im], 0.0)
+    inv_prev = np.where(has_prev & ~fixed, 1 / L[im % len(L)], 0.0)
     sr = 2 * i
     rows += [sr, sr, sr, sr]
     cols += [2 * i, 2 * ip + 1, 2 * i + 1, 2 * im + 1]
