@@ -8,7 +8,7 @@ tick ``c = T / 2``, joint offset ``o`` (rad, the joint angle at tick ``c``) and 
 
 A tick outside ``0..max_position_tick`` is a :class:`~planner.errors.LimitError`, never a clamp.
 
-SDK traps handled here (``dynamixel_sdk`` 4.1.0, read from its source; see docs/drivers.md):
+SDK traps handled here (``dynamixel_sdk`` 4.1.0, read from its source):
 
 1. ``Protocol2PacketHandler.txPacket`` calls ``addStuffing(txpacket)`` and discards the
    returned list. When stuffing is needed ``addStuffing`` builds a *new* list, so the packet
@@ -114,7 +114,7 @@ class MonotonicPortHandler(PortHandler):
 
     Timeout of a transaction expecting ``n`` reply bytes: ``n × 10 bits / baud`` plus
     ``reply_overhead_ms`` (the driver sets it: return delays of the servos that answer, the
-    USB latency timer when one is found in sysfs, and a margin).
+    latency of the port (:func:`port_latency_ms`), and a margin).
     """
 
     def __init__(self, port_name: str, reply_overhead_ms: float = 2.0):
@@ -148,11 +148,19 @@ class MonotonicPortHandler(PortHandler):
         return data
 
 
-def usb_latency_ms(port: str) -> float:
-    """The FTDI latency timer (ms) of a USB serial port from sysfs, 0 when there is none (pty)."""
-    name = Path(os.path.realpath(port)).name
+#: Reply allowance (ms) when the port is a pseudo-terminal: the "servos" are a process that the
+#: OS schedules (the emulator), which on a loaded machine can stall for milliseconds.
+PTY_LATENCY_MS = 20.0
+
+
+def port_latency_ms(port: str) -> float:
+    """Latency (ms) the port adds to every reply: the FTDI latency timer of a USB serial port
+    (from sysfs), :data:`PTY_LATENCY_MS` for a pseudo-terminal, else 0."""
+    path = os.path.realpath(port)
+    if path.startswith("/dev/pts/"):
+        return PTY_LATENCY_MS
     try:
-        return float(Path(f"/sys/bus/usb-serial/devices/{name}/latency_timer").read_text().strip())
+        return float(Path(f"/sys/bus/usb-serial/devices/{Path(path).name}/latency_timer").read_text().strip())
     except (OSError, ValueError):
         return 0.0
 
@@ -223,8 +231,8 @@ class DynamixelDriver(DriverBase):
     transactions in a row, a hardware error, or a lost port raises :class:`DriverError`
     (servo, address, SDK result). The Hardware Error Status register is polled every
     ``hardware_check_every`` cycles; the alert bit of every status packet is checked always.
-    ``timeout_ms`` overrides the per-packet reply overhead (default: return delays + USB
-    latency timer + 2 ms).
+    ``timeout_ms`` overrides the per-packet reply overhead (default: return delays +
+    :func:`port_latency_ms` + 2 ms).
     """
 
     def __init__(self, bus: BusSpec, joints: Sequence[JointSpec], *, port: str | None = None,
@@ -387,7 +395,7 @@ class DynamixelDriver(DriverBase):
         if self.timeout_ms is not None:
             overhead = self.timeout_ms
         else:
-            overhead = len(self.ids) * return_delay_us / 1000.0 + usb_latency_ms(self.port_name) + 2.0
+            overhead = len(self.ids) * return_delay_us / 1000.0 + port_latency_ms(self.port_name) + 2.0
         assert self._port is not None
         self._port.reply_overhead_ms = overhead
 
@@ -631,4 +639,4 @@ class DynamixelDriver(DriverBase):
 
 
 __all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler", "Calibration",
-           "profile_velocity_units", "profile_acceleration_units", "usb_latency_ms"]
+           "profile_velocity_units", "profile_acceleration_units", "port_latency_ms"]

@@ -250,6 +250,7 @@ class ServoEmulator:
             self.servos[i] = EmulatedServo(i, model, float(initial.get(i, model.ticks_per_revolution // 2)))
             self.servos[i].table[ADDR_BAUD] = baud_value
         self.bytes_in = self.bytes_out = 0
+        self._out = bytearray()  # status packets waiting to be written
         self.writes: list[WriteRecord] = []
         self.received: list[p2.Packet] = []
         self.lock = threading.RLock()
@@ -373,9 +374,21 @@ class ServoEmulator:
                 for pkt in self._reader.packets():
                     self.received.append(pkt)
                     self._handle(pkt)
+                    self._flush()
+
+    def _flush(self) -> None:
+        """Write the queued status packets to the port in one system call."""
+        if not self._out:
+            return
+        try:
+            self.bytes_out += os.write(self._master, bytes(self._out))
+        except BlockingIOError:  # nobody is reading the port: the replies are lost on the wire
+            pass
+        self._out.clear()
 
     def _send(self, servo: EmulatedServo, params: bytes = b"", error: int = 0) -> None:
-        """Send one status packet from ``servo``, applying its reply faults and return delay."""
+        """Queue one status packet from ``servo``, applying its reply faults; a return delay
+        (or a ``late`` fault) first sends what is queued, then waits."""
         f = servo.faults
         if f.drop:
             f.drop -= 1
@@ -389,11 +402,9 @@ class ServoEmulator:
             f.late -= 1
             delay += f.late_delay
         if delay > 0:
+            self._flush()
             _sleep_precise(delay)
-        try:
-            self.bytes_out += os.write(self._master, bytes(raw))
-        except BlockingIOError:  # nobody is reading the port: the reply is lost on the wire
-            pass
+        self._out += raw
 
     def _handle(self, pkt: p2.Packet) -> None:
         now = time.perf_counter()

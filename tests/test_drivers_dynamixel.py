@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -13,8 +14,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from drivers import protocol2 as p2
-from drivers.dynamixel import (Calibration, MonotonicPortHandler, StuffingPacketHandler,
-                               profile_acceleration_units, profile_velocity_units)
+from drivers.dynamixel import (PTY_LATENCY_MS, Calibration, MonotonicPortHandler, StuffingPacketHandler,
+                               port_latency_ms, profile_acceleration_units, profile_velocity_units)
 from planner.config import SERVO_MODELS, ServoSpec
 from planner.errors import LimitError
 
@@ -146,6 +147,16 @@ def test_wall_clock_step_does_not_time_out_the_fixed_handler(monkeypatch):
     monkeypatch.setattr(time, "time", lambda: real() + 1.0)
     assert stock.isPacketTimeout()
     assert not fixed.isPacketTimeout()
+
+
+def test_port_latency():
+    master, slave = os.openpty()
+    try:
+        assert port_latency_ms(os.ttyname(slave)) == PTY_LATENCY_MS  # a process answers: allow for scheduling
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert port_latency_ms("/dev/null") == 0.0
 
 
 def test_any_baud_rate_accepted():
