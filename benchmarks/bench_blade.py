@@ -19,11 +19,9 @@ import statistics
 import time
 
 import numpy as np
-import toppra as ta
-import toppra.algorithm as algo
-import toppra.constraint as constraint
 from scipy.optimize import brentq
 
+from bench_timing import toppra_run  # run as a script, benchmarks/ is on sys.path
 from planner import blade, cbs
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.geometry import Pose
@@ -55,18 +53,10 @@ def bench_config() -> CellConfig:
 
 def toppra_seconds(plan: blade.BladePlan) -> float:
     spec = plan.config.arms[0]
-    v, a = spec.max_velocity, spec.max_acceleration
     # toppra reports this path "not controllable" when parameterised in mm (ṡ² up to ~1e6 is
     # badly conditioned for its LPs); on s / length in [0, 1] it solves it.
-    ss, W = plan.poses.s / plan.poses.s[-1], plan.waypoints
     t0 = time.perf_counter()
-    path = ta.SplineInterpolator(ss, W, bc_type="not-a-knot")
-    cons = [constraint.JointVelocityConstraint(np.column_stack([-v, v])),
-            constraint.JointAccelerationConstraint(np.column_stack([-a, a]))]
-    traj = algo.TOPPRA(cons, path, gridpoints=np.linspace(ss[0], ss[-1], 1000),
-                       parametrizer="ParametrizeConstAccel").compute_trajectory()
-    t = np.arange(0.0, traj.duration, 1.0 / plan.config.job.rate_hz)
-    traj(t), traj(t, 1), traj(t, 2)
+    toppra_run(plan.poses.s / plan.poses.s[-1], plan.waypoints, spec.max_velocity, spec.max_acceleration)
     return time.perf_counter() - t0
 
 

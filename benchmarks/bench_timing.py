@@ -16,14 +16,13 @@ from __future__ import annotations
 import logging
 import math
 import statistics
-import time
-from typing import Callable
 
 import numpy as np
 import toppra as ta
 import toppra.algorithm as algo
 import toppra.constraint as constraint
 
+from bench_curves import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import blade
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Pose
@@ -35,16 +34,6 @@ GRIDPOINTS = 1000
 VMAX = np.array([1.5, 1.5, 2.0])
 AMAX = np.array([6.0, 6.0, 8.0])
 ARM_V, ARM_A = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
-
-
-def median_time(fn: Callable[[], object], repeat: int = 7) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def joint_distance(W: np.ndarray) -> np.ndarray:
@@ -102,8 +91,9 @@ def main() -> None:
         T_ours = float(ours.info["duration_continuous"])
         ref = toppra_run(ss, W, vmax, amax)
         T_ref = float(ref.duration)
-        t_ours = median_time(lambda: parametrize(W, vmax, amax, rate_hz=RATE_HZ, path_s=ss, gridpoints=GRIDPOINTS))
-        t_ref = median_time(lambda: toppra_run(ss, W, vmax, amax))
+        t_ours = median_time(lambda: parametrize(W, vmax, amax, rate_hz=RATE_HZ, path_s=ss, gridpoints=GRIDPOINTS),
+                             repeat=7)
+        t_ref = median_time(lambda: toppra_run(ss, W, vmax, amax), repeat=7)
         time_ratios.append(t_ours / t_ref)
         duration_ratios.append(T_ours / T_ref)
         print(f"| {name} | {1e3 * t_ours:.1f} | {1e3 * t_ref:.1f} | {t_ours / t_ref:.2f} | {T_ours:.4f} | "
