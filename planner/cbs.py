@@ -7,21 +7,23 @@ linear beam (state Z = (W, theta, M, Q), field matrix (7)); the misalignment ang
 between sections (eq. 5) are the "load". :mod:`planner.cbs_tmm` solves one linear step
 with the imaginary points eliminated (eqs. 13-16) in O(n). The iteration here moves every
 imaginary point by its W along the vertex normal and recomputes psi until max |W| < tol,
-inserting a new imaginary point in the middle of every section whose end angle |theta|
-exceeds ``theta_max`` (pi/30 in the seed).
+inserting new imaginary points (on the section's deflected shape) into every section whose
+end angle |theta| exceeds ``theta_max`` (pi/30 in the seed): ceil(|theta| / theta_max)
+equal parts, at most 4 per iteration, and only on undamped steps (see :func:`_iterate`).
 
 Two ways to finish (``finish=``):
 
-* ``"cbs"`` - the seed's result: the converged polygon, with the exact differential-
-  geometry curvature of the deformed local beam y = W(x) of each section,
-  ``kappa = W'' / (1 + W'^2)^(3/2)`` (evaluated at each vertex from both adjacent
-  sections and averaged) and arc length ``int sqrt(1 + W'^2) dx`` per section. Its
-  length and energy converge to the limit at second order in the section size.
+* ``"cbs"`` - the seed's result: the converged polygon (its vertices are the samples),
+  arc length of each section from its deformed local beam, ``int_0^l sqrt(1 + theta(x)^2)
+  dx``, and the curvature refined from the beam moment by ``kappa = M dx/ds`` (see
+  :func:`_cbs_samples`; docs/cbs.md compares it with the alternatives). Length, energy and
+  curvature converge to the limit at second order in the section size (measured order
+  2.0, e.g. energy error 5e-5 with 128 imaginary points on the seed's Task 3).
 * ``"clothoid"`` (default) - the converged CBS is the starting point of a Newton solve of
   its own limit (infinitely many imaginary points): a G2 piecewise clothoid, curvature
   linear in arc length between real points (see :mod:`planner.cbs_clothoid`). This gives
-  machine-precision length and energy at a fraction of the cost of the thousands of
-  imaginary points the seed's scheme would need for 1e-5.
+  machine-precision length and energy at a fraction of the cost of the ~300 imaginary
+  points per span the seed's scheme needs for 1e-5 (Task 3).
 
 Angles are radians CCW from +x (the seed's clockwise angles are converted: its Task 1
 "-90 deg at B1, +90 deg at B2" is ``start_heading=+pi/2, end_heading=-pi/2``). Lengths are
@@ -137,6 +139,8 @@ def solve(
         raise ValueError(f"theta_max must be in (0, pi/2], got {theta_max!r}")
     if tol is None:
         tol = _DEFAULT_TOL[finish] if finish in _DEFAULT_TOL else 1.0
+    if not (0 < max_turn <= math.pi / 4):
+        raise ValueError(f"max_turn must be in (0, pi/4] rad, got {max_turn!r}")
     if not (tol > 0):
         raise ValueError(f"tol must be positive, got {tol!r}")
     if imaginary_per_span is not None and imaginary_per_span < 0:
@@ -308,9 +312,11 @@ def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
     refinement ("exact differential geometry"): the linear beam turns by ``M dx`` per unit
     *chord* length, the curve by ``kappa ds``, so ``kappa = M dx/ds``; with dx/ds averaged
     over a section this is ``kappa = M l / l_arc``, and at a vertex the mean of its two
-    sections. Measured against the exact limit this beats the raw M, the pointwise
-    ``M cos(theta)``, the graph curvature ``W''/(1+W'^2)^1.5`` and the circle through three
-    vertices (docs/cbs.md); energy and length then converge at second order.
+    sections. Measured against the exact limit (docs/cbs.md, ``benchmarks/bench_cbs.py``):
+    all local formulas leave the O(h^2) error of the discrete polygon itself; this one
+    gives the smallest bending-energy error (about 1/3 of the raw M's, 1/50 of the graph
+    curvature ``W''/(1+W'^2)^1.5``), at a pointwise curvature error about twice the raw
+    M's and equal to the circle through three vertices.
     """
     l = step.length
     nsec = len(l)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from pyclothoids import Clothoid
 
-from planner import cbs
+from planner import cbs, fairness
 from planner.geometry import Pose
 
 
@@ -132,3 +132,70 @@ def test_seed_cbs_at_paper_settings_is_close_but_not_exact():
     assert abs(r.length / L - 1) < 1e-3
     fit = np.polyfit(r.s, r.curvature, 1)   # nearly linear curvature (Cornu spiral)
     assert np.max(np.abs(np.polyval(fit, r.s) - r.curvature)) < 2e-3 * np.max(np.abs(r.curvature))
+
+
+def test_seed_cbs_curvature_refinement_converges_at_second_order():
+    """Pointwise: the refined curvature kappa = M dx/ds at each vertex against the exact
+    clothoid curvature at the vertex's closest point (pyclothoids), relative to max |kappa|."""
+    ref = Clothoid.G1Hermite(0, 0, -math.pi / 3, 150, 150, -math.pi / 3)
+    kmax = max(abs(ref.KappaStart), abs(ref.KappaEnd))
+    errs = []
+    for N in (32, 64, 128):
+        r = _seed_cbs(N)
+        s_ref = np.array([ref.ClosestPointArcLength(x, y) for x, y in zip(r.x, r.y)])
+        errs.append(np.max(np.abs(r.curvature - (ref.KappaStart + ref.dk * s_ref))) / kmax)
+    order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(order > 1.8) and np.all(order < 2.2), order
+    assert errs[-1] < 3e-4
+
+
+@pytest.mark.parametrize("theta_max", [math.pi / 15, math.pi / 30, math.pi / 60])
+def test_insertion_threshold_bounds_section_angles(theta_max):
+    """After convergence no section of the seed's CBS has an end angle |theta| (tangent vs
+    chord, read off the result's vertices and headings) above theta_max."""
+    r = cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs", theta_max=theta_max)
+    chord = np.arctan2(np.diff(r.y), np.diff(r.x))
+    theta_out = np.angle(np.exp(1j * (r.heading[:-1] - chord)))
+    theta_in = np.angle(np.exp(1j * (r.heading[1:] - chord)))
+    worst = max(np.abs(theta_out).max(), np.abs(theta_in).max())
+    assert worst <= theta_max * (1 + 1e-9)
+    assert worst > 0.5 * theta_max                        # points were not inserted needlessly
+    assert r.imaginary_points == len(r.s) - 2
+
+
+def test_insertion_threshold_controls_accuracy():
+    L, E = clothoid_reference(0, 0, -math.pi / 3, 150, 150, -math.pi / 3)
+    runs = [cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs", theta_max=t)
+            for t in (math.pi / 15, math.pi / 30, math.pi / 60)]
+    counts = [r.imaginary_points for r in runs]
+    errs = [abs(r.bending_energy / E - 1) for r in runs]
+    assert counts[0] < counts[1] < counts[2]
+    assert 2.5 < errs[0] / errs[1] < 6 and 2.5 < errs[1] / errs[2] < 6      # ~ theta_max^2
+
+
+def test_fairness_module_integrates_cbs_exactly():
+    """fairness.bending_energy / curvature_variation on the result (linear-curvature rule)."""
+    r = cbs.solve([Pose(0, 0, math.pi / 2), Pose(150, 0, -math.pi / 2)])
+    assert fairness.bending_energy(r) == pytest.approx(math.pi / 75, rel=1e-10)
+    ref = Clothoid.G1Hermite(0, 0, -math.pi / 3, 150, 150, -math.pi / 3)
+    r = cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)])
+    assert fairness.curvature_variation(r) == pytest.approx(ref.dk**2 * ref.length, rel=1e-8)
+    assert fairness.bending_energy(r) == pytest.approx(r.bending_energy, rel=1e-12)
+
+
+@pytest.mark.parametrize("finish", ["cbs", "clothoid"])
+@pytest.mark.parametrize("a0, end, a1", [(-math.pi / 3, (150, 150), -math.pi / 3), (2.5, (100, 0), -2.5)])
+def test_iteration_from_bare_chord_inserts_imaginary_points(finish, a0, end, a1):
+    """The seed's own start: no imaginary points at all (``imaginary_per_span=0``); the
+    iteration inserts them where |theta| > theta_max and moves them until max |W| < tol."""
+    L, E = clothoid_reference(0, 0, a0, *end, a1)
+    r = cbs.solve([Pose(0, 0, a0), Pose(*end, a1)], finish=finish, imaginary_per_span=0)
+    assert r.imaginary_points > 20 and r.iterations > 3
+    rtol = 5e-4 if finish == "cbs" else 1e-9
+    assert r.length == pytest.approx(L, rel=rtol)
+    assert r.bending_energy == pytest.approx(E, rel=rtol)
+    if finish == "cbs":
+        chord = np.arctan2(np.diff(r.y), np.diff(r.x))
+        theta = np.angle(np.exp(1j * (np.concatenate([r.heading[:-1], r.heading[1:]]) - np.tile(chord, 2))))
+        assert np.abs(theta).max() <= math.pi / 30 * (1 + 1e-9)
+        assert r.max_w < 1e-10 * math.hypot(*end)
