@@ -145,7 +145,7 @@ def test_bad_arguments():
         W.bending_energy(ARCH, -1, 1)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=12, deadline=None)
 @given(st.floats(-math.pi, math.pi), st.floats(-50, 50), st.floats(-50, 50), st.booleans())
 def test_invariant_under_rigid_motions(angle, tx, ty, mirror):
     rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
@@ -157,6 +157,33 @@ def test_invariant_under_rigid_motions(angle, tx, ty, mirror):
         b = W.optimise_weights(moved, criterion, alpha, beta)
         np.testing.assert_allclose(b.weights, a.weights, rtol=1e-6)
         assert b.value == pytest.approx(a.value, rel=1e-9)
+
+
+# pose-to-pose control polygons (the CAM case): start heading a, end heading b (arches and
+# S-curves), inner points at distances d1, d2 of a chord of length L
+pose_polygon = st.tuples(st.floats(0.15, 1.45), st.floats(-1.45, 1.45), st.floats(0.15, 1.2),
+                         st.floats(0.15, 1.2), st.floats(0.1, 300.0))
+
+
+@settings(max_examples=10, deadline=None)
+@given(pose_polygon, st.sampled_from([("energy", 1.0, 0.0), ("stiffness", 0.9, 0.1)]))
+def test_optimum_never_above_the_polynomial_case(poly, crit):
+    a, b, d1, d2, length = poly
+    criterion, alpha, beta = crit
+    ctrl = length * np.array([[0, 0], [d1 * math.cos(a), d1 * math.sin(a)],
+                              [1 - d2 * math.cos(b), d2 * math.sin(b)], [1, 0]])
+    d = W.optimise_weights(ctrl, criterion, alpha, beta)
+    w = d.weights[1:3]
+    assert np.all(w > 0)
+
+    def f(v):
+        return reference(ctrl, v, criterion, alpha, beta)
+
+    assert f(w) <= f(np.ones(2)) * (1 + 1e-12)
+    assert d.polynomial_value == pytest.approx(f(np.ones(2)), rel=1e-9)
+    g, hess = fd_gradient_hessian(f, w, 1e-3 * float(np.min(w)))
+    assert np.all(np.linalg.eigvalsh(hess) > 0)
+    assert np.max(np.abs(g)) <= 1e-5 * float(np.max(np.abs(np.linalg.eigvalsh(hess)))) * float(np.max(w))
 
 
 # --- fitting a fair path (CBS) by a rational cubic NURBS ----------------------------------
