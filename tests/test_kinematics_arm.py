@@ -90,6 +90,21 @@ def test_round_trip_dls_four_joints(q, dq):
     assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-8
 
 
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-500, 500), st.floats(-500, 500), st.floats(-math.pi, math.pi))
+def test_rigid_motion_of_base_and_poses_leaves_joint_angles_unchanged(dx, dy, turn):
+    """Moving the base and the requested poses by the same rigid motion must not change the IK."""
+    poses = circle_poses(n=50, turn=1.0)
+    q = ARM3.ik_path(poses)
+    c, s = math.cos(turn), math.sin(turn)
+    b = ARM3.base
+    moved = PlanarArm(ARM3.links, Pose(c * b.x - s * b.y + dx, s * b.x + c * b.y + dy, b.heading + turn),
+                      ARM3.lower, ARM3.upper, ARM3.joint_names)
+    P = np.column_stack([c * poses[:, 0] - s * poses[:, 1] + dx, s * poses[:, 0] + c * poses[:, 1] + dy,
+                         poses[:, 2] + turn])
+    np.testing.assert_allclose(moved.ik_path(P), q, atol=1e-7)
+
+
 def both_branches_exist(a, poses):
     return {b: a.ik_path(poses, branch=b) for b in (1, -1)}
 

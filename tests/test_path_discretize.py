@@ -129,6 +129,20 @@ def test_random_beziers_respect_the_bound(coords, eps):
     assert true_deviation(pc, path) <= eps
 
 
+@settings(max_examples=20, deadline=None)
+@given(st.floats(-1000, 1000), st.floats(-1000, 1000), st.floats(-math.pi, math.pi))
+def test_rigid_motion_moves_the_poses_with_the_curve(dx, dy, turn):
+    base = curve_from_parametric(CubicBezier([[0, 0], [60, 120], [140, -80], [200, 40]]), 3001)
+    c, s = math.cos(turn), math.sin(turn)
+    moved = Curve(s=base.s, x=c * base.x - s * base.y + dx, y=s * base.x + c * base.y + dy,
+                  heading=base.heading + turn, curvature=base.curvature)
+    a, b = discretize(base, 0.05), discretize(moved, 0.05)
+    np.testing.assert_array_equal(a.s, b.s)
+    np.testing.assert_allclose(b.x, c * a.x - s * a.y + dx, atol=1e-9)
+    np.testing.assert_allclose(b.y, s * a.x + c * a.y + dy, atol=1e-9)
+    np.testing.assert_allclose(b.heading, a.heading + turn, atol=1e-12)
+
+
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf")])
 def test_bad_tolerance_is_rejected(bad):
     with pytest.raises(ValueError, match="max_chord_error"):

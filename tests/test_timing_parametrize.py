@@ -156,6 +156,16 @@ def test_limits_hold_for_random_paths_and_rates(seed, rate):
     assert np.all(np.abs(traj.qd) <= VMAX * (1 + 1e-9)) and np.all(np.abs(traj.qdd) <= AMAX * (1 + 1e-9))
 
 
+@settings(max_examples=15, deadline=None, derandomize=True)  # a sampled-limit retry in only one of the
+@given(st.integers(0, 10_000), st.floats(0.2, 5.0))              # two runs would shift T by ~1e-3
+def test_time_scaling(seed, c):
+    """Limits c·vmax, c²·amax allow exactly the same motion c times faster: T scales by 1/c."""
+    W = random_path(seed, n=5)
+    slow = parametrize(W, VMAX, AMAX, rate_hz=100.0, gridpoints=300)
+    fast = parametrize(W, c * VMAX, c * c * AMAX, rate_hz=100.0, gridpoints=300)
+    assert fast.info["duration_continuous"] == pytest.approx(slow.info["duration_continuous"] / c, rel=1e-6)
+
+
 def test_check_limits_names_joint_and_time():
     t = np.arange(3) / 10.0
     q = np.zeros((3, 2))
