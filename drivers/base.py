@@ -23,7 +23,6 @@ Safety
 
 from __future__ import annotations
 
-import csv
 import signal
 import threading
 import time
@@ -264,10 +263,7 @@ class StreamLog:
         header = (["t", "jitter"] + [f"cmd_{n}" for n in self.joint_names]
                   + [f"meas_{n}" for n in self.joint_names])
         data = np.column_stack([self.t, self.jitter, self.commanded, self.measured])
-        with path.open("w", newline="", encoding="utf-8") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            writer.writerows(data.tolist())
+        np.savetxt(path, data, fmt="%.17g", delimiter=",", header=",".join(header), comments="", encoding="utf-8")
         return path
 
 

@@ -155,6 +155,17 @@ def test_stuffing_trap_end_to_end():
         port.closePort()
 
 
+def test_status_packets_are_stuffed(bus):
+    """A Present Position of -131073 (bytes FF FF FD FF) goes out stuffed and reads back."""
+    emu, port, ph = bus
+    emu.set_position(1, -131073)
+    sent_before = emu.bytes_out
+    value, result, error = ph.read4ByteTxRx(port, 1, ADDR_PRESENT_POSITION)
+    assert (p2.to_signed(value, 4), result, error) == (-131073, COMM_SUCCESS, 0)
+    emu.drain()
+    assert emu.bytes_out - sent_before == 15 + 1  # a 4-byte status packet plus the stuffed FD
+
+
 def test_reply_faults(bus):
     emu, port, ph = bus
     emu.inject(1, "drop")

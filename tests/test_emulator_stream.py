@@ -214,9 +214,9 @@ def run_with_fault(fault: str, at: int = 5, servo: int = 4, **kw):
         emu.close()
 
 
-@pytest.mark.parametrize("fault", ["drop", "corrupt_crc"])
-def test_transient_fault_is_retried_within_the_cycle(fault):
-    emu, drv, log, exc = run_with_fault(fault)
+@pytest.mark.parametrize("fault, kw", [("drop", {}), ("corrupt_crc", {}), ("late", {"delay": 0.06})])
+def test_transient_fault_is_retried_within_the_cycle(fault, kw):
+    emu, drv, log, exc = run_with_fault(fault, **kw)
     assert exc is None and log.ended == "completed"
     assert drv.retries_used >= 1 and drv.stale_reads == 0
     assert_all_goals_within_limits(emu)
