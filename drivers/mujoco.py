@@ -19,7 +19,6 @@ settled; simulated time then starts at 0. Every advance appends a :class:`SimSam
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -30,23 +29,13 @@ from drivers import DriverError
 from drivers.base import DriverBase
 from planner.config import CellConfig
 from planner.errors import LimitError
-from planner.geometry import Curve, Pose
+from planner.geometry import Curve
 from sim import cell as sc
 from sim import wire as sw
 from sim.render import VideoRecorder
+from sim.sample import SimSample
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class SimSample:
-    """The simulated cell after one advance: time (s), joint angles (rad, config order),
-    tool pose of every arm (mm, rad) and the wire's points (mm, (edges + 1, 2)) or None."""
-
-    t: float
-    q: FloatArray
-    tools: tuple[Pose, ...]
-    wire: FloatArray | None
 
 
 class MujocoDriver(DriverBase):
@@ -169,8 +158,11 @@ class MujocoDriver(DriverBase):
         self._require_open("sample")
         data, handles = self.data, self.handles
         tools = tuple(sc.tool_pose(data, handles, k) for k in range(len(handles.arms)))
-        wire = None if handles.wire is None else sw.wire_centreline(data, handles.wire).copy()
-        return SimSample(t=float(data.time), q=self.read(), tools=tools, wire=wire)
+        if handles.wire is None:
+            return SimSample(t=float(data.time), q=self.read(), tools=tools)
+        return SimSample(t=float(data.time), q=self.read(), tools=tools,
+                         wire=sw.wire_centreline(data, handles.wire).copy(), wire_s=handles.wire.mesh.s,
+                         clamps=(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1)))
 
     def _require_open(self, what: str) -> None:
         if self.model is None or self._closed:
@@ -184,3 +176,6 @@ class MujocoDriver(DriverBase):
             kind = mujoco.mjtWarning(int(new[0])).name
             raise DriverError(f"MuJoCo warned {kind} at t = {self.data.time:.4f} s: the simulation is not trustworthy",
                               result=kind)
+
+
+__all__ = ["MujocoDriver", "SimSample"]

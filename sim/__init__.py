@@ -5,6 +5,8 @@
   a fixture with two fixed clamps; settling; deviation from a curve.
 * :mod:`sim.servo` — servo and link parameters and where they come from.
 * :mod:`sim.render` — optional offscreen video.
+* :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run.
+* :mod:`sim.evaluate` — how closely a run followed its plan (wire shape, tool path errors).
 
 This package module does not import ``mujoco`` itself, so :func:`prefer_offscreen_gl` can
 still choose the OpenGL backend.

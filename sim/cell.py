@@ -48,23 +48,22 @@ from sim import wire as wr
 FloatArray = NDArray[np.float64]
 MM = wr.MM
 PLANE_HEIGHT = 0.08  # m above the table top
+TABLE_SIZE = (1.0, 0.8, 0.025)  # m, work-table top (x, y, thickness)
+TABLE_CENTRE = (0.08, -0.05)  # m, centre of the top in world x, y
+TABLE_HEIGHT = 0.75  # m, floor to table top
 #: Tool heading minus wire heading at the first and the second gripper (rad).
 CLAMP_YAW = (0.0, math.pi)
 GRIPPER_MASS = 0.05  # kg, a small two-jaw gripper (estimate)
 STEEL_DENSITY = 7850.0  # kg/m³, the blade
 WIRE_NAME = "wire"
-#: Newton iterations; the default 100 is too few for the effective-metric solve of a wire
-#: of more than ~40 edges whose ends ride on articulated arms (MuJoCo then warns that the
-#: M + h²K solve is under-converged).
-SOLVER_ITERATIONS = 1000
 
 
 @dataclass(frozen=True)
 class SimOptions:
-    """How the cell is simulated: ``timestep`` (s), wire discretisation (``wire_edges``,
+    """How the cell is simulated: ``timestep`` (s, see :data:`sim.wire.DEFAULT_TIMESTEP`), wire discretisation (``wire_edges``,
     ``wire_end_fraction``, see :class:`sim.wire.WireMesh`) and ``wire_damping`` (s)."""
 
-    timestep: float = 1e-3
+    timestep: float = wr.DEFAULT_TIMESTEP
     wire_edges: int = wr.DEFAULT_EDGES
     wire_end_fraction: float = wr.DEFAULT_END_FRACTION
     wire_damping: float = wr.DEFAULT_WIRE_DAMPING
@@ -137,6 +136,7 @@ def _add_assets(root: ET.Element) -> None:
     ET.SubElement(asset, "texture", {"name": "grid", "type": "2d", "builtin": "checker", "width": "512",
                                      "height": "512", "rgb1": "0.82 0.8 0.76", "rgb2": "0.74 0.72 0.68"})
     ET.SubElement(asset, "material", {"name": "table", "texture": "grid", "texrepeat": "8 8"})
+    ET.SubElement(asset, "material", {"name": "floor", "rgba": "0.35 0.36 0.38 1"})
     for name, rgba in {"aluminium": "0.7 0.72 0.75 1", "servo": "0.12 0.12 0.14 1", "gripper": "0.9 0.45 0.1 1",
                        "blade": "0.85 0.2 0.15 1"}.items():
         ET.SubElement(asset, "material", {"name": name, "rgba": rgba})
@@ -194,6 +194,22 @@ def _add_blade(link: ET.Element, arm: ArmSpec, config: CellConfig) -> None:
                                  "mass": _f(STEEL_DENSITY * 8 * float(np.prod(half)))})
 
 
+def _add_table(world: ET.Element) -> None:
+    """The work table: a top of ``TABLE_SIZE`` whose upper face is z = 0 (the config's
+    plane), centred on ``TABLE_CENTRE``, on four legs, standing on a floor."""
+    hx, hy, hz = 0.5 * np.array(TABLE_SIZE)
+    cx, cy = TABLE_CENTRE
+    ET.SubElement(world, "geom", {"name": "floor", "type": "plane", "size": "2 2 0.1", "material": "floor",
+                                  "pos": _f(0, 0, -TABLE_HEIGHT), "contype": "0", "conaffinity": "0"})
+    ET.SubElement(world, "geom", {"name": "table", "type": "box", "size": _f(hx, hy, hz), "pos": _f(cx, cy, -hz),
+                                  "material": "table", "contype": "0", "conaffinity": "0"})
+    leg = 0.5 * (TABLE_HEIGHT - 2 * hz)
+    for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (1, 1), (-1, 1))):
+        ET.SubElement(world, "geom", {"name": f"table_leg{i + 1}", "type": "box", "size": _f(0.02, 0.02, leg),
+                                      "pos": _f(cx + sx * (hx - 0.03), cy + sy * (hy - 0.03), -2 * hz - leg),
+                                      "material": "aluminium", "contype": "0", "conaffinity": "0"})
+
+
 def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
     """Where the wire lies straight in ``qpos0``: its first point (mm, rad) and the arms'
     joint angles (rad, config order) holding it there.
@@ -229,7 +245,7 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
     root = ET.Element("mujoco", {"model": config.name})
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
     ET.SubElement(root, "option", {"timestep": _f(options.timestep), "integrator": "discrete",
-                                   "solver": "Newton", "iterations": str(SOLVER_ITERATIONS),
+                                   "solver": "Newton", "iterations": str(wr.SOLVER_ITERATIONS),
                                    "gravity": "0 0 -9.81"})
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", {"offwidth": "1280", "offheight": "720"})
@@ -237,8 +253,7 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
     _add_assets(root)
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", {"pos": "0 0 1.5", "dir": "0 0 -1", "directional": "true"})
-    ET.SubElement(world, "geom", {"name": "table", "type": "plane", "size": "0.8 0.8 0.05", "material": "table",
-                                  "contype": "0", "conaffinity": "0"})
+    _add_table(world)
     ET.SubElement(world, "camera", {"name": "top", "pos": _f(0.05, -0.05, 1.1), "quat": "1 0 0 0", "fovy": "55"})
     rest_pose: Pose | None = None
     if config.job_kind == "wire":

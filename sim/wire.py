@@ -51,9 +51,19 @@ DEFAULT_END_FRACTION = 0.05
 #: Rayleigh damping of the rod's elasticity (s): damping ratio ≈ 0.2 at the first bending
 #: mode of the demo wire (≈ 60 Hz); the quasi-static shapes do not depend on it.
 DEFAULT_WIRE_DAMPING = 1e-3
-#: Edge-equality solref: the stiffest time constant; the residual edge-length error (the
-#: solver's regularisation) is reported in docs/sim.md (≈ 1e-4 relative).
+#: Edge-equality solref (a stiff time constant; under ``discrete`` equality rows are not
+#: clamped to 2 timesteps). The length residual that remains is set by the time step,
+#: see :data:`DEFAULT_TIMESTEP`; neither this solref nor solimp nor refsafe changes it.
 EDGE_SOLREF = (1e-6, 1.0)
+#: Time step (s). Under the ``discrete`` integrator an edge-equality row settles with a
+#: length residual ≈ −T h²/m_v (T the wire tension, h the step, m_v the vertex mass):
+#: measured −3e-3 strain at T = 1.6 N for the 0.8 mm music wire with 1 ms steps, so the
+#: wire is shorter than it should be and the shape of a taut wire is off by 0.5 % of its
+#: length. The residual falls like h²; 0.25 ms keeps it below 2e-4 (shape error < 0.03 %).
+DEFAULT_TIMESTEP = 2.5e-4
+#: Solver iterations; MuJoCo's default 100 is too few for the effective-metric solve of a
+#: wire of more than ~40 edges (MuJoCo then warns that the M + h²K solve is under-converged).
+SOLVER_ITERATIONS = 1000
 POISSON = 0.3  # steel; enters only the torsional stiffness, which a planar wire does not load
 
 
@@ -201,9 +211,10 @@ def set_wire_shape(model: mujoco.MjModel, data: mujoco.MjData, wire: WireHandles
 
 
 def sample_curve(curve: Curve, mesh: WireMesh) -> FloatArray:
-    """Points (mm) of ``curve`` at the mesh's arc lengths, scaled to the curve's length."""
-    s = mesh.s * (curve.length / mesh.length)
-    return np.column_stack([np.interp(s, curve.s, curve.x), np.interp(s, curve.s, curve.y)])
+    """Points (mm, shape (edges + 1, 2)) of ``curve`` at the mesh's arc lengths, scaled to
+    the curve's length (cubic Hermite interpolation of the samples, :meth:`Curve.at`)."""
+    x, y, _, _ = curve.at(curve.s[0] + mesh.s * (curve.length / mesh.length))
+    return np.column_stack([x, y])
 
 
 def hermite_shape(start: Pose, end: Pose, length: float, s: FloatArray) -> FloatArray:
@@ -262,7 +273,7 @@ def _pose_quat(heading: float) -> FloatArray:
 
 
 def build_clamped_wire(wire: WireSpec, start: Pose, end: Pose, *, edges: int = DEFAULT_EDGES,
-                       end_fraction: float = DEFAULT_END_FRACTION, timestep: float = 1e-3
+                       end_fraction: float = DEFAULT_END_FRACTION, timestep: float = DEFAULT_TIMESTEP
                        ) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
     """A wire between two fixed clamps at ``start`` and ``end`` (mm, rad), for checking the
     simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
@@ -273,7 +284,8 @@ def build_clamped_wire(wire: WireSpec, start: Pose, end: Pose, *, edges: int = D
     """
     mesh = WireMesh(wire.length, edges, end_fraction)
     root = ET.Element("mujoco", {"model": "clamped_wire"})
-    ET.SubElement(root, "option", {"timestep": f"{timestep:g}", "integrator": "discrete", "solver": "Newton"})
+    ET.SubElement(root, "option", {"timestep": f"{timestep:g}", "integrator": "discrete", "solver": "Newton",
+                                   "iterations": str(SOLVER_ITERATIONS)})
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "body", {"name": "clamp_a", "mocap": "true"})
     ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{wire.length * MM:.12g} 0 0"})
