@@ -257,7 +257,8 @@ class RationalFit:
     """A G1 piecewise rational cubic (NURBS) fitted to a path, before and after weight design.
 
     ``polynomial`` the least-squares cubic Bézier fit (all weights 1), ``nurbs`` the same
-    control points with optimised weights, ``spans`` one :class:`WeightDesign` per span;
+    control points with optimised weights, ``spans`` one :class:`WeightDesign` per span,
+    ``breaks`` the path's sample indices where the spans meet;
     ``energy_path`` ∫κ²ds of the path fitted, ``energy_before`` / ``energy_after`` those of
     ``polynomial`` / ``nurbs``; ``deviation_before`` / ``deviation_after`` the largest
     distance from the path's samples to the fitted curve (length unit).
@@ -266,6 +267,7 @@ class RationalFit:
     polynomial: NURBS
     nurbs: NURBS
     spans: tuple[WeightDesign, ...]
+    breaks: tuple[int, ...]
     energy_path: float
     energy_before: float
     energy_after: float
@@ -306,6 +308,36 @@ def _fit_span(pts: FloatArray, s: FloatArray, h0: float, h1: float) -> FloatArra
     return ctrl
 
 
+def _span_deviation(pts: FloatArray, ctrl: FloatArray) -> float:
+    """Largest distance from ``pts`` to the polynomial cubic Bézier ``ctrl``."""
+    dense = RationalBezier(ctrl, np.ones(4)).evaluate(np.linspace(0.0, 1.0, 2001))
+    return float(np.max(cKDTree(dense).query(pts)[0]))
+
+
+def _fit_spans(path: Curve, idx: FloatArray, tolerance: float | None) -> tuple[list[int], list[FloatArray]]:
+    """Fit every span between consecutive ``idx``; with ``tolerance``, split a span at its
+    middle sample (by arc length) until its polynomial fit deviates by at most ``tolerance``."""
+    pts, s, heading = path.points, path.s, path.heading
+    todo = [(int(i), int(j)) for i, j in zip(idx[:-1], idx[1:])][::-1]
+    breaks, ctrls = [int(idx[0])], []
+    while todo:
+        i, j = todo.pop()
+        ctrl = _fit_span(pts[i:j + 1], s[i:j + 1], heading[i], heading[j])
+        if tolerance is not None:
+            dev = _span_deviation(pts[i:j + 1], ctrl)
+            if dev > tolerance:
+                if j - i < 6:
+                    raise ConvergenceError(
+                        f"cannot fit the path within tolerance {tolerance:g}: samples {i}..{j} still deviate "
+                        f"by {dev:.3g}; sample the path more densely", iterations=len(ctrls), residual=dev)
+                m = int(np.clip(np.searchsorted(s, 0.5 * (s[i] + s[j])), i + 3, j - 3))
+                todo += [(m, j), (i, m)]
+                continue
+        breaks.append(j)
+        ctrls.append(ctrl)
+    return breaks, ctrls
+
+
 def _assemble(ctrls: Sequence[FloatArray], weights: Sequence[FloatArray], lengths: FloatArray) -> NURBS:
     pts = [ctrls[0][0]]
     w = [1.0]
@@ -325,12 +357,16 @@ def _deviation(path: Curve, curve: NURBS) -> float:
 
 
 def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = "energy",
-                 alpha: float = 1.0, beta: float = 0.0) -> RationalFit:
+                 alpha: float = 1.0, beta: float = 0.0, *, tolerance: float | None = None) -> RationalFit:
     """Fit ``path`` by a G1 piecewise rational cubic and optimise every span's weights.
 
     ``breaks``: sample indices where spans meet (both ends included); default the path's
     ``real_indices`` when it has them (a CBS result), else the two end samples. Each span
-    interpolates the path's positions and headings at its ends. Energies are computed by
+    interpolates the path's positions and headings at its ends. ``tolerance`` (length
+    unit): split spans at their middle sample until each polynomial fit is within it of the
+    path's samples (:class:`ConvergenceError` if a span of fewer than 7 samples still is
+    not). The weight design minimises ``criterion`` per span and may move the curve away
+    from the path: ``deviation_after`` reports by how much. Energies are computed by
     :func:`planner.fairness.bending_energy`.
     """
     from planner import fairness
@@ -343,13 +379,14 @@ def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = 
     if idx.ndim != 1 or len(idx) < 2 or idx[0] != 0 or idx[-1] != len(path.s) - 1 or np.any(np.diff(idx) < 3):
         raise ValueError("breaks must be increasing sample indices from 0 to the last sample, "
                          f"at least 3 samples apart; got {np.asarray(breaks).tolist()}")
-    pts, s, heading = path.points, path.s, path.heading
-    ctrls = [_fit_span(pts[i:j + 1], s[i:j + 1], heading[i], heading[j]) for i, j in zip(idx[:-1], idx[1:])]
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be a finite positive length, got {tolerance!r}")
+    spans, ctrls = _fit_spans(path, idx, tolerance)
     designs = tuple(optimise_weights(c, criterion, alpha, beta) for c in ctrls)
-    lengths = np.diff(s[idx])
+    lengths = np.diff(path.s[spans])
     polynomial = _assemble(ctrls, [np.ones(4)] * len(ctrls), lengths)
     nurbs = _assemble(ctrls, [d.weights for d in designs], lengths)
-    return RationalFit(polynomial=polynomial, nurbs=nurbs, spans=designs,
+    return RationalFit(polynomial=polynomial, nurbs=nurbs, spans=designs, breaks=tuple(spans),
                        energy_path=fairness.bending_energy(path),
                        energy_before=fairness.bending_energy(polynomial),
                        energy_after=fairness.bending_energy(nurbs),

@@ -216,3 +216,34 @@ def test_fit_rejects_bad_breaks():
     path = curve_from_parametric(RationalBezier(HOOK, np.ones(4)), 50)
     with pytest.raises(ValueError, match="breaks"):
         W.fit_rational(path, breaks=[0, 10])
+
+
+def test_fit_with_tolerance_splits_spans_until_the_path_is_followed():
+    from scipy.spatial.distance import cdist
+
+    from planner import cbs
+    from planner.geometry import Pose
+
+    # seed 000 Task 3: an S-curve that one cubic span cannot follow
+    path = cbs.solve([Pose(0, 0, math.radians(-60)), Pose(150, 150, math.radians(-60))])
+    coarse = W.fit_rational(path)
+    assert len(coarse.spans) == 1 and coarse.deviation_before > 5.0
+    fit = W.fit_rational(path, tolerance=0.1)
+    assert len(fit.spans) > 1 and fit.breaks[0] == 0 and fit.breaks[-1] == len(path.s) - 1
+    lo, hi = fit.polynomial.domain
+    dense = fit.polynomial.evaluate(np.linspace(lo, hi, 30001))
+    assert np.max(np.min(cdist(path.points, dense), axis=1)) <= 0.1
+    np.testing.assert_allclose(fit.nurbs.evaluate(fit.nurbs.breakpoints), path.points[list(fit.breaks)], atol=1e-9)
+    assert fit.energy_after <= fit.energy_before * (1 + 1e-10)
+    assert fit.energy_before == pytest.approx(fit.energy_path, rel=1e-3)  # the fit has the path's energy
+
+
+def test_fit_tolerance_errors():
+    from planner.curves.rational import circular_arc
+
+    # no polynomial cubic is a circular arc: 1e-9 cannot be met with 9 samples
+    path = circular_arc((0.0, 0.0), 10.0, 0.0, 2.5).to_curve(9)
+    with pytest.raises(ConvergenceError, match="sample the path more densely"):
+        W.fit_rational(path, tolerance=1e-9)
+    with pytest.raises(ValueError, match="tolerance"):
+        W.fit_rational(path, tolerance=0.0)
