@@ -304,6 +304,7 @@ def _wait_until(deadline: float) -> None:
 
 def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSpec], *,
            realtime: bool = True, max_step: float | Sequence[float] | None = None,
+           start_tolerance: float | None = None,
            progress: Callable[[int, int], None] | None = None) -> StreamLog:
     """Stream ``trajectory`` to ``driver`` at ``trajectory.rate_hz`` and return the log.
 
@@ -312,6 +313,11 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     back → stop (hold) → close. ``realtime=False`` runs as fast as the driver allows
     (simulated drivers are still advanced one period per cycle). ``progress(k, n)`` is
     called after each cycle.
+
+    ``start_tolerance`` (rad): when given, the joints are read after ``enable`` and the
+    stream is refused with ``LimitError`` (nothing sent, controlled stop) unless every joint
+    is within it of ``q[0]`` - real servos are wherever they were left, and the first
+    command is otherwise a jump at the servos' profile velocity.
 
     A ``KeyboardInterrupt`` or SIGINT ends the stream with ``ended='interrupted'`` and the
     log is returned. Any other exception is re-raised after the controlled stop, with the
@@ -339,6 +345,8 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
         with _SigintFlag() as sigint:
             driver.open()
             driver.enable()
+            if start_tolerance is not None:
+                _check_start(trajectory.q[0], driver.read(), names, start_tolerance)
             previous: NDArray[np.float64] | None = None
             t0 = time.perf_counter()
             for k in range(n):
@@ -387,6 +395,16 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
             pass
         raise failure
     return log
+
+
+def _check_start(q0: NDArray[np.float64], q_now: NDArray[np.float64], names: tuple[str, ...],
+                 tolerance: float) -> None:
+    gap = np.abs(np.asarray(q_now, dtype=float) - q0)
+    if not np.all(gap <= tolerance):
+        j = int(np.argmax(np.where(np.isfinite(gap), gap, np.inf)))
+        raise LimitError(f"joint {names[j]!r} is at {float(q_now[j]):.6g} rad but the trajectory starts at "
+                         f"{float(q0[j]):.6g} rad (more than {tolerance:.6g} rad away); move it to the start "
+                         "first. Nothing was sent")
 
 
 def _controlled_stop(driver: Driver, failure: BaseException | None) -> None:

@@ -66,7 +66,8 @@ class FakeDriver(DriverBase):
 
     def read(self):
         measured = self.q.copy()
-        self.q = self.sent[-1].copy()
+        if self.sent:
+            self.q = self.sent[-1].copy()
         return measured
 
     def stop(self):
@@ -127,6 +128,18 @@ def test_limit_violation_refused_before_driver_is_touched(bad, match):
     with pytest.raises(LimitError, match=match):
         stream(drv, bad_traj, JOINTS)
     assert drv.calls == [] and drv.sent == []
+
+
+def test_start_far_from_the_joints_is_refused():
+    traj = smooth([0.3, -0.2])
+    q = traj.q + np.array([0.0, 0.05])  # b starts at 0.05 rad; the fake's joints are at 0
+    shifted = JointTrajectory(traj.t, q, traj.qd, traj.qdd, traj.joint_names, traj.rate_hz)
+    drv = FakeDriver()
+    with pytest.raises(LimitError, match="joint 'b' is at 0 rad but the trajectory starts at 0.05"):
+        stream(drv, shifted, JOINTS, realtime=False, start_tolerance=0.01)
+    assert drv.calls == ["open", "enable", "stop", "close"] and drv.sent == []
+    log = stream(FakeDriver(), shifted, JOINTS, realtime=False, start_tolerance=0.06)
+    assert log.ended == "completed"
 
 
 def test_step_limit_checked_separately():

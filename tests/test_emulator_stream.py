@@ -173,6 +173,18 @@ def test_limit_violating_trajectory_sends_nothing():
         assert emu.writes == [] and emu.received == []  # the port was not even opened
 
 
+def test_start_away_from_the_servos_sends_only_holds():
+    traj = quintic(rate=100.0, duration=0.5)
+    start = expected_ticks(traj.q[0])
+    with ServoEmulator(IDS, initial={4: start[3] + 200}) as emu:  # right_shoulder 200 ticks away
+        with pytest.raises(LimitError, match="right_shoulder"):
+            stream(driver_for(emu, 100.0), traj, JOINTS, start_tolerance=0.02)
+        goals = sync_goal_writes(emu)
+    held = start.copy()
+    held[3] += 200
+    assert len(goals) >= 1 and np.all(goals == held)  # every goal written is where the servos are
+
+
 def test_missing_servo_reported_with_ids_found():
     with ServoEmulator([1, 2, 3, 5, 6, 9]) as emu:
         with pytest.raises(DriverError) as info:
