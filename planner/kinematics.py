@@ -1,17 +1,20 @@
 """Planar serial arms: forward and inverse kinematics.
 
 An arm has n revolute joints about z. Joint i turns link i (length ``links[i]``, mm);
-the base pose (x_b, y_b, θ_b) places joint 1. With φ_i = θ_b + q_1 + ... + q_i the tool
-point (end of the last link) is
+the base pose (x_b, y_b, θ_b) places joint 1. The tool frame sits at the offset
+``tool`` = (t_x, t_y, t_θ) in the frame of the last link's end (x along the link; default
+zero: the tool is the end of the last link). With φ_i = θ_b + q_1 + ... + q_i the tool is
 
-    x = x_b + Σ L_i cos φ_i,   y = y_b + Σ L_i sin φ_i,   heading = φ_n.
+    x = x_b + Σ L_i cos φ_i + t_x cos φ_n - t_y sin φ_n,
+    y = y_b + Σ L_i sin φ_i + t_x sin φ_n + t_y cos φ_n,   heading = φ_n + t_θ.
 
 Angles in radians (CCW), lengths in the config's unit (mm).
 
 Inverse kinematics: closed form for 2 joints (position; the heading of the request is
-ignored) and 3 joints (position and heading, through the wrist point tool - L_3 t(φ)),
-each with two elbow branches: ``+1`` (q_2 > 0: the forearm turns counter-clockwise from
-the upper arm) and ``-1`` (q_2 < 0).
+ignored; the forearm reaches the tool point as one effective link) and 3 joints (position
+and heading, through the wrist point: the tool minus the offset and the last link, both
+along φ_3 = heading - t_θ), each with two elbow branches: ``+1`` (the forearm turns
+counter-clockwise from the upper arm; q_2 > 0 without a tool offset) and ``-1``.
 For 4 or more joints a damped-least-squares iteration solves position and heading,
 warm-started from the previous waypoint so paths stay continuous.
 
@@ -57,7 +60,8 @@ class UnreachableError(InfeasibleError):
 
 @dataclass(frozen=True)
 class PlanarArm:
-    """A planar serial arm: ``links`` (mm), ``base`` pose, joint limits ``lower``/``upper`` (rad)."""
+    """A planar serial arm: ``links`` (mm), ``base`` pose, joint limits ``lower``/``upper`` (rad),
+    ``tool`` offset in the frame of the last link's end (mm, rad)."""
 
     links: tuple[float, ...]
     base: Pose
@@ -65,6 +69,7 @@ class PlanarArm:
     upper: tuple[float, ...]
     joint_names: tuple[str, ...]
     name: str = "arm"
+    tool: Pose = Pose(0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         n = len(self.links)
@@ -90,8 +95,9 @@ class PlanarArm:
 
     @property
     def reach(self) -> float:
-        """Sum of the link lengths."""
-        return float(sum(self.links))
+        """Largest possible distance of the tool point from the base: the link lengths plus the
+        length of the tool offset."""
+        return float(sum(self.links)) + math.hypot(self.tool.x, self.tool.y)
 
     # ------------------------------------------------------------------ forward
     def joint_points(self, q: ArrayLike) -> FloatArray:
@@ -110,14 +116,20 @@ class PlanarArm:
         q = np.asarray(q, dtype=float)
         if q.shape[-1] != self.dof:
             raise ValueError(f"q must have {self.dof} joint values in its last axis, got shape {q.shape}")
-        tip = self.joint_points(q)[..., -1, :]
-        return np.concatenate([tip, (self.base.heading + np.sum(q, axis=-1))[..., None]], axis=-1)
+        phi = self.base.heading + np.sum(q, axis=-1)
+        tip = self.joint_points(q)[..., -1, :] + self._offset(phi)
+        return np.concatenate([tip, (phi + self.tool.heading)[..., None]], axis=-1)
+
+    def _offset(self, phi: FloatArray) -> FloatArray:
+        """The tool point's offset from the last link's end for last-link angles ``phi``, (..., 2)."""
+        c, s = np.cos(phi), np.sin(phi)
+        return np.stack([self.tool.x * c - self.tool.y * s, self.tool.x * s + self.tool.y * c], axis=-1)
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """d(x, y, heading)/dq, shape (..., 3, n)."""
         q = np.asarray(q, dtype=float)
         pts = self.joint_points(q)
-        tip = pts[..., -1:, :]
+        tip = pts[..., -1:, :] + self._offset(self.base.heading + np.sum(q, axis=-1))[..., None, :]
         r = tip - pts[..., :-1, :]  # joint i to tool
         return np.stack([-r[..., 1], r[..., 0], np.ones_like(r[..., 0])], axis=-2)
 
@@ -135,33 +147,44 @@ class PlanarArm:
         d = xy - np.array([self.base.x, self.base.y])
         return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
 
+    def _planar_pair(self) -> tuple[float, float, float]:
+        """(L1, L2, α) of the two links the closed form solves: for 3 joints the first two links
+        (α = 0); for 2 joints the upper arm and the effective forearm from the elbow to the tool
+        point, of length |(L_2 + t_x, t_y)| and turned by α = atan2(t_y, L_2 + t_x) from link 2."""
+        L1, L2 = self.links[0], self.links[1]
+        if self.dof == 3:
+            return L1, L2, 0.0
+        return L1, math.hypot(L2 + self.tool.x, self.tool.y), math.atan2(self.tool.y, L2 + self.tool.x)
+
     def _two_link(self, target: FloatArray, branch: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Closed-form (q1, q2) reaching ``target`` (N, 2, base frame) and the law-of-cosines c2."""
-        L1, L2 = self.links[0], self.links[1]
+        L1, L2, alpha = self._planar_pair()
         r2 = np.sum(target**2, axis=-1)
         c2 = (r2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
         q2 = branch * np.arccos(np.clip(c2, -1.0, 1.0))
         q1 = np.arctan2(target[..., 1], target[..., 0]) - np.arctan2(L2 * np.sin(q2), L1 + L2 * np.cos(q2))
-        return q1, q2, c2
+        return q1, q2 - alpha, c2
 
     def _closed_form(self, poses: FloatArray, branch: int) -> tuple[FloatArray, FloatArray]:
         """Joint angles (N, n) on ``branch`` (angles wrapped to (-π, π]) and c2 per pose."""
         if self.dof == 3:
-            wrist = poses[:, :2] - self.links[2] * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+            phi3 = poses[:, 2] - self.tool.heading
+            last = np.column_stack([np.cos(phi3), np.sin(phi3)])
+            wrist = poses[:, :2] - self._offset(phi3) - self.links[2] * last
         else:
             wrist = poses[:, :2]
         q1, q2, c2 = self._two_link(self._to_base(wrist), branch)
         cols = [q1, q2]
         if self.dof == 3:
-            cols.append(poses[:, 2] - self.base.heading - q1 - q2)
+            cols.append(phi3 - self.base.heading - q1 - q2)
         return wrap_angle(np.column_stack(cols)), c2
 
     def _reach_problem(self, poses: FloatArray, c2: FloatArray, singular_tol: float) -> tuple[int, str, str] | None:
         """First waypoint out of reach or singular, as (index, reason, message), or None."""
-        L1, L2 = self.links[0], self.links[1]
+        L1, L2, _ = self._planar_pair()
         rmin, rmax = abs(L1 - L2), L1 + L2
         r = np.sqrt(np.maximum(L1 * L1 + L2 * L2 + 2 * L1 * L2 * c2, 0.0))
-        what = "wrist point (tool minus the last link along the heading)" if self.dof == 3 else "tool point"
+        what = "wrist point (tool minus the tool offset and the last link)" if self.dof == 3 else "tool point"
         out = (r > rmax) | (r < rmin)
         near = (r > rmax - singular_tol) | (r < rmin + singular_tol) | ((rmin == 0.0) & (r < singular_tol))
         bad = np.flatnonzero(out | near)

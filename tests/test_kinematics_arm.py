@@ -17,10 +17,10 @@ from planner.errors import InfeasibleError
 DEG = math.pi / 180
 
 
-def arm(links, base=Pose(0, 0, 0), limit=170.0):
+def arm(links, base=Pose(0, 0, 0), limit=170.0, tool=Pose(0, 0, 0)):
     n = len(links)
     return PlanarArm(links=tuple(links), base=base, lower=(-limit * DEG,) * n, upper=(limit * DEG,) * n,
-                     joint_names=tuple(f"j{i}" for i in range(n)))
+                     joint_names=tuple(f"j{i}" for i in range(n)), tool=tool)
 
 
 ARM2 = arm([100.0, 80.0], Pose(10, -20, 0.3))
@@ -38,12 +38,19 @@ def test_fk_by_hand():
     assert a.fk(q).shape == (4, 5, 3)
 
 
+def test_tool_offset_by_hand():
+    # links 2, 1 from (0, 0), q = (90°, -90°): link 1 up to (0, 2), link 2 right to (1, 2); the
+    # tool 0.5 further along link 2 and 0.25 to its left, turned by 30°.
+    a = arm([2.0, 1.0], tool=Pose(0.5, 0.25, math.pi / 6))
+    np.testing.assert_allclose(a.fk([math.pi / 2, -math.pi / 2]), [1.5, 2.25, math.pi / 6], atol=1e-12)
+
+
 def test_jacobian_matches_finite_differences():
     q = np.array([0.3, -0.7, 1.1, 0.4])
-    J = ARM4.jacobian(q)
     h = 1e-6
-    fd = np.column_stack([(ARM4.fk(q + h * e) - ARM4.fk(q - h * e)) / (2 * h) for e in np.eye(4)])
-    np.testing.assert_allclose(J, fd, atol=1e-6)
+    for a in (ARM4, arm([100.0, 90.0, 70.0, 40.0], Pose(5, 5, -0.2), tool=Pose(20.0, -15.0, 0.7))):
+        fd = np.column_stack([(a.fk(q + h * e) - a.fk(q - h * e)) / (2 * h) for e in np.eye(4)])
+        np.testing.assert_allclose(a.jacobian(q), fd, atol=1e-6)
 
 
 def test_tool_speed_matches_finite_differences_of_fk():
@@ -55,6 +62,7 @@ def test_tool_speed_matches_finite_differences_of_fk():
 
 
 joint = st.floats(-165 * DEG, 165 * DEG)
+TOOLS = st.tuples(st.floats(-40, 40), st.floats(-40, 40), st.floats(-math.pi, math.pi))
 
 
 @settings(max_examples=50, deadline=None)
@@ -105,8 +113,42 @@ def test_rigid_motion_of_base_and_poses_leaves_joint_angles_unchanged(dx, dy, tu
     np.testing.assert_allclose(moved.ik_path(P), q, atol=1e-7)
 
 
-def both_branches_exist(a, poses):
-    return {b: a.ik_path(poses, branch=b) for b in (1, -1)}
+@settings(max_examples=40, deadline=None)
+@given(joint, joint, TOOLS)
+def test_round_trip_two_joints_with_tool_offset(q1, q2, tool):
+    """The forearm to the tool point is one link of length |(L2 + tx, ty)|, turned by
+    α = atan2(ty, L2 + tx): the branch is the sign of q2 + α (computed here by hand)."""
+    a = arm([100.0, 80.0], Pose(5, -7, 0.4), tool=Pose(*tool))
+    elbow = q2 + math.atan2(tool[1], 80.0 + tool[0])
+    if abs(math.sin(elbow)) < 0.05:
+        return  # folded or stretched: singular
+    pose = a.fk([q1, q2])
+    sol = a.ik(Pose(*pose), branch=1 if math.remainder(elbow, 2 * math.pi) > 0 else -1)
+    np.testing.assert_allclose(a.fk(sol)[:2], pose[:2], atol=1e-8)
+    np.testing.assert_allclose(np.remainder(sol - [q1, q2] + math.pi, 2 * math.pi) - math.pi, 0.0, atol=1e-7)
+
+
+@settings(max_examples=40, deadline=None)
+@given(joint, joint.filter(lambda v: abs(v) > 0.02), joint, TOOLS)
+def test_round_trip_three_joints_with_tool_offset(q1, q2, q3, tool):
+    a = arm([180.0, 150.0, 50.0], Pose(0, -250, math.pi / 2), tool=Pose(*tool))
+    q = np.array([q1, q2, q3])
+    pose = a.fk(q)
+    sol = a.ik(Pose(*pose), branch=int(np.sign(q2)))
+    got = a.fk(sol)
+    np.testing.assert_allclose(got[:2], pose[:2], atol=1e-8)
+    assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-9
+    np.testing.assert_allclose(sol, q, atol=1e-7)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1.2, 1.2), min_size=4, max_size=4), TOOLS)
+def test_round_trip_dls_with_tool_offset(q, tool):
+    a = arm([100.0, 90.0, 70.0, 40.0], Pose(5, 5, -0.2), tool=Pose(*tool))
+    pose = a.fk(q)
+    got = a.fk(a.ik(Pose(*pose), q_start=np.array(q) + 0.05))
+    np.testing.assert_allclose(got[:2], pose[:2], atol=1e-6)
+    assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-8
 
 
 def circle_poses(n=400, radius=60.0, centre=(0.0, 0.0), turn=2 * math.pi):
