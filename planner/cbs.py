@@ -22,7 +22,7 @@ Two ways to finish (``finish=``):
 * ``"clothoid"`` (default) - the converged CBS is the starting point of a Newton solve of
   its own limit (infinitely many imaginary points): a G2 piecewise clothoid, curvature
   linear in arc length between real points (see :mod:`planner.cbs_clothoid`). This gives
-  machine-precision length and energy at a fraction of the cost of the ~300 imaginary
+  length and energy to ~1e-11 (Newton residual) at a fraction of the cost of the ~300 imaginary
   points per span the seed's scheme needs for 1e-5 (Task 3).
 
 Angles are radians CCW from +x (the seed's clockwise angles are converted: its Task 1
@@ -113,7 +113,7 @@ def solve(
     imaginary points per span (default: from the turning of the starting guess and
     ``theta_max``, see :mod:`planner.cbs_start`); ``tol`` convergence of max |W|
     relative to the largest chord (default 1e-3 with the clothoid finish, whose Newton
-    polish then converges to 1e-12, and 1e-10 with ``finish="cbs"``); ``max_iter``; ``max_points`` cap on the polygon size;
+    polish then converges to 1e-11, and 1e-10 with ``finish="cbs"``); ``max_iter``; ``max_points`` cap on the polygon size;
     ``finish`` ("clothoid" or "cbs", see the module doc); ``max_turn`` heading change per
     output sample for the clothoid finish (rad).
 
@@ -356,8 +356,35 @@ def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool) -> cb
     if conds[1] == "clamped":
         phi0[-1] += float(np.pi - np.mod(np.pi - (h1 - phi0[-1]), 2 * np.pi))
     turning = round((heading[-1] - heading[0]) / (2 * math.pi)) if closed else 0
-    return cbs_clothoid.fit(pts, phi0, kappa[ridx], np.diff(s[bounds]), closed=closed,
-                            start=conds[0], end=conds[1], turning=turning)
+    return cbs_clothoid.fit(pts, phi0, _span_line_kappa(s, kappa, bounds, closed), np.diff(s[bounds]),
+                            closed=closed, start=conds[0], end=conds[1], turning=turning)
+
+
+def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, closed: bool) -> FloatArray:
+    """Curvature at the real points from a least-squares line kappa(s) over each span.
+
+    The limit's curvature is linear in s on a span, the CBS vertex values scatter about it
+    by O(h^2) (most at the span ends, where a vertex has one section); the line fitted to
+    all vertices of the span (trapezoid weights) is a better Newton start. At an interior
+    real point the two adjacent spans' values are averaged.
+    """
+    h = np.diff(s)
+    span = np.searchsorted(bounds, np.arange(len(h)), side="right") - 1
+    base = s[bounds[:-1]][span]
+    nspan = len(bounds) - 1
+    sums = []
+    for sv, kv in ((s[:-1] - base, kappa[:-1]), (s[1:] - base, kappa[1:])):
+        w = 0.5 * h
+        sums.append([np.bincount(span, w * q, minlength=nspan)
+                     for q in (np.ones_like(sv), sv, sv * sv, kv, kv * sv)])
+    S0, S1, S2, T0, T1 = (a + b for a, b in zip(*sums))
+    det = S0 * S2 - S1 * S1
+    slope = (S0 * T1 - S1 * T0) / det
+    icpt = (T0 - slope * S1) / S0
+    k_start, k_end = icpt, icpt + slope * np.diff(s[bounds])
+    if closed:
+        return 0.5 * (k_start + np.roll(k_end, 1))
+    return np.concatenate(([k_start[0]], 0.5 * (k_start[1:] + k_end[:-1]), [k_end[-1]]))
 
 
 def _energy(s: FloatArray, k: FloatArray) -> float:

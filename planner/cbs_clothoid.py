@@ -86,7 +86,7 @@ def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
 
 def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: FloatArray, *,
         closed: bool, start: str = "clamped", end: str = "clamped",
-        turning: int = 0, tol: float = 1e-12, max_iter: int = 30) -> ClothoidSpline:
+        turning: int = 0, tol: float = 1e-11, max_iter: int = 30) -> ClothoidSpline:
     """Newton solve of the G2 clothoid spline from an initial guess (a converged CBS).
 
     ``phi0`` (n,) unwrapped headings at the points (for clamped ends ``phi0[0]`` and
