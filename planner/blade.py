@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +44,8 @@ from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Curve, FloatArray
 from planner.kinematics import PlanarArm, UnreachableError
 from planner.path import ToolPath, discretize
-from planner.timing import Progress, parametrize, path_spline
+from planner.progress import Progress
+from planner.timing import parametrize, path_spline
 from planner.trajectory import JointTrajectory
 
 #: Default longest step between tool poses (mm); halved while the followed path deviates too much.
@@ -75,11 +75,6 @@ class BladePlan:
     waypoints: FloatArray
     trajectory: JointTrajectory
     report: Mapping[str, Any] = field(default_factory=dict)
-
-
-def stderr_progress(stage: str, fraction: float) -> None:
-    """A progress callback printing ``wireplan: <stage> <percent>`` lines to stderr."""
-    print(f"wireplan: {stage} {100.0 * fraction:5.1f} %", file=sys.stderr, flush=True)
 
 
 def lead_heading(sigma: FloatArray, heading: float, kappa: float, length: float) -> FloatArray:

@@ -58,12 +58,15 @@ from scipy.interpolate import CubicSpline
 
 from planner.errors import LimitError
 from planner.geometry import FloatArray
+from planner.progress import Progress
 from planner.trajectory import JointTrajectory
 
-__all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "Progress", "ToolSpeed"]
+__all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "ToolSpeed"]
 
-Progress = Callable[[str, float], None]
-"""A progress callback: ``progress(stage, fraction_done)``."""
+ToolSpeed = Callable[[FloatArray, FloatArray], FloatArray]
+"""``tool_speed_of(q, qd)``: the tool's speed for joint positions and velocities (M, dof),
+shape (M,); it must be homogeneous of degree one in qd (e.g. |J(q) qd|)."""
+
 
 _ATTEMPTS = 6
 _REL_TOL = 1e-9  # relative slack when comparing samples with the limits (round-off only)
@@ -203,11 +206,6 @@ def check_limits(traj: JointTrajectory, vmax: ArrayLike, amax: ArrayLike, *, qmi
             k, j = np.argwhere(bad)[0]
             raise LimitError(f"joint '{traj.joint_names[j]}' position {math.degrees(traj.q[k, j]):.4f} deg at "
                              f"t = {traj.t[k]:.3f} s is {what} limit {math.degrees(b[j]):.4f} deg")
-
-
-ToolSpeed = Callable[[FloatArray, FloatArray], FloatArray]
-"""``tool_speed_of(q, qd)``: the tool's speed for joint positions and velocities (M, dof),
-shape (M,); it must be homogeneous of degree one in qd (e.g. |J(q) qd|)."""
 
 
 def _tool_rate(tool_speed_of: ToolSpeed, q: FloatArray, d1: FloatArray) -> FloatArray:
