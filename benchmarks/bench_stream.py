@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -148,8 +149,9 @@ def main() -> None:
     med = statistics.median
     bytes_per_cycle = med(per_cycle)
     delay_s = len(ids) * config.bus.return_delay_us * 1e-6
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"# streaming {len(ids)} servos on the emulator (median of {args.repeat} runs; "
-          f"return delay {config.bus.return_delay_us} us)\n")
+          f"return delay {config.bus.return_delay_us} us; load average {load} on {os.cpu_count()} CPUs)\n")
     print(f"bytes per cycle on the wire: {bytes_per_cycle:.1f} counted by the emulator, "
           f"{codec_bytes_per_cycle(len(ids)):.1f} from the packet sizes of drivers.protocol2\n")
     print("| loop | cycles/s | p50 jitter (ms) | p99 jitter (ms) | vs driver |")

@@ -483,7 +483,6 @@ class DynamixelDriver(DriverBase):
         if result != COMM_SUCCESS:
             raise DriverError(f"sync write of Goal Position (address {ADDR_GOAL_POSITION}) failed: "
                               f"{self._result_text(result)}", address=ADDR_GOAL_POSITION, result=result)
-        self.last_goal = np.asarray(ticks, dtype=np.int64).copy()
 
     def read(self) -> NDArray[np.float64]:
         """Present positions (rad); retries failed servos within the cycle budget."""
