@@ -14,28 +14,16 @@ on scipy.integrate.quad for the weight design.
 from __future__ import annotations
 
 import math
-import statistics
-import time
-from typing import Callable
 
 import numpy as np
 from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize, root
 
+from bench_curves import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import synthesis as S
 from planner import weights as W
 from planner.curves.rational import RationalBezier
-
-
-def median_time(fn: Callable[[], object], repeat: int = 9) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def scipy_kappa(x: np.ndarray, y: np.ndarray) -> np.ndarray:
