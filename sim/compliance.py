@@ -1,0 +1,84 @@
+"""The arms' give under the wire's end loads, predicted without the simulator.
+
+A Dynamixel in position mode (and the MuJoCo position actuator that models it, see
+:mod:`sim.servo`) is a spring of stiffness ``kp`` towards its goal: at rest
+``kp (q_goal − q) + τ_ext = 0``. The wire loads both grippers (its end reactions, from
+:func:`planner.gnb.solve`), so the arms settle at ``q = q_goal + τ_ext(q) / kp`` with
+``τ_ext = Jᵀ w`` (``J`` the tool Jacobian of :class:`planner.kinematics.PlanarArm`, ``w``
+the force and moment the wire applies to the gripper at the clamp point), and the wire at
+the GNB equilibrium between the clamp poses those joint angles reach. This module solves
+that coupled equilibrium by fixed-point iteration (the wire is much softer than the
+servos: each iteration gains about two digits).
+
+Units: rad, N·m (joint torques), N·m/rad (stiffness); poses mm and rad; GNB forces N and
+moments N·mm (EI in N·mm²).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner import gnb
+from planner.config import CellConfig
+from planner.errors import ConvergenceError
+from planner.geometry import Pose
+from planner.gnb import GNBResult
+from planner.kinematics import PlanarArm
+from sim import servo as sv
+from sim.cell import CLAMP_YAW
+
+FloatArray = NDArray[np.float64]
+
+
+def joint_stiffness(config: CellConfig) -> FloatArray:
+    """Position-servo stiffness ``kp`` (N·m/rad) of every joint, config order."""
+    return np.array([sv.servo_dynamics(j.servo.model).kp for j in config.joints])
+
+
+def clamp_poses(config: CellConfig, q: FloatArray) -> tuple[Pose, Pose]:
+    """The wire's end poses (mm, rad) held by the two grippers at joint angles ``q`` (rad)."""
+    arms = [PlanarArm.from_spec(a) for a in config.arms]
+    tools = [arm.fk(part) for arm, part in zip(arms, np.split(np.asarray(q, float), [arms[0].dof]))]
+    return tuple(Pose(float(t[0]), float(t[1]), float(t[2]) - yaw)  # type: ignore[return-value]
+                 for t, yaw in zip(tools, CLAMP_YAW))
+
+
+def wire_joint_torques(config: CellConfig, q: FloatArray, shape: GNBResult) -> FloatArray:
+    """Joint torques (N·m, config order) that the wire of equilibrium ``shape`` exerts on the
+    arms at joint angles ``q`` (rad): ``Jᵀ w`` per arm, ``w`` = minus the gripper's reaction."""
+    arms = [PlanarArm.from_spec(a) for a in config.arms]
+    loads = (np.array([-shape.force[0], -shape.force[1], -shape.moment]),
+             np.array([-shape.end_force[0], -shape.end_force[1], -shape.end_moment]))
+    out = []
+    for arm, part, w in zip(arms, np.split(np.asarray(q, float), [arms[0].dof]), loads):
+        J = arm.jacobian(part)  # d(x [mm], y [mm], heading)/dq: Jᵀw is in N·mm
+        out.append(1e-3 * (J.T @ w))
+    return np.concatenate(out)
+
+
+def held_equilibrium(config: CellConfig, q_goal: FloatArray, guess: GNBResult, *, tol: float = 1e-12,
+                     max_iterations: int = 30) -> tuple[FloatArray, GNBResult]:
+    """Joint angles (rad) and wire shape at rest when the servos hold ``q_goal`` (rad) against
+    the wire; ``guess`` is the wire's shape near there (e.g. the planned one). Raises
+    :class:`ConvergenceError` if the joint update does not fall below ``tol`` rad."""
+    assert config.wire is not None
+    q_goal = np.asarray(q_goal, dtype=float)
+    k = joint_stiffness(config)
+    q, shape, step = q_goal.copy(), guess, np.inf
+    for it in range(1, max_iterations + 1):
+        a, b = clamp_poses(config, q)
+        shape = gnb.solve(a, b, length=config.wire.length, EI=config.wire.bending_stiffness, guess=shape,
+                          stability=False)
+        q_new = q_goal + wire_joint_torques(config, q, shape) / k
+        step, q = float(np.max(np.abs(q_new - q))), q_new
+        if step < tol:
+            a, b = clamp_poses(config, q)
+            shape = gnb.solve(a, b, length=config.wire.length, EI=config.wire.bending_stiffness, guess=shape,
+                              stability=False)
+            return q, shape
+    raise ConvergenceError(f"the arm-wire equilibrium did not converge: last joint update {step:.3g} rad",
+                           iterations=max_iterations, residual=step)
+
+
+__all__ = ["joint_stiffness", "clamp_poses", "wire_joint_torques", "held_equilibrium"]
