@@ -157,7 +157,9 @@ def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index:
         return gnb.solve(left, right, cell.wire.length, EI=cell.EI, guess=guess,
                          radius=cell.wire.radius, yield_strain=cell.wire.yield_strain)
     except (ConvergenceError, InfeasibleError) as exc:
-        raise StepFailure(index, cell.steps, f"no wire equilibrium: {exc}") from exc
+        near = (" near the previous step's (a fold: the wire would snap through)"
+                if guess is not None and isinstance(exc, ConvergenceError) else "")
+        raise StepFailure(index, cell.steps, f"no wire equilibrium{near}: {exc}") from exc
 
 
 def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
@@ -377,7 +379,8 @@ def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal:
     for *_, what, lam, r in sorted(screened, key=lambda c: c[:3])[:VIA_ATTEMPTS]:
         left = interpolate_poses(ends[0], ends[1], lam)
         pr, planned = _compose(poses_to_array(left), r)
-        right = [Pose(*p) for p in pr]
+        # the chart's end poses carry its integration error (~1e-8 L): use the exact requested ones
+        right = [start.end] + [Pose(*p) for p in pr[1:-1]] + [goal.end]
         try:
             shapes, q = follow(cell, left, right, progress, what, expected=planned)
         except StepFailure as exc:
