@@ -317,3 +317,24 @@ def test_closed_spline_matches_the_curves_package_periodic_spline():
     t = np.linspace(0, mine.domain[1], 301)[1:-1]
     for order in range(3):
         np.testing.assert_allclose(mine.derivative(t, order), other.derivative(t, order), atol=1e-10)
+
+
+@pytest.mark.parametrize("symmetry, angles_deg, mirror", [
+    ("x", [0, 45, 90, 135, 180], np.array([1.0, -1.0])),    # mirror about the horizontal axis
+    ("y", [-90, -45, 0, 45, 90], np.array([-1.0, 1.0])),    # mirror about the vertical axis
+])
+def test_single_mirror_symmetries_about_an_offset_centre(symmetry, angles_deg, mirror):
+    center = np.array([2.0, -1.0])
+    p = S.polar_parametrisation(np.radians(angles_deg), symmetry, center=tuple(center))
+    assert p.v.shape == (8, 5)
+    target = np.array([1.2, 1.05, 0.9, 1.0, 1.1])  # no symmetry beyond the declared one
+    res = S.synthesize(p, target, np.ones(5), tol=1e-10)
+    rel = res.support - center
+    # the supporting points are their own mirror image set, ordered counter-clockwise
+    images = rel * mirror
+    assert max(np.min(np.hypot(*(rel - q).T)) for q in images) < 1e-12
+    assert np.all(np.diff(np.unwrap(np.arctan2(rel[:, 1], rel[:, 0]))) > 0)
+    # scipy's periodic spline on the result: every point has the curvature of its free point
+    kappa = scipy_node_curvature(*res.support.T)[0]
+    owner = np.argmax(np.abs(p.v) + np.abs(p.w), axis=1)
+    np.testing.assert_allclose(kappa, target[owner], atol=1e-9)
