@@ -711,7 +711,8 @@ def run(
 
     ``csv``/``svg``/``dxf``: the result curve (:mod:`planner.export`; DXF needs the ``dxf``
     extra). ``plot``: a PNG of every Newton iterate and the result, beside curvature
-    against arc length (:func:`planner.plots.plot_comparison`).
+    against arc length (:func:`planner.plots.plot_comparison`). ``damped`` overrides
+    ``problem.damped``.
     """
     from planner import export, fairness
 

@@ -24,7 +24,8 @@ log-weights (so weights stay positive) with BFGS, then Newton steps on a
 central-difference Hessian until the gradient vanishes to ~1e-10 relative.
 
 :func:`fit_rational` fits a fair path (e.g. a CBS result) span by span with cubic Bézier
-pieces through its real points with its tangents (a G1 NURBS), then optimises each
+pieces through its real points with its tangents (a G1 NURBS; with ``tolerance`` spans are
+split until the polynomial fit is within it of the path), then optimises each
 span's weights, reporting the bending energy and the deviation from the path before
 (polynomial, w = 1) and after.
 """
