@@ -29,7 +29,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Callable, Literal, Sequence
+from typing import Any, Callable, Literal, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,14 +42,20 @@ from planner.gnb_guess import guess_states
 from planner.gnb_stability import stability_margin
 
 FloatArray = NDArray[np.float64]
+Progress = Union[bool, Callable[[int, int, "GNBResult"], None]]
 EndCondition = Literal["clamped", "pinned", "free"]
 
 #: Default number of elements (fourth-order scheme: relative energy error ≲ 1e-8 on the
 #: seed's tasks and on loops up to 2π turning; see docs/gnb.md).
-DEFAULT_ELEMENTS = 96
+DEFAULT_ELEMENTS = 128
 #: Stability threshold on the dimensionless criterion μ L²/EI.
 STABILITY_THRESHOLD = 1e-6
 _BAND = 8
+#: A cold start that fails on a wire shorter than EASY_SLACK × gripper distance is retried
+#: by continuation from that length.
+EASY_SLACK = 1.5
+#: Continuation: at most this many solves per requested length step.
+MAX_CONTINUATION_SOLVES = 40
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,7 +165,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
     doubled (up to 1) after each accepted step.
     """
-    R, J = residuals(X, el, True)
+    R, _ = residuals(X, el, False)
     F = _residual(X, el, bc, end_condition, R)
     norm = float(np.max(np.abs(F)))
     g = 1.0
@@ -168,6 +174,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
         if it >= max_iterations:
             raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
         it += 1
+        _, J = residuals(X, el, True)
         try:
             dz = _newton_step(J, F, end_condition)  # type: ignore[arg-type]
         except np.linalg.LinAlgError as exc:
@@ -175,7 +182,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
                                    residual=norm) from exc
         while True:
             X_new = X + g * dz
-            R, J = residuals(X_new, el, True)
+            R, _ = residuals(X_new, el, False)
             F_new = _residual(X_new, el, bc, end_condition, R)
             norm_new = float(np.max(np.abs(F_new)))
             if np.isfinite(norm_new) and (norm_new < norm or norm_new <= tol):
@@ -195,8 +202,23 @@ def _chord_turning(start: Pose, end: Pose) -> float:
     return float(wrap_angle(end.heading - chord) - wrap_angle(start.heading - chord))
 
 
-def _warm_states(guess: GNBResult, start: Pose, sigma: FloatArray, L: float) -> FloatArray:
-    """Guess node states from a previous result, moved rigidly onto ``start`` and rescaled to L."""
+def _curve_states(guess: Curve, sigma: FloatArray, L: float) -> FloatArray:
+    """Guess node states from any curve: its heading and curvature at the same arc-length
+    fraction (curvature rescaled to length L; the caller multiplies by EI), zero force."""
+    sg = (guess.s - guess.s[0]) / guess.length
+    X = np.zeros((len(sigma), NSTATE))
+    X[:, 2] = np.interp(sigma, sg, guess.heading)
+    X[:, 3] = np.interp(sigma, sg, guess.curvature) * guess.length / L
+    return X
+
+
+def _warm_states(guess: Curve, start: Pose, sigma: FloatArray, L: float) -> FloatArray:
+    """Guess node states (dimensional moments/forces with EI = 1 for a plain curve) from a
+    previous result or a curve, rotated onto ``start``'s heading and rescaled to L."""
+    if not isinstance(guess, GNBResult):
+        X = _curve_states(guess, sigma, L)
+        X[:, 2] += start.heading - X[0, 2]
+        return X
     G = guess.nodes
     sg = np.linspace(0.0, 1.0, len(G))
     rot = start.heading - G[0, 2]
@@ -223,7 +245,7 @@ def solve(
     pressure: float = 0.0,
     elements: int | None = None,
     winding: int = 0,
-    guess: GNBResult | None = None,
+    guess: Curve | None = None,
     radius: float | None = None,
     yield_strain: float | None = None,
     stability: bool = True,
@@ -243,7 +265,9 @@ def solve(
     ``winding``: extra full turns added to the default turning (other branches; default
     turning = end minus start heading, each measured from the chord in (−π, π]).
     ``guess``: a previous result to warm-start from (its branch is followed: the end heading
-    is unwrapped to the value nearest the guess's).
+    is unwrapped to the value nearest the guess's), or any :class:`Curve` whose heading and
+    curvature profile (over the arc-length fraction, turned to the start heading) seed the
+    iteration — e.g. to select a branch.
     ``radius`` and ``yield_strain`` (both or neither): report ``max_strain`` = max|κ|·r and
     ``elastic`` = max_strain ≤ yield_strain.
     ``tol``: residual tolerance, relative to the length (positions) and absolute in angle.
@@ -259,7 +283,8 @@ def solve(
         raise ValueError(f"end_condition must be 'clamped', 'pinned' or 'free', got {end_condition!r}")
     if end_condition != "free" and not isinstance(end, Pose):
         raise ValueError(f"end must be a Pose for a {end_condition} end, got {end!r}")
-    n = int(elements) if elements is not None else (len(guess.nodes) - 1 if guess is not None else DEFAULT_ELEMENTS)
+    warm = isinstance(guess, GNBResult)
+    n = int(elements) if elements is not None else (len(guess.nodes) - 1 if warm else DEFAULT_ELEMENTS)
     if n < 2:
         raise ValueError(f"elements must be at least 2, got {elements!r}")
     EIe = _stiffness(EI, n)
@@ -290,11 +315,15 @@ def solve(
     sigma = np.linspace(0.0, 1.0, n + 1)
     th0 = start.heading
     if guess is not None:
-        if guess.nodes.shape[0] < 2:
+        if not isinstance(guess, Curve):
+            raise ValueError(f"guess must be a GNBResult or a Curve, got {type(guess).__name__}")
+        if warm and guess.nodes.shape[0] < 2:
             raise ValueError("guess has no node states (not a GNBResult from gnb.solve)")
         X = _warm_states(guess, start, sigma, L)
         X[:, 3] *= L / EIr
         X[:, 4:] *= L**2 / EIr
+        if not warm:                      # a plain curve: m = EI κ
+            X[:, 3] *= np.concatenate([EIe, EIe[-1:]])
         X[:, 2] -= X[0, 2] - th0
     if end_condition == "free":
         bc_end = np.zeros(3)
@@ -312,7 +341,18 @@ def solve(
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
     X[:, 0], X[:, 1] = chord_positions(X[:, 2], el.h, X[:, 3], el.EI, 0.0, 0.0)
     bc = np.concatenate([[0.0, 0.0, th0], bc_end])
-    X, iterations, resid = _newton(X, el, bc, end_condition, tol, max_iterations)
+    try:
+        X, iterations, resid = _newton(X, el, bc, end_condition, tol, max_iterations)
+    except ConvergenceError:
+        if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
+            raise
+        # short wire (tight boundary layers): solve at an easier length, follow the branch
+        kwargs = dict(EI=EI, end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure,
+                      elements=n, radius=radius, yield_strain=yield_strain, stability=stability,
+                      samples_per_element=samples_per_element, tol=tol, max_iterations=max_iterations,
+                      label=label)
+        easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
+        return _continue(easy, start, end, L, kwargs)
     return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
                    samples_per_element, radius, yield_strain, label)
 
@@ -392,3 +432,74 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         elastic=elastic, nodes=nodes,
     )
 
+
+
+def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
+              kwargs: dict[str, Any]) -> GNBResult:
+    """Follow ``prev``'s branch to length ``target`` by warm-started solves.
+
+    Tries the whole step first; a failed step is halved, a successful one lets the next
+    step double (never past the target). Raises :class:`ConvergenceError` after
+    ``MAX_CONTINUATION_SOLVES`` solves.
+    """
+    current = prev
+    step = target - prev.reference_length
+    last: ConvergenceError | None = None
+    for _ in range(MAX_CONTINUATION_SOLVES):
+        remaining = target - current.reference_length
+        if remaining == 0.0:
+            return current
+        step = math.copysign(min(abs(step), abs(remaining)), remaining)
+        L_next = target if abs(step) >= abs(remaining) else current.reference_length + step
+        try:
+            current = solve(start, end, L_next, guess=current, **kwargs)
+            step *= 2.0
+        except (ConvergenceError, InfeasibleError) as exc:
+            if isinstance(exc, InfeasibleError) and L_next == target:
+                raise
+            last = exc if isinstance(exc, ConvergenceError) else last
+            step *= 0.5
+    raise ConvergenceError(
+        f"GNB continuation from length {prev.reference_length:g} to {target:g} stalled at "
+        f"{current.reference_length:g}", iterations=MAX_CONTINUATION_SOLVES,
+        residual=float("nan") if last is None else last.residual)
+
+
+def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | ArrayLike = 1.0, *,
+          progress: Progress = False, **kwargs: Any) -> list[GNBResult]:
+    """Equilibria along one branch for a sequence of wire lengths (continuation).
+
+    The first length is solved cold (or from ``guess=``), each next one warm-started from
+    the previous result, with automatic step halving between requested lengths when a step
+    does not converge. ``kwargs`` are passed to :func:`solve`. ``progress``: ``True``
+    prints one line per length to stderr; a callable is called as
+    ``progress(index, count, result)``. Returns the results in the order of ``lengths``.
+    """
+    Ls = [_positive("length", L) for L in lengths]
+    if not Ls:
+        raise ValueError("lengths is empty: give at least one wire length")
+    report: Callable[[int, int, GNBResult], None] | None
+    if progress is True:
+        report = _print_progress
+    elif callable(progress):
+        report = progress
+    else:
+        report = None
+    kwargs["EI"] = EI
+    guess = kwargs.pop("guess", None)
+    results: list[GNBResult] = []
+    for i, L in enumerate(Ls):
+        if not results:
+            r = solve(start, end, L, guess=guess, **kwargs)
+        else:
+            r = _continue(results[-1], start, end, L, kwargs)
+        results.append(r)
+        if report is not None:
+            report(i, len(Ls), r)
+    return results
+
+
+def _print_progress(index: int, count: int, r: GNBResult) -> None:
+    verdict = {True: "stable", False: "UNSTABLE", None: "stability not checked"}[r.stable]
+    print(f"gnb sweep {index + 1}/{count}: length {r.reference_length:g}  energy {r.bending_energy:.6g}"
+          f"  {r.iterations} iterations  {verdict}", file=sys.stderr, flush=True)

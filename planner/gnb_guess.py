@@ -37,75 +37,113 @@ def _basis(sigma: FloatArray, fixed_end_heading: bool) -> tuple[FloatArray, Floa
 _BASIS = {flag: _basis(_QX, flag) for flag in (True, False)}
 
 
-def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
-               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 40
-               ) -> tuple[FloatArray, FloatArray] | None:
-    """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
-
-    ``dr`` is the chord (None: end position free); ``EI_q`` is EI at the quadrature points.
-    The first mode starts with the amplitude that points the mean heading along the chord;
-    Gauss–Newton restoration steps (closure, least energy change) precede the KKT Newton
-    iteration, which takes full steps while the KKT residual decreases.
-    """
-    phi, dphi = _BASIS[fixed_end_heading]
-    lin = dtheta if fixed_end_heading else 0.0
-    c = np.zeros(MODES)
-    lam = np.zeros(2)
-    H0 = (dphi * (_QW * EI_q)[:, None]).T @ dphi
-    if dr is not None:
-        chord = np.arctan2(dr[1], dr[0])
-        mean = theta0 + 0.5 * lin
-        c[0] = 0.5 * np.pi * (np.pi - np.mod(np.pi - (chord - mean), 2.0 * np.pi))
-        for _ in range(8):                               # restoration: closure with least energy
-            th = theta0 + lin * _QX + phi @ c
-            t = np.stack([np.cos(th), np.sin(th)])
-            g = t @ _QW - dr
-            if np.max(np.abs(g)) < 1e-3:
-                break
-            A = (phi * _QW[:, None]).T @ np.stack([-t[1], t[0]]).T
-            Hinv_A = np.linalg.solve(H0, A)
-            mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
-            c = Hinv_A @ mu
+def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArray | None,
+         EI_q: FloatArray, f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray
+         ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """KKT residual and matrix of the Ritz problem, plus the constraint gradient A (modes, 2)."""
+    th = theta0 + lin * _QX + phi @ c
+    dth = lin + dphi @ c
+    cs, sn = np.cos(th), np.sin(th)
+    nx = lam[0] + _W1 * f[0]
+    ny = lam[1] + _W1 * f[1]
+    grad = dphi.T @ (_QW * EI_q * dth) - phi.T @ (_QW * (-nx * sn + ny * cs))
+    H = H0 + (phi * (_QW * (nx * cs + ny * sn))[:, None]).T @ phi
+    if dr is None:
+        return grad, H, None
+    A = (phi * _QW[:, None]).T @ np.stack([-sn, cs]).T   # (MODES, 2): ∂(∫t)/∂c
     K = np.zeros((MODES + 2, MODES + 2))
+    K[:MODES, :MODES] = H
+    K[:MODES, MODES:] = -A
+    K[MODES:, :MODES] = -A.T
+    return np.concatenate([grad, dr - np.array([_QW @ cs, _QW @ sn])]), K, A
 
-    def system(c: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray]:
+
+def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, H0: FloatArray,
+             phi: FloatArray) -> FloatArray:
+    """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change."""
+    for _ in range(8):
         th = theta0 + lin * _QX + phi @ c
-        dth = lin + dphi @ c
-        cs, sn = np.cos(th), np.sin(th)
-        nx = lam[0] + _W1 * f[0]
-        ny = lam[1] + _W1 * f[1]
-        nnu = -nx * sn + ny * cs
-        nt = nx * cs + ny * sn
-        grad = dphi.T @ (_QW * EI_q * dth) - phi.T @ (_QW * nnu)
-        H = H0 + (phi * (_QW * nt)[:, None]).T @ phi
-        if dr is None:
-            return grad, H
-        A = (phi * _QW[:, None]).T @ np.stack([-sn, cs]).T   # (MODES, 2): ∂(∫t)/∂c
-        K[:MODES, :MODES] = H
-        K[:MODES, MODES:] = -A
-        K[MODES:, :MODES] = -A.T
-        return np.concatenate([grad, dr - np.array([_QW @ cs, _QW @ sn])]), K
+        t = np.stack([np.cos(th), np.sin(th)])
+        g = t @ _QW - dr
+        if np.max(np.abs(g)) < 1e-3:
+            break
+        A = (phi * _QW[:, None]).T @ np.stack([-t[1], t[0]]).T
+        Hinv_A = np.linalg.solve(H0, A)
+        mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
+        c = Hinv_A @ mu
+    return c
 
+
+def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, EI_q: FloatArray,
+               f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
+               max_iterations: int) -> tuple[FloatArray, FloatArray, float] | None:
+    """KKT Newton from amplitudes c; return (c, λ, reduced-Hessian minimum eigenvalue) or None."""
     ncon = 0 if dr is None else 2
-    F, Kc = system(c, lam)
+    lam = np.zeros(2)
+    F, K, A = _kkt(c, lam, theta0, lin, dr, EI_q, f, H0, phi, dphi)
     norm = float(np.max(np.abs(F)))
     for _ in range(max_iterations):
         if norm < 1e-9:
-            return c, lam
-        step = np.linalg.lstsq(Kc, -F, rcond=1e-12)[0]
+            break
+        step = np.linalg.lstsq(K, -F, rcond=1e-12)[0]
         g = 1.0
         while True:
             c_new = c + g * step[:MODES]
             lam_new = lam + g * step[MODES:] if ncon else lam
-            F_new, Kc_new = system(c_new, lam_new)
+            F_new, K_new, A_new = _kkt(c_new, lam_new, theta0, lin, dr, EI_q, f, H0, phi, dphi)
             norm_new = float(np.max(np.abs(F_new)))
             if norm_new < norm:
                 break
             g *= 0.5
             if g < 1e-3:
                 return None
-        c, lam, F, Kc, norm = c_new, lam_new, F_new, Kc_new, norm_new
-    return (c, lam) if norm < 1e-6 else None
+        c, lam, F, K, A, norm = c_new, lam_new, F_new, K_new, A_new, norm_new
+    if norm >= 1e-6:
+        return None
+    H = K[:MODES, :MODES]
+    if A is not None:
+        Z = np.linalg.svd(A.T, full_matrices=True)[2][2:].T
+        H = Z.T @ H @ Z
+    return c, lam, float(np.linalg.eigvalsh(H)[0])
+
+
+def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
+               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 40
+               ) -> tuple[FloatArray, FloatArray] | None:
+    """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
+
+    ``dr`` is the chord (None: end position free); ``EI_q`` is EI at the quadrature points.
+    Starts: the arc whose first mode points the mean heading along the chord, restored to
+    closure by Gauss–Newton steps (least energy change); then the same plus a ±buckling
+    bump of the second mode sized by the slack 1 − |Δr|. Each start is followed by the KKT
+    Newton iteration. The first start whose stationary point is a constrained minimum
+    (reduced Hessian positive definite) wins; failing that, the first stationary point.
+    """
+    phi, dphi = _BASIS[fixed_end_heading]
+    lin = dtheta if fixed_end_heading else 0.0
+    H0 = (dphi * (_QW * EI_q)[:, None]).T @ dphi
+    base = np.zeros(MODES)
+    bumps: list[FloatArray] = []
+    if dr is not None:
+        chord = np.arctan2(dr[1], dr[0])
+        mean = theta0 + 0.5 * lin
+        base[0] = 0.5 * np.pi * (np.pi - np.mod(np.pi - (chord - mean), 2.0 * np.pi))
+        slack = max(0.0, 1.0 - float(np.hypot(dr[0], dr[1])))
+        bump = np.zeros(MODES)
+        bump[1] = 2.0 * np.sqrt(slack)
+        bumps = [base + bump, base - bump]
+    starts = (c if dr is None else _restore(c, theta0, lin, dr, H0, phi) for c in [base, *bumps])
+    fallback: tuple[FloatArray, FloatArray] | None = None
+    for c0 in starts:
+        sol = _ritz_from(c0, theta0, lin, dr, EI_q, f, H0, phi, dphi, max_iterations)
+        if sol is None:
+            continue
+        c, lam, curvature = sol
+        if curvature > 0.0:
+            return c, lam
+        if fallback is None:
+            fallback = (c, lam)
+    return fallback
 
 
 def guess_states(theta0: float, dtheta: float, dr: FloatArray | None, EI_elem: FloatArray,

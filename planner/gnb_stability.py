@@ -13,7 +13,7 @@ point. The criterion value is the smallest Rayleigh quotient
     μ = min δ²Π / ∫ δθ² ds, reported dimensionless as μ L² / EI_mean,
 
 computed from a finite-difference discretisation (second order) on at most ``GRID``
-intervals. μ > 0: stable; μ < 0: unstable; μ → 0 at folds and bifurcations. Pressure
+intervals and on half as many, Richardson-extrapolated (fourth order). μ > 0: stable; μ < 0: unstable; μ → 0 at folds and bifurcations. Pressure
 loads are follower loads; their load-stiffness term is not included (see docs/gnb.md).
 """
 
@@ -27,15 +27,10 @@ FloatArray = NDArray[np.float64]
 GRID = 64
 
 
-def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
-                     hold_end_heading: bool, hold_end_position: bool) -> float:
-    """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
-
-    ``s``, ``theta``, ``axial`` are node values (n + 1); ``EI_elem`` per element (n).
-    """
-    L = float(s[-1] - s[0])
+def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
+              step: int, hold_end_heading: bool, hold_end_position: bool) -> float:
+    """μ of the finite-difference second variation on every ``step``-th node."""
     n = len(s) - 1
-    step = max(1, int(np.ceil(n / GRID)))
     idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
     sg, th, N = s[idx], theta[idx], axial[idx]
     mid = 0.5 * (sg[1:] + sg[:-1])
@@ -58,5 +53,21 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
         rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
         Z = vt[rank:].T
         K = Z.T @ K @ Z
-    mu = float(np.linalg.eigvalsh(K)[0])
-    return mu * L**2 / float(np.mean(EI_elem))
+    return float(np.linalg.eigvalsh(K)[0])
+
+
+def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
+                     hold_end_heading: bool, hold_end_position: bool) -> float:
+    """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
+
+    ``s``, ``theta``, ``axial`` are node values (n + 1); ``EI_elem`` per element (n).
+    μ is computed on about ``GRID`` and ``GRID/2`` intervals and Richardson-extrapolated
+    (the finite-difference error is O(h²) with an even expansion), so it is fourth order.
+    """
+    L = float(s[-1] - s[0])
+    n = len(s) - 1
+    step = max(1, int(np.ceil(n / GRID)))
+    args = (s, theta, axial, EI_elem)
+    fine = _smallest(*args, step, hold_end_heading, hold_end_position)
+    coarse = _smallest(*args, 2 * step, hold_end_heading, hold_end_position)
+    return (4.0 * fine - coarse) / 3.0 * L**2 / float(np.mean(EI_elem))

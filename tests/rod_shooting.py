@@ -15,8 +15,9 @@ conjugate-point test of Bretl & McCarthy for clamped–clamped rods: the equilib
 stable iff det ∂(x, y, θ)/∂(m0, n_x, n_y) does not vanish on (0, L].
 
 Initial guess: a discrete elastica (θ at ``nodes`` points, piecewise-constant curvature)
-minimised by SLSQP under the closure constraints, starting from a cubic heading profile
-(a clothoid-like curve) — or a caller-supplied costate guess.
+minimised by SLSQP (analytic gradients) under the closure constraints, from a cubic
+heading profile (a clothoid-like curve) plus bulges of the first two sine modes; the lowest
+minimum wins — or a caller-supplied costate guess.
 
 Force convention: n(s) is the force the part beyond s exerts on the part before s; so the
 wire pulls the start gripper with n(0) and the end gripper with −n(L).
@@ -96,7 +97,7 @@ def integrate(start, costates, length, EI=1.0, f=(0.0, 0.0), P=0.0, dense_s=None
                      rtol=RTOL, atol=ATOL, t_eval=dense_s)
 
 
-def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=41):
+def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=25):
     """SLSQP-minimised discrete elastica → (m0, nx, ny) guess (independent of planner.gnb)."""
     h = length / (nodes - 1)
     th0 = start[2]
@@ -114,16 +115,28 @@ def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=41):
         th = full(v)
         return float(np.sum(np.diff(th) ** 2) / h)
 
+    def energy_grad(v):
+        d_th = np.diff(full(v))
+        return (2.0 / h * (d_th[:-1] - d_th[1:]))
+
     def closure(v):
         th = full(v)
         mid = 0.5 * (th[1:] + th[:-1])
         return np.array([h * np.sum(np.cos(mid)) - d[0], h * np.sum(np.sin(mid)) - d[1]])
 
+    def closure_jac(v):
+        th = full(v)
+        mid = 0.5 * (th[1:] + th[:-1])
+        gx, gy = -0.5 * h * np.sin(mid), 0.5 * h * np.cos(mid)
+        return np.array([gx[:-1] + gx[1:], gy[:-1] + gy[1:]])
+
     v0 = (th0 + dth * (3 * sig**2 - 2 * sig**3))[interior]
     best = None
-    for bulge in (0.0, 1.0, -1.0, 2.0, -2.0):
-        v_start = v0 + bulge * np.sin(np.pi * sig[interior])
-        res = minimize(energy, v_start, constraints=[{"type": "eq", "fun": closure}],
+    modes = [(a, 1) for a in (0.0, 1.0, -1.0, 2.0, -2.0)] + [(a, 2) for a in (1.0, -1.0)]
+    for bulge, k in modes:
+        v_start = v0 + bulge * np.sin(k * np.pi * sig[interior])
+        res = minimize(energy, v_start, jac=energy_grad,
+                       constraints=[{"type": "eq", "fun": closure, "jac": closure_jac}],
                        method="SLSQP", options={"maxiter": 500, "ftol": 1e-12})
         if res.success and np.max(np.abs(closure(res.x))) < 1e-8 * length:
             if best is None or res.fun < best.fun:

@@ -1,0 +1,73 @@
+"""GNB against the independent shooting reference (tests/rod_shooting.py) on 20 clamped–clamped
+configurations: lengths 1.02× to 3× the gripper distance, total turning up to 360°.
+
+Each reference is the shooting root found from its own initial guess (discrete SLSQP
+elastica) on the end-heading branch the test names (chord-relative turning + winding·2π,
+computed here, not by planner.gnb). Checks: energy to 1e-7 relative, shape to 1e-6·L,
+gripper reactions, and the stability verdict against the conjugate-point test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planner import gnb
+from planner.geometry import Pose
+import rod_shooting as rs
+
+# (start x, y, deg), (end x, y, deg), length / distance, winding
+CASES = [
+    ((0, 0, 90), (150, 0, -90), 1.6, 0), ((0, 0, 90), (150, 0, -90), 3.0, 0),
+    ((0, 0, 60), (150, 0, -60), 1.1, 0), ((0, 0, 0), (100, 0, 0), 1.02, 0),
+    ((0, 0, 0), (100, 0, 0), 3.0, 0),
+    ((0, 0, 30), (100, 20, -10), 1.3, 0), ((0, 0, 60), (150, 150, 60), 1.4, 0),
+    ((0, 0, 0), (100, 0, 180), 1.5, 0), ((0, 0, 0), (100, 0, 90), 2.0, 0),
+    ((0, 0, 0), (80, 0, 270), 2.5, 0), ((0, 0, 0), (0, 50, 300), 3.0, 0),
+    ((10, -5, 45), (60, 40, -135), 1.8, 0), ((0, 0, -120), (50, 0, 120), 2.2, 0),
+    ((0, 0, 0), (100, 0, 0), 2.0, 1),
+    ((0, 0, 10), (100, 0, -10), 1.02, 0), ((0, 0, -100), (60, 30, 100), 1.7, 0),
+    ((0, 0, 90), (0, 100, -80), 1.8, 0), ((0, 0, 0), (30, 0, 0), 3.0, 1),
+    ((5, 5, 20), (70, -30, 200), 1.9, 0), ((0, 0, 0), (40, 40, 0), 1.05, 0),
+]
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def _end_heading(s: Pose, e: Pose, winding: int) -> float:
+    """Unwrapped end heading: each heading measured from the chord in (−π, π], plus turns."""
+    chord = math.atan2(e.y - s.y, e.x - s.x)
+    return s.heading + _wrap(e.heading - chord) - _wrap(s.heading - chord) + 2 * math.pi * winding
+
+
+def test_cases_cover_the_required_range() -> None:
+    ratios = [c[2] for c in CASES]
+    assert len(CASES) >= 20 and min(ratios) <= 1.02 and max(ratios) >= 3.0
+    turning = [abs(_end_heading(Pose.from_degrees(*a), Pose.from_degrees(*b), w) - math.radians(a[2]))
+               for a, b, _, w in CASES]
+    assert max(turning) > math.radians(270)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("a,b,ratio,winding", CASES)
+def test_gnb_matches_shooting(a, b, ratio, winding) -> None:
+    s, e = Pose.from_degrees(*a), Pose.from_degrees(*b)
+    L = ratio * s.distance_to(e)
+    th_end = _end_heading(s, e, winding)
+    ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L, end_theta=th_end)
+    w = gnb.solve(s, e, L, winding=winding)
+    assert w.heading[-1] == pytest.approx(th_end, abs=1e-9)
+    assert w.bending_energy == pytest.approx(ref.quality, rel=1e-7)
+    x, y, _, _ = w.at(ref.s)
+    assert np.max(np.hypot(x - ref.x, y - ref.y)) < 1e-6 * L
+    # reactions: the start gripper applies −n(0), −m(0); the end gripper n(L), m(L)
+    f_scale = 1.0 / L**2
+    np.testing.assert_allclose(w.force, [-ref.nx[0], -ref.ny[0]], atol=1e-5 * f_scale * 100)
+    np.testing.assert_allclose(w.end_force, [ref.nx[-1], ref.ny[-1]], atol=1e-5 * f_scale * 100)
+    assert w.moment == pytest.approx(-ref.m[0], abs=1e-5 / L * 10)
+    assert w.end_moment == pytest.approx(ref.m[-1], abs=1e-5 / L * 10)
+    assert w.stable == ref.stable
