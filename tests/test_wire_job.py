@@ -247,3 +247,41 @@ def test_bad_requests_fail_before_anything_is_written(tmp_path, start, goal, edi
 def test_blade_cell_is_refused():
     with pytest.raises(ConfigError, match="wire planner needs"):
         wire.plan_wire(load_config(builtin_config_dir() / "blade_cell.toml"))
+
+
+@pytest.mark.parametrize("heading, crosses", [(0.0, True), (90.0, False), (-30.0, False)])
+def test_step_check_finds_self_crossings_like_the_reference(heading, crosses):
+    # one full extra turn between clamps 30 mm apart: a loop, which crosses itself when the
+    # clamps point along the chord
+    c = wire._Cell.from_config(cell(edits=[THIN]))
+    w = gnb.solve(Pose.from_degrees(0, 0, heading), Pose.from_degrees(30, 0, heading), 240.0, winding=1,
+                  radius=0.15, yield_strain=0.01)
+    assert w.stable and w.elastic and w.total_turning == pytest.approx(2 * math.pi)
+    assert ref.self_crosses(w.points) == crosses
+    if crosses:
+        with pytest.raises(wire.StepFailure, match=r"^step 7 of 120: the wire crosses itself \(near s = "):
+            wire._check_shape(c, w, None, 7)
+    else:
+        wire._check_shape(c, w, None, 7)
+
+
+def test_step_check_names_the_link_a_wire_crosses(demo):
+    plan, _ = demo
+    c = wire._Cell.from_config(plan.config)
+    shapes = [st.shape for st in plan.steps[:3]]
+    ql = np.array([st.q[:3] for st in plan.steps[:3]])
+    qr = np.array([st.q[3:] for st in plan.steps[:3]])
+    assert wire._first_collision(c, ql, qr, shapes) is None
+    # stretch the right arm straight at the top of the first arch: its first link cuts the wire
+    top = np.argmax(shapes[0].y)
+    base = plan.config.arms[1].base
+    aim = math.atan2(shapes[0].y[top] - base.y, shapes[0].x[top] - base.x) - base.heading
+    qr_bad = qr.copy()
+    qr_bad[1] = [aim, 0.0, 0.0]
+    right = PlanarArm.from_spec(plan.config.arms[1])
+    hits = ref.segments_cross(ref.polyline(shapes[1].points), ref.polyline(right.joint_points(qr_bad[1])))
+    assert hits.any()
+    link = int(np.argwhere(hits)[0][1]) + 1
+    failure = wire._first_collision(c, ql, qr_bad, shapes)
+    assert failure is not None and failure.index == 1
+    assert re.search(rf"crosses link {link} of the right arm", str(failure))
