@@ -147,6 +147,26 @@ def test_arm_tool_speed_cap_holds_where_the_parameter_is_not_arc_length():
     assert_within_limits_by_finite_differences(traj, vmax, amax)
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.floats(20.0, 60.0), st.floats(0.5, 2.5), st.sampled_from([-1.0, 1.0]), st.floats(5.0, 80.0),
+       st.integers(12, 80))
+def test_arm_arcs_never_exceed_feed_or_joint_limits(radius, turn, sense, feed, poses):
+    """Random tangent arcs for the 3-link arm, timed with the true tool speed capped at the feed:
+    finite differences of the forward kinematics stay below the feed, of q below the joint limits."""
+    from planner.geometry import Pose
+    from planner.kinematics import PlanarArm
+    # centred 190 mm from the shoulder: wrist points stay 80 to 300 mm from it (reach 30 to 330)
+    arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-6.0,) * 3, (6.0,) * 3, ("a", "b", "c"))
+    phi = np.linspace(0.0, turn, poses)
+    P = np.column_stack([radius * np.cos(phi), sense * radius * np.sin(phi) - 60.0, sense * (phi + math.pi / 2)])
+    vmax, amax = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
+    traj = parametrize(arm.ik_path(P), vmax, amax, rate_hz=100.0, path_s=radius * phi, tool_speed=feed,
+                       tool_speed_of=arm.tool_speed)
+    fd = np.hypot(*np.diff(arm.fk(traj.q)[:, :2], axis=0).T) * 100.0
+    assert np.max(fd) <= feed * (1 + 1e-6)
+    assert_within_limits_by_finite_differences(traj, vmax, amax)
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.sampled_from([50.0, 100.0, 250.0]))
 def test_limits_hold_for_random_paths_and_rates(seed, rate):
