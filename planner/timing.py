@@ -32,19 +32,20 @@ Pham & Pham 2018; here in closed form, as each step is a one-dimensional problem
 
 Every step is then admissible at its two grid points. Between grid points the limits are
 met to O(Δ²); the joint limits are shrunk by a small ``margin`` and the *sampled* output is
-checked against the true limits (joints and tool speed). If a sample exceeds them the
-margin of what was exceeded is increased, on the grid intervals of the offending samples only, and
-the profile recomputed; after a few attempts
-:class:`~planner.errors.LimitError` is raised.
+checked against the true limits (joints and tool speed). If a sample exceeds them, the
+margin of what was exceeded is increased on the grid intervals of the offending samples
+only and the profile recomputed; after a few attempts :class:`~planner.errors.LimitError`
+is raised. The path ends at rest at time T, generally between two samples; the arm then
+waits there, so the last sample (the first at or after T) is exactly at the end of the
+path, at rest.
 
 Why the tool's true speed: when s is the tool's arc length at the waypoints only, the
 tool point of the joint spline q(s) moves |dp/ds| = ρ(s) ≠ 1 mm per mm of s between
 them (for an arm with poses a few mm apart, ρ - 1 is of order 1e-3), so capping ṡ alone
 would let the tool run faster than ``tool_speed`` by that much. The cap at each grid point
 uses the largest ρ on the two grid intervals next to it (see :func:`_interval_max_rate`),
-so it holds between grid points too, not only on them. The path
-ends at rest at time T, generally between two samples; the arm then waits there, so the
-last sample (the first at or after T) is exactly at the end of the path, at rest.
+so it holds between grid points too, not only on them (to the variation of ρ between
+the ends and the midpoint of an interval, where it is evaluated).
 """
 
 from __future__ import annotations
