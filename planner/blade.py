@@ -394,7 +394,7 @@ def _plots(plan: BladePlan, out: Path) -> list[Path]:
                 alpha=0.7, label="blade at tool poses" if i == 0 else None)
     ax.plot(p.x, p.y, ".", color="k", ms=2, label=f"tool poses ({len(p)})")
     for k, i in enumerate((0, len(p) // 2, len(p) - 1)):
-        joints = arm.joint_points(plan.waypoints[i])
+        joints = np.vstack([arm.joint_points(plan.waypoints[i]), arm.fk(plan.waypoints[i])[:2]])  # + tool point
         ax.plot(joints[:, 0], joints[:, 1], "-o", color="tab:green", lw=2, ms=4, alpha=0.5 + 0.2 * k,
                 label="arm (start, middle, end)" if k == 0 else None)
     ax.set_aspect("equal")
