@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import csv
 import io
+import os
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable, NamedTuple, Sequence
+from typing import Iterable, Iterator, NamedTuple, Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -35,6 +37,19 @@ FORMATS = ("csv", "svg", "dxf")
 
 class MissingDependencyError(WireplanError):
     """An optional dependency needed for the requested export is not installed."""
+
+
+class OutputError(WireplanError):
+    """A result file could not be written (missing folder, no permission, ...)."""
+
+
+@contextmanager
+def writing(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Turn an ``OSError`` raised while writing ``path`` into an :class:`OutputError` naming it."""
+    try:
+        yield
+    except OSError as exc:
+        raise OutputError(f"cannot write {os.fspath(path)!r}: {exc.strerror or exc}") from exc
 
 
 def _curves(curves: Curve | Iterable[Curve]) -> list[Curve]:
@@ -53,7 +68,8 @@ def to_csv(curve: Curve, path: str | Path | None = None) -> str:
         writer.writerow([repr(float(v)) for v in row])
     text = buf.getvalue()
     if path is not None:
-        Path(path).write_text(text, encoding="utf-8")
+        with writing(path):
+            Path(path).write_text(text, encoding="utf-8")
     return text
 
 
@@ -117,7 +133,8 @@ def to_svg(curves: Curve | Sequence[Curve], path: str | Path | None = None, *, s
     lines.append("</svg>")
     text = "\n".join(lines) + "\n"
     if path is not None:
-        Path(path).write_text(text, encoding="utf-8")
+        with writing(path):
+            Path(path).write_text(text, encoding="utf-8")
     return text
 
 
@@ -201,7 +218,8 @@ def to_dxf(curves: Curve | Sequence[Curve], path: str | Path, *, layer: str = "P
             msp.add_rational_spline(form.control_points.tolist(), form.weights.tolist(), degree=form.degree,
                                     knots=form.knots.tolist(), dxfattribs=attribs)
     out = Path(path)
-    doc.saveas(out)
+    with writing(out):
+        doc.saveas(out)
     return out
 
 

@@ -7,7 +7,8 @@
 (The comparison table is :func:`planner.fairness.format_table`.)
 
 Each function writes ``path`` (PNG by default; the format follows the file suffix) and
-returns it as a :class:`pathlib.Path`. Figures
+returns it as a :class:`pathlib.Path` (:class:`planner.export.OutputError` if it cannot be
+written). Figures
 are built on :class:`matplotlib.figure.Figure` directly, so no pyplot state or interactive
 backend is involved.
 """
@@ -21,6 +22,7 @@ from typing import Sequence
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from planner.export import writing
 from planner.geometry import Curve
 
 
@@ -62,7 +64,8 @@ def _draw_curvature(ax: Axes, curves: list[Curve]) -> None:
 def _save(fig: Figure, path: str | os.PathLike[str], title: str | None) -> Path:
     if title:
         fig.suptitle(title)
-    fig.savefig(path, dpi=120)
+    with writing(path):
+        fig.savefig(path, dpi=120)
     return Path(path)
 
 

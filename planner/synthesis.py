@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg as la
 from numpy.typing import ArrayLike
 
-from planner.errors import ConfigError, ConvergenceError, WireplanError
+from planner.errors import ConfigError, ConvergenceError
 from planner.geometry import Curve, FloatArray, check_finite, check_points, curve_from_parametric
 
 #: ∂κ/∂z counts as singular when its smallest singular value is below this fraction of
@@ -757,15 +757,16 @@ def run_cli(
     :func:`run` summary plus ``"problem"`` (the file).
 
     Raises :class:`ConfigError` for a bad problem file, :class:`ConvergenceError` (with the
-    last residual) if Newton fails, :class:`WireplanError` if ``out_dir`` cannot be created.
+    last residual) if Newton fails, :class:`planner.export.OutputError` if ``out_dir`` or a
+    file in it cannot be written.
     """
+    from planner.export import writing
+
     path = Path(problem)
     spec = load_problem(path)
     out = Path(out_dir)
-    try:
+    with writing(out):
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise WireplanError(f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}") from exc
     stem = path.stem
     summary = run(spec, csv=out / f"{stem}.csv", svg=out / f"{stem}.svg", plot=out / f"{stem}.png")
     summary["problem"] = str(path)

@@ -200,3 +200,18 @@ def test_partial_curve_is_not_exported_as_its_whole_source(tmp_path):
                  curvature=full.curvature[:11], source=full.source, parameter=full.parameter[:11])
     assert export.spline_form(full) is not None
     assert export.spline_form(part) is None
+
+
+def test_unwritable_targets_raise_output_error_naming_the_path(tmp_path):
+    from planner import plots
+
+    arc = sample_curves()[0]
+    target = tmp_path / "missing-folder" / "out"
+    writers = {"csv": lambda p: export.to_csv(arc, p), "svg": lambda p: export.to_svg(arc, p),
+               "png": lambda p: plots.plot_curves([arc], p)}
+    for suffix, write in writers.items():
+        with pytest.raises(export.OutputError, match=f"cannot write .*missing-folder.*{suffix}"):
+            write(target.with_suffix(f".{suffix}"))
+    pytest.importorskip("ezdxf")
+    with pytest.raises(export.OutputError, match="missing-folder"):
+        export.to_dxf(arc, target.with_suffix(".dxf"))

@@ -91,3 +91,11 @@ def test_bad_pose_is_a_usage_error(capsys):
         main(["fairness", "--start", "0,0", "--end", "150,0,-90", "--bezier", "1"])
     assert info.value.code == 2
     assert "X,Y,DEG" in capsys.readouterr().err
+
+
+def test_unwritable_plot_is_one_line(tmp_path, capsys):
+    target = tmp_path / "no-such-folder" / "plot.png"
+    code, out, err = run(["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110",
+                          "--plot", str(target)], capsys)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and str(target) in err and "Traceback" not in err

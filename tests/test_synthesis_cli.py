@@ -130,4 +130,4 @@ def test_missing_problem_and_unusable_output_folder(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     code, _, err = run(["synthesize", str(EXAMPLES / "synthesis_circle.toml"), "--out", str(blocker)], capsys)
-    assert code == 2 and err.count("\n") == 1 and "output folder" in err
+    assert code == 2 and err.count("\n") == 1 and f"cannot write {str(blocker)!r}" in err
