@@ -8,29 +8,17 @@ results, as an accuracy check).
 from __future__ import annotations
 
 import math
-import statistics
-import time
-from typing import Callable
 
 import numpy as np
 import scipy.interpolate as si
 from scipy.integrate import quad
 
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import fairness
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import BSpline
 from planner.curves.spline import cubic_spline
 from planner.geometry import Pose
-
-
-def median_time(fn: Callable[[], object], repeat: int = 15) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

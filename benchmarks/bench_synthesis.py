@@ -20,7 +20,7 @@ from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize, root
 
-from bench_curves import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import synthesis as S
 from planner import weights as W
 from planner.curves.rational import RationalBezier
