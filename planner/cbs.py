@@ -28,6 +28,8 @@ Two ways to finish (``finish=``):
 Angles are radians CCW from +x (the seed's clockwise angles are converted: its Task 1
 "-90 deg at B1, +90 deg at B2" is ``start_heading=+pi/2, end_heading=-pi/2``). Lengths are
 in the caller's unit; EI = 1; ``stiffness`` k is in 1/length^3 (force -k W at a real point).
+With the clothoid finish and springs the limit is exact too: G2 clothoids through the
+points moved along their normals by u, with d kappa/ds jumping by -k u at each point.
 """
 
 from __future__ import annotations
@@ -164,9 +166,10 @@ def solve(
         energy = _energy(s, kappa)
         info = dict(report, bending_energy=energy)
     else:
-        spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed)
+        spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed, xy, k)
         s, x, y, heading, kappa, ridx = cbs_clothoid.sample(spline, max_turn)
         ridx = ridx[:n]
+        report["fitted_points"] = np.array(spline.points, dtype=float)
         energy = spline.bending_energy
         info = dict(report, bending_energy=energy, newton_iterations=spline.iterations,
                     newton_residual=spline.residual, cbs_bending_energy=_energy(cbs_curve[0], cbs_curve[4]),
@@ -345,8 +348,10 @@ def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
     return s, xy[:, 0].copy(), xy[:, 1].copy(), head, kap, np.flatnonzero(poly.real)
 
 
-def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool) -> cbs_clothoid.ClothoidSpline:
-    """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid)."""
+def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measured: FloatArray,
+                    k: FloatArray) -> cbs_clothoid.ClothoidSpline:
+    """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid; with
+    elastic supports, the real points' normal offsets are unknowns too)."""
     s, _, _, heading, kappa, ridx = cbs_curve
     pts = poly.xy[poly.real]
     bounds = np.append(ridx, len(s) - 1) if closed else ridx
@@ -356,8 +361,13 @@ def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool) -> cb
     if conds[1] == "clamped":
         phi0[-1] += float(np.pi - np.mod(np.pi - (h1 - phi0[-1]), 2 * np.pi))
     turning = round((heading[-1] - heading[0]) / (2 * math.pi)) if closed else 0
+    springs = {}
+    if np.any(np.isfinite(k)):
+        normal = np.column_stack([-np.sin(phi0), np.cos(phi0)])
+        springs = dict(stiffness=k, offsets0=np.einsum("ij,ij->i", pts - measured, normal))
+        pts = measured
     return cbs_clothoid.fit(pts, phi0, _span_line_kappa(s, kappa, bounds, closed), np.diff(s[bounds]),
-                            closed=closed, start=conds[0], end=conds[1], turning=turning)
+                            closed=closed, start=conds[0], end=conds[1], turning=turning, **springs)
 
 
 def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, closed: bool) -> FloatArray:

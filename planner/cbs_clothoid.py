@@ -15,11 +15,16 @@ CBS, by Newton's method on
 
 plus one condition per open end (clamped: phi = heading; natural: kappa = 0; zero shear:
 d kappa/ds = 0) or, for a closed contour, periodicity with heading advancing by
-2 pi * (turning number). The integrals are composite 8-point Gauss-Legendre (panels are
-chosen so the phase changes by at most 1.5 rad per panel: error < 1e-14). Unknowns are
-ordered (phi_0, kappa_0, L_0, phi_1, ...): the Jacobian is banded with 3 sub- and 4
-super-diagonals and is solved with ``scipy.linalg.solve_banded`` (sparse LU for the
-periodic corner of a closed contour), so each Newton step is O(n).
+2 pi * (turning number). With elastic supports (approximation mode) each real point also
+has an unknown normal offset u_i from its measured position, P_i = measured_i + u_i n_i,
+and one more equation, the jump of the transverse force d kappa/ds = -k_i u_i (seed eq. 11
+with P = -k W).
+
+The integrals are composite 8-point Gauss-Legendre (panels are chosen so the phase
+changes by at most 1.5 rad per panel: error < 1e-14). Unknowns are ordered per point
+(phi_i, kappa_i, [u_i,] L_i): the Jacobian is banded (at most 3 sub- and 4 super-diagonals, 5 and 5
+with supports) and is solved by LAPACK ``gbsv`` (sparse LU for the periodic corner of a
+closed contour), so each Newton step is O(n).
 """
 
 from __future__ import annotations
@@ -46,7 +51,11 @@ _PANEL_PHASE = 1.5
 
 @dataclass(frozen=True)
 class ClothoidSpline:
-    """Piecewise clothoid through ``points``: headings/curvatures at points, span lengths."""
+    """Piecewise clothoid through ``points``: headings/curvatures at points, span lengths.
+
+    With elastic supports ``points`` are the fitted positions and ``offsets`` their normal
+    offsets u from the measured ones (``None`` when interpolating).
+    """
 
     points: FloatArray
     phi: FloatArray
@@ -55,6 +64,7 @@ class ClothoidSpline:
     closed: bool
     iterations: int
     residual: float
+    offsets: FloatArray | None = None
 
     @property
     def bending_energy(self) -> float:
@@ -86,7 +96,8 @@ def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
 
 def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: FloatArray, *,
         closed: bool, start: str = "clamped", end: str = "clamped",
-        turning: int = 0, tol: float = 1e-11, max_iter: int = 30) -> ClothoidSpline:
+        turning: int = 0, stiffness: FloatArray | None = None, offsets0: FloatArray | None = None,
+        tol: float = 1e-11, max_iter: int = 30) -> ClothoidSpline:
     """Newton solve of the G2 clothoid spline from an initial guess (a converged CBS).
 
     ``phi0`` (n,) unwrapped headings at the points (for clamped ends ``phi0[0]`` and
@@ -95,30 +106,55 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
     gain over the loop in units of 2 pi. ``tol`` bounds the final residual (positions
     relative to the longest chord, headings in rad). Raises :class:`ConvergenceError`
     when Newton stalls.
+
+    Elastic supports (``stiffness`` (n,), ``inf`` = fixed; ``offsets0`` (n,) starting
+    offsets): ``points`` are the measured positions; the curve passes through
+    ``points + u n(phi)`` (n the CCW normal) and at each point the transverse force
+    d kappa/ds jumps by the support force, ``kappa'(s+) - kappa'(s-) = -k u`` (zero outside
+    an open end) - the limit of the CBS spring support (seed eq. 11 with P = -k W).
     """
+    springs = stiffness is not None
+    q = 4 if springs else 3                       # unknowns per point: phi, kappa, [u], L
     n = len(points)
     nspan = n if closed else n - 1
     nxt = (np.arange(nspan) + 1) % n
-    d = points[nxt] - points[:nspan]
-    scale = float(np.max(np.hypot(d[:, 0], d[:, 1])))
-    size = 3 * n if closed else 3 * n - 1
+    d0 = points[nxt] - points[:nspan]
+    scale = float(np.max(np.hypot(d0[:, 0], d0[:, 1])))
+    size = q * n if closed else q * n - 1
     x = np.empty(size)
-    x[0::3], x[1::3] = phi0, kappa0
-    x[2::3] = lengths0
+    x[0::q], x[1::q] = phi0, kappa0
+    x[q - 1::q] = lengths0
+    if springs:
+        x[2::q] = 0.0 if offsets0 is None else offsets0
+        khat = np.asarray(stiffness, dtype=float) * scale**3
+        fixed = ~np.isfinite(khat)
+        kf = np.where(fixed, 0.0, khat)
+        # support row a (jump of kappa') scale^2 + b u / scale: a = 1/(1 + k scale^3), b = 1 - a
+        a_sp = np.where(fixed, 0.0, 1.0 / (1.0 + kf))
+        b_sp = np.where(fixed, 1.0, kf * a_sp) / scale
     lift = np.zeros(nspan)
     if closed:
         lift[-1] = 2.0 * math.pi * turning
     off = 0 if closed else 1
     j = np.arange(nspan)
-    r1, r2, r3 = off + 3 * j, off + 3 * j + 1, off + 3 * j + 2
-    cphi, ck, cL = 3 * j, 3 * j + 1, 3 * j + 2
-    cphin, ckn = (3 * nxt) % size, (3 * nxt + 1) % size
+    r1 = off + q * j + (q - 3)
+    r2, r3 = r1 + 1, r1 + 2
+    cphi, ck, cL = q * j, q * j + 1, q * j + q - 1
+    cphin, ckn = (q * nxt) % size, (q * nxt + 1) % size
     rows = [r1, r1, r1, r1, r2, r2, r2, r2, r3, r3, r3, r3, r3]
     cols = [cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphin]
     ones = np.ones(nspan)
+    if springs:
+        i_pt = np.arange(n)
+        rs = off + q * i_pt                       # support row of each point
+        cu, cun = q * i_pt + 2, (q * nxt + 2) % size
+        rsj, rsn = rs[j], rs[nxt]
+        # x/y rows: position offsets of both ends; support rows: Q of each span, u
+        rows += [r1, r1, r1, r2, r2, r2, rsj, rsj, rsj, rsn, rsn, rsn, rs]
+        cols += [cu[j], cphin, cun, cu[j], cphin, cun, ckn, ck, cL, ckn, ck, cL, cu]
     if not closed:
-        cs, vs = _end_row(start, 0, 1, 4)
-        ce, ve = _end_row(end, size - 2, size - 1, size - 4)
+        cs, vs = _end_row(start, 0, 1, 1 + q)
+        ce, ve = _end_row(end, q * (n - 1), q * (n - 1) + 1, q * (n - 2) + 1)
         rows += [np.zeros(len(cs), dtype=int), np.full(len(ce), size - 1)]
         cols += [np.array(cs), np.array(ce)]
         end_vals = [np.array(vs, dtype=float), np.array(ve, dtype=float)]
@@ -131,57 +167,82 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
         bc_cols = np.array([cs[0], ce[0]])
     r = np.concatenate(rows)
     c = np.concatenate(cols)
+    band = None
     if not closed:
-        kl, ku = 3, 4
-        flat = (kl + ku + r - c) * size + c
+        kl, ku = int(np.max(r - c)), int(np.max(c - r))
+        band = (kl, ku, (kl + ku + r - c) * size + c)
     residual = math.inf
     for it in range(1, max_iter + 1):
-        phi, kap, L = x[0::3], x[1::3], x[2::3]
+        phi, kap, L = x[0::q], x[1::q], x[q - 1::q]
         k0, k1 = kap[:nspan], kap[nxt]
+        if springs:
+            u = x[2::q]
+            sn, cn = np.sin(phi), np.cos(phi)
+            pts = points + u[:, None] * np.column_stack([-sn, cn])
+            d = pts[nxt] - pts[:nspan]
+        else:
+            d = d0
         C0, S0, C1, S1, C2, S2 = _span_terms(phi[:nspan], k0, k1, L)
         dk = k1 - k0
         F = np.empty(size)
         F[r1] = (L * C0 - d[:, 0]) / scale
         F[r2] = (L * S0 - d[:, 1]) / scale
         F[r3] = phi[:nspan] + L * (k0 + k1) / 2 - phi[nxt] - lift
+        if springs:
+            Q = dk / L
+            jump = np.zeros(n)
+            jump[:nspan] += Q
+            jump[nxt] -= Q
+            F[rs] = a_sp * scale**2 * jump + b_sp * u
         if not closed:
             # boundary rows: x[col] - target (clamped, natural) or kappa difference (zero shear)
             F[bc_rows] = x[bc_cols] - end_target[bc_rows]
             if start == "zero_shear":
-                F[0] = x[1] - x[4]
+                F[0] = x[1] - x[1 + q]
             if end == "zero_shear":
-                F[-1] = x[size - 1] - x[size - 4]
+                F[-1] = x[q * (n - 1) + 1] - x[q * (n - 2) + 1]
         residual = float(np.max(np.abs(F)))
         if residual < tol:
-            return ClothoidSpline(points, x[0::3].copy(), x[1::3].copy(), x[2::3].copy(),
-                                  closed, it - 1, residual)
+            return ClothoidSpline(pts.copy() if springs else points, x[0::q].copy(), x[1::q].copy(),
+                                  x[q - 1::q].copy(), closed, it - 1, residual,
+                                  x[2::q].copy() if springs else None)
         Ls = L / scale
         vals = [-Ls * S0, -Ls * L * (S1 - S2 / 2), -Ls * L * S2 / 2,
                 (C0 - L * (k0 * S1 + dk * S2 / 2)) / scale,
                 Ls * C0, Ls * L * (C1 - C2 / 2), Ls * L * C2 / 2,
                 (S0 + L * (k0 * C1 + dk * C2 / 2)) / scale,
                 ones, L / 2, L / 2, (k0 + k1) / 2, -ones]
+        if springs:
+            ui, un = u[:nspan], u[nxt]
+            si, ci, sx, cx = sn[:nspan], cn[:nspan], sn[nxt], cn[nxt]
+            vals[0] = vals[0] - ui * ci / scale     # d P_j / d phi_j
+            vals[4] = vals[4] - ui * si / scale
+            g0, g1 = a_sp[j] * scale**2 / L, a_sp[nxt] * scale**2 / L
+            vals += [-si / scale, un * cx / scale, sx / scale,
+                     ci / scale, un * sx / scale, -cx / scale,
+                     g0, -g0, -g0 * Q, -g1, g1, g1 * Q, b_sp]
         v = np.concatenate(vals if closed else vals + end_vals)
-        step = _solve(r, c, v, F, size, closed, flat if not closed else None)
+        step = _solve(r, c, v, F, size, band)
         if not np.all(np.isfinite(step)):
             raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it,
                                    residual=residual)
         # Keep span lengths positive: at most halve any length in one step.
-        dl = step[2::3]
+        dl = step[q - 1::q]
         shrink = float(np.max(dl / (0.5 * L), initial=0.0))
         x -= step / max(1.0, shrink)
     raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter,
                            residual=residual)
 
 
-def _solve(r, c, v, F, size, closed, flat):
-    """Newton system: LAPACK banded (gbsv, kl=3, ku=4) when open, sparse LU when periodic."""
-    if closed:
+def _solve(r, c, v, F, size, band):
+    """Newton system: LAPACK banded gbsv when open (``band`` = (kl, ku, flat index)), sparse
+    LU when periodic. Repeated (row, col) entries are summed."""
+    if band is None:
         A = scipy.sparse.csc_matrix((v, (r, c)), shape=(size, size))
         return scipy.sparse.linalg.spsolve(A, F)
-    ab = np.zeros((11, size))
-    ab.flat[flat] = v
-    _, _, step, info = scipy.linalg.lapack.dgbsv(3, 4, ab, F)
+    kl, ku, flat = band
+    ab = np.bincount(flat, weights=v, minlength=(2 * kl + ku + 1) * size).reshape(2 * kl + ku + 1, size)
+    _, _, step, info = scipy.linalg.lapack.dgbsv(kl, ku, ab, F)
     return step if info == 0 else np.full(size, np.nan)
 
 

@@ -197,9 +197,14 @@ def test_springs_recover_interpolation_and_smooth_noise():
     t = np.linspace(0, 2 * np.pi, 31)[:-1]
     noisy = R * np.column_stack([np.cos(t), np.sin(t)]) + rng.normal(0, 0.5, (30, 2))
     exact = cbs.solve(noisy, closed=True)
-    stiff = cbs.solve(noisy, closed=True, stiffness=1e6)
-    assert np.allclose(stiff.fitted_points, noisy, atol=1e-4)
-    assert stiff.bending_energy == pytest.approx(exact.bending_energy, rel=1e-3)
+    # k -> inf gives interpolation back, with the offsets and the energy change ~ 1/k
+    errs = []
+    for k in (1e2, 1e4, 1e6):
+        stiff = cbs.solve(noisy, closed=True, stiffness=k)
+        errs.append((np.abs(stiff.fitted_points - noisy).max(), abs(stiff.bending_energy / exact.bending_energy - 1)))
+    errs = np.array(errs)
+    assert np.all(errs[0] > 1e-5) and np.all(errs[-1] < 1e-7)
+    assert np.allclose(errs[:-1] / errs[1:], 100, rtol=0.05)
     soft = cbs.solve(noisy, closed=True, stiffness=1e-5)
     # fairing: the noisy interpolant has ~1.9x the circle's energy 2 pi / R; the soft
     # spring fit is back at the circle's, and its points moved toward the circle
@@ -210,6 +215,71 @@ def test_springs_recover_interpolation_and_smooth_noise():
     assert err_fit < 0.5 * err_noisy
     per_point = cbs.solve(noisy, closed=True, stiffness=np.full(30, 1e-5))
     assert per_point.bending_energy == pytest.approx(soft.bending_energy, rel=1e-9)
+
+
+def spring_reference(measured, k, closed, guess, h0=None):
+    """Limit of the CBS on elastic supports, built from pyclothoids: G1 Hermite clothoids
+    through p_i = measured_i + u_i n(heading_i) (n the CCW normal), curvature continuous,
+    and d kappa/ds jumping by the support force -k_i u_i at each point (seed eq. 11,
+    P = -k W; zero outside an open end). Unknowns (heading_i, u_i) by scipy's fsolve.
+    Open ends: natural, or clamped at the start when h0 is given."""
+    measured = np.asarray(measured, float)
+    n = len(measured)
+    spans = [(i, (i + 1) % n) for i in range(n if closed else n - 1)]
+
+    def geometry(z):
+        h, u = z[:n].copy(), z[n:]
+        if h0 is not None:
+            h[0] = h0
+        p = measured + u[:, None] * np.column_stack([-np.sin(h), np.cos(h)])
+        return p, [Clothoid.G1Hermite(*p[i], h[i], *p[j], h[j]) for i, j in spans]
+
+    def residual(z):
+        _, cs = geometry(z)
+        u = z[n:]
+        res = []
+        for i in range(n):
+            left = cs[(i - 1) % len(cs)] if closed or i > 0 else None
+            right = cs[i % len(cs)] if closed or i < n - 1 else None
+            if left is not None and right is not None:
+                res.append(left.KappaStart + left.dk * left.length - right.KappaStart)
+            elif left is None:
+                res.append(z[0] - h0 if h0 is not None else right.KappaStart)
+            else:
+                res.append(left.KappaStart + left.dk * left.length)
+            jump = (right.dk if right else 0.0) - (left.dk if left else 0.0)
+            res.append(1e4 * (jump + u[i] * k[i]) if np.isfinite(k[i]) else u[i])   # rows ~ O(1)
+        return res
+
+    z, _, ier, msg = fsolve(residual, np.concatenate([guess, np.zeros(n)]), full_output=True, xtol=1e-13)
+    assert ier == 1 and np.max(np.abs(residual(z))) < 1e-10, msg
+    p, cs = geometry(z)
+    L = sum(c.length for c in cs)
+    E = sum(c.KappaStart**2 * c.length + c.KappaStart * c.dk * c.length**2 + c.dk**2 * c.length**3 / 3 for c in cs)
+    return p, L, E
+
+
+@pytest.mark.parametrize("closed, h0", [(True, None), (False, None), (False, 0.2)])
+def test_springs_match_independent_limit(closed, h0):
+    rng = np.random.default_rng(8)
+    if closed:
+        t = np.linspace(0, 2 * np.pi, 13)[:-1]
+        measured = 50 * np.column_stack([np.cos(t), np.sin(t)]) + rng.normal(0, 0.5, (12, 2))
+        guess = t + np.pi / 2
+    else:
+        x = np.linspace(0, 100, 9)
+        measured = np.column_stack([x, 0.002 * (x - 50) ** 2 + rng.normal(0, 0.5, 9)])
+        guess = np.arctan(0.004 * (x - 50))
+    k = np.full(len(measured), 0.001 if closed else 0.005)
+    k[3] = np.inf                                            # one point held exactly
+    p, L, E = spring_reference(measured, k, closed, guess, h0)
+    r = cbs.solve(measured, closed=closed, stiffness=k, start_heading=h0)
+    assert np.allclose(r.fitted_points, p, atol=1e-9)
+    assert np.array_equal(r.fitted_points[3], measured[3])
+    assert np.max(np.abs(p - measured)) > 0.1                # the springs did give way
+    assert np.allclose(r.points[r.real_indices], p, atol=1e-9)
+    assert r.length == pytest.approx(L, rel=1e-10)
+    assert r.bending_energy == pytest.approx(E, rel=1e-8)
 
 
 def test_report_fields():
