@@ -6,7 +6,8 @@ Run: /work/venv/bin/python benchmarks/bench_stream.py [--repeat 3]
 The emulator runs in its own process (as servos are separate hardware), serving a pty. Each
 figure is the median over ``--repeat`` runs:
 
-* driver, as fast as possible: ``drivers.base.stream(..., realtime=False)`` with the
+* driver, as fast as possible: ``drivers.base.stream`` of a 10 kHz trajectory (every
+  deadline is already past, so each cycle starts when the previous one ends) with the
   ``DynamixelDriver`` (per cycle one GroupSyncWrite of Goal Position, one sync read of
   Present Position, Hardware Error Status every 10th cycle);
 * driver at 500 Hz real time: achieved rate and p50/p99 of |start - deadline|;
@@ -81,10 +82,10 @@ def sway(config: CellConfig, rate: float, cycles: int) -> JointTrajectory:
     return JointTrajectory(t, q, qd, qdd, names, rate)
 
 
-def driver_run(config: CellConfig, emu: EmulatorProcess, rate: float, cycles: int, realtime: bool):
+def driver_run(config: CellConfig, emu: EmulatorProcess, rate: float, cycles: int):
     drv = DynamixelDriver.from_config(config, emu.port, rate_hz=rate)
     marks: list[int] = []
-    log = stream(drv, sway(config, rate, cycles), config.joints, realtime=realtime,
+    log = stream(drv, sway(config, rate, cycles), config.joints,
                  progress=lambda k, n: marks.append(emu.bytes()) if k in (1, n) else None)
     return log, (marks[1] - marks[0]) / (log.cycles - 1)
 
@@ -133,11 +134,11 @@ def main() -> None:
     fast, per_cycle, p50, p99, rt_rate, stock = [], [], [], [], [], []
     try:
         for _ in range(args.repeat):
-            log, nbytes = driver_run(config, emu, 1000.0, args.cycles, realtime=False)
+            log, nbytes = driver_run(config, emu, 10_000.0, args.cycles)
             assert log.ended == "completed", log.ended
             fast.append(log.summary()["achieved_rate_hz"])
             per_cycle.append(nbytes)
-            log, _ = driver_run(config, emu, 500.0, 1000, realtime=True)
+            log, _ = driver_run(config, emu, 500.0, 1000)
             s = log.summary()
             rt_rate.append(s["achieved_rate_hz"])
             p50.append(s["jitter_p50_ms"])

@@ -4,11 +4,12 @@ Conventions
 -----------
 * Joint positions are radians, in the order of ``driver.joint_names`` (which must equal
   the trajectory's ``joint_names``).
-* Time is seconds. Real drivers are scheduled on :func:`time.perf_counter` with absolute
-  deadlines ``t0 + k / rate_hz`` (no drift: a late cycle does not push later ones back).
-  A driver whose time is simulated sets ``simulated_time = True`` and provides
-  ``advance(dt)``; the loop then advances the simulation by one period per cycle instead of
-  waiting (``realtime=True`` additionally paces it to the wall clock).
+* Time is seconds. Real drivers are always scheduled on :func:`time.perf_counter` with
+  absolute deadlines ``t0 + k / rate_hz`` (no drift: a late cycle does not push later ones
+  back); streaming them faster than the trajectory's rate would run the commands ahead of
+  the joints. A driver whose time is simulated sets ``simulated_time = True`` and provides
+  ``advance(dt)``; the loop then advances the simulation by one period per cycle, as fast
+  as possible, or paced to the wall clock with ``realtime=True``.
 
 Safety
 ------
@@ -207,8 +208,7 @@ class StreamLog:
 
     ``t[k]`` is when cycle k started (s since the first cycle; simulated time for simulated
     drivers), ``commanded``/``measured`` (rad, shape (cycles, dof)), ``jitter[k]`` the start
-    of cycle k minus its deadline (s; 0 for simulated time run as fast as possible, NaN for a
-    real driver run with ``realtime=False``). ``ended`` is ``'completed'``, ``'interrupted'``
+    of cycle k minus its deadline (s; 0 for simulated time run as fast as possible). ``ended`` is ``'completed'``, ``'interrupted'``
     or ``'error: <message>'``.
     """
 
@@ -310,9 +310,9 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
 
     Order: check the whole trajectory (``LimitError`` before the driver is touched) → open →
     enable → per cycle: wait for the absolute deadline, re-check and send ``q[k]``, read
-    back → stop (hold) → close. ``realtime=False`` runs as fast as the driver allows
-    (simulated drivers are still advanced one period per cycle). ``progress(k, n)`` is
-    called after each cycle.
+    back → stop (hold) → close. ``realtime`` matters for simulated drivers only:
+    ``False`` runs them as fast as possible (still advanced one period per cycle); real
+    drivers are always paced. ``progress(k, n)`` is called after each cycle.
 
     ``start_tolerance`` (rad): when given, the joints are read after ``enable`` and the
     stream is refused with ``LimitError`` (nothing sent, controlled stop) unless every joint
@@ -332,6 +332,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     n, dof = trajectory.q.shape
     period = 1.0 / trajectory.rate_hz
     simulated = bool(getattr(driver, "simulated_time", False))
+    paced = realtime or not simulated
     t_log = np.full(n, np.nan)
     jitter = np.full(n, np.nan)
     commanded = np.full((n, dof), np.nan)
@@ -354,15 +355,11 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
                     ended = "interrupted"
                     break
                 deadline = t0 + k * period
-                if realtime:
+                if paced:
                     _wait_until(deadline)
                 now = time.perf_counter()
-                if simulated:
-                    t_log[k] = k * period
-                    jitter[k] = now - deadline if realtime else 0.0
-                else:
-                    t_log[k] = now - t0
-                    jitter[k] = now - deadline if realtime else np.nan
+                t_log[k] = k * period if simulated else now - t0
+                jitter[k] = now - deadline if paced else 0.0
                 q = trajectory.q[k]
                 check_command(q, previous, lim)
                 driver.send(q)

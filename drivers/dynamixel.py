@@ -34,9 +34,10 @@ import os
 import select
 import termios
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -250,6 +251,7 @@ class DynamixelDriver(DriverBase):
         self.cycle_budget = 1.0 / rate_hz
         self.hardware_check_every = hardware_check_every
         self.timeout_ms = timeout_ms
+        self._stop_bus: Callable[[], None] | None = None  # stops the built-in emulator (from_config)
         self.cal = Calibration.from_servos([j.servo for j in joints])
         self.ids = self.cal.ids
         self._limits = joint_limits(self.joint_names, self.joints, rate_hz)
@@ -273,21 +275,30 @@ class DynamixelDriver(DriverBase):
 
     @classmethod
     def from_config(cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
-                    **options) -> "DynamixelDriver":
-        """A (not yet opened) driver for every joint of ``config`` on ``port`` (default
-        ``config.bus.port``; for the built-in emulator pass the path yielded by
-        :func:`drivers.emulator.emulated_bus`). ``rate_hz`` defaults to the job's rate;
-        ``options`` go to the constructor (``hardware_check_every``, ``timeout_ms``)."""
-        if port == "emulator":
-            raise ValueError("port 'emulator': start it with drivers.emulator.emulated_bus(config) and pass "
-                             "the port path it yields")
+                    initial_q: NDArray[np.float64] | None = None, **options) -> "DynamixelDriver":
+        """A (not yet opened) driver for every joint of ``config``.
+
+        ``port`` defaults to ``config.bus.port``; ``"emulator"`` starts the built-in emulator
+        (:func:`drivers.emulator.emulated_bus`: the config's IDs, models and baud rate, servos
+        at ``initial_q`` rad, default their centre tick) and the driver stops it in
+        :meth:`close`. ``rate_hz`` defaults to the job's rate; ``options`` go to the
+        constructor (``hardware_check_every``, ``timeout_ms``).
+        """
         rate = rate_hz if rate_hz is not None else config.job.rate_hz
-        return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
+        if port != "emulator":
+            return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
+        from drivers.emulator import emulated_bus  # the emulator is only needed here
+
+        bus = ExitStack()
+        driver = cls(config.bus, config.joints, port=bus.enter_context(emulated_bus(config, initial_q)),
+                     rate_hz=rate, **options)
+        driver._stop_bus = bus.close
+        return driver
 
     # -- helpers
     @property
     def name(self) -> str:
-        return "dynamixel"
+        return "dynamixel" if self._stop_bus is None else "dynamixel (emulator)"
 
     def _joint_of(self, servo_id: int) -> str:
         return self.joint_names[self.ids.index(servo_id)]
@@ -602,18 +613,20 @@ class DynamixelDriver(DriverBase):
         return np.array([values.get(i, t) for i, t in zip(self.ids, self._ticks)], dtype=np.int64)
 
     def close(self) -> None:
-        """Hold the last position, torque off if ``bus.torque_off_on_close``, close the port.
-        Idempotent."""
-        if self._port is None:
-            return
+        """Hold the last position, torque off if ``bus.torque_off_on_close``, close the port
+        (and stop the built-in emulator, if :meth:`from_config` started one). Idempotent."""
         errors: list[Exception] = []
-        for step in ([self.stop] + ([self._torque_off] if self.bus.torque_off_on_close else [])):
-            try:
-                step()
-            except (DriverError, OSError, termios.error) as exc:
-                errors.append(exc)
-        self._enabled = False
-        self._close_port()
+        if self._port is not None:
+            for step in ([self.stop] + ([self._torque_off] if self.bus.torque_off_on_close else [])):
+                try:
+                    step()
+                except (DriverError, OSError, termios.error) as exc:
+                    errors.append(exc)
+            self._enabled = False
+            self._close_port()
+        if self._stop_bus is not None:
+            self._stop_bus, stop_bus = None, self._stop_bus
+            stop_bus()
         if errors:
             raise errors[0]
 
@@ -637,5 +650,8 @@ class DynamixelDriver(DriverBase):
                 pass  # the port is already gone
 
 
-__all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler", "Calibration",
+#: The name ``drivers.run`` calls: ``open_driver(config, port, initial_q=q0)``.
+open_driver = DynamixelDriver.from_config
+
+__all__ = ["DynamixelDriver", "open_driver", "StuffingPacketHandler", "MonotonicPortHandler", "Calibration",
            "profile_velocity_units", "profile_acceleration_units", "port_latency_ms"]

@@ -106,7 +106,9 @@ def test_stream_completes_and_logs_commanded_and_measured():
     # (peak speed 1.875 A / T times the period, up to sampling): check against the data directly
     np.testing.assert_allclose(s["max_tracking_error_rad"]["a"], np.abs(np.diff(traj.q[:, 0])).max())
     assert s["cycles"] == len(traj) and s["ended"] == "completed"
-    assert s["jitter_p99_ms"] is None  # real-time jitter is undefined when not paced
+    # a real (not simulated) driver is paced even with realtime=False: commands must not run
+    # ahead of the joints
+    assert log.wall_time >= traj.duration and s["achieved_rate_hz"] == pytest.approx(traj.rate_hz, rel=0.05)
 
 
 @pytest.mark.parametrize("bad, match", [
@@ -136,9 +138,9 @@ def test_start_far_from_the_joints_is_refused():
     shifted = JointTrajectory(traj.t, q, traj.qd, traj.qdd, traj.joint_names, traj.rate_hz)
     drv = FakeDriver()
     with pytest.raises(LimitError, match="joint 'b' is at 0 rad but the trajectory starts at 0.05"):
-        stream(drv, shifted, JOINTS, realtime=False, start_tolerance=0.01)
+        stream(drv, shifted, JOINTS, start_tolerance=0.01)
     assert drv.calls == ["open", "enable", "stop", "close"] and drv.sent == []
-    log = stream(FakeDriver(), shifted, JOINTS, realtime=False, start_tolerance=0.06)
+    log = stream(FakeDriver(), shifted, JOINTS, start_tolerance=0.06)
     assert log.ended == "completed"
 
 
@@ -171,7 +173,7 @@ def test_mismatched_joint_names_is_a_value_error():
 def test_error_mid_stream_stops_closes_and_reraises_with_log():
     drv = FakeDriver(fail_at=7, exc=DriverError("bus fault", servo_id=2, address=132, result=-3001))
     with pytest.raises(DriverError, match="bus fault") as info:
-        stream(drv, smooth([0.3, -0.2]), JOINTS, realtime=False)
+        stream(drv, smooth([0.3, -0.2]), JOINTS)
     assert drv.calls == ["open", "enable", "stop", "close"]
     log = info.value.stream_log
     assert log.cycles == 7 and log.ended == "error: bus fault"
@@ -179,7 +181,7 @@ def test_error_mid_stream_stops_closes_and_reraises_with_log():
 
 def test_keyboard_interrupt_is_a_controlled_stop():
     drv = FakeDriver(fail_at=5, exc=KeyboardInterrupt())
-    log = stream(drv, smooth([0.3, -0.2]), JOINTS, realtime=False)
+    log = stream(drv, smooth([0.3, -0.2]), JOINTS)
     assert log.ended == "interrupted" and log.cycles == 5
     assert drv.calls == ["open", "enable", "stop", "close"]
 
@@ -208,7 +210,7 @@ def test_failing_stop_does_not_hide_the_first_error():
 
     drv = BadStop(fail_at=3, exc=DriverError("first"))
     with pytest.raises(DriverError, match="first") as info:
-        stream(drv, smooth([0.1, 0.1]), JOINTS, realtime=False)
+        stream(drv, smooth([0.1, 0.1]), JOINTS)
     assert "close" in drv.calls
     assert any("port gone" in note for note in info.value.__notes__)
 
@@ -242,7 +244,7 @@ def test_simulated_time_driver_is_advanced_one_period_per_cycle():
 
 def test_progress_and_csv(tmp_path):
     seen = []
-    log = stream(FakeDriver(), smooth([0.1, 0.2]), JOINTS, realtime=False, progress=lambda k, n: seen.append((k, n)))
+    log = stream(FakeDriver(), smooth([0.1, 0.2]), JOINTS, progress=lambda k, n: seen.append((k, n)))
     assert seen[0] == (1, log.cycles) and seen[-1] == (log.cycles, log.cycles)
     path = log.to_csv(tmp_path / "log.csv")
     rows = path.read_text().splitlines()

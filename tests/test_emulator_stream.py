@@ -206,7 +206,7 @@ FAULT_RATE = 5.0  # Hz: a 200 ms cycle budget holds 1 read + 2 retries of 40 ms 
 
 
 def run_with_fault(fault: str, at: int = 5, servo: int = 4, **kw):
-    traj = quintic(rate=FAULT_RATE, duration=3.0)
+    traj = quintic(rate=FAULT_RATE, duration=1.4)
     emu = ServoEmulator(IDS).start()
     drv = driver_for(emu, FAULT_RATE, timeout_ms=40.0)
 
@@ -218,7 +218,7 @@ def run_with_fault(fault: str, at: int = 5, servo: int = 4, **kw):
                 emu.inject(servo, fault, **kw)
 
     try:
-        log = stream(drv, traj, JOINTS, realtime=False, progress=inject)
+        log = stream(drv, traj, JOINTS, progress=inject)
         return emu, drv, log, None
     except DriverError as exc:
         return emu, drv, exc.stream_log, exc
@@ -291,16 +291,14 @@ SCRIPT = """
 import json, sys
 from drivers.base import stream
 from drivers.dynamixel import DynamixelDriver
-from drivers.emulator import emulated_bus
 from planner.config import builtin_config_dir, load_config
 sys.path.insert(0, {tests!r})
 from test_emulator_stream import quintic
 cfg = load_config(builtin_config_dir() / "wire_cell.toml")
 traj = quintic(rate=50.0, duration=5.0, amplitude_fraction=0.3)
-with emulated_bus(cfg) as port:
-    drv = DynamixelDriver.from_config(cfg, port, rate_hz=50.0, timeout_ms=20.0)
-    print("streaming", flush=True)
-    log = stream(drv, traj, cfg.joints, realtime=True)
+drv = DynamixelDriver.from_config(cfg, "emulator", rate_hz=50.0, timeout_ms=20.0)
+print("streaming", flush=True)
+log = stream(drv, traj, cfg.joints, realtime=True)
 print(json.dumps(log.summary()), flush=True)
 """
 
@@ -330,9 +328,18 @@ def test_emulated_bus_and_from_config():
             np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)  # within half a tick
             baud = drv.read_register(IDS[0], 8, 1)
         assert baud == {1_000_000: 3, 2_000_000: 4, 4_000_000: 6}[CONFIG.bus.baudrate]  # e-Manual table
+        assert _pty_alive(port)  # closing the driver leaves a bus it did not start
     assert not _pty_alive(port)  # stopped on exit
-    with pytest.raises(ValueError, match="emulated_bus"):
-        DynamixelDriver.from_config(CONFIG, "emulator")
+
+
+def test_from_config_with_the_builtin_emulator_stops_it_on_close():
+    q0 = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.1])
+    drv = DynamixelDriver.from_config(CONFIG, "emulator", initial_q=q0, timeout_ms=20.0)
+    assert drv.name == "dynamixel (emulator)" and drv.port_name.startswith("/dev/")
+    with drv:
+        np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)
+    assert not _pty_alive(drv.port_name)
+    drv.close()  # idempotent
 
 
 def _pty_alive(port: str) -> bool:
