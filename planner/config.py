@@ -76,14 +76,16 @@ class JointSpec:
 class ArmSpec:
     """A planar serial arm: base pose (mm, rad), link lengths (mm, one per joint), joints.
 
-    Joint i rotates link i; the tool frame is at the end of the last link, its heading the
-    sum of the base heading and all joint angles.
+    Joint i rotates link i. The tool frame (gripper clamp or blade point) sits at ``tool``
+    (x, y in mm, heading in rad) in the frame at the end of the last link, whose heading is
+    the sum of the base heading and all joint angles; default: at the link end, aligned.
     """
 
     name: str
     base: Pose
     links: tuple[float, ...]
     joints: tuple[JointSpec, ...]
+    tool: Pose = Pose(0.0, 0.0, 0.0)
 
     @property
     def dof(self) -> int:
@@ -338,12 +340,13 @@ def _joint(t: _Table) -> JointSpec:
 
 
 def _arm(t: _Table) -> ArmSpec:
-    t.reject_unknown({"name", "base", "links", "joint"})
+    t.reject_unknown({"name", "base", "links", "tool", "joint"})
     links = t.vector("links", positive=True)
     joints = tuple(_joint(j) for j in t.tables("joint"))
     if len(joints) != len(links):
         raise t.error("joint", f"has {len(joints)} joints but links has {len(links)} lengths; give one joint per link")
-    return ArmSpec(name=t.string("name"), base=t.pose("base"), links=links, joints=joints)
+    tool = t.pose("tool") if t.has("tool") else Pose(0.0, 0.0, 0.0)
+    return ArmSpec(name=t.string("name"), base=t.pose("base"), links=links, joints=joints, tool=tool)
 
 
 def _bus(t: _Table) -> BusSpec:

@@ -87,7 +87,8 @@ class PlanarArm:
     def from_spec(cls, spec: ArmSpec) -> "PlanarArm":
         """Build from a config :class:`~planner.config.ArmSpec`."""
         return cls(links=tuple(spec.links), base=spec.base, lower=tuple(spec.lower.tolist()),
-                   upper=tuple(spec.upper.tolist()), joint_names=tuple(j.name for j in spec.joints), name=spec.name)
+                   upper=tuple(spec.upper.tolist()), joint_names=tuple(j.name for j in spec.joints), name=spec.name,
+                   tool=spec.tool)
 
     @property
     def dof(self) -> int:

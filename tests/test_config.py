@@ -84,3 +84,25 @@ def test_blade_points_validated():
         load_config_text(_mutate(BLADE_TEXT, "[-45.0, 35.0]", "[-45.0]"), "b.toml")
     with pytest.raises(ConfigError, match=r"\[job.feed_speed\].*positive"):
         load_config_text(_mutate(BLADE_TEXT, "feed_speed = 25.0", "feed_speed = 0.0"), "b.toml")
+
+
+def test_tool_offset_is_optional_and_reaches_the_kinematics():
+    from planner.kinematics import PlanarArm
+
+    plain = load_config(CONFIGS / "blade_cell.toml").arms[0]
+    assert (plain.tool.x, plain.tool.y, plain.tool.heading) == (0.0, 0.0, 0.0)
+    line = next(ln for ln in BLADE_TEXT.splitlines() if ln.strip().startswith("links"))
+    cfg = load_config_text(BLADE_TEXT.replace(line, line + "\ntool = [10.0, 5.0, 90.0]", 1))
+    arm = cfg.arms[0]
+    assert (arm.tool.x, arm.tool.y) == (10.0, 5.0) and arm.tool.heading == pytest.approx(math.pi / 2)
+    q = [0.0] * arm.dof
+    x, y, h = PlanarArm.from_spec(arm).fk(q)
+    base = arm.base
+    reach = sum(arm.links)
+    # all joints at zero: the links lie along the base heading, the tool offset in that frame
+    ex, ey = math.cos(base.heading), math.sin(base.heading)
+    assert x == pytest.approx(base.x + (reach + 10.0) * ex - 5.0 * ey)
+    assert y == pytest.approx(base.y + (reach + 10.0) * ey + 5.0 * ex)
+    assert h == pytest.approx(base.heading + math.pi / 2)
+    with pytest.raises(ConfigError, match="tool"):
+        load_config_text(BLADE_TEXT.replace(line, line + "\ntool = [10.0, 5.0]", 1))
