@@ -10,6 +10,10 @@ the GNB equilibrium between the clamp poses those joint angles reach. This modul
 that coupled equilibrium by fixed-point iteration (the wire is much softer than the
 servos: each iteration gains about two digits).
 
+:func:`load_compensated` turns this around: commanding ``q − τ_ext(q)/kp`` makes the arms
+come to rest *at* the planned ``q`` (exactly: there the wire is the planned shape, so its
+loads are the planned ones). It re-times the compensated joint path under the same limits.
+
 Units: rad, N·m (joint torques), N·m/rad (stiffness); poses mm and rad; GNB forces N and
 moments N·mm (EI in N·mm²).
 """
@@ -19,12 +23,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import gnb
+import dataclasses
+
+from planner import gnb, timing
 from planner.config import CellConfig
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
 from planner.gnb import GNBResult
 from planner.kinematics import PlanarArm
+from planner.wire import WirePlan, step_times
 from sim import servo as sv
 from sim.cell import CLAMP_YAW
 
@@ -81,4 +88,25 @@ def held_equilibrium(config: CellConfig, q_goal: FloatArray, guess: GNBResult, *
                            iterations=max_iterations, residual=step)
 
 
-__all__ = ["joint_stiffness", "clamp_poses", "wire_joint_torques", "held_equilibrium"]
+def load_compensated(plan: WirePlan) -> WirePlan:
+    """The plan with joint targets that pre-load the servos against the wire: each step's
+    command is ``q − τ_ext(q, shape)/kp`` (rad), the joint path through those commands is
+    time-parametrised under the config's velocity and acceleration limits and joint ranges,
+    and the steps get their new times. Shapes, clamp poses and ``step.q`` (where the arms
+    will be) are unchanged; ``info["load_compensation_rad"]`` is the largest correction."""
+    config = plan.config
+    k = joint_stiffness(config)
+    q = np.array([st.q for st in plan.steps])
+    command = q - np.array([wire_joint_torques(config, st.q, st.shape) for st in plan.steps]) / k
+    joints = config.joints
+    traj = timing.parametrize(command, np.array([j.max_velocity for j in joints]),
+                              np.array([j.max_acceleration for j in joints]), rate_hz=plan.trajectory.rate_hz,
+                              joint_names=tuple(j.name for j in joints), qmin=np.array([j.lower for j in joints]),
+                              qmax=np.array([j.upper for j in joints]))
+    times = step_times(traj, command)
+    steps = tuple(dataclasses.replace(st, time=float(t)) for st, t in zip(plan.steps, times))
+    info = {**plan.info, "load_compensation_rad": float(np.max(np.abs(command - q)))}
+    return dataclasses.replace(plan, steps=steps, trajectory=traj, info=info)
+
+
+__all__ = ["joint_stiffness", "clamp_poses", "wire_joint_torques", "held_equilibrium", "load_compensated"]

@@ -46,7 +46,7 @@ from planner.geometry import Curve, Pose
 FloatArray = NDArray[np.float64]
 
 MM = 1e-3  # metres per millimetre
-DEFAULT_EDGES = 60
+DEFAULT_EDGES = 40
 DEFAULT_END_FRACTION = 0.05
 #: Rayleigh damping of the rod's elasticity (s): damping ratio ≈ 0.2 at the first bending
 #: mode of the demo wire (≈ 60 Hz); the quasi-static shapes do not depend on it.
@@ -56,11 +56,13 @@ DEFAULT_WIRE_DAMPING = 1e-3
 #: see :data:`DEFAULT_TIMESTEP`; neither this solref nor solimp nor refsafe changes it.
 EDGE_SOLREF = (1e-6, 1.0)
 #: Time step (s). Under the ``discrete`` integrator an edge-equality row settles with a
-#: length residual ≈ −T h²/m_v (T the wire tension, h the step, m_v the vertex mass):
-#: measured −3e-3 strain at T = 1.6 N for the 0.8 mm music wire with 1 ms steps, so the
-#: wire is shorter than it should be and the shape of a taut wire is off by 0.5 % of its
-#: length. The residual falls like h²; 0.25 ms keeps it below 2e-4 (shape error < 0.03 %).
-DEFAULT_TIMESTEP = 2.5e-4
+#: length residual ∝ T h² n² (T the wire tension, h the step, n the edges): the wire comes
+#: out *shorter* than it is. Measured on a taut 210 mm music wire (T = 1.6 N, T L²/EI ≈ 18):
+#: length strain −3.0e-3 with 60 edges at 1 ms (shape off by 0.48 % of L), −1.35e-3 with 40
+#: edges at 1 ms, −3.4e-4 with 40 edges at 0.5 ms (0.05 %), −2.0e-4 with 60 at 0.25 ms
+#: (0.03 %). 40 edges at 0.5 ms keep every tested shape within 0.06 % of L and the wire cell
+#: about twice faster than real time on one core (60 edges at 0.25 ms: slower than real time).
+DEFAULT_TIMESTEP = 5e-4
 #: Solver iterations; MuJoCo's default 100 is too few for the effective-metric solve of a
 #: wire of more than ~40 edges (MuJoCo then warns that the M + h²K solve is under-converged).
 SOLVER_ITERATIONS = 1000

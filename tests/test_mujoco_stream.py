@@ -5,11 +5,11 @@ Wire job (configs/wire_cell.toml). The simulated wire is compared with two refer
 every planned step (sim.evaluate, equal-arc-length distance):
 
 * the GNB equilibrium between the clamp poses the *simulation* reached (the wire model
-  alone, during the motion): within 0.05 mm = 0.02 % of the 240 mm wire;
+  alone, during the motion): within 0.1 mm = 0.04 % of the 240 mm wire;
 * the GNB shape the planner predicted: within 10 mm. Almost all of this is the servos
   giving under the wire's end loads — a Dynamixel at its factory P gain is a 19 N·m/rad
   spring, the wire pushes the arms with ~0.3 N·m, the clamps end up 8 mm off — which
-  sim.compliance predicts without the simulator (checked below to 0.05 mm after a hold).
+  sim.compliance predicts without the simulator (checked below to 0.1 mm after a hold).
 
 Blade job (configs/blade_cell.toml): the simulated tool point stays within 0.1 mm (the
 plan's max_chord_error) of the planned tool path, and the blade within 0.05 rad of tangent.
@@ -34,9 +34,9 @@ from sim import evaluate as ev
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[1]
-WIRE_MODEL_TOL = 0.05  # mm: the wire model during the motion
+WIRE_MODEL_TOL = 0.1  # mm (0.04 % of L): the wire model during the motion
 WIRE_PLAN_TOL = 10.0  # mm: against the planner's prediction, servo give and lag included
-HELD_TOL = 0.05  # mm: after a hold, against the predicted servo-wire equilibrium
+HELD_TOL = 0.1  # mm: after a hold, against the predicted servo-wire equilibrium
 TOOL_PATH_TOL = 0.1  # mm
 TOOL_HEADING_TOL = 0.05  # rad
 
@@ -148,3 +148,23 @@ def test_evaluate_rejects_empty_or_wrong_input(wire_run, blade_run):
         ev.wire_shape_errors(wplan, bdrv.samples)
     with pytest.raises(TypeError, match="WirePlan or a BladePlan"):
         ev.summary(object(), wdrv.samples)  # type: ignore[arg-type]
+
+
+def test_load_compensation_brings_the_held_wire_onto_the_plan(wire_run):
+    """Commanding q − τ_wire/kp (sim.compliance.load_compensated): after the hold the wire is
+    on the planned goal shape (the 8 mm give is gone), and the start too."""
+    config, plan, _, _ = wire_run
+    comp = compliance.load_compensated(plan)
+    assert 0.005 < comp.info["load_compensation_rad"] < 0.05
+    assert [st.q for st in comp.steps] == [st.q for st in plan.steps]
+    drv = MujocoDriver(config, initial_q=comp.trajectory.q[0], initial_wire=plan.steps[0].shape, record=True)
+    log = stream(drv, comp.trajectory, config.joints, realtime=False)
+    assert log.ended == "completed"
+    err = ev.wire_shape_errors(comp, drv.samples)
+    assert err[0] < 0.1
+    drv.open()
+    drv.enable()
+    drv.send(comp.trajectory.q[-1])
+    for _ in range(30):
+        drv.advance(0.01)
+    assert ev.wire_distance(drv.samples[-1], plan.steps[-1].shape) < HELD_TOL

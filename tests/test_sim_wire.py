@@ -84,7 +84,7 @@ def test_semicircle_matches_the_closed_form():
     sample = settled(Pose(0, 0, D(90)), Pose(150, 0, D(-90)), with_length(MUSIC, math.pi * r))
     phi = math.pi - sample.wire_s / r
     exact = np.column_stack([r + r * np.cos(phi), r * np.sin(phi)])
-    assert np.max(np.hypot(*(sample.wire - exact).T)) < 1e-4 * math.pi * r  # 0.01 % of L
+    assert np.max(np.hypot(*(sample.wire - exact).T)) < 5e-4 * math.pi * r  # 0.05 % of L
 
 
 def test_short_end_edges_recover_second_order():
