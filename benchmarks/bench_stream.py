@@ -10,7 +10,9 @@ figure is the median over ``--repeat`` runs:
   deadline is already past, so each cycle starts when the previous one ends) with the
   ``DynamixelDriver`` (per cycle one GroupSyncWrite of Goal Position, one sync read of
   Present Position, Hardware Error Status every 10th cycle);
-* driver at 500 Hz real time: achieved rate and p50/p99 of |start - deadline|;
+* driver at 500 Hz real time: achieved rate and p50/p99 of |start - deadline|; a cycle
+  starts late when the one before took longer than 2 ms, so compare the p99 jitter with
+  the p99 cycle time of the fast run (on a busy machine the emulator process waits for a CPU);
 * stock SDK loop: ``PortHandler`` + ``Protocol2PacketHandler`` + ``GroupSyncWrite.txPacket``
   + ``GroupSyncRead.txRxPacket``, the same packets without the driver's checks and fixes;
 * bus limit: the bytes per cycle counted by the emulator (both directions, averaged over
@@ -131,13 +133,16 @@ def main() -> None:
     config = load_config(builtin_config_dir() / "wire_cell.toml")
     ids = [j.servo.id for j in config.joints]
     emu = EmulatorProcess(ids, config.bus.baudrate)
-    fast, per_cycle, p50, p99, rt_rate, stock = [], [], [], [], [], []
+    fast, per_cycle, p50, p99, rt_rate, stock, cycle_p50, cycle_p99 = [], [], [], [], [], [], [], []
     try:
         for _ in range(args.repeat):
             log, nbytes = driver_run(config, emu, 10_000.0, args.cycles)
             assert log.ended == "completed", log.ended
             fast.append(log.summary()["achieved_rate_hz"])
             per_cycle.append(nbytes)
+            cycle_ms = 1e3 * np.diff(log.t)
+            cycle_p50.append(float(np.percentile(cycle_ms, 50)))
+            cycle_p99.append(float(np.percentile(cycle_ms, 99)))
             log, _ = driver_run(config, emu, 500.0, 1000)
             s = log.summary()
             rt_rate.append(s["achieved_rate_hz"])
@@ -158,7 +163,8 @@ def main() -> None:
     print("| loop | cycles/s | p50 jitter (ms) | p99 jitter (ms) | vs driver |")
     print("|---|---|---|---|---|")
     driver_rate = med(fast)
-    print(f"| driver, as fast as possible | {driver_rate:.0f} | - | - | 1.00 |")
+    print(f"| driver, as fast as possible (cycle time p50 {med(cycle_p50):.3f} ms, p99 {med(cycle_p99):.3f} ms) "
+          f"| {driver_rate:.0f} | - | - | 1.00 |")
     print(f"| driver, 500 Hz real time | {med(rt_rate):.1f} | {med(p50):.3f} | {med(p99):.3f} | - |")
     print(f"| stock SDK sync write + sync read | {med(stock):.0f} | - | - | {med(stock) / driver_rate:.2f} |")
     for baud in (1_000_000, 4_000_000):
