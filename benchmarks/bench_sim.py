@@ -15,8 +15,8 @@ import math
 import statistics
 import time
 from pathlib import Path
-from typing import Callable
 
+from benchtools import median_time
 from drivers.base import stream
 from drivers.mujoco import MujocoDriver
 from planner import gnb
@@ -29,16 +29,6 @@ from sim.evaluate import wire_distance
 from sim.sample import SimSample
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def median_time(fn: Callable[[], object], repeat: int = 7) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
