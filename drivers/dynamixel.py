@@ -233,7 +233,9 @@ class DynamixelDriver(DriverBase):
     (servo, address, SDK result). The Hardware Error Status register is polled every
     ``hardware_check_every`` cycles; the alert bit of every status packet is checked always.
     ``timeout_ms`` overrides the per-packet reply overhead (default: return delays +
-    :func:`port_latency_ms` + 2 ms).
+    :func:`port_latency_ms` + 2 ms). On an FTDI USB adapter set the latency timer to 1 ms
+    (``/sys/bus/usb-serial/devices/ttyUSB0/latency_timer``): at its default 16 ms every
+    reply can wait that long, and neither 100 Hz streaming nor a retry within a cycle fits.
     """
 
     def __init__(self, bus: BusSpec, joints: Sequence[JointSpec], *, port: str | None = None,
