@@ -24,8 +24,9 @@ returns positions — the planner's unit):
   world — the wire moves in the table plane, as if supported on a frictionless surface.
   Gravity (−z) then does no work on it; the GNB comparison is without in-plane load.
 * **Integrator.** ``discrete`` with the Newton solver: rod elasticity and the edge
-  constraints are implicit in position, so the quasi-static shape is reached in a few
-  tens of 1 ms steps (each step is close to a Newton step on the elastic energy).
+  constraints are implicit in position, so a wire laid near its equilibrium settles in
+  tens to hundreds of steps (at 0.5 ms: 62 for the seed's Task 1, ~640 for Task 4). The
+  time step is set by the edge constraints' length residual (:data:`DEFAULT_TIMESTEP`).
 """
 
 from __future__ import annotations
