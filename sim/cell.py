@@ -249,10 +249,12 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
                                    "gravity": "0 0 -9.81"})
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", {"offwidth": "1280", "offheight": "720"})
+    ET.SubElement(visual, "headlight", {"ambient": "0.35 0.35 0.35", "diffuse": "0.3 0.3 0.3", "specular": "0 0 0"})
     _add_defaults(root, config)
     _add_assets(root)
     world = ET.SubElement(root, "worldbody")
-    ET.SubElement(world, "light", {"pos": "0 0 1.5", "dir": "0 0 -1", "directional": "true"})
+    ET.SubElement(world, "light", {"pos": "0.3 -0.6 1.5", "dir": "-0.2 0.4 -1", "directional": "true",
+                                   "diffuse": "0.55 0.55 0.55", "specular": "0.1 0.1 0.1"})
     _add_table(world)
     ET.SubElement(world, "camera", {"name": "top", "pos": _f(0.05, -0.05, 1.1), "quat": "1 0 0 0", "fovy": "55"})
     rest_pose: Pose | None = None
