@@ -470,8 +470,17 @@ class DynamixelDriver(DriverBase):
             self._hw_read.addParam(servo_id)
 
     def enable(self) -> None:
-        """Hold the present position (goal := present, inside the joint limits), then torque on."""
-        self._write_goal(self._hold_ticks())
+        """Hold the present position (goal := present), then torque on. A joint outside its
+        limits is a :class:`~planner.errors.LimitError` and nothing is written: holding it
+        would mean a jump to the limit as soon as the torque comes on."""
+        outside = (self._ticks < self._hold_lo) | (self._ticks > self._hold_hi)
+        if outside.any():
+            j = int(np.argmax(outside))
+            lim = self._limits
+            raise LimitError(f"joint {self.joint_names[j]!r} (servo {self.ids[j]}) is at "
+                             f"{float(self.cal.to_rad(self._ticks)[j]):.6g} rad, outside [{lim.lower[j]:.6g}, "
+                             f"{lim.upper[j]:.6g}] rad; move it inside by hand. Torque stays off")
+        self._write_goal(self._ticks)
         for servo_id in self.ids:
             self._register(servo_id, ADDR_TORQUE_ENABLE, 1, 1)
         self._enabled = True

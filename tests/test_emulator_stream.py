@@ -185,6 +185,17 @@ def test_start_away_from_the_servos_sends_only_holds():
     assert len(goals) >= 1 and np.all(goals == held)  # every goal written is where the servos are
 
 
+def test_servo_outside_its_joint_limits_is_not_enabled():
+    beyond = int(TICK_HI[2]) + 40  # left_wrist, 40 ticks past the end of its range
+    with ServoEmulator(IDS, initial={3: beyond}) as emu:
+        with pytest.raises(LimitError, match=r"joint 'left_wrist' \(servo 3\) is at .* outside"):
+            stream(driver_for(emu, 100.0), quintic(rate=100.0, duration=0.5), JOINTS)
+        emu.drain()
+        assert [w for w in emu.writes if w.address == ADDR_GOAL_POSITION or (w.address == ADDR_TORQUE_ENABLE
+                                                                             and w.value)] == []
+        assert emu.register(3, 132) == beyond
+
+
 def test_missing_servo_reported_with_ids_found():
     with ServoEmulator([1, 2, 3, 5, 6, 9]) as emu:
         with pytest.raises(DriverError) as info:
