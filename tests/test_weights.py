@@ -4,7 +4,8 @@ Independent references: planner.fairness (adaptive Gauss-Kronrod on the exact
 derivatives, written separately) for the integrals, central finite differences of it
 for stationarity, closed-form end derivatives for the trapezoid rules, and the seed's
 tabulated Examples 3 and 4 (the control polygons are not printed in the seed; they were
-identified as the integer polygons reproducing all four tabulated TS values).
+identified as the integer polygons reproducing all four tabulated TS values; Examples 1
+and 2 have no such polygon and are not tested, see docs/weights.md).
 """
 
 from __future__ import annotations
