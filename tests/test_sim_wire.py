@@ -87,16 +87,23 @@ def test_semicircle_matches_the_closed_form():
     assert np.max(np.hypot(*(sample.wire - exact).T)) < 5e-4 * math.pi * r  # 0.05 % of L
 
 
-def test_short_end_edges_recover_second_order():
-    """Uniform edges clamp a whole edge: the error is first order (halves with twice the
-    edges) and above 0.1 % of L at 60 edges; short end edges (5 % of an edge) cut it 20x."""
+def test_uniform_edges_are_first_order_short_end_edges_second_order():
+    """Uniform edges clamp a whole edge: the error halves with twice the edges. Clamped end
+    edges e = h/n (e ∝ h²) recover second order: the error quarters. At 0.1 ms steps, so that
+    the edge constraints' residual (sim.wire.DEFAULT_TIMESTEP) stays out of the way."""
     start, end, length, wire = CASES["task1"]
     ref = gnb.solve(start, end, length=length, EI=wire.bending_stiffness)
-    uniform = [wire_distance(settled(start, end, wire, edges=n, end_fraction=1.0), ref) for n in (30, 60)]
-    assert 1.7 < uniform[0] / uniform[1] < 2.3
-    assert uniform[1] > 1e-3 * length
-    short = wire_distance(settled(start, end, wire, edges=60), ref)
-    assert short < uniform[1] / 20
+
+    def error(n: int, fraction: float) -> float:
+        return wire_distance(settled(start, end, wire, edges=n, end_fraction=fraction, timestep=1e-4), ref)
+
+    uniform = [error(n, 1.0) for n in (20, 40)]
+    assert 1.8 < uniform[0] / uniform[1] < 2.8
+    short = [error(n, 1.0 / n) for n in (20, 40)]
+    assert 3.5 < short[0] / short[1] < 5.0
+    assert short[1] < uniform[1] / 20
+    # the default 5 % end edges at 40 edges: 0.0144 % of L; uniform edges would need ~110 for 0.1 %
+    assert error(40, sw.DEFAULT_END_FRACTION) < 0.2 * 1e-3 * length < uniform[1]
 
 
 @settings(max_examples=4, deadline=None)
