@@ -291,10 +291,10 @@ class DynamixelDriver(DriverBase):
             return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
         from drivers.emulator import emulated_bus  # the emulator is only needed here
 
-        bus = ExitStack()
-        driver = cls(config.bus, config.joints, port=bus.enter_context(emulated_bus(config, initial_q)),
-                     rate_hz=rate, **options)
-        driver._stop_bus = bus.close
+        with ExitStack() as bus:  # stops the emulator again if the driver cannot be made
+            driver = cls(config.bus, config.joints, port=bus.enter_context(emulated_bus(config, initial_q)),
+                         rate_hz=rate, **options)
+            driver._stop_bus = bus.pop_all().close
         return driver
 
     # -- helpers
