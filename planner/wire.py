@@ -71,9 +71,9 @@ MAX_JUMP = 0.05
 #: Via points tried by the costate search, and how many of the best screened paths are
 #: followed with GNB.
 VIA_CANDIDATES = 48
-#: Segments of the polyline used for the self-crossing test (every k-th sample, at most this
-#: many segments: chord error κh²/8 < 0.05 mm in the demo cell).
-SELF_CHECK_SEGMENTS = 128
+#: Segments of the wire polyline used for the crossing tests (every k-th sample, at most this
+#: many segments: chord error κh²/8 < 0.05 mm in the demo cell, below the wire's radius).
+CHECK_SEGMENTS = 128
 #: Largest deviation (fraction of the length) of a GNB shape from the costate chart's
 #: prediction on a costate path (both are accurate to ~1e-6·L; another equilibrium is far).
 BRANCH_TOL = 1e-3
@@ -162,6 +162,13 @@ def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index:
         raise StepFailure(index, cell.steps, f"no wire equilibrium{near}: {exc}") from exc
 
 
+def _check_samples(w: GNBResult) -> NDArray[np.intp]:
+    """Indices of the samples of the polyline the crossing tests use (at most
+    ``CHECK_SEGMENTS`` segments, both ends included)."""
+    every = max(1, math.ceil((len(w.s) - 1) / CHECK_SEGMENTS))
+    return np.unique(np.append(np.arange(0, len(w.s), every), len(w.s) - 1))
+
+
 def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
     n = cell.steps
     if not w.stable:
@@ -171,8 +178,7 @@ def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) 
         raise StepFailure(index, n, f"bending strain {w.max_strain:.4g} exceeds the yield strain "
                                     f"{cell.wire.yield_strain:g} (max curvature {w.max_curvature:.4g}/mm, "
                                     f"radius {cell.wire.radius:g} mm): the wire would be bent permanently")
-    every = max(1, math.ceil((len(w.s) - 1) / SELF_CHECK_SEGMENTS))
-    idx = np.unique(np.append(np.arange(0, len(w.s), every), len(w.s) - 1))
+    idx = _check_samples(w)
     hit = wire_checks.self_crossing(w.points[idx], w.heading[idx])
     if hit is not None:
         i, j = idx[hit[0]], idx[hit[1]]
@@ -267,9 +273,10 @@ def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray,
     names = (cell.arms[0].name, cell.arms[1].name)
     for k, w in enumerate(shapes):
         arms = (left_pts[k], right_pts[k])
-        hit = wire_checks.wire_link_crossing(w.points, arms)
+        idx = _check_samples(w)
+        hit = wire_checks.wire_link_crossing(w.points[idx], arms)
         if hit is not None:
-            i, a, j = hit
+            i, a, j = int(idx[hit[0]]), hit[1], hit[2]
             return StepFailure(k, cell.steps, f"the wire (near s = {w.s[i]:.1f} mm) crosses link {j + 1} "
                                               f"of the {names[a]} arm")
         cross = wire_checks.arm_arm_crossing(arms)
