@@ -71,6 +71,7 @@ MAX_JUMP = 0.05
 #: Via points tried by the costate search, and how many of the best screened paths are
 #: followed with GNB.
 VIA_CANDIDATES = 48
+VIA_ATTEMPTS = 4
 #: Segments of the wire polyline used for the crossing tests (every k-th sample, at most this
 #: many segments: chord error κh²/8 < 0.05 mm in the demo cell, below the wire's radius).
 CHECK_SEGMENTS = 128
@@ -83,7 +84,6 @@ FINE = 4
 #: RK4 steps of the chart integration when screening costate paths (error ~1e-5·L, far
 #: below ``BRANCH_TOL``; the margins only rank and screen, GNB decides).
 SCREEN_STEPS = 64
-VIA_ATTEMPTS = 4
 
 
 @dataclass(frozen=True, eq=False)

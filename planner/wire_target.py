@@ -44,9 +44,11 @@ from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
 from planner import gnb
-from planner.errors import ConvergenceError, InfeasibleError
+from planner.config import CellConfig
+from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose, wrap_angle
 from planner.gnb import GNBResult
+from planner.kinematics import PlanarArm, UnreachableError
 from planner.wire_rod import costates_from_shape, integrate
 
 FloatArray = NDArray[np.float64]
@@ -207,6 +209,37 @@ def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, s
               "evaluations": int(sol.nfev), "samples": samples, "max_matched_deviation":
               float(np.max(np.hypot(*resid.T))), "gnb_vs_chart_mm": branch_dev,
               "optimality": float(sol.optimality)})
+
+
+def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False) -> TargetFit:
+    """:func:`fit_target` with the wire of a wire cell (its length unless ``free_length``, EI,
+    radius, yield strain), checked for the cell: the fitted wire must be stable and elastic
+    and both arms must reach their tool poses (see :func:`planner.wire.tool_poses`).
+
+    Raises :class:`~planner.errors.ConfigError` for a blade cell and
+    :class:`~planner.errors.InfeasibleError` naming what fails.
+    """
+    from planner.wire import tool_poses
+
+    spec = config.wire
+    if config.job_kind != "wire" or spec is None:
+        raise ConfigError(f"this is a {config.job_kind} cell; fitting a wire shape needs a [wire]",
+                          file=config.path, key="cell.job")
+    fit = fit_target(target, None if free_length else spec.length, EI=spec.bending_stiffness,
+                     radius=spec.radius, yield_strain=spec.yield_strain)
+    w = fit.shape
+    if not w.stable:
+        raise InfeasibleError(f"the best-fitting wire shape is unstable (stability margin {w.stability_margin:.3g})")
+    if not w.elastic:
+        raise InfeasibleError(f"the best-fitting wire shape bends the wire beyond its yield strain "
+                              f"({w.max_strain:.4g} > {spec.yield_strain:g})")
+    lt, rt = tool_poses([fit.start], [fit.end])
+    for arm_spec, pose in zip(config.arms, (lt[0], rt[0])):
+        try:
+            PlanarArm.from_spec(arm_spec).ik(Pose(*pose))
+        except UnreachableError as exc:
+            raise InfeasibleError(f"the {arm_spec.name} arm cannot hold the fitted gripper pose: {exc}") from exc
+    return fit
 
 
 def write_fit(fit: TargetFit, out_dir: str | Path) -> list[Path]:

@@ -156,3 +156,19 @@ def test_write_fit(tmp_path, cbs_fit):
     assert report["end"][2] == pytest.approx(math.degrees(cbs_fit.end.heading))
     data = np.genfromtxt(tmp_path / "target_fit.csv", delimiter=",", names=True)
     assert np.allclose(data["x_mm"], cbs_fit.shape.x)
+
+
+def test_fit_for_the_demo_cell():
+    from planner.config import builtin_config_dir, load_config
+    from planner.errors import InfeasibleError
+    from planner.wire_target import fit_for_cell
+
+    config = load_config(builtin_config_dir() / "wire_cell.toml")
+    # the demo start shape moved a little: recovered with the cell's fixed length
+    target = gnb.solve(Pose.from_degrees(10, 5, 85), Pose.from_degrees(150, 10, -95), config.wire.length)
+    fit = fit_for_cell(config, target)
+    assert fit.length == config.wire.length and fit.max_deviation < 1e-5
+    assert fit.shape.elastic and fit.shape.stable
+    # far outside the arms' reach
+    with pytest.raises(InfeasibleError, match="cannot hold the fitted gripper pose"):
+        fit_for_cell(config, moved(target, 0.0, 0.0, 400.0))
