@@ -19,8 +19,12 @@ x-axis, holding a wire that extends along +x_tool.
 
 Planning
 --------
-``job.steps`` quasi-static steps: at each one the wire is the GNB equilibrium
-(:func:`planner.gnb.solve`, warm-started from the previous step — continuation) and must
+First the start and goal poses are checked: grippers closer than the wire's length, both
+tool poses reachable, the start equilibrium stable and elastic (the goal's too, when the
+straight interpolation fails) — so impossible requests fail before any continuation.
+Then ``job.steps`` quasi-static steps: at each one the wire is the GNB equilibrium
+(:func:`planner.gnb.solve`, warm-started from the secant prediction of the previous two
+steps — continuation) and must
 be stable (GNB's second-variation criterion), elastic (max |κ|·r below the yield strain),
 free of self-crossings, of crossings with the arms' links and of jumps (a warm start that
 lands far from the previous shape is a snap-through), with both tool poses reachable on a
@@ -33,8 +37,11 @@ gripper's poses follow by integration. Costate paths are screened for stability,
 and self-crossings in one vectorised integration before the GNB continuation re-checks
 everything. When nothing works, :class:`~planner.errors.InfeasibleError` names the step
 and the reason of each attempt. The joint path of both arms (6 joints) is then
-time-parametrised as one path (:func:`planner.timing.parametrize`), which keeps the two
-arms synchronised.
+time-parametrised as one path (:func:`planner.timing.parametrize`, joint velocity,
+acceleration and position limits), which keeps the two arms synchronised.
+
+:func:`write_plan` and :func:`summary` (from :mod:`planner.wire_output`) write the files and
+give the numbers of a plan; :mod:`planner.wire_target` is the target-shape mode.
 
 Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
 """
