@@ -92,7 +92,8 @@ def driver_run(config: CellConfig, emu: EmulatorProcess, rate: float, cycles: in
     return log, (marks[1] - marks[0]) / (log.cycles - 1)
 
 
-def stock_sdk_rate(config: CellConfig, emu: EmulatorProcess, cycles: int) -> float:
+def stock_sdk_rate(config: CellConfig, emu: EmulatorProcess, cycles: int) -> tuple[float, int]:
+    """(cycles/s, failed cycles) of the plain SDK loop."""
     port = PortHandler(emu.port)
     assert port.openPort() and port.setBaudRate(config.bus.baudrate)
     ph = Protocol2PacketHandler()
@@ -102,15 +103,16 @@ def stock_sdk_rate(config: CellConfig, emu: EmulatorProcess, cycles: int) -> flo
     for i in ids:
         sw.addParam(i, list(u32(2048)))
         sr.addParam(i)
+    failed = 0
     t0 = time.perf_counter()
     for k in range(cycles):
         for i in ids:
             sw.changeParam(i, list(u32(2048 + (k % 20))))
         if sw.txPacket() != COMM_SUCCESS or sr.txRxPacket() != COMM_SUCCESS:
-            raise RuntimeError(f"stock SDK cycle {k} failed")
+            failed += 1
     elapsed = time.perf_counter() - t0
     port.closePort()
-    return cycles / elapsed
+    return cycles / elapsed, failed
 
 
 def codec_bytes_per_cycle(n_servos: int, hardware_check_every: int = 10) -> float:
@@ -134,6 +136,7 @@ def main() -> None:
     ids = [j.servo.id for j in config.joints]
     emu = EmulatorProcess(ids, config.bus.baudrate)
     fast, per_cycle, p50, p99, rt_rate, stock, cycle_p50, cycle_p99 = [], [], [], [], [], [], [], []
+    stock_failed = 0
     try:
         for _ in range(args.repeat):
             log, nbytes = driver_run(config, emu, 10_000.0, args.cycles)
@@ -148,7 +151,9 @@ def main() -> None:
             rt_rate.append(s["achieved_rate_hz"])
             p50.append(s["jitter_p50_ms"])
             p99.append(s["jitter_p99_ms"])
-            stock.append(stock_sdk_rate(config, emu, args.cycles))
+            rate, failed = stock_sdk_rate(config, emu, args.cycles)
+            stock.append(rate)
+            stock_failed += failed
     finally:
         emu.close()
 
@@ -166,7 +171,8 @@ def main() -> None:
     print(f"| driver, as fast as possible (cycle time p50 {med(cycle_p50):.3f} ms, p99 {med(cycle_p99):.3f} ms) "
           f"| {driver_rate:.0f} | - | - | 1.00 |")
     print(f"| driver, 500 Hz real time | {med(rt_rate):.1f} | {med(p50):.3f} | {med(p99):.3f} | - |")
-    print(f"| stock SDK sync write + sync read | {med(stock):.0f} | - | - | {med(stock) / driver_rate:.2f} |")
+    print(f"| stock SDK sync write + sync read ({stock_failed} failed cycles) | {med(stock):.0f} | - | - | "
+          f"{med(stock) / driver_rate:.2f} |")
     for baud in (1_000_000, 4_000_000):
         limit = 1.0 / (bytes_per_cycle * 10 / baud + delay_s)
         print(f"| bus limit {baud / 1e6:.0f} Mbps ({bytes_per_cycle:.1f} bytes/cycle) | {limit:.0f} | - | - | "
