@@ -163,14 +163,15 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
 
     The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
-    doubled (up to 1) after each accepted step.
+    doubled (up to 1) after each accepted step. The tolerance is relative to the largest
+    nondimensional moment/force (at least 1), i.e. to the size of the terms balanced.
     """
     R, _ = residuals(X, el, False)
     F = _residual(X, el, bc, end_condition, R)
     norm = float(np.max(np.abs(F)))
     g = 1.0
     it = 0
-    while norm > tol:
+    while norm > tol * max(1.0, float(np.max(np.abs(X[:, 3:])))):
         if it >= max_iterations:
             raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
         it += 1
@@ -185,7 +186,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
             R, _ = residuals(X_new, el, False)
             F_new = _residual(X_new, el, bc, end_condition, R)
             norm_new = float(np.max(np.abs(F_new)))
-            if np.isfinite(norm_new) and (norm_new < norm or norm_new <= tol):
+            if np.isfinite(norm_new) and (norm_new < norm or norm_new <= tol * max(1.0, float(np.max(np.abs(X_new[:, 3:]))))):
                 g = min(1.0, 2.0 * g)
                 break
             g *= 0.5
@@ -380,8 +381,10 @@ def _samples(X: FloatArray, el: ElementData, spe: int) -> tuple[FloatArray, ...]
     tx, ty = np.cos(th), np.sin(th)
     x = (h00 * X[a, 0, None] + h10 * l_ * tx[a, None] + h01 * X[b, 0, None] + h11 * l_ * tx[b, None])
     y = (h00 * X[a, 1, None] + h10 * l_ * ty[a, None] + h01 * X[b, 1, None] + h11 * l_ * ty[b, None])
-    nx = X[a, 4, None] + u * (X[b, 4, None] - X[a, 4, None])
-    ny = X[a, 5, None] + u * (X[b, 5, None] - X[a, 5, None])
+    # n' = −f + P ν exactly: n(s) = n_a − f (s − s_a) + P R90 (r(s) − r_a)
+    hu = el.h[:, None] * u
+    nx = X[a, 4, None] - el.f[0] * hu - el.P * (y - X[a, 1, None])
+    ny = X[a, 5, None] - el.f[1] * hu + el.P * (x - X[a, 0, None])
 
     def flat(arr: FloatArray, last: float) -> FloatArray:
         return np.concatenate([arr.ravel(), [last]])

@@ -107,13 +107,51 @@ def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, 
     return c, lam, float(np.linalg.eigvalsh(H)[0])
 
 
+def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
+               phi: FloatArray, dphi: FloatArray) -> float:
+    """Total potential ½∫EI θ'² − ∫ f·r (dead load, r(0) = 0) of the Ritz shape."""
+    th = theta0 + lin * _QX + phi @ c
+    dth = lin + dphi @ c
+    load = _QW @ (_W1 * (f[0] * np.cos(th) + f[1] * np.sin(th)))
+    return float(0.5 * _QW @ (EI_q * dth**2) - load)
+
+
+def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: FloatArray,
+             phi: FloatArray, dphi: FloatArray, max_iterations: int) -> FloatArray:
+    """Free end position: minimise the potential from the straight wire by Newton steps on a
+    Hessian shifted to be positive definite, at most 0.5 rad per mode and step, with
+    backtracking — so the iteration descends into the nearest minimum (a cantilever droops
+    rather than jumping to a curled-over equilibrium)."""
+    c = np.zeros(MODES)
+    lam = np.zeros(2)
+    energy = _potential(c, theta0, lin, EI_q, f, phi, dphi)
+    for _ in range(max_iterations):
+        grad, H, _ = _kkt(c, lam, theta0, lin, None, EI_q, f, H0, phi, dphi)
+        if np.max(np.abs(grad)) < 1e-9:
+            break
+        low = float(np.linalg.eigvalsh(H)[0])
+        shift = max(0.0, 1e-3 * float(np.trace(H0)) / MODES - low)
+        step = -np.linalg.solve(H + shift * np.eye(MODES), grad)
+        step *= min(1.0, 0.5 / float(np.max(np.abs(step))))
+        for _ in range(30):
+            trial = _potential(c + step, theta0, lin, EI_q, f, phi, dphi)
+            if trial <= energy:
+                break
+            step *= 0.5
+        else:
+            break
+        c, energy = c + step, trial
+    return c
+
+
 def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
                f: FloatArray, fixed_end_heading: bool, max_iterations: int = 40
                ) -> tuple[FloatArray, FloatArray] | None:
     """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
 
     ``dr`` is the chord (None: end position free); ``EI_q`` is EI at the quadrature points.
-    Starts: the arc whose first mode points the mean heading along the chord, restored to
+    Free end position: one start, the potential minimised by descent from the straight wire.
+    Held end position: the arc whose first mode points the mean heading along the chord, restored to
     closure by Gauss–Newton steps (least energy change); then the same plus a ±buckling
     bump of the second mode sized by the slack 1 − |Δr|. Each start is followed by the KKT
     Newton iteration. The first start whose stationary point is a constrained minimum
@@ -132,7 +170,10 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
         bump = np.zeros(MODES)
         bump[1] = 2.0 * np.sqrt(slack)
         bumps = [base + bump, base - bump]
-    starts = (c if dr is None else _restore(c, theta0, lin, dr, H0, phi) for c in [base, *bumps])
+    if dr is None:
+        starts = iter([_descend(theta0, lin, EI_q, f, H0, phi, dphi, max_iterations)])
+    else:
+        starts = (_restore(c, theta0, lin, dr, H0, phi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
     for c0 in starts:
         sol = _ritz_from(c0, theta0, lin, dr, EI_q, f, H0, phi, dphi, max_iterations)

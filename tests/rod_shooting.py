@@ -7,7 +7,7 @@ planar inextensible elastica by single shooting:
     n' = −f + P ν(θ)            (f: dead load per length, P: normal pressure, ν = (−sin θ, cos θ))
     E' = κ² = (m / EI)²         (quality integrand, ∫κ² ds)
 
-with ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-12) and
+with ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10) and
 ``scipy.optimize.root`` on the unknown base costates (m(0), n_x(0), n_y(0)), scaled by
 EI/L and EI/L². The variational equations (the 6×3 sensitivity of the state with respect
 to the costates) are integrated alongside, giving the exact root Jacobian and the
@@ -32,8 +32,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize, root
 
-RTOL = 1e-12
-ATOL = 1e-12
+RTOL = 1e-10
+ATOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -156,11 +156,13 @@ def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=25):
 
 
 def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=None,
-                  guess=None, samples=2001):
+                  guess=None, samples=2001, pinned=False):
     """Clamped–clamped rod between poses ``start`` and ``end`` = (x, y, heading).
 
     ``end_theta`` is the unwrapped end heading (the branch); default: end[2] as given.
     ``guess`` = (m0, nx, ny); default from the discrete SLSQP elastica.
+    ``pinned``: the end position is held but the moment there is zero (end heading free;
+    ``end_theta`` then only shapes the default guess).
     """
     start = np.asarray(start, float)
     end = np.asarray(end, float)
@@ -168,15 +170,16 @@ def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=Non
     if guess is None:
         guess, _ = _discrete_guess(start, end[:2], eth, length, EI)
     scale = np.array([EI / length, EI / length**2, EI / length**2])
-    target = np.array([end[0], end[1], eth])
-    wscale = np.array([length, length, 1.0])
+    rows = [0, 1, 3] if pinned else [0, 1, 2]
+    target = np.array([end[0], end[1], 0.0 if pinned else eth])
+    wscale = np.array([length, length, EI / length if pinned else 1.0])
 
     def fun(u):
         sol = integrate(start, u * scale, length, EI, f, P)
         z = sol.y[:, -1]
         V = z[7:].reshape(6, 3)
-        r = (z[:3] - target) / wscale
-        J = V[:3] * scale[None, :] / wscale[:, None]
+        r = (z[rows] - target) / wscale
+        J = V[rows] * scale[None, :] / wscale[:, None]
         return r, J
 
     res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
