@@ -180,6 +180,12 @@ def _rule(c: Curve, rule: str | None) -> str:
 
 
 def _sampled(c: Curve, rule: str, variation: bool) -> float:
+    for name in ("s", "curvature"):
+        bad = np.flatnonzero(~np.isfinite(getattr(c, name)))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"curve {c.label or '(unlabelled)'!r} has a non-finite {name} at sample {i}: "
+                             f"{float(getattr(c, name)[i])!r}")
     total = 0.0
     for run in _runs(c.s):
         s, k = c.s[run], c.curvature[run]

@@ -231,6 +231,11 @@ def test_bad_arguments():
         F.compare([b.to_curve(10)], reference=Bezier([(0, 0), (1, 1), (2, 2)]))
     with pytest.raises(TypeError, match="Curve objects"):
         F.compare([b])
+    for rule in ("cubic", "linear"):
+        with pytest.raises(ValueError, match=r"non-finite curvature at sample 1: nan"):
+            F.bending_energy(sampled([0, 1, 2], [0, np.nan, 0], label="bad"), rule=rule)
+        with pytest.raises(ValueError, match=r"'bad' has a non-finite s at sample 2: inf"):
+            F.curvature_variation(sampled([0, 1, np.inf], [0, 1, 0], label="bad"), rule=rule)
 
 
 def test_arc_reference_of_the_seed_tasks():
