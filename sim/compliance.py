@@ -14,6 +14,11 @@ servos: each iteration gains about two digits).
 come to rest *at* the planned ``q`` (exactly: there the wire is the planned shape, so its
 loads are the planned ones). It re-times the compensated joint path under the same limits.
 
+In motion a position servo with back-EMF damping ``b`` also trails a ramp by the time
+``b/kp`` (:func:`servo_lag`, 45 ms for the XM430-W350 at its factory P gain);
+:func:`with_lead` streams every target that much earlier (same velocities and
+accelerations, so the same limit checks pass). :func:`compensated` does both.
+
 Units: rad, N·m (joint torques), N·m/rad (stiffness); poses mm and rad; GNB forces N and
 moments N·mm (EI in N·mm²).
 """
@@ -31,6 +36,7 @@ from planner.errors import ConvergenceError
 from planner.geometry import Pose
 from planner.gnb import GNBResult
 from planner.kinematics import PlanarArm
+from planner.trajectory import JointTrajectory
 from planner.wire import WirePlan, step_times
 from sim import servo as sv
 from sim.cell import CLAMP_YAW
@@ -109,4 +115,38 @@ def load_compensated(plan: WirePlan) -> WirePlan:
     return dataclasses.replace(plan, steps=steps, trajectory=traj, info=info)
 
 
-__all__ = ["joint_stiffness", "clamp_poses", "wire_joint_torques", "held_equilibrium", "load_compensated"]
+def servo_lag(config: CellConfig) -> float:
+    """The longest ramp-following lag ``b/kp`` (s) of the cell's servos (damping over gain)."""
+    return max(sv.servo_dynamics(j.servo.model).following_lag for j in config.joints)
+
+
+def with_lead(trajectory: JointTrajectory, lead: float) -> JointTrajectory:
+    """``trajectory`` commanded ``lead`` seconds early: sample k holds the state at
+    ``t_k + lead`` (linear interpolation; the last state is held at the end)."""
+    if not lead >= 0:
+        raise ValueError(f"lead must be >= 0 s, got {lead!r}")
+    t = trajectory.t
+    ahead = np.minimum(t + lead, t[-1])
+
+    def shift(a: FloatArray) -> FloatArray:
+        return np.column_stack([np.interp(ahead, t, a[:, j]) for j in range(a.shape[1])])
+
+    hold = ahead >= t[-1]
+    qd, qdd = shift(trajectory.qd), shift(trajectory.qdd)
+    qd[hold], qdd[hold] = 0.0, 0.0
+    return dataclasses.replace(trajectory, q=shift(trajectory.q), qd=qd, qdd=qdd,
+                               info={**trajectory.info, "lead_s": float(lead)})
+
+
+def compensated(plan: WirePlan) -> WirePlan:
+    """:func:`load_compensated` and then :func:`with_lead` by :func:`servo_lag`: the commands
+    to stream so that the arms (and the wire) follow the plan. Step times are those of the
+    re-timed path (when the arms should be there)."""
+    comp = load_compensated(plan)
+    lead = servo_lag(plan.config)
+    return dataclasses.replace(comp, trajectory=with_lead(comp.trajectory, lead),
+                               info={**comp.info, "lead_s": lead})
+
+
+__all__ = ["joint_stiffness", "clamp_poses", "wire_joint_torques", "held_equilibrium", "load_compensated",
+           "servo_lag", "with_lead", "compensated"]

@@ -75,6 +75,12 @@ class ServoDynamics:
         return ROTOR_INERTIA * self.gear_ratio**2
 
     @property
+    def following_lag(self) -> float:
+        """Time (s) by which the servo trails a constant-speed ramp, ``b / kp`` (first order:
+        the steady lag of ``kp (q_goal − q) = b q̇``)."""
+        return self.damping / self.kp
+
+    @property
     def saturation_error(self) -> float:
         """Position error (rad) above which the PWM saturates and the torque is the stall torque."""
         return self.stall_torque / self.kp

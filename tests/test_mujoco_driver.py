@@ -91,6 +91,7 @@ def test_stream_returns_the_same_streamlog_as_other_drivers():
     # (first-order closed form; inertia adds a little): peak speed π A / 2T = 1.05 rad/s
     servo = sv.servo_dynamics(BLADE.joints[0].servo.model)
     lag = (np.pi * 0.2 / (2 * 0.3)) * servo.damping / servo.kp
+    assert servo.following_lag == pytest.approx(servo.damping / servo.kp)
     assert np.abs(log.tracking_error).max() == pytest.approx(lag, rel=0.2)
     assert len(drv.samples) == log.cycles
     assert drv.samples[-1].t == pytest.approx(traj.t[-1] + 1 / traj.rate_hz)

@@ -37,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 WIRE_MODEL_TOL = 0.1  # mm (0.04 % of L): the wire model during the motion
 WIRE_PLAN_TOL = 10.0  # mm: against the planner's prediction, servo give and lag included
 HELD_TOL = 0.1  # mm: after a hold, against the predicted servo-wire equilibrium
+COMPENSATED_TOL = 2.5  # mm (~1 % of L): compensated commands, against the plan
 TOOL_PATH_TOL = 0.1  # mm
 TOOL_HEADING_TOL = 0.05  # rad
 
@@ -150,21 +151,35 @@ def test_evaluate_rejects_empty_or_wrong_input(wire_run, blade_run):
         ev.summary(object(), wdrv.samples)  # type: ignore[arg-type]
 
 
-def test_load_compensation_brings_the_held_wire_onto_the_plan(wire_run):
-    """Commanding q − τ_wire/kp (sim.compliance.load_compensated): after the hold the wire is
-    on the planned goal shape (the 8 mm give is gone), and the start too."""
+def test_compensated_commands_keep_the_wire_near_the_plan(wire_run):
+    """Streaming sim.compliance.compensated(plan) — targets pre-loaded against the wire's
+    end loads (q − τ_wire/kp) and sent b/kp = 45 ms early — keeps the simulated wire within
+    2.5 mm (~1 % of L) of the planned shapes during the motion (plain: 8 mm; what is left
+    is the arms' inertia in the accelerations), and on the goal shape once held."""
     config, plan, _, _ = wire_run
-    comp = compliance.load_compensated(plan)
+    comp = compliance.compensated(plan)
     assert 0.005 < comp.info["load_compensation_rad"] < 0.05
+    assert comp.info["lead_s"] == pytest.approx(0.0451, abs=1e-4)
     assert [st.q for st in comp.steps] == [st.q for st in plan.steps]
-    drv = MujocoDriver(config, initial_q=comp.trajectory.q[0], initial_wire=plan.steps[0].shape, record=True)
+    drv = MujocoDriver(config, initial_q=comp.trajectory.q[0], initial_wire=plan.steps[0].shape)
     log = stream(drv, comp.trajectory, config.joints, realtime=False)
     assert log.ended == "completed"
     err = ev.wire_shape_errors(comp, drv.samples)
-    assert err[0] < 0.1
+    assert err.max() < COMPENSATED_TOL, f"{err.max():.3f} mm at step {err.argmax()}"
     drv.open()
     drv.enable()
     drv.send(comp.trajectory.q[-1])
     for _ in range(30):
         drv.advance(0.01)
     assert ev.wire_distance(drv.samples[-1], plan.steps[-1].shape) < HELD_TOL
+
+
+def test_with_lead_shifts_the_trajectory(wire_run):
+    _, plan, _, _ = wire_run
+    traj = plan.trajectory
+    early = compliance.with_lead(traj, 0.05)  # 5 periods at 100 Hz: an exact shift
+    assert np.array_equal(early.t, traj.t)
+    assert np.allclose(early.q[:-5], traj.q[5:]) and np.allclose(early.q[-5:], traj.q[-1])
+    assert np.allclose(early.qd[:-5], traj.qd[5:]) and np.all(early.qd[-5:] == 0)
+    with pytest.raises(ValueError, match="lead"):
+        compliance.with_lead(traj, -0.01)
