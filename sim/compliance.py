@@ -1,4 +1,5 @@
-"""The arms' give under the wire's end loads, predicted without the simulator.
+"""The servos' give under the wire's end loads and their following lag, predicted without
+the simulator, and joint commands that make up for both.
 
 A Dynamixel in position mode (and the MuJoCo position actuator that models it, see
 :mod:`sim.servo`) is a spring of stiffness ``kp`` towards its goal: at rest
@@ -25,10 +26,10 @@ moments N·mm (EI in N·mm²).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
-
-import dataclasses
 
 from planner import gnb, timing
 from planner.config import CellConfig
