@@ -10,11 +10,14 @@ search; impossible requests fail with clear errors before anything is written.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hst
 
 import rod_shooting
 import wire_reference as ref
@@ -285,3 +288,31 @@ def test_step_check_names_the_link_a_wire_crosses(demo):
     failure = wire._first_collision(c, ql, qr_bad, shapes)
     assert failure is not None and failure.index == 1
     assert re.search(rf"crosses link {link} of the right arm", str(failure))
+
+
+def _moved_cell(config, angle, dx, dy):
+    co, si = math.cos(angle), math.sin(angle)
+
+    def move(p):
+        return Pose(dx + co * p.x - si * p.y, dy + si * p.x + co * p.y, p.heading + angle)
+
+    arms = tuple(dataclasses.replace(a, base=move(a.base)) for a in config.arms)
+    job = dataclasses.replace(config.job, start=tuple(map(move, config.job.start)),
+                              goal=tuple(map(move, config.job.goal)))
+    return dataclasses.replace(config, arms=arms, job=job), move
+
+
+@settings(max_examples=3)
+@given(hst.floats(-math.pi, math.pi), hst.floats(-1000, 1000), hst.floats(-1000, 1000))
+def test_moving_the_whole_cell_changes_nothing_but_the_frame(angle, dx, dy):
+    config = cell(steps=20)
+    plan = wire.plan_wire(config)
+    moved_config, move = _moved_cell(config, angle, dx, dy)
+    moved = wire.plan_wire(moved_config)
+    assert moved.trajectory.duration == pytest.approx(plan.trajectory.duration, abs=1e-9)
+    assert np.allclose(moved.trajectory.q, plan.trajectory.q, atol=1e-7)
+    for a, b in zip(plan.steps, moved.steps):
+        p = move(Pose(float(a.shape.x[-1]), float(a.shape.y[-1]), float(a.shape.heading[-1])))
+        assert [b.shape.x[-1], b.shape.y[-1]] == pytest.approx([p.x, p.y], abs=1e-7)
+        assert b.energy == pytest.approx(a.energy, rel=1e-9)
+        assert b.stability_margin == pytest.approx(a.stability_margin, rel=1e-6)
