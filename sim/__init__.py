@@ -7,6 +7,8 @@
 * :mod:`sim.render` — optional offscreen video.
 * :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run.
 * :mod:`sim.evaluate` — how closely a run followed its plan (wire shape, tool path errors).
+* :mod:`sim.compliance` — the servos' give under the wire's loads and their lag, predicted
+  without the simulator; commands that make up for both.
 
 This package module does not import ``mujoco`` itself, so :func:`prefer_offscreen_gl` can
 still choose the OpenGL backend.
