@@ -222,17 +222,29 @@ def _stiffness(stiffness, n: int) -> FloatArray:
 
 
 def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points):
-    """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max."""
+    """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max.
+
+    Raises ConvergenceError when it stalls, when the linear system becomes singular
+    (sections collapsing), and as soon as it runs away (a move larger than 10 times the
+    real polygon's length: the seed's fixed-point iteration is unstable for some
+    hairpin-rich point sets).
+    """
     springs = np.isfinite(k)
     measured = poly.xy[poly.real].copy()
+    runaway = 10.0 * float(np.sum(np.hypot(*np.diff(np.vstack([measured, measured[:1]]) if poly.closed
+                                                     else measured, axis=0).T)))
     offset = np.zeros(len(measured))
     residual = math.inf
     for it in range(max_iter + 1):
         try:
-            step = linear_step(poly, ends, k, offset)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                step = linear_step(poly, ends, k, offset)
         except np.linalg.LinAlgError as exc:
             raise ConvergenceError(f"CBS linear system became singular ({exc})", iterations=it,
                                    residual=residual) from None
+        if float(np.max(np.abs(step.W))) > runaway:
+            raise ConvergenceError("CBS iteration is running away (a move exceeds 10x the polygon length)",
+                                   iterations=it, residual=float(np.max(np.abs(step.W))))
         movable = ~poly.real
         if springs.any():
             movable = movable.copy()

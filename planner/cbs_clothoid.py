@@ -47,6 +47,8 @@ _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
 _SX, _SW = np.polynomial.legendre.leggauss(3)
 _SX, _SW = 0.5 * (_SX + 1.0), 0.5 * _SW
 _PANEL_PHASE = 1.5
+#: A span whose heading would sweep more than this (rad) means Newton is running away.
+_MAX_SPAN_PHASE = 100.0
 
 
 @dataclass(frozen=True)
@@ -85,9 +87,12 @@ def _quadrature(panels: int) -> tuple[FloatArray, FloatArray]:
 
 
 def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
-    """Moments int cos/sin(phi(t)) t^p dt, p = 0, 1, 2, for every span."""
+    """Moments int cos/sin(phi(t)) t^p dt, p = 0, 1, 2, for every span (None when some
+    span's phase exceeds ``_MAX_SPAN_PHASE`` or is not finite)."""
     dk = k1 - k0
     max_phase = float(np.max(np.abs(k0) * L + np.abs(dk) * L))
+    if not max_phase <= _MAX_SPAN_PHASE:
+        return None
     t, weights = _quadrature(max(1, int(math.ceil(max_phase / _PANEL_PHASE))))
     ph = phi[:, None] + (L * k0)[:, None] * t + (L * dk / 2)[:, None] * (t * t)
     cw, sw = np.cos(ph) @ weights, np.sin(ph) @ weights
@@ -182,7 +187,11 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
             d = pts[nxt] - pts[:nspan]
         else:
             d = d0
-        C0, S0, C1, S1, C2, S2 = _span_terms(phi[:nspan], k0, k1, L)
+        terms = _span_terms(phi[:nspan], k0, k1, L)
+        if terms is None:
+            raise ConvergenceError(f"clothoid-spline Newton diverged (a span would turn by more than "
+                                   f"{_MAX_SPAN_PHASE:g} rad)", iterations=it - 1, residual=residual)
+        C0, S0, C1, S1, C2, S2 = terms
         dk = k1 - k0
         F = np.empty(size)
         F[r1] = (L * C0 - d[:, 0]) / scale

@@ -325,3 +325,31 @@ def test_non_convergence_raises_with_iterations_and_residual():
     assert err.value.iterations == 1 and err.value.residual > 1e-10 * 100
     with pytest.raises(ConvergenceError, match="max_points"):
         cbs.solve([Pose(0, 0, 1.5), Pose(100, 0, -1.2)], max_points=5)
+
+
+def test_hard_zigzags_solve_correctly_or_raise():
+    """Random points in a square (hairpins at most points; the seed's fixed-point iteration
+    runs away on some). Every returned curve must interpolate and be G2 - checked on the
+    samples - and every failure must be a ConvergenceError with iterations and residual."""
+    rng = np.random.default_rng(11)
+    solved = failed = 0
+    for _ in range(40):
+        pts = rng.uniform(-100, 100, (int(rng.integers(6, 12)), 2))
+        try:
+            r = cbs.solve(pts, start_heading=rng.uniform(-3, 3), end_heading=rng.uniform(-3, 3))
+        except ConvergenceError as err:
+            assert err.iterations >= 0 and err.residual > 0
+            failed += 1
+            continue
+        solved += 1
+        ri = r.real_indices
+        assert np.allclose(r.points[ri], pts, atol=1e-9)
+        ds = np.diff(r.s)
+        slope = np.diff(r.curvature) / ds
+        for i in ri[1:-1]:        # curvature continuous: one-sided linear extrapolations agree
+            left = r.curvature[i - 1] + slope[i - 2] * ds[i - 1]
+            right = r.curvature[i + 1] - slope[i + 1] * ds[i]
+            assert left == pytest.approx(right, abs=1e-8 * max(1.0, np.abs(r.curvature).max()))
+        mid = 0.5 * (r.heading[:-1] + r.heading[1:])   # positions follow the headings
+        assert np.allclose(np.diff(r.x), np.cos(mid) * ds, atol=1e-3 * ds.max())
+    assert solved > 25 and failed >= 1
