@@ -110,13 +110,14 @@ def _cmd_fairness(args: argparse.Namespace) -> None:
         curves.extend(gnb.solve(args.start, args.end, length=L) for L in args.gnb)
     if not curves:
         raise _Fail("nothing to compare: give --bezier D [D ...], --cbs and/or --gnb L [L ...]")
-    rows = fairness.compare(curves)
+    reference = fairness.arc_reference(args.start, args.end)  # E0 of the seed's tables, when an arc fits
+    rows = fairness.compare(curves, reference=reference)
     files = []
     if args.plot:
         from planner import plots
 
         files.append(plots.plot_comparison(curves, args.plot))
-    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end),
+    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end), "reference_energy": reference,
                "curves": [row.as_dict() for row in rows], "files": [str(f) for f in files]}
     _emit(args, summary, lambda: print(fairness.format_table(rows)))
 
@@ -170,7 +171,7 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
     if args.csv:
         from planner import export
 
-        files.append(export.to_csv(curve, args.csv))
+        files.append(export.write(curve, args.csv, "csv"))
     summary = {"label": curve.label, "length": curve.length, "bending_energy": fairness.bending_energy(curve),
                "curvature_variation": fairness.curvature_variation(curve),
                "start": _pose_dict(curve.start), "end": _pose_dict(curve.end),
