@@ -329,9 +329,9 @@ def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
     over a section this is ``kappa = M l / l_arc``, and at a vertex the mean of its two
     sections. Measured against the exact limit (docs/cbs.md, ``benchmarks/bench_cbs.py``):
     all local formulas leave the O(h^2) error of the discrete polygon itself; this one
-    gives the smallest bending-energy error (about 1/3 of the raw M's, 1/50 of the graph
-    curvature ``W''/(1+W'^2)^1.5``), at a pointwise curvature error about twice the raw
-    M's and equal to the circle through three vertices.
+    gives the smallest bending-energy error (about 1/6 of the raw M's, 1/55 of the graph
+    curvature ``W''/(1+W'^2)^1.5``, about that of the circle through three vertices), at a
+    pointwise curvature error about twice the raw M's.
     """
     l = step.length
     nsec = len(l)
