@@ -25,25 +25,14 @@ from __future__ import annotations
 import math
 import statistics
 import sys
-import time
-from typing import Callable
 
 import numpy as np
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from pyclothoids import Clothoid
 
 from planner import cbs
 from planner.cbs_tmm import EndSpec, Polygon, linear_step
 from planner.geometry import Pose
-
-
-def median_time(fn: Callable[[], object], repeat: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def clothoid_energy(c: Clothoid) -> float:
