@@ -58,22 +58,15 @@ def _start_video(drv: Driver, video: str | Path | None, notes: list[str]) -> Non
         notes.append(f"no video: {exc}")
 
 
-def _shape_report(config: CellConfig, plan: Any, drv: Driver) -> dict[str, Any]:
-    """Simulated against planned geometry (mm): wire shapes per step, or the tool path."""
+def _shape_report(plan: Any, drv: Driver) -> dict[str, Any]:
+    """Simulated against planned geometry (:func:`sim.evaluate.summary`: mm, rad); empty for
+    drivers that record no samples (real servos)."""
     samples = getattr(drv, "samples", None)
     if not samples:
         return {}
     from sim import evaluate
 
-    if config.job_kind == "wire":
-        err = np.asarray(evaluate.wire_shape_errors(plan, samples))
-        length = config.wire.length
-        return {"wire_shape_error_max_mm": float(err.max()), "wire_shape_error_median_mm": float(np.median(err)),
-                "wire_shape_error_max_percent_of_length": float(100.0 * err.max() / length),
-                "steps_compared": int(err.size)}
-    err = np.asarray(evaluate.tool_path_errors(plan, samples))
-    return {"tool_path_error_max_mm": float(err.max()), "tool_path_error_median_mm": float(np.median(err)),
-            "samples_compared": int(err.size)}
+    return evaluate.summary(plan, samples)
 
 
 def plot_tracking(log: StreamLog, path: str | Path) -> Path:
@@ -133,7 +126,7 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
     video_path = getattr(drv, "video_path", None)
     if video_path is not None:
         files.append(Path(video_path))
-    summary = {"plan": plan_summary, "stream": log.summary(), "shape": _shape_report(config, job_plan, drv),
+    summary = {"plan": plan_summary, "driver": driver, "realtime": realtime, "stream": log.summary(), "shape": _shape_report(job_plan, drv),
                "notes": notes, "files": [str(f) for f in files]}
     summary_path = out / "run.json"
     summary["files"].append(str(summary_path))
@@ -146,21 +139,26 @@ def format_summary(s: dict[str, Any]) -> str:
     st = s["stream"]
     lines = [jobs.format_summary({**s["plan"], "files": []}), "",
              f"streamed to {st['driver']}: {st['cycles']} cycles, {st['duration_s']:.2f} s "
-             f"({'simulated' if st['driver'].startswith('sim') else 'wall'} time), "
+             f"({'simulated' if s.get('driver') == 'sim' else 'wall'} time), "
              f"{st['wall_time_s']:.2f} s wall, ended: {st['ended']}"]
-    if st.get("jitter_p99_ms") is not None and st.get("achieved_rate_hz"):
+    if st.get("jitter_p99_ms") is not None and st.get("achieved_rate_hz") and (s.get("realtime") or s.get("driver") != "sim"):
         lines.append(f"  achieved rate {st['achieved_rate_hz']:.1f} Hz, loop jitter p50 {st['jitter_p50_ms']:.3f} ms, "
                      f"p99 {st['jitter_p99_ms']:.3f} ms")
     errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
     lines.append(f"  max tracking error (deg): {errs}")
     shape = s.get("shape") or {}
+    length = s["plan"].get("wire", {}).get("length_mm")
     if "wire_shape_error_max_mm" in shape:
-        lines.append(f"  simulated wire vs planned GNB shapes over {shape['steps_compared']} steps: max "
-                     f"{shape['wire_shape_error_max_mm']:.3f} mm ({shape['wire_shape_error_max_percent_of_length']:.3f} % "
-                     f"of the length), median {shape['wire_shape_error_median_mm']:.3f} mm")
+        share = f" ({100.0 * shape['wire_shape_error_max_mm'] / length:.3f} % of the length)" if length else ""
+        lines.append(f"  simulated wire vs planned GNB shapes: max {shape['wire_shape_error_max_mm']:.3f} mm{share}, "
+                     f"median {shape['wire_shape_error_median_mm']:.3f} mm")
+        lines.append(f"  of which the wire model (vs GNB between the clamp poses reached): max "
+                     f"{shape['wire_model_error_max_mm']:.3f} mm; clamps off their planned positions by at most "
+                     f"{shape['clamp_position_error_max_mm']:.3f} mm")
     if "tool_path_error_max_mm" in shape:
         lines.append(f"  simulated tool tip vs planned cut path: max {shape['tool_path_error_max_mm']:.3f} mm, "
-                     f"median {shape['tool_path_error_median_mm']:.3f} mm")
+                     f"median {shape['tool_path_error_median_mm']:.3f} mm; blade heading within "
+                     f"{math.degrees(shape['tool_heading_error_max_rad']):.3f} deg of the tangent")
     lines += [f"  note: {n}" for n in s.get("notes", [])]
     folder = Path(s["files"][-1]).parent if s.get("files") else None
     if folder is not None:

@@ -28,7 +28,7 @@ def test_run_on_the_simulated_cell(name, tmp_path):
     assert max(st["max_tracking_error_rad"].values()) < math.radians(5)
     shape = s["shape"]
     if name == "wire_cell":
-        assert shape["wire_shape_error_max_percent_of_length"] < 1.0
+        assert shape["wire_shape_error_max_mm"] < 0.01 * config.wire.length
     else:
         assert shape["tool_path_error_max_mm"] < 2.0
     for f in ("log.csv", "tracking.png", "run.json", "trajectory.csv"):
