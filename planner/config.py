@@ -155,12 +155,15 @@ class BladeSpec:
 @dataclass(frozen=True)
 class WireJob:
     """Move the two grippers from ``start`` to ``goal`` (pairs of poses, mm and rad) in ``steps``
-    quasi-static equilibrium steps; stream at ``rate_hz``."""
+    quasi-static equilibrium steps; stream at ``rate_hz``. ``max_gripper_speed`` (mm/s, or
+    None for the joints' limits alone) caps the speed of both grippers: a slow, quasi-static
+    motion keeps the servos' dynamic lag and the wire's inertia out of the shape."""
 
     start: tuple[Pose, Pose]
     goal: tuple[Pose, Pose]
     steps: int
     rate_hz: float
+    max_gripper_speed: float | None = None
 
 
 @dataclass(frozen=True)
@@ -382,10 +385,11 @@ def _blade(t: _Table) -> BladeSpec:
 
 
 def _wire_job(t: _Table) -> WireJob:
-    t.reject_unknown({"start", "goal", "steps", "rate_hz"})
+    t.reject_unknown({"start", "goal", "steps", "rate_hz", "max_gripper_speed"})
+    speed = t.number("max_gripper_speed", positive=True) if t.has("max_gripper_speed") else None
     return WireJob(start=t.pose_pair("start"), goal=t.pose_pair("goal"),
                    steps=t.integer("steps", 100, low=1, high=100000),
-                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0))
+                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0), max_gripper_speed=speed)
 
 
 def _blade_job(t: _Table) -> BladeJob:

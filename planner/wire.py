@@ -505,11 +505,19 @@ def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequ
     job = config.job
     assert isinstance(job, WireJob)
     joints = config.joints
+    split = cell.arms[0].dof
+    gripper_speed = None
+    if job.max_gripper_speed is not None:
+        def gripper_speed(qq: FloatArray, qd: FloatArray) -> FloatArray:
+            """The faster of the two grippers (mm/s)."""
+            return np.maximum(cell.arms[0].tool_speed(qq[:, :split], qd[:, :split]),
+                              cell.arms[1].tool_speed(qq[:, split:], qd[:, split:]))
     traj = timing.parametrize(q, np.array([j.max_velocity for j in joints]),
                               np.array([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
                               joint_names=tuple(j.name for j in joints),
                               qmin=np.concatenate([a.lower for a in cell.arms]),
-                              qmax=np.concatenate([a.upper for a in cell.arms]))
+                              qmax=np.concatenate([a.upper for a in cell.arms]),
+                              tool_speed=job.max_gripper_speed, tool_speed_of=gripper_speed)
     times = step_times(traj, q)
     steps = tuple(WireStep(index=k, time=float(times[k]), left=left[k], right=right[k], shape=w, q=q[k],
                            energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),
