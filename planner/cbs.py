@@ -242,16 +242,17 @@ def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points):
         except np.linalg.LinAlgError as exc:
             raise ConvergenceError(f"CBS linear system became singular ({exc})", iterations=it,
                                    residual=residual) from None
-        if float(np.max(np.abs(step.W))) > runaway:
+        biggest = float(np.abs(step.W).max())
+        if biggest > runaway:
             raise ConvergenceError("CBS iteration is running away (a move exceeds 10x the polygon length)",
-                                   iterations=it, residual=float(np.max(np.abs(step.W))))
+                                   iterations=it, residual=biggest)
         movable = ~poly.real
         if springs.any():
             movable = movable.copy()
             movable[np.flatnonzero(poly.real)[springs]] = True
-        residual = float(np.max(np.abs(step.W[movable]), initial=0.0))
+        residual = float(np.abs(step.W[movable]).max(initial=0.0))
         worst = np.maximum(np.abs(step.theta_start), np.abs(step.theta_end))
-        if not math.isfinite(residual) or not np.all(np.isfinite(worst)):
+        if not (math.isfinite(residual) and math.isfinite(worst.max())):
             break
         gamma = _damping(poly, step, movable)
         # Insert only on trusted steps: while the move is damped, large theta is the
@@ -278,8 +279,8 @@ def _damping(poly: Polygon, step: StepResult, movable: np.ndarray) -> float:
     ``_MAX_ROTATION`` rad (beyond that the linearised step (3) is not trustworthy; near the
     solution the factor is 1 and the seed's iteration is unchanged)."""
     W = np.where(movable, step.W, 0.0)
-    dW = (np.roll(W, -1) - W) if poly.closed else np.diff(W)
-    rot = float(np.max(np.abs(dW) / step.length))
+    dW = (np.roll(W, -1) - W) if poly.closed else W[1:] - W[:-1]
+    rot = float((np.abs(dW) / step.length).max())
     return 1.0 if rot <= _MAX_ROTATION else _MAX_ROTATION / rot
 
 
@@ -391,19 +392,15 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, close
     real point the two adjacent spans' values are averaged.
     """
     h = np.diff(s)
-    span = np.searchsorted(bounds, np.arange(len(h)), side="right") - 1
-    base = s[bounds[:-1]][span]
-    nspan = len(bounds) - 1
-    sums = []
-    for sv, kv in ((s[:-1] - base, kappa[:-1]), (s[1:] - base, kappa[1:])):
-        w = 0.5 * h
-        sums.append([np.bincount(span, w * q, minlength=nspan)
-                     for q in (np.ones_like(sv), sv, sv * sv, kv, kv * sv)])
-    S0, S1, S2, T0, T1 = (a + b for a, b in zip(*sums))
-    det = S0 * S2 - S1 * S1
-    slope = (S0 * T1 - S1 * T0) / det
-    icpt = (T0 - slope * S1) / S0
-    k_start, k_end = icpt, icpt + slope * np.diff(s[bounds])
+    base = np.repeat(s[bounds[:-1]], np.diff(bounds))          # span start, per section
+    sa, sb = s[:-1] - base, s[1:] - base
+    ka, kb = kappa[:-1], kappa[1:]
+    w = 0.5 * h
+    terms = np.column_stack([h, w * (sa + sb), w * (sa * sa + sb * sb), w * (ka + kb), w * (ka * sa + kb * sb)])
+    S0, S1, S2, T0, T1 = np.add.reduceat(terms, bounds[:-1], axis=0).T
+    slope = (S0 * T1 - S1 * T0) / (S0 * S2 - S1 * S1)
+    k_start = (T0 - slope * S1) / S0
+    k_end = k_start + slope * np.diff(s[bounds])
     if closed:
         return 0.5 * (k_start + np.roll(k_end, 1))
     return np.concatenate(([k_start[0]], 0.5 * (k_start[1:] + k_end[:-1]), [k_end[-1]]))

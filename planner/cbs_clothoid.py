@@ -90,7 +90,7 @@ def _span_terms(phi: FloatArray, k0: FloatArray, k1: FloatArray, L: FloatArray):
     """Moments int cos/sin(phi(t)) t^p dt, p = 0, 1, 2, for every span (None when some
     span's phase exceeds ``_MAX_SPAN_PHASE`` or is not finite)."""
     dk = k1 - k0
-    max_phase = float(np.max(np.abs(k0) * L + np.abs(dk) * L))
+    max_phase = float((np.abs(k0) * L + np.abs(dk) * L).max())
     if not max_phase <= _MAX_SPAN_PHASE:
         return None
     t, weights = _quadrature(max(1, int(math.ceil(max_phase / _PANEL_PHASE))))
@@ -210,7 +210,7 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
                 F[0] = x[1] - x[1 + q]
             if end == "zero_shear":
                 F[-1] = x[q * (n - 1) + 1] - x[q * (n - 2) + 1]
-        residual = float(np.max(np.abs(F)))
+        residual = float(np.abs(F).max())
         if residual < tol:
             return ClothoidSpline(pts.copy() if springs else points, x[0::q].copy(), x[1::q].copy(),
                                   x[q - 1::q].copy(), closed, it - 1, residual,
@@ -232,12 +232,12 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
                      g0, -g0, -g0 * Q, -g1, g1, g1 * Q, b_sp]
         v = np.concatenate(vals if closed else vals + end_vals)
         step = _solve(r, c, v, F, size, band)
-        if not np.all(np.isfinite(step)):
+        if not np.isfinite(step).all():
             raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it,
                                    residual=residual)
         # Keep span lengths positive: at most halve any length in one step.
         dl = step[q - 1::q]
-        shrink = float(np.max(dl / (0.5 * L), initial=0.0))
+        shrink = float((dl / (0.5 * L)).max(initial=0.0))
         x -= step / max(1.0, shrink)
     raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter,
                            residual=residual)
