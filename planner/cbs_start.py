@@ -26,8 +26,6 @@ Everything is vectorised over spans.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .cbs_tmm import Polygon, misalignment

@@ -33,11 +33,12 @@ reduction the seed mentions). Per real point i two equations remain:
   k (force ``-k W``), ``Q_i - Q_{i-1} + k_i w_i = -k_i d_i`` with ``Q_j = (M_{j+1} - M_j)/L_j``
   and ``d_i`` the offset the real point already has from its measured position.
 
-Unknowns are ordered ``(w_0, M_0, w_1, M_1, ...)``, rows ``(support_0, tangent_0, ...)``:
-the matrix is banded with 3 sub- and 3 super-diagonals (open polygon, solved by
-``scipy.linalg.solve_banded`` in O(n)); a closed polygon adds the periodic corner entries
-and is solved by sparse LU (O(n) fill for this structure). Everything is assembled with
-numpy arrays, no per-point Python loops.
+Interpolating (every w_i = 0) leaves the tangent rows alone: tridiagonal in M, solved by
+LAPACK ``gtsv`` (Sherman-Morrison for the periodic corners of a closed polygon). With
+springs the unknowns are ordered ``(w_0, M_0, w_1, M_1, ...)``, rows ``(support_0,
+tangent_0, ...)``: banded with 3 sub- and 3 super-diagonals (plus the periodic corners when
+closed), solved by sparse LU. Both are O(n). Everything is assembled with numpy arrays, no
+per-point Python loops.
 """
 
 from __future__ import annotations
