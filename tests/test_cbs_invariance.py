@@ -64,3 +64,21 @@ def test_scaling_covariance(problem, scale):
     assert math.isclose(b.bending_energy, a.bending_energy / scale, rel_tol=1e-7, abs_tol=1e-14)
     assert np.allclose(b.curvature[b.real_indices] * scale, a.curvature[a.real_indices],
                        atol=1e-9 * max(1.0, np.max(np.abs(a.curvature))))
+
+
+@settings(max_examples=25, deadline=None)
+@given(problems())
+def test_reversal_and_mirror_symmetry(problem):
+    """Traversing the points backwards (headings turned by pi) gives the same curve with the
+    curvature negated and reversed; mirroring in the x axis negates headings and curvature."""
+    pts, h0, h1 = problem
+    a = cbs.solve(pts, start_heading=h0, end_heading=h1)
+    b = cbs.solve(pts[::-1], start_heading=h1 + math.pi, end_heading=h0 + math.pi)
+    assert math.isclose(a.length, b.length, rel_tol=1e-9)
+    assert math.isclose(a.bending_energy, b.bending_energy, rel_tol=1e-7, abs_tol=1e-14)
+    ka, kb = a.curvature[a.real_indices], b.curvature[b.real_indices][::-1]
+    tol = 1e-9 * max(1.0, np.max(np.abs(ka)))
+    assert np.allclose(ka, -kb, atol=tol)
+    m = cbs.solve(pts * [1.0, -1.0], start_heading=-h0, end_heading=-h1)
+    assert math.isclose(a.length, m.length, rel_tol=1e-9)
+    assert np.allclose(ka, -m.curvature[m.real_indices], atol=tol)
