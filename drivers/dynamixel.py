@@ -254,6 +254,7 @@ class DynamixelDriver(DriverBase):
         self.hardware_check_every = hardware_check_every
         self.timeout_ms = timeout_ms
         self._stop_bus: Callable[[], None] | None = None  # stops the built-in emulator (from_config)
+        self.emulated = False  # on the built-in emulator started by from_config
         self.cal = Calibration.from_servos([j.servo for j in joints])
         self.ids = self.cal.ids
         self._limits = joint_limits(self.joint_names, self.joints, rate_hz)
@@ -295,12 +296,13 @@ class DynamixelDriver(DriverBase):
             driver = cls(config.bus, config.joints, port=bus.enter_context(emulated_bus(config, initial_q)),
                          rate_hz=rate, **options)
             driver._stop_bus = bus.pop_all().close
+        driver.emulated = True
         return driver
 
     # -- helpers
     @property
     def name(self) -> str:
-        return "dynamixel" if self._stop_bus is None else "dynamixel (emulator)"
+        return "dynamixel (emulator)" if self.emulated else "dynamixel"
 
     def _joint_of(self, servo_id: int) -> str:
         return self.joint_names[self.ids.index(servo_id)]

@@ -349,7 +349,7 @@ def test_from_config_with_the_builtin_emulator_stops_it_on_close():
     assert drv.name == "dynamixel (emulator)" and drv.port_name.startswith("/dev/")
     with drv:
         np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)
-    assert not _pty_alive(drv.port_name)
+    assert not _pty_alive(drv.port_name) and drv.name == "dynamixel (emulator)"
     drv.close()  # idempotent
 
 
