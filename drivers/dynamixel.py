@@ -58,6 +58,9 @@ from drivers.protocol2 import (ACCELERATION_UNIT_RPM2, ADDR_GOAL_POSITION, ADDR_
                                VELOCITY_UNIT_RPM)
 
 BAUD_ERRORS = "check the cable, power and the baud rate"
+#: A servo resting this many ticks (or fewer) past a joint limit - e.g. having settled just
+#: beyond a trajectory that ended on the limit - is held at the limit by ``enable``.
+ENABLE_SLACK_TICKS = 2
 
 
 # --------------------------------------------------------------------------- SDK fixes
@@ -472,17 +475,19 @@ class DynamixelDriver(DriverBase):
             self._hw_read.addParam(servo_id)
 
     def enable(self) -> None:
-        """Hold the present position (goal := present), then torque on. A joint outside its
-        limits is a :class:`~planner.errors.LimitError` and nothing is written: holding it
-        would mean a jump to the limit as soon as the torque comes on."""
-        outside = (self._ticks < self._hold_lo) | (self._ticks > self._hold_hi)
+        """Hold the present position (goal := present, moved inside the joint limits), then
+        torque on. A joint more than :data:`ENABLE_SLACK_TICKS` outside its limits is a
+        :class:`~planner.errors.LimitError` and nothing is written: holding it would mean a
+        jump to the limit as soon as the torque comes on."""
+        outside = ((self._ticks < self._hold_lo - ENABLE_SLACK_TICKS)
+                   | (self._ticks > self._hold_hi + ENABLE_SLACK_TICKS))
         if outside.any():
             j = int(np.argmax(outside))
             lim = self._limits
             raise LimitError(f"joint {self.joint_names[j]!r} (servo {self.ids[j]}) is at "
                              f"{float(self.cal.to_rad(self._ticks)[j]):.6g} rad, outside [{lim.lower[j]:.6g}, "
                              f"{lim.upper[j]:.6g}] rad; move it inside by hand. Torque stays off")
-        self._write_goal(self._ticks)
+        self._write_goal(self._hold_ticks())
         for servo_id in self.ids:
             self._register(servo_id, ADDR_TORQUE_ENABLE, 1, 1)
         self._enabled = True

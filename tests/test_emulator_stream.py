@@ -196,6 +196,14 @@ def test_servo_outside_its_joint_limits_is_not_enabled():
         assert emu.register(3, 132) == beyond
 
 
+def test_servo_resting_just_past_a_limit_is_held_at_the_limit():
+    with ServoEmulator(IDS, initial={3: int(TICK_HI[2]) + 2}) as emu:
+        with driver_for(emu, 100.0) as drv:
+            drv.enable()
+        goals = sync_goal_writes(emu)
+    assert goals[0][2] == TICK_HI[2] and np.all(goals[:, 2] == TICK_HI[2])
+
+
 def test_missing_servo_reported_with_ids_found():
     with ServoEmulator([1, 2, 3, 5, 6, 9]) as emu:
         with pytest.raises(DriverError) as info:
