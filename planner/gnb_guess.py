@@ -95,7 +95,7 @@ def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, 
             if norm_new < norm:
                 break
             g *= 0.5
-            if g < 1e-3:
+            if g < 1.0 / 32.0:
                 return None
         c, lam, F, K, A, norm = c_new, lam_new, F_new, K_new, A_new, norm_new
     if norm >= 1e-6:
@@ -145,7 +145,7 @@ def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: Flo
 
 
 def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
-               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 40
+               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 15
                ) -> tuple[FloatArray, FloatArray] | None:
     """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dsyevr
 
 FloatArray = NDArray[np.float64]
 
@@ -39,21 +40,24 @@ def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: Floa
     w = np.zeros(len(sg))
     w[:-1] += 0.5 * h
     w[1:] += 0.5 * h
-    # stiffness: Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ²
+    # stiffness Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ², symmetrically scaled by w^(−1/2):
+    # tridiagonal with diagonal d and off-diagonal e on the free nodes
     k = EI / h
-    K = np.diag(np.concatenate([k, [0.0]]) + np.concatenate([[0.0], k]) + w * N)
-    K -= np.diag(k, 1) + np.diag(k, -1)
-    free = np.arange(1, len(sg) if not hold_end_heading else len(sg) - 1)
-    K = K[np.ix_(free, free)]
-    winv = 1.0 / np.sqrt(w[free])
-    K = K * winv[:, None] * winv[None, :]
+    d = np.concatenate([k, [0.0]]) + np.concatenate([[0.0], k]) + w * N
+    last = len(sg) - 1 if hold_end_heading else len(sg)
+    winv = 1.0 / np.sqrt(w[1:last])
+    d = d[1:last] * winv**2
+    e = -k[1:last - 1] * winv[:-1] * winv[1:] if last - 1 > 1 else np.zeros(0)
     if hold_end_position:
-        C = np.stack([-np.sin(th[free]), np.cos(th[free])]) * w[free] * winv
-        _, sv, vt = np.linalg.svd(C, full_matrices=True)
-        rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
-        Z = vt[rank:].T
-        K = Z.T @ K @ Z
-    return float(np.linalg.eigvalsh(K)[0])
+        C = np.stack([-np.sin(th[1:last]), np.cos(th[1:last])]) * w[1:last] * winv
+        Z = np.linalg.qr(C.T, mode="complete")[0][:, 2:]          # null space of C
+        KZ = d[:, None] * Z
+        KZ[:-1] += e[:, None] * Z[1:]
+        KZ[1:] += e[:, None] * Z[:-1]
+        K = Z.T @ KZ
+    else:
+        K = np.diag(d) + np.diag(e, 1) + np.diag(e, -1)
+    return float(dsyevr(K, compute_v=0, range="I", il=1, iu=1)[0][0])
 
 
 def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
