@@ -45,7 +45,7 @@ from . import cbs_clothoid
 from .cbs_start import initial_polygon
 from .cbs_tmm import END_CONDITIONS, EndSpec, Polygon, StepResult, linear_step, vertex_normals
 from .errors import ConvergenceError
-from .geometry import Curve, FloatArray, Pose, check_points
+from .geometry import Curve, FloatArray, Pose, check_points, wrap_angle
 
 FINISHES = ("clothoid", "cbs")
 #: Default convergence of max |W| (relative to the longest chord). The clothoid finish only
@@ -152,11 +152,13 @@ def solve(
     if max_points is None:
         max_points = max(20_000, 400 * nspan)
 
-    chords = np.hypot(*np.diff(np.vstack([xy, xy[:1]]) if closed else xy, axis=0).T)
-    scale = float(np.max(chords))
+    seg = (np.concatenate((xy[1:], xy[:1])) if closed else xy[1:]) - xy[:nspan]
+    chords = np.hypot(seg[:, 0], seg[:, 1])
+    scale = float(chords.max())
     start = initial_polygon(xy, closed, h0 if conds[0] == "clamped" else None,
                             h1 if conds[1] == "clamped" else None, theta_max, imaginary_per_span)
-    poly, step, iterations, max_w = _iterate(start, ends, k, theta_max, tol * scale, max_iter, max_points)
+    poly, step, iterations, max_w = _iterate(start, ends, k, theta_max, tol * scale, max_iter, max_points,
+                                             runaway=10.0 * float(chords.sum()))
     cbs_curve = _cbs_samples(poly, step, h0 if conds[0] == "clamped" else None)
     report = dict(iterations=iterations, imaginary_points=int(np.count_nonzero(~poly.real)),
                   max_w=max_w, start_condition=conds[0], end_condition=conds[1], finish=finish,
@@ -221,18 +223,16 @@ def _stiffness(stiffness, n: int) -> FloatArray:
     return k
 
 
-def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points):
+def _iterate(poly: Polygon, ends, k, theta_max, tol, max_iter, max_points, runaway):
     """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max.
 
     Raises ConvergenceError when it stalls, when the linear system becomes singular
-    (sections collapsing), and as soon as it runs away (a move larger than 10 times the
-    real polygon's length: the seed's fixed-point iteration is unstable for some
-    hairpin-rich point sets).
+    (sections collapsing), and as soon as it runs away (a move larger than ``runaway``,
+    10 times the real polygon's length: the seed's fixed-point iteration is unstable for
+    some hairpin-rich point sets).
     """
     springs = np.isfinite(k)
     measured = poly.xy[poly.real].copy()
-    runaway = 10.0 * float(np.sum(np.hypot(*np.diff(np.vstack([measured, measured[:1]]) if poly.closed
-                                                     else measured, axis=0).T)))
     offset = np.zeros(len(measured))
     residual = math.inf
     for it in range(max_iter + 1):
@@ -351,7 +351,7 @@ def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
     head = np.empty(nsec + 1)
     head[:nsec] = step.direction + step.theta_out[:nsec]
     head[nsec] = step.direction[-1] + step.theta_end[-1]
-    head = np.unwrap(head)
+    head = head[0] + np.concatenate(([0.0], wrap_angle(head[1:] - head[:-1]).cumsum()))   # unwrap
     if h0 is not None:
         head += 2 * math.pi * round((h0 - head[0]) / (2 * math.pi))
     xy = poly.xy
@@ -379,7 +379,7 @@ def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measu
         normal = np.column_stack([-np.sin(phi0), np.cos(phi0)])
         springs = dict(stiffness=k, offsets0=np.einsum("ij,ij->i", pts - measured, normal))
         pts = measured
-    return cbs_clothoid.fit(pts, phi0, _span_line_kappa(s, kappa, bounds, closed), np.diff(s[bounds]),
+    return cbs_clothoid.fit(pts, phi0, _span_line_kappa(s, kappa, bounds, closed), s[bounds[1:]] - s[bounds[:-1]],
                             closed=closed, start=conds[0], end=conds[1], turning=turning, **springs)
 
 
@@ -391,8 +391,8 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, close
     all vertices of the span (trapezoid weights) is a better Newton start. At an interior
     real point the two adjacent spans' values are averaged.
     """
-    h = np.diff(s)
-    base = np.repeat(s[bounds[:-1]], np.diff(bounds))          # span start, per section
+    h = s[1:] - s[:-1]
+    base = np.repeat(s[bounds[:-1]], bounds[1:] - bounds[:-1])  # span start, per section
     sa, sb = s[:-1] - base, s[1:] - base
     ka, kb = kappa[:-1], kappa[1:]
     w = 0.5 * h
@@ -400,7 +400,7 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, close
     S0, S1, S2, T0, T1 = np.add.reduceat(terms, bounds[:-1], axis=0).T
     slope = (S0 * T1 - S1 * T0) / (S0 * S2 - S1 * S1)
     k_start = (T0 - slope * S1) / S0
-    k_end = k_start + slope * np.diff(s[bounds])
+    k_end = k_start + slope * (s[bounds[1:]] - s[bounds[:-1]])
     if closed:
         return 0.5 * (k_start + np.roll(k_end, 1))
     return np.concatenate(([k_start[0]], 0.5 * (k_start[1:] + k_end[:-1]), [k_end[-1]]))
@@ -408,4 +408,4 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, bounds: np.ndarray, close
 
 def _energy(s: FloatArray, k: FloatArray) -> float:
     """int kappa^2 ds for curvature linear between samples (exact for that)."""
-    return float(np.sum(np.diff(s) * (k[:-1] ** 2 + k[:-1] * k[1:] + k[1:] ** 2)) / 3.0)
+    return float(((s[1:] - s[:-1]) * (k[:-1] ** 2 + k[:-1] * k[1:] + k[1:] ** 2)).sum()) / 3.0

@@ -71,9 +71,8 @@ class ClothoidSpline:
     @property
     def bending_energy(self) -> float:
         """Exact int kappa^2 ds = sum L (k0^2 + k0 k1 + k1^2) / 3."""
-        k0, k1 = self.kappa[: len(self.lengths)], np.roll(self.kappa, -1)[: len(self.lengths)]
-        if not self.closed:
-            k1 = self.kappa[1:]
+        k0 = self.kappa[: len(self.lengths)]
+        k1 = np.concatenate((self.kappa[1:], self.kappa[:1])) if self.closed else self.kappa[1:]
         return float(np.sum(self.lengths * (k0 * k0 + k0 * k1 + k1 * k1)) / 3.0)
 
 
@@ -140,42 +139,15 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
     lift = np.zeros(nspan)
     if closed:
         lift[-1] = 2.0 * math.pi * turning
-    off = 0 if closed else 1
-    j = np.arange(nspan)
-    r1 = off + q * j + (q - 3)
-    r2, r3 = r1 + 1, r1 + 2
-    cphi, ck, cL = q * j, q * j + 1, q * j + q - 1
-    cphin, ckn = (q * nxt) % size, (q * nxt + 1) % size
-    rows = [r1, r1, r1, r1, r2, r2, r2, r2, r3, r3, r3, r3, r3]
-    cols = [cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphin]
+    pat = _pattern(n, closed, start, end, springs)
+    r1, r2, r3, rs, j = pat.r1, pat.r2, pat.r3, pat.rs, pat.j
     ones = np.ones(nspan)
-    if springs:
-        i_pt = np.arange(n)
-        rs = off + q * i_pt                       # support row of each point
-        cu, cun = q * i_pt + 2, (q * nxt + 2) % size
-        rsj, rsn = rs[j], rs[nxt]
-        # x/y rows: position offsets of both ends; support rows: Q of each span, u
-        rows += [r1, r1, r1, r2, r2, r2, rsj, rsj, rsj, rsn, rsn, rsn, rs]
-        cols += [cu[j], cphin, cun, cu[j], cphin, cun, ckn, ck, cL, ckn, ck, cL, cu]
     if not closed:
-        cs, vs = _end_row(start, 0, 1, 1 + q)
-        ce, ve = _end_row(end, q * (n - 1), q * (n - 1) + 1, q * (n - 2) + 1)
-        rows += [np.zeros(len(cs), dtype=int), np.full(len(ce), size - 1)]
-        cols += [np.array(cs), np.array(ce)]
-        end_vals = [np.array(vs, dtype=float), np.array(ve, dtype=float)]
         end_target = np.zeros(size)
         if start == "clamped":
             end_target[0] = phi0[0]
         if end == "clamped":
             end_target[-1] = phi0[-1]
-        bc_rows = np.array([0, size - 1])
-        bc_cols = np.array([cs[0], ce[0]])
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    band = None
-    if not closed:
-        kl, ku = int(np.max(r - c)), int(np.max(c - r))
-        band = (kl, ku, (kl + ku + r - c) * size + c)
     residual = math.inf
     for it in range(1, max_iter + 1):
         phi, kap, L = x[0::q], x[1::q], x[q - 1::q]
@@ -205,7 +177,7 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
             F[rs] = a_sp * scale**2 * jump + b_sp * u
         if not closed:
             # boundary rows: x[col] - target (clamped, natural) or kappa difference (zero shear)
-            F[bc_rows] = x[bc_cols] - end_target[bc_rows]
+            F[pat.bc_rows] = x[pat.bc_cols] - end_target[pat.bc_rows]
             if start == "zero_shear":
                 F[0] = x[1] - x[1 + q]
             if end == "zero_shear":
@@ -230,8 +202,8 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
             vals += [-si / scale, un * cx / scale, sx / scale,
                      ci / scale, un * sx / scale, -cx / scale,
                      g0, -g0, -g0 * Q, -g1, g1, g1 * Q, b_sp]
-        v = np.concatenate(vals if closed else vals + end_vals)
-        step = _solve(r, c, v, F, size, band)
+        v = np.concatenate(vals if closed else vals + pat.end_vals)
+        step = _solve(pat.rows, pat.cols, v, F, size, pat.band)
         if not np.isfinite(step).all():
             raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it,
                                    residual=residual)
@@ -241,6 +213,75 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
         x -= step / max(1.0, shrink)
     raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter,
                            residual=residual)
+
+
+@dataclass(frozen=True)
+class _Pattern:
+    """Sparsity pattern of the Newton system (see :func:`_pattern`); arrays are read-only."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    r1: np.ndarray
+    r2: np.ndarray
+    r3: np.ndarray
+    rs: np.ndarray | None
+    j: np.ndarray
+    band: tuple[int, int, np.ndarray] | None
+    bc_rows: np.ndarray | None
+    bc_cols: np.ndarray | None
+    end_vals: list[np.ndarray]
+
+
+@functools.lru_cache(maxsize=32)
+def _pattern(n: int, closed: bool, start: str, end: str, springs: bool) -> _Pattern:
+    """Row/column indices of every Jacobian entry, in the order :func:`fit` lists the values.
+
+    Per span j three rows (x, y closure, heading); per point a support row when there are
+    springs; open ends one boundary row each. ``band`` = (kl, ku, flat index into LAPACK
+    band storage) for the open (banded) case.
+    """
+    q = 4 if springs else 3
+    nspan = n if closed else n - 1
+    size = q * n if closed else q * n - 1
+    nxt = (np.arange(nspan) + 1) % n
+    off = 0 if closed else 1
+    j = np.arange(nspan)
+    r1 = off + q * j + (q - 3)
+    r2, r3 = r1 + 1, r1 + 2
+    cphi, ck, cL = q * j, q * j + 1, q * j + q - 1
+    cphin, ckn = (q * nxt) % size, (q * nxt + 1) % size
+    rows = [r1, r1, r1, r1, r2, r2, r2, r2, r3, r3, r3, r3, r3]
+    cols = [cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphi, ck, ckn, cL, cphin]
+    rs = None
+    if springs:
+        i_pt = np.arange(n)
+        rs = off + q * i_pt                       # support row of each point
+        cu, cun = q * i_pt + 2, (q * nxt + 2) % size
+        rsj, rsn = rs[j], rs[nxt]
+        # x/y rows: position offsets of both ends; support rows: Q of each span, u
+        rows += [r1, r1, r1, r2, r2, r2, rsj, rsj, rsj, rsn, rsn, rsn, rs]
+        cols += [cu[j], cphin, cun, cu[j], cphin, cun, ckn, ck, cL, ckn, ck, cL, cu]
+    bc_rows = bc_cols = None
+    end_vals: list[np.ndarray] = []
+    if not closed:
+        cs, vs = _end_row(start, 0, 1, 1 + q)
+        ce, ve = _end_row(end, q * (n - 1), q * (n - 1) + 1, q * (n - 2) + 1)
+        rows += [np.zeros(len(cs), dtype=int), np.full(len(ce), size - 1)]
+        cols += [np.array(cs), np.array(ce)]
+        end_vals = [np.array(vs, dtype=float), np.array(ve, dtype=float)]
+        bc_rows = np.array([0, size - 1])
+        bc_cols = np.array([cs[0], ce[0]])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    band = None
+    if not closed:
+        kl, ku = int((r - c).max()), int((c - r).max())
+        band = (kl, ku, (kl + ku + r - c) * size + c)
+    arrays = [r, c, r1, r2, r3, j, *end_vals] + ([rs] if rs is not None else []) + \
+        ([bc_rows, bc_cols, band[2]] if band is not None else [])
+    for a in arrays:
+        a.setflags(write=False)
+    return _Pattern(r, c, r1, r2, r3, rs, j, band, bc_rows, bc_cols, end_vals)
 
 
 def _solve(r, c, v, F, size, band):
@@ -282,29 +323,24 @@ def sample(spline: ClothoidSpline, max_turn: float = math.pi / 90) -> tuple[Floa
     m = np.maximum(1, np.ceil(np.maximum(np.abs(k0), np.abs(k1)) * L / max_turn)).astype(int)
     total = int(m.sum())
     span = np.repeat(np.arange(nspan), m)
-    first = np.concatenate(([0], np.cumsum(m)))
+    first = np.concatenate(([0], m.cumsum()))
     k_in = np.arange(total) - first[span]
     h = (L / m)[span]
     sa = k_in * h
     dk_ds = ((k1 - k0) / L)[span]
     q = sa[:, None] + h[:, None] * _SX[None, :]
     ph = phi[span][:, None] + k0[span][:, None] * q + dk_ds[:, None] * q * q / 2
-    dx = (np.cos(ph) @ _SW) * h
-    dy = (np.sin(ph) @ _SW) * h
-    cx, cy = np.cumsum(dx), np.cumsum(dy)
-    base = first[span]
+    unit = np.empty(ph.shape, complex)             # exp(i phase): positions as complex numbers
+    unit.real, unit.imag = np.cos(ph), np.sin(ph)
+    cz = ((unit @ _SW) * h).cumsum()
     # Restart the running sum at each span's real point so errors never accumulate.
-    cx0 = np.concatenate(([0.0], cx))[base]
-    cy0 = np.concatenate(([0.0], cy))[base]
-    px = spline.points[span, 0] + cx - cx0
-    py = spline.points[span, 1] + cy - cy0
-    end_pt = spline.points[nxt]
-    last = first[1:] - 1
-    px[last], py[last] = end_pt[:, 0], end_pt[:, 1]
+    pc = spline.points[:, 0] + 1j * spline.points[:, 1]
+    pz = pc[span] + cz - np.concatenate(([0.0], cz))[first[span]]
+    pz[first[1:] - 1] = pc[nxt]
     sb = sa + h
-    x = np.concatenate(([spline.points[0, 0]], px))
-    y = np.concatenate(([spline.points[0, 1]], py))
-    S = np.concatenate(([0.0], np.cumsum(L)))
+    x = np.concatenate(([pc[0].real], pz.real))
+    y = np.concatenate(([pc[0].imag], pz.imag))
+    S = np.concatenate(([0.0], L.cumsum()))
     s = np.concatenate(([0.0], S[span] + sb))
     s[first[1:]] = S[1:]
     heading = np.concatenate(([phi[0]], phi[span] + k0[span] * sb + dk_ds * sb * sb / 2))

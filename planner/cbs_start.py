@@ -91,17 +91,13 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     ta, tb = k / m[span], (k + 1) / m[span]
     q = ta[:, None] + (tb - ta)[:, None] * _GX[None, :]
     ph = f0[span, None] + b[span, None] * q + a[span, None] * q * q
-    dx = (np.cos(ph) @ _GW) * (tb - ta)
-    dy = (np.sin(ph) @ _GW) * (tb - ta)
-    cx, cy = np.cumsum(dx), np.cumsum(dy)
-    start = np.concatenate(([0.0], cx))[first[span]], np.concatenate(([0.0], cy))[first[span]]
-    ux, uy = cx - start[0], cy - start[1]          # guess with unit speed, from t=0 to tb
-    ex, ey = ux[first[1:] - 1], uy[first[1:] - 1]   # its end; map it onto the chord (1, 0)
-    e2 = (ex * ex + ey * ey)[span]
-    ux, uy = (ux * ex[span] + uy * ey[span]) / e2, (uy * ex[span] - ux * ey[span]) / e2
-    cs, sn = np.cos(cdir)[span], np.sin(cdir)[span]
-    gx = p0[span, 0] + c[span] * (cs * ux - sn * uy)
-    gy = p0[span, 1] + c[span] * (sn * ux + cs * uy)
+    unit = np.empty(ph.shape, complex)             # exp(i phase), positions as complex numbers
+    unit.real, unit.imag = np.cos(ph), np.sin(ph)
+    cz = ((unit @ _GW) * (tb - ta)).cumsum()
+    u = cz - np.concatenate(([0.0], cz))[first[span]]   # guess with unit speed, t = 0 .. tb
+    # map each span's guess by a similarity so that its end lands on the next real point
+    chord_c = chord[:, 0] + 1j * chord[:, 1]
+    g = (p0[:, 0] + 1j * p0[:, 1])[span] + (chord_c / u[first[1:] - 1])[span] * u
     # Keep every step's end except each span's last (that is the next real point).
     keep = np.ones(len(span), bool)
     keep[first[1:] - 1] = False
@@ -111,8 +107,9 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     real_pos = first[:-1]
     verts[real_pos] = p0
     real[real_pos] = True
-    imag = np.flatnonzero(keep)
-    verts[imag + 1] = np.column_stack([gx[imag], gy[imag]])
+    imag = keep.nonzero()[0]
+    verts[imag + 1, 0] = g.real[imag]
+    verts[imag + 1, 1] = g.imag[imag]
     if not closed:
         verts[-1] = xy[-1]
         real[-1] = True

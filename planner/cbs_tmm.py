@@ -116,7 +116,7 @@ class EndSpec:
 def misalignment(t_prev: FloatArray, t_next: FloatArray) -> FloatArray:
     """CCW angle from unit vectors ``t_prev`` to ``t_next`` (eq. 5, quadrant-safe)."""
     cross = t_prev[:, 0] * t_next[:, 1] - t_prev[:, 1] * t_next[:, 0]
-    dot = np.einsum("ij,ij->i", t_prev, t_next)
+    dot = t_prev[:, 0] * t_next[:, 0] + t_prev[:, 1] * t_next[:, 1]
     return np.arctan2(cross, dot)
 
 
@@ -138,7 +138,7 @@ def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offs
     tan = seg / length[:, None]
     direction = np.arctan2(tan[:, 1], tan[:, 0])
     nsec = len(length)
-    ridx = np.flatnonzero(real)
+    ridx = real.nonzero()[0]
     n = len(ridx)
     nspan = n if closed else n - 1
 
@@ -149,11 +149,11 @@ def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offs
     else:
         psi[1:-1] = misalignment(tan[:-1], tan[1:])
 
-    S = np.concatenate(([0.0], np.cumsum(length)))          # vertex arc positions along polygon
-    r_end = np.append(ridx, P) if closed else ridx           # span j runs r_end[j] -> r_end[j+1]
+    S = np.concatenate(([0.0], length.cumsum()))             # vertex arc positions along polygon
+    r_end = np.concatenate((ridx, [P])) if closed else ridx   # span j: r_end[j] -> r_end[j+1]
     S0 = S[r_end[:-1]]
     L = S[r_end[1:]] - S0
-    sec_span = np.cumsum(real[:nsec]) - 1                    # span of each section
+    sec_span = real[:nsec].cumsum() - 1                      # span of each section
     s_loc = S[:nsec] - S0[sec_span]                          # local start of each section in its span
     psi_i = np.where(real[:nsec], 0.0, psi[:nsec])           # imaginary jumps at section starts
     G = np.bincount(sec_span, psi_i * (L[sec_span] - s_loc), minlength=nspan)
@@ -168,8 +168,8 @@ def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offs
     Q = (Mr[jn] - Mr[j]) / L
     a = (w[jn] - w[j] + G) / L - L * (2 * Mr[j] + Mr[jn]) / 6
 
-    c1 = np.cumsum(psi_i)
-    c2 = np.cumsum(psi_i * s_loc)
+    c1 = psi_i.cumsum()
+    c2 = (psi_i * s_loc).cumsum()
     base = ridx[sec_span]
     cpsi = c1 - c1[base]
     cpsis = c2 - c2[base]
@@ -213,13 +213,13 @@ def vertex_normals(tan: FloatArray, closed: bool) -> FloatArray:
     Open ends use their single section's normal; where |psi| -> pi the bisector
     degenerates and the following section's normal is used.
     """
-    nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
+    nrm = tan[:, ::-1] * [-1.0, 1.0]
     if closed:
         bis = nrm + np.roll(nrm, 1, axis=0)
         fallback = nrm
     else:
-        bis = np.vstack([nrm[:1], nrm[:-1] + nrm[1:], nrm[-1:]])
-        fallback = np.vstack([nrm, nrm[-1:]])
+        bis = np.concatenate((nrm[:1], nrm[:-1] + nrm[1:], nrm[-1:]))
+        fallback = np.concatenate((nrm, nrm[-1:]))
     bl = np.hypot(bis[:, 0], bis[:, 1])
     flat = bl < 1e-9
     bis[flat] = fallback[flat]
