@@ -17,13 +17,15 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Sequence
 
 import numpy as np
 
 from drivers.base import Driver, StreamLog, stream
 from planner import jobs
-from planner.config import CellConfig
+from planner.config import CellConfig, JointSpec
+from planner.timing import parametrize
+from planner.trajectory import JointTrajectory
 from planner.progress import Progress, StderrProgress, silent
 
 DriverName = Literal["sim", "dynamixel"]
@@ -41,6 +43,30 @@ def _make_driver(config: CellConfig, plan: Any, driver: str, port: str | None, r
 
         return open_driver(config, port, initial_q=q0)
     raise ValueError(f"unknown driver {driver!r}; expected 'sim' or 'dynamixel'")
+
+
+#: Fraction of the joints' velocity and acceleration limits used to move to the job's start.
+APPROACH_SCALE = 0.25
+#: Joints farther than this (rad) from the job's first sample get an approach move first.
+APPROACH_THRESHOLD = 1e-3
+
+
+def with_approach(trajectory: JointTrajectory, q_now: np.ndarray, joints: Sequence[JointSpec]) -> JointTrajectory:
+    """``trajectory`` preceded by a rest-to-rest move from ``q_now`` (rad, where the servos are)
+    to its first sample at :data:`APPROACH_SCALE` of the joint limits; unchanged when already there."""
+    q_now = np.asarray(q_now, dtype=float)
+    if np.max(np.abs(q_now - trajectory.q[0])) <= APPROACH_THRESHOLD:
+        return trajectory
+    vmax = APPROACH_SCALE * np.array([j.max_velocity for j in joints])
+    amax = APPROACH_SCALE * np.array([j.max_acceleration for j in joints])
+    move = parametrize(np.vstack([q_now, trajectory.q[0]]), vmax, amax, rate_hz=trajectory.rate_hz,
+                       joint_names=trajectory.joint_names)
+    n = len(move)
+    join = lambda a, b: np.vstack([a, b[1:]])  # noqa: E731 - the move ends at rest on the job's first sample
+    return JointTrajectory(t=np.arange(n + len(trajectory) - 1) / trajectory.rate_hz, q=join(move.q, trajectory.q),
+                           qd=join(move.qd, trajectory.qd), qdd=join(move.qdd, trajectory.qdd),
+                           joint_names=trajectory.joint_names, rate_hz=trajectory.rate_hz,
+                           info={**trajectory.info, "approach_samples": n - 1, "approach_s": (n - 1) / trajectory.rate_hz})
 
 
 def _start_video(drv: Driver, video: str | Path | None, notes: list[str]) -> None:
@@ -114,8 +140,19 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
     notes: list[str] = []
     drv = _make_driver(config, job_plan, driver, port, realtime)
     _start_video(drv, video, notes)
+    trajectory = job_plan.trajectory
+    if driver == "dynamixel":
+        drv.open()  # read where the servos are (torque still off); stream() reuses the open port
+        try:
+            trajectory = with_approach(trajectory, drv.read(), config.joints)
+        except BaseException:
+            drv.close()
+            raise
+        if "approach_s" in trajectory.info:
+            notes.append(f"moved to the job's start first: {trajectory.info['approach_s']:.2f} s at "
+                         f"{APPROACH_SCALE:g} of the joint limits")
     try:
-        log = stream(drv, job_plan.trajectory, config.joints, realtime=realtime,
+        log = stream(drv, trajectory, config.joints, realtime=realtime,
                      progress=lambda k, n: report("streaming", k / n))
     except BaseException as exc:
         partial = getattr(exc, "stream_log", None)

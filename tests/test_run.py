@@ -56,3 +56,20 @@ def test_run_on_the_emulated_servo_bus(tmp_path, capsys):
 def test_unknown_driver_is_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown driver"):
         run_mod.run(_config("blade_cell"), driver="ros", out_dir=tmp_path, progress=False)
+
+
+def test_approach_move_joins_at_rest_within_scaled_limits():
+    from planner import jobs
+
+    config = _config("blade_cell")
+    traj = jobs.plan(config).trajectory
+    q_now = traj.q[0] + np.array([0.3, -0.2, 0.5])
+    moved = run_mod.with_approach(traj, q_now, config.joints)
+    n = moved.info["approach_samples"]
+    assert np.allclose(moved.q[0], q_now) and np.allclose(moved.q[n:], traj.q)
+    assert len(moved) == len(traj) + n and moved.t[1] - moved.t[0] == pytest.approx(1 / traj.rate_hz)
+    assert np.allclose(moved.qd[[0, n]], 0.0, atol=1e-9)
+    v = np.abs(np.diff(moved.q[: n + 1], axis=0)) * traj.rate_hz          # finite differences
+    vmax = np.array([j.max_velocity for j in config.joints]) * run_mod.APPROACH_SCALE
+    assert np.all(v <= vmax * (1 + 1e-6))
+    assert run_mod.with_approach(traj, traj.q[0], config.joints) is traj
