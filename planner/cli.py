@@ -215,7 +215,15 @@ def _cmd_run(args: argparse.Namespace) -> None:
 def _cmd_emulate(args: argparse.Namespace) -> None:
     from drivers import emulator
 
-    emulator.run_emulator(args.ids, baudrate=args.baudrate, announce=print)
+    ids, models, baudrate = args.ids, "XM430-W350", args.baudrate
+    if args.config:
+        from planner.config import load_config
+
+        config = load_config(_config_path(args.config))
+        ids = [j.servo.id for j in config.joints]
+        models = {j.servo.id: j.servo.model.name for j in config.joints}
+        baudrate = config.bus.baudrate
+    emulator.run_emulator(ids, baudrate=baudrate, models=models, announce=print)
 
 
 def _cmd_synthesize(args: argparse.Namespace) -> None:
@@ -299,6 +307,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("emulate", _cmd_emulate, "Run a Dynamixel Protocol 2.0 servo bus emulator on a pseudo-terminal.")
     p.add_argument("--ids", type=_ids_arg, default=[1, 2, 3], metavar="1,2,3", help="servo IDs (default 1,2,3)")
     p.add_argument("--baudrate", type=int, default=1000000, help="nominal baud rate (default 1000000)")
+    p.add_argument("--config", metavar="CONFIG",
+                   help="emulate the servos of this cell config (IDs, models, baud rate), e.g. wire_cell")
 
     p = add("synthesize", _cmd_synthesize, "Newton synthesis of a closed curve with prescribed curvature (seed 001).")
     p.add_argument("problem", help="synthesis problem (TOML)")

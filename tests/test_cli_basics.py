@@ -40,3 +40,13 @@ def test_missing_config_file_names_it(capsys):
 def test_console_script_help_mentions_degrees():
     out = subprocess.run([sys.executable, "-m", "planner.cli", "--help"], capture_output=True, text=True, check=True)
     assert "degrees" in out.stdout
+
+
+def test_emulate_takes_ids_models_and_baud_rate_from_a_config(monkeypatch):
+    from drivers import emulator
+
+    seen = {}
+    monkeypatch.setattr(emulator, "run_emulator", lambda ids, **kw: seen.update(ids=list(ids), **kw))
+    assert main(["emulate", "--config", "wire_cell"]) == 0
+    assert seen["ids"] == [1, 2, 3, 4, 5, 6] and seen["baudrate"] == 1000000
+    assert set(seen["models"].values()) == {"XM430-W350"}
