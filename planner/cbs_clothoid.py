@@ -330,9 +330,8 @@ def sample(spline: ClothoidSpline, max_turn: float = math.pi / 90) -> tuple[Floa
     dk_ds = ((k1 - k0) / L)[span]
     q = sa[:, None] + h[:, None] * _SX[None, :]
     ph = phi[span][:, None] + k0[span][:, None] * q + dk_ds[:, None] * q * q / 2
-    unit = np.empty(ph.shape, complex)             # exp(i phase): positions as complex numbers
-    unit.real, unit.imag = np.cos(ph), np.sin(ph)
-    cz = ((unit @ _SW) * h).cumsum()
+    # positions as complex numbers (the matrix products stay real: complex gemv is slow here)
+    cz = (((np.cos(ph) @ _SW) + 1j * (np.sin(ph) @ _SW)) * h).cumsum()
     # Restart the running sum at each span's real point so errors never accumulate.
     pc = spline.points[:, 0] + 1j * spline.points[:, 1]
     pz = pc[span] + cz - np.concatenate(([0.0], cz))[first[span]]

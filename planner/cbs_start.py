@@ -91,9 +91,8 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     ta, tb = k / m[span], (k + 1) / m[span]
     q = ta[:, None] + (tb - ta)[:, None] * _GX[None, :]
     ph = f0[span, None] + b[span, None] * q + a[span, None] * q * q
-    unit = np.empty(ph.shape, complex)             # exp(i phase), positions as complex numbers
-    unit.real, unit.imag = np.cos(ph), np.sin(ph)
-    cz = ((unit @ _GW) * (tb - ta)).cumsum()
+    # positions as complex numbers (the matrix products stay real: complex gemv is slow here)
+    cz = (((np.cos(ph) @ _GW) + 1j * (np.sin(ph) @ _GW)) * (tb - ta)).cumsum()
     u = cz - np.concatenate(([0.0], cz))[first[span]]   # guess with unit speed, t = 0 .. tb
     # map each span's guess by a similarity so that its end lands on the next real point
     chord_c = chord[:, 0] + 1j * chord[:, 1]
