@@ -25,6 +25,7 @@ strain energy ½∫EIκ² ds.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass, field
@@ -33,7 +34,7 @@ from typing import Any, Callable, Literal, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg.lapack import dgbsv
+from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from planner.errors import ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose, wrap_angle
@@ -54,6 +55,8 @@ _BAND = 8
 #: A cold start that fails on a wire shorter than EASY_SLACK × gripper distance is retried
 #: by continuation from that length.
 EASY_SLACK = 1.5
+#: A chord step (reused Jacobian factors) is kept only if it shrinks the residual this much.
+CHORD_CONTRACTION = 0.1
 #: Continuation: at most this many solves per requested length step.
 MAX_CONTINUATION_SOLVES = 40
 
@@ -87,6 +90,7 @@ class GNBResult(Curve):
     max_strain: float | None = None
     elastic: bool | None = None
     nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NSTATE)))
+    _factor: "_Factor | None" = field(default=None, repr=False)
 
 
 def _positive(name: str, value: float) -> float:
@@ -143,41 +147,68 @@ def _residual(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str
     return np.concatenate([X[0, :3] - bc[:3], R.T.ravel(), X[-1, _END_STATES[end_condition]] - bc[3:]])
 
 
-def _newton_step(J: FloatArray, F: FloatArray, end_condition: str) -> FloatArray:
-    """Solve the banded Newton system J dz = −F (LAPACK gbsv, O(n)); J blocks (6, 12, n)."""
+@dataclass(frozen=True)
+class _Factor:
+    """LU factors (LAPACK gbtrf) of a banded Newton matrix, reusable for chord steps."""
+
+    lu: FloatArray
+    piv: NDArray[np.int32]
+    elements: int
+    end_condition: str
+
+    def step(self, F: FloatArray) -> FloatArray:
+        """dz with J dz = −F."""
+        dz, info = dgbtrs(self.lu, _BAND, _BAND, -F, self.piv)
+        if info != 0 or not np.all(np.isfinite(dz)):
+            raise np.linalg.LinAlgError(f"banded back substitution failed (LAPACK gbtrs info {info})")
+        return dz.reshape(self.elements + 1, NSTATE)
+
+
+def _factorize(J: FloatArray, end_condition: str) -> _Factor:
+    """Factor the banded Newton matrix (O(n)); J blocks (6, 12, n) plus identity BC rows."""
     n = J.shape[2]
     width = NSTATE * (n + 1)
     ab = np.zeros((3 * _BAND + 1) * width)
     flat_el, flat_bc = _band_index(n, end_condition)
     ab[flat_el] = J.ravel()
     ab[flat_bc] = 1.0
-    _, _, dz, info = dgbsv(_BAND, _BAND, ab.reshape(3 * _BAND + 1, width), -F,
-                           overwrite_ab=1, overwrite_b=1)
-    if info != 0 or not np.all(np.isfinite(dz)):
-        raise np.linalg.LinAlgError(f"singular Newton system (LAPACK gbsv info {info})")
-    return dz.reshape(n + 1, NSTATE)
+    lu, piv, info = dgbtrf(ab.reshape(3 * _BAND + 1, width), _BAND, _BAND, overwrite_ab=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular Newton system (LAPACK gbtrf info {info})")
+    return _Factor(lu, piv, n, end_condition)
+
+
+def _tolerance(X: FloatArray, tol: float) -> float:
+    return tol * max(1.0, float(np.max(np.abs(X[:, 3:]))))
 
 
 def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
-            tol: float, max_iterations: int) -> tuple[FloatArray, int, float]:
+            tol: float, max_iterations: int, factor: _Factor | None = None
+            ) -> tuple[FloatArray, int, float, _Factor | None]:
     """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
 
     The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
-    doubled (up to 1) after each accepted step. The tolerance is relative to the largest
-    nondimensional moment/force (at least 1), i.e. to the size of the terms balanced.
+    doubled (up to 1) after each accepted step. The Jacobian's factors are reused (chord
+    steps, also from a warm start's ``factor``) while a full step reduces the residual by
+    ``CHORD_CONTRACTION``; otherwise the Jacobian is re-evaluated at the current point. The tolerance is
+    relative to the largest nondimensional moment/force (at least 1), i.e. to the size of
+    the terms balanced.
     """
     R, _ = residuals(X, el, False)
     F = _residual(X, el, bc, end_condition, R)
     norm = float(np.max(np.abs(F)))
     g = 1.0
     it = 0
-    while norm > tol * max(1.0, float(np.max(np.abs(X[:, 3:])))):
+    fresh = False                                    # factor evaluated at the current point?
+    while norm > _tolerance(X, tol):
         if it >= max_iterations:
             raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
         it += 1
-        _, J = residuals(X, el, True)
         try:
-            dz = _newton_step(J, F, end_condition)  # type: ignore[arg-type]
+            if factor is None or g < 1.0:            # chord steps only in the full-step phase
+                _, J = residuals(X, el, True)
+                factor, fresh = _factorize(J, end_condition), True  # type: ignore[arg-type]
+            dz = factor.step(F)
         except np.linalg.LinAlgError as exc:
             raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it,
                                    residual=norm) from exc
@@ -186,15 +217,25 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
             R, _ = residuals(X_new, el, False)
             F_new = _residual(X_new, el, bc, end_condition, R)
             norm_new = float(np.max(np.abs(F_new)))
-            if np.isfinite(norm_new) and (norm_new < norm or norm_new <= tol * max(1.0, float(np.max(np.abs(X_new[:, 3:]))))):
-                g = min(1.0, 2.0 * g)
+            done = bool(np.isfinite(norm_new)) and norm_new <= _tolerance(X_new, tol)
+            if not fresh:                            # chord step: keep it only if it contracts
+                if not (done or (np.isfinite(norm_new) and norm_new <= CHORD_CONTRACTION * norm)):
+                    factor = None
+                break
+            if done or (np.isfinite(norm_new) and norm_new < norm):
+                g_used, g = g, min(1.0, 2.0 * g)
                 break
             g *= 0.5
             if g < 1e-6:
                 raise ConvergenceError("GNB iteration stalled (retardation coefficient below 1e-6)",
                                        iterations=it, residual=norm)
+        if factor is None:                           # stale Jacobian: refresh, same point
+            continue
         X, F, norm = X_new, F_new, norm_new
-    return X, it, norm
+        if fresh and g_used < 1.0:                   # still globalising: no chord step next
+            factor = None
+        fresh = False
+    return X, it, norm, factor
 
 
 def _chord_turning(start: Pose, end: Pose) -> float:
@@ -342,8 +383,11 @@ def solve(
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
     X[:, 0], X[:, 1] = chord_positions(X[:, 2], el.h, X[:, 3], el.EI, 0.0, 0.0)
     bc = np.concatenate([[0.0, 0.0, th0], bc_end])
+    factor = guess._factor if isinstance(guess, GNBResult) else None
+    if factor is not None and (factor.elements != n or factor.end_condition != end_condition):
+        factor = None
     try:
-        X, iterations, resid = _newton(X, el, bc, end_condition, tol, max_iterations)
+        X, iterations, resid, factor = _newton(X, el, bc, end_condition, tol, max_iterations, factor)
     except ConvergenceError:
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
@@ -355,7 +399,7 @@ def solve(
         easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
         return _continue(easy, start, end, L, kwargs)
     return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
-                   samples_per_element, radius, yield_strain, label)
+                   samples_per_element, radius, yield_strain, label, factor)
 
 
 def _samples(X: FloatArray, el: ElementData, spe: int) -> tuple[FloatArray, ...]:
@@ -396,7 +440,8 @@ def _samples(X: FloatArray, el: ElementData, spe: int) -> tuple[FloatArray, ...]
 
 def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
             resid: float, end_condition: str, stability: bool, spe: int,
-            radius: float | None, yield_strain: float | None, label: str) -> GNBResult:
+            radius: float | None, yield_strain: float | None, label: str,
+            factor: _Factor | None = None) -> GNBResult:
     s, x, y, th, kap, mm, nx, ny = _samples(X, el, spe)
     q = float(np.sum(quality_per_element(X, el)))
     # dimensional
@@ -432,20 +477,30 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         bending_energy=q_dim, elastic_energy=elastic_energy, reference_length=L,
         iterations=iterations, residual=resid, elements=len(el.h), end_condition=end_condition,
         stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
-        elastic=elastic, nodes=nodes,
+        elastic=elastic, nodes=nodes, _factor=factor,
     )
 
 
 
+def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBResult:
+    """Secant predictor: node states extrapolated linearly in length from two solutions."""
+    if older is None or older.nodes.shape != current.nodes.shape:
+        return current
+    t = (L_next - current.reference_length) / (current.reference_length - older.reference_length)
+    nodes = current.nodes + t * (current.nodes - older.nodes)
+    return dataclasses.replace(current, nodes=nodes, reference_length=L_next)
+
+
 def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
-              kwargs: dict[str, Any]) -> GNBResult:
+              kwargs: dict[str, Any], before: GNBResult | None = None) -> GNBResult:
     """Follow ``prev``'s branch to length ``target`` by warm-started solves.
 
-    Tries the whole step first; a failed step is halved, a successful one lets the next
-    step double (never past the target). Raises :class:`ConvergenceError` after
-    ``MAX_CONTINUATION_SOLVES`` solves.
+    Each solve starts from the secant prediction through the last two solutions (``before``
+    and ``prev`` at first). Tries the whole step first; a failed step is halved, a
+    successful one lets the next step double (never past the target). Raises
+    :class:`ConvergenceError` after ``MAX_CONTINUATION_SOLVES`` solves.
     """
-    current = prev
+    current, older = prev, before
     step = target - prev.reference_length
     last: ConvergenceError | None = None
     for _ in range(MAX_CONTINUATION_SOLVES):
@@ -455,7 +510,8 @@ def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
         step = math.copysign(min(abs(step), abs(remaining)), remaining)
         L_next = target if abs(step) >= abs(remaining) else current.reference_length + step
         try:
-            current = solve(start, end, L_next, guess=current, **kwargs)
+            result = solve(start, end, L_next, guess=_predict(older, current, L_next), **kwargs)
+            current, older = result, current
             step *= 2.0
         except (ConvergenceError, InfeasibleError) as exc:
             if isinstance(exc, InfeasibleError) and L_next == target:
@@ -473,8 +529,8 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
     """Equilibria along one branch for a sequence of wire lengths (continuation).
 
     The first length is solved cold (or from ``guess=``), each next one warm-started from
-    the previous result, with automatic step halving between requested lengths when a step
-    does not converge. ``kwargs`` are passed to :func:`solve`. ``progress``: ``True``
+    the secant prediction through the previous two results, with automatic step halving
+    between requested lengths when a step does not converge. ``kwargs`` are passed to :func:`solve`. ``progress``: ``True``
     prints one line per length to stderr; a callable is called as
     ``progress(index, count, result)``. Returns the results in the order of ``lengths``.
     """
@@ -495,7 +551,7 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
         if not results:
             r = solve(start, end, L, guess=guess, **kwargs)
         else:
-            r = _continue(results[-1], start, end, L, kwargs)
+            r = _continue(results[-1], start, end, L, kwargs, results[-2] if len(results) > 1 else None)
         results.append(r)
         if report is not None:
             report(i, len(Ls), r)

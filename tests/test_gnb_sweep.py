@@ -49,7 +49,7 @@ def test_short_wire_is_reached_by_continuation() -> None:
     assert r.stable and r.length == pytest.approx(153.0)
     assert (r.x[-1], r.y[-1]) == pytest.approx((150.0, 0.0), abs=1e-9)
     e_near = gnb.sweep(S, E, [160.0, 153.0])[-1].bending_energy
-    assert r.bending_energy == pytest.approx(e_near, rel=1e-10)
+    assert r.bending_energy == pytest.approx(e_near, rel=1e-8)
 
 
 def test_sweep_rejects_empty_and_bad_lengths() -> None:
