@@ -155,7 +155,8 @@ def bench_seed_scheme(Ns: tuple[int, ...]) -> None:
     print("| N | dL/L | order | dE/E | order | max dkappa / max kappa | order |")
     print("|---|---|---|---|---|---|---|")
     for i, (N, dl, de, dk, _, _) in enumerate(rows):
-        o = ["", "", ""] if i == 0 else [f"{math.log2(abs(rows[i - 1][j] / v)):.2f}" for j, v in ((1, dl), (2, de), (3, dk))]
+        o = ["", "", ""] if i == 0 else [f"{math.log2(abs(rows[i - 1][j] / v)):.2f}"
+                                         for j, v in ((1, dl), (2, de), (3, dk))]
         print(f"| {N} | {dl:+.2e} | {o[0]} | {de:+.2e} | {o[1]} | {dk:.2e} | {o[2]} |")
     names = list(rows[0][4])
     print("\nCurvature formula on the same converged polygons: bending-energy error dE/E "

@@ -112,12 +112,12 @@ def solve(
     (``inf`` = fixed) puts real points on springs (approximation of noisy points).
 
     Solver knobs: ``theta_max`` insertion threshold (rad); ``imaginary_per_span`` initial
-    imaginary points per span (default: from the turning of the starting guess and
-    ``theta_max``, see :mod:`planner.cbs_start`); ``tol`` convergence of max |W|
+    imaginary points per span (default: from the peak heading rate of the starting guess
+    and ``theta_max``, see :mod:`planner.cbs_start`); ``tol`` convergence of max |W|
     relative to the largest chord (default 1e-3 with the clothoid finish, whose Newton
-    polish then converges to 1e-11, and 1e-10 with ``finish="cbs"``); ``max_iter``; ``max_points`` cap on the polygon size;
-    ``finish`` ("clothoid" or "cbs", see the module doc); ``max_turn`` heading change per
-    output sample for the clothoid finish (rad).
+    polish then converges to 1e-11, and 1e-10 with ``finish="cbs"``); ``max_iter``;
+    ``max_points`` cap on the polygon size; ``finish`` ("clothoid" or "cbs", see the module
+    doc); ``max_turn`` heading change per output sample for the clothoid finish (rad).
 
     Raises ``ValueError`` for bad input and :class:`ConvergenceError` (with iterations and
     residual) when the iteration does not converge.
