@@ -145,6 +145,8 @@ def solve(
         raise ValueError(f"max_turn must be in (0, pi/4] rad, got {max_turn!r}")
     if not (tol > 0):
         raise ValueError(f"tol must be positive, got {tol!r}")
+    if not (isinstance(max_iter, int) and max_iter >= 0):
+        raise ValueError(f"max_iter must be an integer >= 0, got {max_iter!r}")
     if imaginary_per_span is not None and imaginary_per_span < 0:
         raise ValueError(f"imaginary_per_span must be >= 0, got {imaginary_per_span!r}")
     k = _stiffness(stiffness, n)
@@ -190,6 +192,8 @@ def _parse_points(points, start_heading, end_heading, closed):
         xy = np.array([[p.x, p.y] for p in pts], dtype=float)
         h0 = pts[0].heading if h0 is None else h0
         h1 = pts[-1].heading if h1 is None else h1
+    elif any(isinstance(p, Pose) for p in pts):
+        raise ValueError("points must be all Poses or all (x, y) pairs, not a mixture")
     else:
         xy = np.asarray(pts, dtype=float)
     if closed and (h0 is not None or h1 is not None):

@@ -312,7 +312,10 @@ def test_pose_input_and_heading_override():
      (dict(points=[[0, 0], [1, 0]], stiffness=-1.0), "stiffness"),
      (dict(points=[[0, 0], [1, 0]], stiffness=[1.0, 2.0, 3.0]), "stiffness"),
      (dict(points=[[0, 0], [1, 0]], start_heading=math.inf), "finite"),
-     (dict(points=[[0, 0], [1, 0]], finish="bezier"), "finish")],
+     (dict(points=[[0, 0], [1, 0]], finish="bezier"), "finish"),
+     (dict(points=[Pose(0, 0, 0.0), (1.0, 2.0)]), "mixture"),
+     (dict(points=[[0, 0], [1, 0]], max_iter=-1), "max_iter"),
+     (dict(points=[[0, 0], [1, 0]], max_turn=2.0), "max_turn")],
 )
 def test_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
