@@ -156,6 +156,16 @@ def test_closed_contour_matches_periodic_g2_chain():
     assert r.bending_energy == pytest.approx(E, rel=1e-8)
 
 
+def test_closed_figure_eight_has_turning_number_zero():
+    t = np.linspace(0, 2 * np.pi, 13)[:-1] + 0.1
+    pts = np.column_stack([60 * np.sin(t), 30 * np.sin(2 * t)])
+    heads, kap, L, E = g2_reference(pts, closed=True, guess=np.arctan2(np.cos(2 * t), np.cos(t)))
+    r = cbs.solve(pts, closed=True)
+    assert r.total_turning == pytest.approx(0.0, abs=1e-9)
+    assert r.length == pytest.approx(L, rel=1e-9)
+    assert r.bending_energy == pytest.approx(E, rel=1e-8)
+
+
 def test_spiral_turning_more_than_360_degrees():
     t = np.linspace(0, 6 * np.pi, 40)
     pts = np.column_stack([(5 + 3 * t) * np.cos(t), (5 + 3 * t) * np.sin(t)])
