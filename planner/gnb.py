@@ -2,12 +2,13 @@
 
 Transfer-matrix method of seed ``000`` ("Main equations of GNB"), made exact and fast:
 the wire is cut into ``elements`` pieces; each element's *basic* solution is a circular
-arc and its *smoothing* solution the linear correction (linearly varying moment) about
+arc and its *smoothing* solution the linear correction (cubic Hermite moment) about
 it; the six TMM parameters (x, y, θ, M, n_x, n_y) at the nodes are refined by Newton
 steps on the discrete equations (the linearised element relations are the field transfer
 matrices, the residuals the gap vectors C), scaled by a retardation coefficient
 g ∈ (0, 1] that is halved when a step does not reduce the residual and doubled back after
-success (seed eq. 18). The block system is banded and solved in O(n). The scheme is
+success (seed eq. 18). The block system is banded and factored in O(n); the factors are
+reused for chord steps and warm starts. The scheme is
 fourth order in the element length; see ``docs/gnb.md`` for the derivation, the measured
 order and the default element count.
 
@@ -46,8 +47,9 @@ FloatArray = NDArray[np.float64]
 Progress = Union[bool, Callable[[int, int, "GNBResult"], None]]
 EndCondition = Literal["clamped", "pinned", "free"]
 
-#: Default number of elements (fourth-order scheme: relative energy error ≲ 1e-8 on the
-#: seed's tasks and on loops up to 2π turning; see docs/gnb.md).
+#: Default number of elements (fourth-order scheme: relative energy error ≤ 1e-7 on the
+#: 20 reference configurations, loops up to 2π turning included, as long as elements are
+#: short against the tightest bend; see docs/gnb.md).
 DEFAULT_ELEMENTS = 128
 #: Stability threshold on the dimensionless criterion μ L²/EI.
 STABILITY_THRESHOLD = 1e-6

@@ -169,18 +169,28 @@ def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=Non
     eth = end[2] if end_theta is None else end_theta
     if guess is None:
         guess, _ = _discrete_guess(start, end[:2], eth, length, EI)
-    scale = np.array([EI / length, EI / length**2, EI / length**2])
     rows = [0, 1, 3] if pinned else [0, 1, 2]
     target = np.array([end[0], end[1], 0.0 if pinned else eth])
     wscale = np.array([length, length, EI / length if pinned else 1.0])
+    return _shoot(start, length, EI, f, P, rows, target, wscale, guess, samples)
+
+
+def solve_free(start, length, EI=1.0, f=(0.0, 0.0), guess=(0.0, 0.0, 0.0), samples=2001):
+    """Cantilever clamped at ``start``, free end (m = 0, n = 0 at s = L) under dead load f."""
+    start = np.asarray(start, float)
+    wscale = np.array([EI / length, EI / length**2, EI / length**2])
+    return _shoot(start, length, EI, f, 0.0, [3, 4, 5], np.zeros(3), wscale, guess, samples)
+
+
+def _shoot(start, length, EI, f, P, rows, target, wscale, guess, samples):
+    """Root of (z_rows(L) − target) / wscale over the costates scaled by EI/L, EI/L²."""
+    scale = np.array([EI / length, EI / length**2, EI / length**2])
 
     def fun(u):
         sol = integrate(start, u * scale, length, EI, f, P)
         z = sol.y[:, -1]
         V = z[7:].reshape(6, 3)
-        r = (z[rows] - target) / wscale
-        J = V[rows] * scale[None, :] / wscale[:, None]
-        return r, J
+        return (z[rows] - target) / wscale, V[rows] * scale[None, :] / wscale[:, None]
 
     res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
                options={"xtol": 1e-14})
@@ -189,27 +199,6 @@ def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=Non
     if resid > 1e-10:
         raise RuntimeError(f"shooting did not converge: residual {resid:.3e}")
     return _dense(start, res.x * scale, length, EI, f, P, samples, resid)
-
-
-def solve_free(start, length, EI=1.0, f=(0.0, 0.0), guess=(0.0, 0.0, 0.0), samples=2001):
-    """Cantilever clamped at ``start``, free end (m = 0, n = 0 at s = L) under dead load f."""
-    start = np.asarray(start, float)
-    scale = np.array([EI / length, EI / length**2, EI / length**2])
-    mscale = np.array([EI / length, EI / length**2, EI / length**2])
-
-    def fun(u):
-        sol = integrate(start, u * scale, length, EI, f, 0.0)
-        z = sol.y[:, -1]
-        V = z[7:].reshape(6, 3)
-        return z[3:6] / mscale, V[3:6] * scale[None, :] / mscale[:, None]
-
-    res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
-               options={"xtol": 1e-14})
-    r, _ = fun(res.x)
-    resid = float(np.max(np.abs(r)))
-    if resid > 1e-10:
-        raise RuntimeError(f"shooting did not converge: residual {resid:.3e}")
-    return _dense(start, res.x * scale, length, EI, f, 0.0, samples, resid)
 
 
 def _dense(start, costates, length, EI, f, P, samples, resid):
