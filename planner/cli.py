@@ -15,6 +15,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -79,6 +80,10 @@ def _readable(value: Any) -> str:
         return f"{value:.10g}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_readable(v) for v in value) + "]"
+    if hasattr(value, "shape") and getattr(value, "size", 1) > 4:  # numpy arrays: their shape, not a dump
+        return f"array of shape {tuple(value.shape)} (see --json)"
+    if hasattr(value, "tolist"):
+        return _readable(value.tolist())
     return str(value)
 
 
@@ -243,6 +248,9 @@ def _ids_arg(text: str) -> list[int]:
     return ids
 
 
+_NEGATIVE_VALUE = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,-?\d*\.?\d+([eE][-+]?\d+)?)*$")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``wireplan`` command (angles in degrees)."""
     parser = argparse.ArgumentParser(
@@ -255,6 +263,8 @@ def build_parser() -> argparse.ArgumentParser:
     def add(name: str, handler: Callable[[argparse.Namespace], None], help_text: str) -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(handler=handler)
+        # values like "-20,5" or "-90" are coordinates and angles, not options
+        p._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
         return p
 
     def outputs(p: argparse.ArgumentParser, csv: bool = True) -> None:

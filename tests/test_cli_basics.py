@@ -50,3 +50,11 @@ def test_emulate_takes_ids_models_and_baud_rate_from_a_config(monkeypatch):
     assert main(["emulate", "--config", "wire_cell"]) == 0
     assert seen["ids"] == [1, 2, 3, 4, 5, 6] and seen["baudrate"] == 1000000
     assert set(seen["models"].values()) == {"XM430-W350"}
+
+
+def test_negative_coordinates_are_values_not_options(capsys):
+    assert main(["cbs", "--point", "-20,5,-60", "--point", "150,150", "--point", "200,-1e1,-90", "--json"]) == 0
+    import json
+
+    out = json.loads(capsys.readouterr().out)
+    assert out["start"]["x"] == -20.0 and out["end"]["y"] == pytest.approx(-10.0)
