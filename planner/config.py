@@ -157,13 +157,17 @@ class WireJob:
     """Move the two grippers from ``start`` to ``goal`` (pairs of poses, mm and rad) in ``steps``
     quasi-static equilibrium steps; stream at ``rate_hz``. ``max_gripper_speed`` (mm/s, or
     None for the joints' limits alone) caps the speed of both grippers: a slow, quasi-static
-    motion keeps the servos' dynamic lag and the wire's inertia out of the shape."""
+    motion keeps the servos' dynamic lag and the wire's inertia out of the shape.
+    ``compensate_servo_load`` (default true): stream joint commands that make the servos,
+    springs under the wire's end loads and lagging a ramp, hold the planned joint angles
+    (:mod:`planner.wire_compensation`); false streams the planned joint angles themselves."""
 
     start: tuple[Pose, Pose]
     goal: tuple[Pose, Pose]
     steps: int
     rate_hz: float
     max_gripper_speed: float | None = None
+    compensate_servo_load: bool = True
 
 
 @dataclass(frozen=True)
@@ -385,11 +389,12 @@ def _blade(t: _Table) -> BladeSpec:
 
 
 def _wire_job(t: _Table) -> WireJob:
-    t.reject_unknown({"start", "goal", "steps", "rate_hz", "max_gripper_speed"})
+    t.reject_unknown({"start", "goal", "steps", "rate_hz", "max_gripper_speed", "compensate_servo_load"})
     speed = t.number("max_gripper_speed", positive=True) if t.has("max_gripper_speed") else None
     return WireJob(start=t.pose_pair("start"), goal=t.pose_pair("goal"),
                    steps=t.integer("steps", 100, low=1, high=100000),
-                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0), max_gripper_speed=speed)
+                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0), max_gripper_speed=speed,
+                   compensate_servo_load=t.boolean("compensate_servo_load", True))
 
 
 def _blade_job(t: _Table) -> BladeJob:

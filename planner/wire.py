@@ -36,9 +36,21 @@ shape's along a straight line or, failing that, through one via point; the right
 gripper's poses follow by integration. Costate paths are screened for stability, strain
 and self-crossings in one vectorised integration before the GNB continuation re-checks
 everything. When nothing works, :class:`~planner.errors.InfeasibleError` names the step
-and the reason of each attempt. The joint path of both arms (6 joints) is then
-time-parametrised as one path (:func:`planner.timing.parametrize`, joint velocity,
-acceleration and position limits), which keeps the two arms synchronised.
+and the reason of each attempt.
+
+Streaming
+---------
+The servos are springs under the wire's end loads and trail a ramp (:mod:`planner.servo_model`).
+With ``[job] compensate_servo_load`` (default) each step's servo goals are
+``command = q − τ_ext/kp`` (:mod:`planner.wire_compensation`), which holds the arms at the
+planned ``q``. The commands of both arms (6 joints) and the joint path the arms will follow
+are time-parametrised as one path (:func:`planner.timing.parametrize`: joint velocity,
+acceleration and position limits on both, ``max_gripper_speed`` on all four grippers),
+which keeps the two arms synchronised; the commands lead the arms by the servos' lag
+``b/kp``, so a step's ``time`` (when the arms pass it) is that much after the command passes
+it, and the trajectory ends holding the last command until the arms arrive. Without the
+compensation the trajectory goes through the planned ``q`` and the times are its own.
+``WirePlan.trajectory`` is what to stream, to the servos or the simulation alike.
 
 :func:`write_plan` and :func:`summary` (from :mod:`planner.wire_output`) write the files and
 give the numbers of a plan; :mod:`planner.wire_target` is the target-shape mode.
@@ -56,7 +68,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import gnb, timing, wire_checks
+from planner import gnb, timing, wire_checks, wire_compensation
 from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
@@ -98,11 +110,12 @@ class WireStep:
     """One quasi-static step: wire poses at both clamps, the equilibrium, the joints."""
 
     index: int
-    time: float                 # s, when the trajectory passes this step
+    time: float                 # s, when the arms pass this step
     left: Pose                  # wire pose at the left clamp
     right: Pose                 # wire pose at the right clamp
     shape: GNBResult
-    q: FloatArray               # (6,) joint positions, rad, in config order
+    q: FloatArray               # (6,) joint positions, rad, in config order: where the arms are
+    command: FloatArray         # (6,) servo goals (rad) that hold the arms at q against the wire
     energy: float               # N·mm, ½∫EIκ²ds
     max_strain: float           # max |κ|·r
     stability_margin: float     # GNB's dimensionless criterion (> 0: stable)
@@ -502,29 +515,67 @@ def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | Non
 
 def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
               shapes: Sequence[GNBResult], q: FloatArray, method: str, attempts: tuple[str, ...]) -> WirePlan:
+    """Steps and the trajectory to stream: with ``compensate_servo_load`` the commands are
+    ``q − τ_ext/kp`` (:mod:`planner.wire_compensation`), time-parametrised together with the
+    joint path the arms will follow (both within the joint limits, all four grippers —
+    commanded and real — within ``max_gripper_speed``), and lead the arms by the servos'
+    lag; the steps' ``time`` is when the arms pass them."""
     job = config.job
     assert isinstance(job, WireJob)
     joints = config.joints
-    split = cell.arms[0].dof
-    gripper_speed = None
-    if job.max_gripper_speed is not None:
-        def gripper_speed(qq: FloatArray, qd: FloatArray) -> FloatArray:
-            """The faster of the two grippers (mm/s)."""
-            return np.maximum(cell.arms[0].tool_speed(qq[:, :split], qd[:, :split]),
-                              cell.arms[1].tool_speed(qq[:, split:], qd[:, split:]))
-    traj = timing.parametrize(q, np.array([j.max_velocity for j in joints]),
-                              np.array([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
-                              joint_names=tuple(j.name for j in joints),
-                              qmin=np.concatenate([a.lower for a in cell.arms]),
-                              qmax=np.concatenate([a.upper for a in cell.arms]),
-                              tool_speed=job.max_gripper_speed, tool_speed_of=gripper_speed)
-    times = step_times(traj, q)
+    if job.compensate_servo_load:
+        command = q - wire_compensation.load_corrections(cell.arms, wire_compensation.joint_stiffness(joints),
+                                                         q, shapes)
+        lead = wire_compensation.servo_lag(joints)
+        path = np.hstack([command, q])
+    else:
+        command, lead, path = q, 0.0, q
+    both = _parametrize(config, cell, path)
+    times = step_times(both, path) + lead
+    traj = wire_compensation.hold_at_end(_columns(both, len(joints), tuple(j.name for j in joints)), lead)
     steps = tuple(WireStep(index=k, time=float(times[k]), left=left[k], right=right[k], shape=w, q=q[k],
-                           energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),
+                           command=command[k], energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),
                            stability_margin=float(w.stability_margin))
                   for k, w in enumerate(shapes))
+    servo = {"compensated": job.compensate_servo_load, "lead_s": lead,
+             "max_correction_rad": float(np.max(np.abs(command - q)))}
     return WirePlan(config=config, steps=steps, trajectory=traj, method=method, attempts=attempts,
-                    info={"EI": cell.EI, "length": cell.wire.length})
+                    info={"EI": cell.EI, "length": cell.wire.length, "servo_compensation": servo})
+
+
+def _parametrize(config: CellConfig, cell: _Cell, path: FloatArray) -> JointTrajectory:
+    """Time-parametrise ``path`` (N, 6 m): m joint paths of both arms side by side (the
+    commands, then where the arms will be), each within the joint limits and, with
+    ``max_gripper_speed``, each gripper of each within the cap."""
+    job = config.job
+    assert isinstance(job, WireJob)
+    joints = config.joints
+    copies = path.shape[1] // len(joints)
+    split = np.cumsum([0] + [a.dof for a in cell.arms] * copies)
+    gripper_speed = None
+    if job.max_gripper_speed is not None:
+        arms = cell.arms * copies
+
+        def gripper_speed(qq: FloatArray, qd: FloatArray) -> FloatArray:
+            """The fastest gripper (mm/s)."""
+            return np.max([arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])],
+                          axis=0)
+
+    def per_joint(values: Sequence[float]) -> FloatArray:
+        return np.tile(np.asarray(values, dtype=float), copies)
+
+    return timing.parametrize(path, per_joint([j.max_velocity for j in joints]),
+                              per_joint([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
+                              joint_names=tuple(j.name if c == 0 else f"{j.name} (arm)"
+                                                for c in range(copies) for j in joints),
+                              qmin=per_joint([j.lower for j in joints]), qmax=per_joint([j.upper for j in joints]),
+                              tool_speed=job.max_gripper_speed, tool_speed_of=gripper_speed)
+
+
+def _columns(traj: JointTrajectory, dof: int, names: tuple[str, ...]) -> JointTrajectory:
+    """The first ``dof`` joint columns of ``traj``, named ``names`` (per-joint info sliced)."""
+    info = {k: (v[:dof] if isinstance(v, list) and len(v) == traj.dof else v) for k, v in traj.info.items()}
+    return JointTrajectory(traj.t, traj.q[:, :dof], traj.qd[:, :dof], traj.qdd[:, :dof], names, traj.rate_hz, info)
 
 
 def step_times(traj: JointTrajectory, q: FloatArray) -> FloatArray:

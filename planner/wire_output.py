@@ -7,7 +7,8 @@
 * ``wire_shapes.csv`` — every quasi-static step's equilibrium: columns ``step, time_s, s_mm,
   x_mm, y_mm, heading_rad, curvature_per_mm`` (one row per sample of each shape);
 * ``grippers.csv`` — per step: the wire poses at the left and right clamps (mm, rad), the
-  joint positions (rad), the elastic energy (N·mm), the max bending strain and GNB's
+  joint positions where the arms are (``q_*``, rad) and the servo commands that hold them
+  there (``command_*``, rad), the elastic energy (N·mm), the max bending strain and GNB's
   stability margin;
 * ``shapes.png``, ``curvature.png``, ``joints.png`` (see :mod:`planner.wire_plots`);
 * ``summary.json`` — :func:`summary` plus the planner's report.
@@ -19,6 +20,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -55,7 +57,9 @@ def joint_limits(plan: "WirePlan") -> tuple[FloatArray, FloatArray, FloatArray, 
 def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
     steps, method, max bending strain against the yield strain, smallest stability margin
-    (GNB's μL²/EI, > 0 stable) and largest elastic energy (N·mm)."""
+    (GNB's μL²/EI, > 0 stable), largest elastic energy (N·mm) and the servo compensation
+    (:mod:`planner.wire_compensation`): on or off, the largest command correction
+    ``servo_correction_max_deg`` and the commands' lead ``servo_lead_ms``."""
     traj = plan.trajectory
     wire = plan.config.wire
     assert wire is not None
@@ -65,6 +69,9 @@ def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
              "strain_ratio": strain / wire.yield_strain,
              "min_stability_margin": min(s.stability_margin for s in plan.steps),
              "max_elastic_energy_Nmm": max(s.energy for s in plan.steps)}
+    servo = plan.info["servo_compensation"]
+    facts.update(servo_compensation=servo["compensated"],
+                 servo_correction_max_deg=math.degrees(servo["max_correction_rad"]), servo_lead_ms=1e3 * servo["lead_s"])
     return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
             "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, *joint_limits(plan)),
             "files": [str(f) for f in files]}
@@ -81,10 +88,11 @@ def shapes_table(plan: "WirePlan") -> FloatArray:
 def grippers_table(plan: "WirePlan") -> tuple[list[str], FloatArray]:
     """Header and rows of ``grippers.csv`` (one row per step)."""
     names = [f"q_{n}_rad" for n in plan.trajectory.joint_names]
+    commands = [f"command_{n}_rad" for n in plan.trajectory.joint_names]
     header = ["step", "time_s", "left_x_mm", "left_y_mm", "left_heading_rad", "right_x_mm", "right_y_mm",
-              "right_heading_rad", *names, "energy_Nmm", "max_strain", "stability_margin"]
+              "right_heading_rad", *names, *commands, "energy_Nmm", "max_strain", "stability_margin"]
     rows = np.array([[st.index, st.time, st.left.x, st.left.y, st.left.heading, st.right.x, st.right.y,
-                      st.right.heading, *st.q, st.energy, st.max_strain, st.stability_margin]
+                      st.right.heading, *st.q, *st.command, st.energy, st.max_strain, st.stability_margin]
                      for st in plan.steps])
     return header, rows
 

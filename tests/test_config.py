@@ -106,3 +106,11 @@ def test_tool_offset_is_optional_and_reaches_the_kinematics():
     assert h == pytest.approx(base.heading + math.pi / 2)
     with pytest.raises(ConfigError, match="tool"):
         load_config_text(BLADE_TEXT.replace(line, line + "\ntool = [10.0, 5.0]", 1))
+
+
+def test_wire_job_servo_compensation_switch():
+    assert load_config(CONFIGS / "wire_cell.toml").job.compensate_servo_load is True  # the default
+    off = load_config_text(_mutate(WIRE_TEXT, "steps = 120", "steps = 120\ncompensate_servo_load = false"))
+    assert off.job.compensate_servo_load is False
+    with pytest.raises(ConfigError, match=r"\[job.compensate_servo_load\].*true or false"):
+        load_config_text(_mutate(WIRE_TEXT, "steps = 120", "steps = 120\ncompensate_servo_load = 1"))

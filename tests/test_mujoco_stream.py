@@ -1,15 +1,18 @@
 """The planned jobs streamed to the simulated cell (drivers.base.stream + MujocoDriver), and
 what sim.evaluate reports about them.
 
-Wire job (configs/wire_cell.toml). The simulated wire is compared with two references at
-every planned step (sim.evaluate, equal-arc-length distance):
+Wire job (configs/wire_cell.toml). The plan streams servo commands that make up for the
+servos' give under the wire's end loads and their ramp lag (planner.wire_compensation); the
+simulated wire is compared with two references at every planned step (sim.evaluate,
+equal-arc-length distance):
 
+* the GNB shape the planner predicted: within 0.6 mm = 0.25 % of the 240 mm wire
+  (measured 0.40 mm; without the lead 1.6 mm, without any compensation 8 mm, checked below);
 * the GNB equilibrium between the clamp poses the *simulation* reached (the wire model
-  alone, during the motion): within 0.1 mm = 0.04 % of the 240 mm wire;
-* the GNB shape the planner predicted: within 10 mm. Almost all of this is the servos
-  giving under the wire's end loads — a Dynamixel at its factory P gain is a 19 N·m/rad
-  spring, the wire pushes the arms with ~0.3 N·m, the clamps end up 8 mm off — which
-  sim.compliance predicts without the simulator (checked below to 0.1 mm after a hold).
+  alone, during the motion): within 0.1 mm.
+
+The driver starts at the first command (as ``wireplan run`` does); the wire's loads settle
+the arms at the planned start, exactly as they do on the real servos.
 
 Blade job (configs/blade_cell.toml): the simulated tool point stays within 0.1 mm (the
 plan's max_chord_error) of the planned tool path, and the blade within 0.05 rad of tangent.
@@ -28,37 +31,40 @@ from drivers.mujoco import MujocoDriver
 from planner.blade import plan_blade
 from planner.config import load_config
 from planner.wire import plan_wire
-from sim import compliance
+from planner.wire_compensation import held_equilibrium
 from sim import evaluate as ev
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[1]
 WIRE_MODEL_TOL = 0.1  # mm (0.04 % of L): the wire model during the motion
-WIRE_PLAN_TOL = 10.0  # mm: against the planner's prediction, servo give and lag included
+WIRE_PLAN_TOL = 0.6  # mm (0.25 % of L): against the planner's prediction, servos included
 HELD_TOL = 0.1  # mm: after a hold, against the predicted servo-wire equilibrium
-COMPENSATED_TOL = 2.5  # mm (~1 % of L): compensated commands, against the plan
+REST_TOL = 1e-4  # rad: arms at rest against the prediction
 TOOL_PATH_TOL = 0.1  # mm
 TOOL_HEADING_TOL = 0.05  # rad
+
+
+def _stream_wire(config):
+    plan = plan_wire(config)
+    drv = MujocoDriver(config, initial_q=plan.trajectory.q[0], initial_wire=plan.steps[0].shape)
+    log = stream(drv, plan.trajectory, config.joints, realtime=False)
+    return plan, drv, log
 
 
 @pytest.fixture(scope="module")
 def wire_run():
     config = load_config(ROOT / "configs" / "wire_cell.toml")
-    plan = plan_wire(config)
-    traj = plan.trajectory
-    drv = MujocoDriver(config, initial_q=traj.q[0], initial_wire=plan.steps[0].shape)
-    log = stream(drv, traj, config.joints, realtime=False)
-    return config, plan, drv, log
+    return (config, *_stream_wire(config))
 
 
-@pytest.fixture(scope="module")
-def blade_run():
-    config = load_config(ROOT / "configs" / "blade_cell.toml")
-    plan = plan_blade(config)
-    drv = MujocoDriver(config, initial_q=plan.trajectory.q[0])
-    log = stream(drv, plan.trajectory, config.joints, realtime=False)
-    return config, plan, drv, log
+def _hold(drv, q, seconds=0.3):
+    drv.open()
+    drv.enable()
+    drv.send(q)
+    for _ in range(round(seconds / 0.01)):
+        drv.advance(0.01)
+    return drv.samples[-1]
 
 
 def test_wire_stream_completes_with_one_sample_per_cycle(wire_run):
@@ -68,6 +74,15 @@ def test_wire_stream_completes_with_one_sample_per_cycle(wire_run):
     assert drv.samples[-1].wire.shape == (drv.options.wire_edges + 1, 2)
 
 
+def test_started_at_the_first_command_the_arms_rest_at_the_planned_start(wire_run):
+    config, plan, _, _ = wire_run
+    drv = MujocoDriver(config, initial_q=plan.trajectory.q[0], initial_wire=plan.steps[0].shape, record=False)
+    drv.open()
+    assert np.max(np.abs(plan.trajectory.q[0] - plan.steps[0].q)) > 10 * REST_TOL  # not where the arms rest
+    assert np.max(np.abs(drv.read() - plan.steps[0].q)) < REST_TOL
+    assert ev.wire_distance(drv.sample(), plan.steps[0].shape) < HELD_TOL
+
+
 def test_wire_model_follows_gnb_between_the_simulated_clamps_at_every_step(wire_run):
     _, plan, drv, _ = wire_run
     err = ev.wire_model_errors(plan, drv.samples)
@@ -75,34 +90,45 @@ def test_wire_model_follows_gnb_between_the_simulated_clamps_at_every_step(wire_
     assert err.max() < WIRE_MODEL_TOL, f"wire model error {err.max():.4f} mm at step {err.argmax()}"
 
 
-def test_wire_stays_within_tolerance_of_the_planned_shapes(wire_run):
-    _, plan, drv, _ = wire_run
+def test_wire_stays_on_the_planned_shapes(wire_run):
+    config, plan, drv, _ = wire_run
     err = ev.wire_shape_errors(plan, drv.samples)
     assert err.shape == (len(plan.steps),)
-    assert err.max() < WIRE_PLAN_TOL, f"{err.max():.3f} mm at step {err.argmax()}"
-    # the start was laid on the planned shape and settled against the servos
-    assert err[0] < 1.0
+    assert err.max() < WIRE_PLAN_TOL < 0.01 * config.wire.length, f"{err.max():.3f} mm at step {err.argmax()}"
 
 
-def test_the_deviation_from_the_plan_is_the_servos_give(wire_run):
-    """Hold the goal for 0.3 s: the arms and the wire come to rest where sim.compliance
-    predicts from the GNB end loads, the tool Jacobians and the servo stiffness."""
+def test_held_at_the_last_command_the_arms_rest_at_the_planned_goal(wire_run):
+    _, plan, drv, _ = wire_run
+    held = _hold(drv, plan.trajectory.q[-1])
+    assert np.max(np.abs(held.q - plan.steps[-1].q)) < REST_TOL
+    assert ev.wire_distance(held, plan.steps[-1].shape) < HELD_TOL
+
+
+def test_commanding_the_planned_angles_leaves_the_servos_give(wire_run):
+    """Hold the goal's planned joint angles themselves as the command: the arms and the wire
+    come to rest where held_equilibrium predicts from the GNB end loads, the tool Jacobians
+    and the servo stiffness — millimetres off the plan."""
     config, plan, drv, _ = wire_run
     goal = plan.steps[-1]
-    drv.open()
-    drv.enable()
-    drv.send(goal.q)
-    for _ in range(30):
-        drv.advance(0.01)
-    held = drv.samples[-1]
-    q, shape = compliance.held_equilibrium(config, goal.q, goal.shape)
-    assert np.max(np.abs(held.q - q)) < 1e-4
+    held = _hold(drv, goal.q, 0.8)
+    q, shape = held_equilibrium(config, goal.q, goal.shape)
+    assert np.max(np.abs(held.q - q)) < REST_TOL
     assert ev.wire_distance(held, shape) < HELD_TOL
     # and that explains the distance to the plan (the same to 0.1 mm)
     on_prediction = dataclasses.replace(held, wire=np.column_stack(shape.at(held.wire_s)[:2]))
     predicted = ev.wire_distance(on_prediction, goal.shape)
     assert ev.wire_distance(held, goal.shape) == pytest.approx(predicted, abs=0.1)
-    assert predicted > 1.0  # a real effect, not noise
+    assert predicted > 5.0  # a real effect, not noise
+
+
+def test_without_compensation_the_wire_is_millimetres_off(wire_run):
+    config, _, _, _ = wire_run
+    plain = dataclasses.replace(config, job=dataclasses.replace(config.job, compensate_servo_load=False))
+    plan, drv, log = _stream_wire(plain)
+    assert log.ended == "completed"
+    assert np.array_equal(plan.trajectory.q[0], plan.steps[0].q)
+    err = ev.wire_shape_errors(plan, drv.samples)
+    assert 5.0 < err.max() < 0.05 * config.wire.length
 
 
 def test_wire_summary_for_the_cli(wire_run):
@@ -112,6 +138,15 @@ def test_wire_summary_for_the_cli(wire_run):
     assert s["wire_model_error_max_mm"] < WIRE_MODEL_TOL
     assert s["wire_shape_error_max_mm"] == pytest.approx(ev.wire_shape_errors(plan, drv.samples).max())
     assert 0 < s["clamp_position_error_max_mm"] < WIRE_PLAN_TOL
+
+
+@pytest.fixture(scope="module")
+def blade_run():
+    config = load_config(ROOT / "configs" / "blade_cell.toml")
+    plan = plan_blade(config)
+    drv = MujocoDriver(config, initial_q=plan.trajectory.q[0])
+    log = stream(drv, plan.trajectory, config.joints, realtime=False)
+    return config, plan, drv, log
 
 
 def test_blade_tool_follows_the_cut(blade_run):
@@ -149,37 +184,3 @@ def test_evaluate_rejects_empty_or_wrong_input(wire_run, blade_run):
         ev.wire_shape_errors(wplan, bdrv.samples)
     with pytest.raises(TypeError, match="WirePlan or a BladePlan"):
         ev.summary(object(), wdrv.samples)  # type: ignore[arg-type]
-
-
-def test_compensated_commands_keep_the_wire_near_the_plan(wire_run):
-    """Streaming sim.compliance.compensated(plan) — targets pre-loaded against the wire's
-    end loads (q − τ_wire/kp) and sent b/kp = 45 ms early — keeps the simulated wire within
-    2.5 mm (~1 % of L) of the planned shapes during the motion (plain: 8 mm; what is left
-    is the arms' inertia in the accelerations), and on the goal shape once held."""
-    config, plan, _, _ = wire_run
-    comp = compliance.compensated(plan)
-    assert 0.005 < comp.info["load_compensation_rad"] < 0.05
-    assert comp.info["lead_s"] == pytest.approx(0.0451, abs=1e-4)
-    assert [st.q for st in comp.steps] == [st.q for st in plan.steps]
-    drv = MujocoDriver(config, initial_q=comp.trajectory.q[0], initial_wire=plan.steps[0].shape)
-    log = stream(drv, comp.trajectory, config.joints, realtime=False)
-    assert log.ended == "completed"
-    err = ev.wire_shape_errors(comp, drv.samples)
-    assert err.max() < COMPENSATED_TOL, f"{err.max():.3f} mm at step {err.argmax()}"
-    drv.open()
-    drv.enable()
-    drv.send(comp.trajectory.q[-1])
-    for _ in range(30):
-        drv.advance(0.01)
-    assert ev.wire_distance(drv.samples[-1], plan.steps[-1].shape) < HELD_TOL
-
-
-def test_with_lead_shifts_the_trajectory(wire_run):
-    _, plan, _, _ = wire_run
-    traj = plan.trajectory
-    early = compliance.with_lead(traj, 0.05)  # 5 periods at 100 Hz: an exact shift
-    assert np.array_equal(early.t, traj.t)
-    assert np.allclose(early.q[:-5], traj.q[5:]) and np.allclose(early.q[-5:], traj.q[-1])
-    assert np.allclose(early.qd[:-5], traj.qd[5:]) and np.all(early.qd[-5:] == 0)
-    with pytest.raises(ValueError, match="lead"):
-        compliance.with_lead(traj, -0.01)

@@ -101,14 +101,15 @@ def test_actuators_carry_the_servo_class_values(blade_cell):
         assert tuple(model.actuator_ctrlrange[a]) == pytest.approx((joint.lower, joint.upper))
 
 
-def test_servo_saturation_error_and_mass_from_datasheet():
-    xm = sv.servo_dynamics(SERVO_MODELS["XM430-W350"])
-    # PWM saturates where (800/128) · e · 4096/(2π) = 885 → e = 0.2172 rad (12.4 deg)
-    assert xm.saturation_error == pytest.approx(885 * 128 / 800 * 2 * math.pi / 4096, rel=1e-12)
-    assert xm.mass == 0.082
-    xl = sv.servo_dynamics(SERVO_MODELS["XL430-W250"])
-    assert xl.stall_torque == 1.4 and xl.no_load_speed == pytest.approx(57 * 2 * math.pi / 60)
-    with pytest.raises(ValueError, match="no simulation data"):
+def test_sim_servo_is_the_planners_servo_model_plus_armature():
+    from planner import servo_model
+
+    for model in SERVO_MODELS.values():
+        sim, planner = sv.servo_dynamics(model), servo_model.servo_dynamics(model)
+        assert (sim.kp, sim.damping, sim.following_lag, sim.mass) == (planner.kp, planner.damping,
+                                                                     planner.following_lag, planner.mass)
+        assert sim.armature == pytest.approx(1e-7 * planner.gear_ratio**2, rel=1e-12)
+    with pytest.raises(ValueError, match="no data-sheet values"):
         sv.servo_dynamics(SERVO_MODELS["XM430-W350"].__class__("MX-28", 29, 4096, 4095, 5.0))
 
 
@@ -142,6 +143,22 @@ def test_saturated_servo_runs_at_the_no_load_speed(blade_cell):
         speeds.append(data.qvel[dof])
     omega0 = 46 * 2 * math.pi / 60
     assert max(speeds) == pytest.approx(omega0, rel=1e-3)
+
+
+def test_servo_trails_a_ramp_by_damping_over_gain(blade_cell):
+    """A goal moving at a constant speed v: once the start transient has died out the elbow
+    trails it by b v / kp (b = 4.1 N·m / 46 rpm, kp from the datasheet arithmetic above),
+    whatever the inertia — the lag the wire planner's lead makes up for."""
+    model, data, handles, dof, act = _single_joint(blade_cell, 1)
+    v = 0.5  # rad/s, far below the no-load speed: no saturation
+    h = model.opt.timestep
+    for k in range(int(0.6 / h)):
+        data.ctrl[act] = v * (k + 1) * h
+        mujoco.mj_step(model, data)
+    kp = 4.1 * (800 / 128) * (4096 / (2 * math.pi)) / 885
+    b = 4.1 / (46 * 2 * math.pi / 60)
+    assert data.ctrl[act] - data.qpos[handles.qpos_adr[1]] == pytest.approx(v * b / kp, rel=2e-3)
+    assert data.qvel[dof] == pytest.approx(v, rel=1e-3)
 
 
 def test_link_masses_and_inertia_are_sensible(blade_cell):

@@ -122,21 +122,39 @@ def check_trajectory(plan):
     # the reported velocities are the derivative of the positions (central differences)
     mid = 0.5 * (traj.qd[2:] + traj.qd[:-2])
     assert np.max(np.abs((traj.q[2:] - traj.q[:-2]) / (2 * dt) - mid)) < 0.02 * np.max(vmax)
-    # start and end at rest, at the first and last step
+    # start and end at rest, at the first and last step's commands
     assert np.all(traj.qd[0] == 0) and np.all(traj.qd[-1] == 0) and np.all(traj.qdd[-1] == 0)
-    assert traj.q[0] == pytest.approx(plan.steps[0].q, abs=1e-9)
-    assert traj.q[-1] == pytest.approx(plan.steps[-1].q, abs=1e-9)
-    # synchronised: at each step's time both arms hold that step's grippers (within the
-    # distance a gripper moves in half a sample)
-    left_arm, right_arm = arms_of(config)
-    tl, tr = left_arm.fk(traj.q[:, :3]), right_arm.fk(traj.q[:, 3:])
-    speed = max(np.max(np.hypot(*np.diff(tl[:, :2], axis=0).T)), np.max(np.hypot(*np.diff(tr[:, :2], axis=0).T)))
-    times = [st.time for st in plan.steps]
-    assert np.all(np.diff(times) > 0) and times[0] == 0.0
+    assert traj.q[0] == pytest.approx(plan.steps[0].command, abs=1e-9)
+    assert traj.q[-1] == pytest.approx(plan.steps[-1].command, abs=1e-9)
+    # synchronised: the lead before each step's time both arms are commanded that step's
+    # servo goals (within the joint motion of half a sample)
+    lead = plan.info["servo_compensation"]["lead_s"]
+    times = np.array([st.time for st in plan.steps])
+    assert np.all(np.diff(times) > 0) and times[0] == lead
+    half = 0.5 * np.max(np.abs(np.diff(traj.q, axis=0)), axis=0) + 1e-9
     for st in plan.steps:
-        k = int(round(st.time * traj.rate_hz))
-        assert math.dist(tl[k, :2], (st.left.x, st.left.y)) <= 0.5 * speed + 1e-6
-        assert math.dist(tr[k, :2], (st.right.x, st.right.y)) <= 0.5 * speed + 1e-6
+        k = int(round((st.time - lead) * traj.rate_hz))
+        assert np.all(np.abs(traj.q[k] - st.command) <= half)
+    # the stream ends once the arms have arrived (the lead after the last command)
+    assert traj.t[-1] >= times[-1] and traj.t[-2] < times[-1] + dt
+    cap = config.job.max_gripper_speed
+    if cap is not None:
+        check_gripper_speed(plan, cap)
+
+
+def check_gripper_speed(plan, cap):
+    """Both grippers within ``cap`` (mm/s): commanded (finite differences of the forward
+    kinematics of the streamed samples) and real (chords between the steps' clamp positions
+    over the time between the steps)."""
+    traj = plan.trajectory
+    left_arm, right_arm = arms_of(plan.config)
+    for arm, q in ((left_arm, traj.q[:, :3]), (right_arm, traj.q[:, 3:])):
+        p = arm.fk(q)[:, :2]
+        assert np.max(np.hypot(*np.diff(p, axis=0).T)) * traj.rate_hz <= cap * (1 + 1e-6)
+    times = np.array([st.time for st in plan.steps])
+    for poses in ([st.left for st in plan.steps], [st.right for st in plan.steps]):
+        xy = np.array([[p.x, p.y] for p in poses])
+        assert np.max(np.hypot(*np.diff(xy, axis=0).T) / np.diff(times)) <= cap * (1 + 1e-6)
 
 
 def test_demo_every_step_is_an_admissible_equilibrium(demo):
@@ -163,6 +181,12 @@ def test_demo_trajectory(demo):
     plan, calls = demo
     check_trajectory(plan)
     assert plan.trajectory.duration <= 20.0
+    # the demo's gripper speed cap binds, on the real grippers (so check_gripper_speed tests
+    # something): the chords between steps over the time between them
+    times = np.diff([st.time for st in plan.steps])
+    fastest = max(np.max(np.hypot(np.diff([p.x for p in poses]), np.diff([p.y for p in poses])) / times)
+                  for poses in ([st.left for st in plan.steps], [st.right for st in plan.steps]))
+    assert 0.99 * plan.config.job.max_gripper_speed < fastest
     # progress: (stage, fraction) with fractions in [0, 1], ending with done
     assert all(isinstance(s, str) and 0.0 <= f <= 1.0 for s, f in calls)
     assert calls[-1] == ("done", 1.0)

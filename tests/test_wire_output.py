@@ -55,6 +55,7 @@ def test_trajectory_and_shapes_read_back(written):
     assert len(grip) == len(plan.steps)
     assert np.allclose(grip["right_heading_rad"], [st.right.heading for st in plan.steps])
     assert np.allclose(grip["q_right_wrist_rad"], [st.q[5] for st in plan.steps])
+    assert np.allclose(grip["command_left_elbow_rad"], [st.command[1] for st in plan.steps])
     assert np.allclose(grip["max_strain"], [st.max_strain for st in plan.steps])
 
 
@@ -77,6 +78,9 @@ def test_summary_shape_and_numbers(written):
     strains = [float(np.max(np.abs(st.shape.curvature))) * plan.config.wire.radius for st in plan.steps]
     assert facts["max_strain"] == pytest.approx(max(strains)) and facts["max_strain"] <= facts["yield_strain"]
     assert facts["min_stability_margin"] > 0
+    assert facts["servo_compensation"] is True and facts["servo_lead_ms"] > 0
+    assert facts["servo_correction_max_deg"] == pytest.approx(
+        np.degrees(max(np.max(np.abs(st.command - st.q)) for st in plan.steps)))
     # elastic energy ½ EI ∫κ² ds, by the trapezoidal rule on the samples
     EI = plan.config.wire.bending_stiffness
     energies = [0.5 * EI * np.trapezoid(st.shape.curvature**2, st.shape.s) for st in plan.steps]
