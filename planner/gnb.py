@@ -404,57 +404,65 @@ def solve(
                    samples_per_element, radius, yield_strain, label, factor)
 
 
-def _samples(X: FloatArray, el: ElementData, spe: int) -> tuple[FloatArray, ...]:
-    """Sample each element at ``spe`` points (κ: Hermite cubic of M; θ: its integral)."""
+@lru_cache(maxsize=8)
+def _hermite_basis(spe: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Sample fractions u, cubic Hermite basis (4, spe) and its integrals from 0 to u."""
+    u = np.arange(spe) / spe
+    values = np.array([2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2])
+    integrals = np.array([u - u**3 + u**4 / 2, u**2 / 2 - 2 * u**3 / 3 + u**4 / 4,
+                          u**3 - u**4 / 2, -(u**3) / 3 + u**4 / 4])
+    return u, values, integrals
+
+
+def _samples(X: FloatArray, el: ElementData, spe: int) -> FloatArray:
+    """Sample each element at ``spe`` points: rows s, x, y, θ, m, n_x, n_y (nondimensional).
+
+    m is the cubic Hermite interpolant of the node moments and slopes m' = n × t, θ its
+    integral, (x, y) the Hermite cubic of the node positions and tangents, and
+    n(s) = n_a − f (s − s_a) + P R90 (r(s) − r_a) exactly (n' = −f + P ν).
+    """
     n = len(el.h)
     ell = element_lengths(X, el)
-    th, m = X[:, 2], X[:, 3]
-    dp = X[:, 4] * np.sin(th) - X[:, 5] * np.cos(th)
-    u = np.arange(spe) / spe                                # (spe,)
-    a = slice(0, n)
-    b = slice(1, n + 1)
-    l_ = ell[:, None]
-    h00, h10, h01, h11 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2
-    mm = (h00 * m[a, None] + h10 * l_ * dp[a, None] + h01 * m[b, None] + h11 * l_ * dp[b, None])
-    H00, H10 = u - u**3 + u**4 / 2, u**2 / 2 - 2 * u**3 / 3 + u**4 / 4
-    H01, H11 = u**3 - u**4 / 2, -(u**3) / 3 + u**4 / 4
-    EIe = el.EI[:, None]
-    theta = th[a, None] + l_ * (H00 * m[a, None] + l_ * H10 * dp[a, None] + H01 * m[b, None]
-                                + l_ * H11 * dp[b, None]) / EIe
-    s = np.concatenate([[0.0], np.cumsum(ell)])
-    ss = s[a, None] + l_ * u
-    # interior positions: cubic Hermite of x(s), y(s) from the node positions and tangents
-    tx, ty = np.cos(th), np.sin(th)
-    x = (h00 * X[a, 0, None] + h10 * l_ * tx[a, None] + h01 * X[b, 0, None] + h11 * l_ * tx[b, None])
-    y = (h00 * X[a, 1, None] + h10 * l_ * ty[a, None] + h01 * X[b, 1, None] + h11 * l_ * ty[b, None])
-    # n' = −f + P ν exactly: n(s) = n_a − f (s − s_a) + P R90 (r(s) − r_a)
+    th = X[:, 2]
+    c, sn = np.cos(th), np.sin(th)
+    u, values, integrals = _hermite_basis(spe)
+    cm = np.stack([X[:-1, 3], ell * (X[:-1, 4] * sn[:-1] - X[:-1, 5] * c[:-1]),
+                   X[1:, 3], ell * (X[1:, 4] * sn[1:] - X[1:, 5] * c[1:])], axis=1)
+    cx = np.stack([X[:-1, 0], ell * c[:-1], X[1:, 0], ell * c[1:]], axis=1)
+    cy = np.stack([X[:-1, 1], ell * sn[:-1], X[1:, 1], ell * sn[1:]], axis=1)
+    out = np.empty((7, n, spe))
+    out[0] = np.concatenate([[0.0], np.cumsum(ell)[:-1]])[:, None] + ell[:, None] * u
+    out[1] = cx @ values
+    out[2] = cy @ values
+    out[3] = th[:-1, None] + (ell / el.EI)[:, None] * (cm @ integrals)
+    out[4] = cm @ values
     hu = el.h[:, None] * u
-    nx = X[a, 4, None] - el.f[0] * hu - el.P * (y - X[a, 1, None])
-    ny = X[a, 5, None] - el.f[1] * hu + el.P * (x - X[a, 0, None])
-
-    def flat(arr: FloatArray, last: float) -> FloatArray:
-        return np.concatenate([arr.ravel(), [last]])
-
-    kap = mm / EIe
-    return (flat(ss, s[-1]), flat(x, X[-1, 0]), flat(y, X[-1, 1]), flat(theta, th[-1]),
-            flat(kap, m[-1] / el.EI[-1]), flat(mm, m[-1]), flat(nx, X[-1, 4]), flat(ny, X[-1, 5]))
+    out[5] = X[:-1, 4, None] - el.f[0] * hu - el.P * (out[2] - X[:-1, 1, None])
+    out[6] = X[:-1, 5, None] - el.f[1] * hu + el.P * (out[1] - X[:-1, 0, None])
+    flat = np.empty((7, n * spe + 1))
+    flat[:, :-1] = out.reshape(7, -1)
+    flat[:, -1] = [out[0, -1, 0] + ell[-1], X[-1, 0], X[-1, 1], th[-1], X[-1, 3], X[-1, 4], X[-1, 5]]
+    return flat
 
 
 def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
             resid: float, end_condition: str, stability: bool, spe: int,
             radius: float | None, yield_strain: float | None, label: str,
             factor: _Factor | None = None) -> GNBResult:
-    s, x, y, th, kap, mm, nx, ny = _samples(X, el, spe)
-    q = float(np.sum(quality_per_element(X, el)))
+    s, x, y, th, mm, nx, ny = _samples(X, el, spe)
+    spe_EI = np.concatenate([np.repeat(el.EI, spe), el.EI[-1:]])
+    per_element = quality_per_element(X, el)
+    q = float(np.sum(per_element))
     # dimensional
     ms, fs = EIr / L, EIr / L**2
     nodes = X.copy()
     nodes[:, :2] = nodes[:, :2] * L + start.xy
     nodes[:, 3] *= ms
     nodes[:, 4:] *= fs
-    axial = (nx * np.cos(th) + ny * np.sin(th)) * fs
-    shear = (-nx * np.sin(th) + ny * np.cos(th)) * fs
-    kap_d = kap / L
+    c, sn = np.cos(th), np.sin(th)
+    axial = (nx * c + ny * sn) * fs
+    shear = (ny * c - nx * sn) * fs
+    kap_d = mm / (spe_EI * L)
     margin = float("nan")
     stable = None
     if stability:
@@ -468,7 +476,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     max_strain = None if radius is None else kmax * float(radius)
     elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
     q_dim = q / L
-    elastic_energy = 0.5 * EIr * float(np.sum(quality_per_element(X, el) * el.EI)) / L
+    elastic_energy = 0.5 * EIr * float(np.sum(per_element * el.EI)) / L
     return GNBResult(
         s=s * L, x=x * L + start.x, y=y * L + start.y, heading=th, curvature=kap_d,
         label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": len(el.h),

@@ -19,6 +19,8 @@ loads are follower loads; their load-stiffness term is not included (see docs/gn
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dsyevr
@@ -28,14 +30,20 @@ FloatArray = NDArray[np.float64]
 GRID = 64
 
 
+@lru_cache(maxsize=16)
+def _grid(n: int, step: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Every ``step``-th node of n elements (and the last), and the element at each
+    coarse interval's middle."""
+    idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
+    return idx, np.minimum((idx[:-1] + idx[1:]) // 2, n - 1)
+
+
 def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
               step: int, hold_end_heading: bool, hold_end_position: bool) -> float:
     """μ of the finite-difference second variation on every ``step``-th node."""
-    n = len(s) - 1
-    idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
+    idx, mid_element = _grid(len(s) - 1, step)
     sg, th, N = s[idx], theta[idx], axial[idx]
-    mid = 0.5 * (sg[1:] + sg[:-1])
-    EI = EI_elem[np.clip(np.searchsorted(s, mid) - 1, 0, n - 1)]
+    EI = EI_elem[mid_element]
     h = np.diff(sg)
     w = np.zeros(len(sg))
     w[:-1] += 0.5 * h
