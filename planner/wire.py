@@ -46,10 +46,11 @@ With ``[job] compensate_servo_load`` (default) each step's servo goals are
 planned ``q``. The commands of both arms (6 joints) and the joint path the arms will follow
 are time-parametrised as one path (:func:`planner.timing.parametrize`: joint velocity,
 acceleration and position limits on both, ``max_gripper_speed`` on all four grippers),
-which keeps the two arms synchronised; the commands lead the arms by the servos' lag
-``b/kp``, so a step's ``time`` (when the arms pass it) is that much after the command passes
-it, and the trajectory ends holding the last command until the arms arrive. Without the
-compensation the trajectory goes through the planned ``q`` and the times are its own.
+which keeps the two arms synchronised. The commands lead the arms by the servos' lag
+``b/kp`` plus half a streaming period: a step's ``time`` (when the arms pass it) is that
+much after the command passes it, and the trajectory ends holding the last command until
+the arms arrive. Without the compensation the trajectory goes through the planned ``q``
+and the times are its own.
 ``WirePlan.trajectory`` is what to stream, to the servos or the simulation alike.
 
 :func:`write_plan` and :func:`summary` (from :mod:`planner.wire_output`) write the files and
@@ -123,7 +124,9 @@ class WireStep:
 
 @dataclass(frozen=True, eq=False)
 class WirePlan:
-    """The planned wire job: steps (shapes) and one trajectory for both arms."""
+    """The planned wire job: steps (shapes, where the arms are and when) and one trajectory
+    for both arms — the servo commands to stream (see the module docstring, *Streaming*);
+    ``info["servo_compensation"]``: ``compensated``, ``lead_s``, ``max_correction_rad``."""
 
     config: CellConfig
     steps: tuple[WireStep, ...]
@@ -518,15 +521,16 @@ def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequ
     """Steps and the trajectory to stream: with ``compensate_servo_load`` the commands are
     ``q − τ_ext/kp`` (:mod:`planner.wire_compensation`), time-parametrised together with the
     joint path the arms will follow (both within the joint limits, all four grippers —
-    commanded and real — within ``max_gripper_speed``), and lead the arms by the servos'
-    lag; the steps' ``time`` is when the arms pass them."""
+    commanded and real — within ``max_gripper_speed``), and lead the arms by
+    :func:`~planner.wire_compensation.command_lead`; the steps' ``time`` is when the arms
+    pass them."""
     job = config.job
     assert isinstance(job, WireJob)
     joints = config.joints
     if job.compensate_servo_load:
         command = q - wire_compensation.load_corrections(cell.arms, wire_compensation.joint_stiffness(joints),
                                                          q, shapes)
-        lead = wire_compensation.servo_lag(joints)
+        lead = wire_compensation.command_lead(joints, job.rate_hz)
         path = np.hstack([command, q])
     else:
         command, lead, path = q, 0.0, q

@@ -16,10 +16,11 @@ servo-wire equilibrium; the wire is much softer than the servos, each iteration 
 about two digits).
 
 In motion a position servo with back-EMF damping ``b`` also trails a ramp by the time
-``b/kp`` (:func:`servo_lag`, 45 ms for the XM430-W350 at its factory P gain): the
-commands lead the arms by that time, so the arms pass each planned step ``b/kp`` after
-the command does and the stream ends with the commands held that long
-(:func:`hold_at_end`) while the arms arrive. :func:`planner.wire.plan_wire` does all this
+``b/kp`` (:func:`servo_lag`, 45 ms for the XM430-W350 at its factory P gain), and a goal
+streamed at ``rate_hz`` is held for a period, half a period late on average: the commands
+lead the arms by the sum (:func:`command_lead`, 50 ms at 100 Hz), so the arms pass each
+planned step that long after the command does, and the stream ends with the last command
+held that long (:func:`hold_at_end`) while the arms arrive. :func:`planner.wire.plan_wire` does all this
 when ``[job] compensate_servo_load`` is true.
 
 Units: rad, N·m (joint torques), N·m/rad (stiffness), s; poses mm and rad; GNB forces N
@@ -44,8 +45,8 @@ from planner.kinematics import PlanarArm
 from planner.servo_model import servo_dynamics
 from planner.trajectory import JointTrajectory
 
-__all__ = ["joint_stiffness", "servo_lag", "clamp_poses", "wire_joint_torques", "load_corrections",
-           "held_equilibrium", "hold_at_end"]
+__all__ = ["joint_stiffness", "servo_lag", "command_lead", "clamp_poses", "wire_joint_torques",
+           "load_corrections", "held_equilibrium", "hold_at_end"]
 
 FloatArray = NDArray[np.float64]
 
@@ -58,6 +59,13 @@ def joint_stiffness(joints: Sequence[JointSpec]) -> FloatArray:
 def servo_lag(joints: Sequence[JointSpec]) -> float:
     """The longest ramp-following lag ``b/kp`` (s) of the joints' servos."""
     return max(servo_dynamics(j.servo.model).following_lag for j in joints)
+
+
+def command_lead(joints: Sequence[JointSpec], rate_hz: float) -> float:
+    """How long (s) the commands streamed at ``rate_hz`` must lead the arms: the servos'
+    lag :func:`servo_lag` plus half a period (each goal is held for the period after it is
+    sent, so on average the goal is half a period behind the trajectory)."""
+    return servo_lag(joints) + 0.5 / rate_hz
 
 
 def _split(arms: Sequence[PlanarArm], q: FloatArray) -> list[FloatArray]:

@@ -71,7 +71,8 @@ def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
              "max_elastic_energy_Nmm": max(s.energy for s in plan.steps)}
     servo = plan.info["servo_compensation"]
     facts.update(servo_compensation=servo["compensated"],
-                 servo_correction_max_deg=math.degrees(servo["max_correction_rad"]), servo_lead_ms=1e3 * servo["lead_s"])
+                 servo_correction_max_deg=math.degrees(servo["max_correction_rad"]),
+                 servo_lead_ms=1e3 * servo["lead_s"])
     return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
             "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, *joint_limits(plan)),
             "files": [str(f) for f in files]}

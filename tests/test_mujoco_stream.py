@@ -6,8 +6,9 @@ servos' give under the wire's end loads and their ramp lag (planner.wire_compens
 simulated wire is compared with two references at every planned step (sim.evaluate,
 equal-arc-length distance):
 
-* the GNB shape the planner predicted: within 0.6 mm = 0.25 % of the 240 mm wire
-  (measured 0.40 mm; without the lead 1.6 mm, without any compensation 8 mm, checked below);
+* the GNB shape the planner predicted: within 0.5 mm = 0.2 % of the 240 mm wire
+  (measured 0.37 mm, median 0.18 mm; without the lead 1.6 mm, without any compensation
+  8 mm, checked below);
 * the GNB equilibrium between the clamp poses the *simulation* reached (the wire model
   alone, during the motion): within 0.1 mm.
 
@@ -38,7 +39,7 @@ pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[1]
 WIRE_MODEL_TOL = 0.1  # mm (0.04 % of L): the wire model during the motion
-WIRE_PLAN_TOL = 0.6  # mm (0.25 % of L): against the planner's prediction, servos included
+WIRE_PLAN_TOL = 0.5  # mm (0.2 % of L): against the planner's prediction, servos included
 HELD_TOL = 0.1  # mm: after a hold, against the predicted servo-wire equilibrium
 REST_TOL = 1e-4  # rad: arms at rest against the prediction
 TOOL_PATH_TOL = 0.1  # mm
@@ -95,6 +96,8 @@ def test_wire_stays_on_the_planned_shapes(wire_run):
     err = ev.wire_shape_errors(plan, drv.samples)
     assert err.shape == (len(plan.steps),)
     assert err.max() < WIRE_PLAN_TOL < 0.01 * config.wire.length, f"{err.max():.3f} mm at step {err.argmax()}"
+    # the lead includes half a streaming period (zero-order hold): without it the median is 0.26 mm
+    assert np.median(err) < 0.22
 
 
 def test_held_at_the_last_command_the_arms_rest_at_the_planned_goal(wire_run):

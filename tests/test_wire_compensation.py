@@ -118,13 +118,14 @@ def test_clamp_poses_are_the_planned_wire_poses(plan):
 def test_plan_reports_the_compensation(plan, plain):
     servo = plan.info["servo_compensation"]
     correction = max(float(np.max(np.abs(st.command - st.q))) for st in plan.steps)
-    assert servo == {"compensated": True, "lead_s": pytest.approx(DAMPING / KP, rel=1e-12),
+    # the servos' lag b/kp and half the 10 ms streaming period
+    assert servo == {"compensated": True, "lead_s": pytest.approx(DAMPING / KP + 0.005, rel=1e-12),
                      "max_correction_rad": pytest.approx(correction, rel=1e-12)}
     facts = wire.summary(plan)["wire"]
     assert facts["servo_compensation"] is True
     assert facts["servo_correction_max_deg"] == pytest.approx(math.degrees(correction))
     assert 0.3 < facts["servo_correction_max_deg"] < 3.0
-    assert facts["servo_lead_ms"] == pytest.approx(45.09, abs=0.01)
+    assert facts["servo_lead_ms"] == pytest.approx(50.09, abs=0.01)
     # switched off: the planned angles are streamed as they are, at once
     assert plain.info["servo_compensation"] == {"compensated": False, "lead_s": 0.0, "max_correction_rad": 0.0}
     assert all(np.array_equal(st.command, st.q) for st in plain.steps)
