@@ -12,8 +12,9 @@ point. The criterion value is the smallest Rayleigh quotient
 
     μ = min δ²Π / ∫ δθ² ds, reported dimensionless as μ L² / EI_mean,
 
-computed from a finite-difference discretisation (second order) on at most ``GRID``
-intervals and on half as many, Richardson-extrapolated (fourth order). μ > 0: stable; μ < 0: unstable; μ → 0 at folds and bifurcations. Pressure
+computed from a finite-difference discretisation (second order) on two grids of at most
+``GRID`` intervals, Richardson-extrapolated (fourth order). μ > 0: stable; μ < 0:
+unstable; μ → 0 at folds and bifurcations. Pressure
 loads are follower loads; their load-stiffness term is not included (see docs/gnb.md).
 """
 
@@ -28,6 +29,8 @@ from scipy.linalg.lapack import dsyevr
 FloatArray = NDArray[np.float64]
 
 GRID = 64
+#: Relative size of the Richardson correction above which the finer grids are used.
+REFINE = 0.1
 
 
 @lru_cache(maxsize=16)
@@ -73,13 +76,19 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
     """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
 
     ``s``, ``theta``, ``axial`` are node values (n + 1); ``EI_elem`` per element (n).
-    μ is computed on about ``GRID`` and ``GRID/2`` intervals and Richardson-extrapolated
-    (the finite-difference error is O(h²) with an even expansion), so it is fourth order.
+    μ is computed on about ``GRID/2`` and ``GRID/4`` intervals and Richardson-extrapolated
+    (the finite-difference error is O(h²) with an even expansion, so the result is fourth
+    order). If the extrapolation changes μ by more than ``REFINE`` of its value (loops,
+    folds: margins near zero), it is redone on ``GRID`` and ``GRID/2`` intervals.
     """
     L = float(s[-1] - s[0])
     n = len(s) - 1
     step = max(1, int(np.ceil(n / GRID)))
     args = (s, theta, axial, EI_elem)
-    fine = _smallest(*args, step, hold_end_heading, hold_end_position)
-    coarse = _smallest(*args, 2 * step, hold_end_heading, hold_end_position)
-    return (4.0 * fine - coarse) / 3.0 * L**2 / float(np.mean(EI_elem))
+    mid = _smallest(*args, 2 * step, hold_end_heading, hold_end_position)
+    coarse = _smallest(*args, 4 * step, hold_end_heading, hold_end_position)
+    mu = (4.0 * mid - coarse) / 3.0
+    if abs(mid - coarse) > REFINE * abs(mu):
+        fine = _smallest(*args, step, hold_end_heading, hold_end_position)
+        mu = (4.0 * fine - mid) / 3.0
+    return mu * L**2 / float(np.mean(EI_elem))
