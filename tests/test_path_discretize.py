@@ -58,8 +58,19 @@ def true_deviation(pc, path) -> float:
     curve_to_chord = np.max(np.hypot(*(dense - p0 - u[:, None] * d).T))
     w = np.linspace(0, 1, 64)[None, :, None]
     chord_pts = (a[:-1, None, :] * (1 - w) + a[1:, None, :] * w).reshape(-1, 2)
-    chord_to_curve = np.max(cKDTree(dense).query(chord_pts)[0])
+    # distance to the dense curve's polyline (to its nearest vertex would overestimate by up to
+    # (spacing/2)²/(2·distance), ~1e-5 here: as much as the margin being tested)
+    i = np.clip(cKDTree(dense).query(chord_pts)[1], 1, len(dense) - 2)
+    chord_to_curve = np.max(np.minimum(_to_segment(chord_pts, dense[i - 1], dense[i]),
+                                       _to_segment(chord_pts, dense[i], dense[i + 1])))
     return float(max(curve_to_chord, chord_to_curve))
+
+
+def _to_segment(p, a, b):
+    """Distance from points p to the segments a-b (row-wise)."""
+    d = b - a
+    u = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0, 1)
+    return np.hypot(*(p - a - u[:, None] * d).T)
 
 
 @pytest.mark.parametrize("radius", [20.0, 100.0, 500.0])
