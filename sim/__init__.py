@@ -3,12 +3,11 @@
 * :mod:`sim.cell` — ``build_model(config) -> (model, data, handles)``, joint/tool/clamp getters.
 * :mod:`sim.wire` — the wire as a 1D flexcomp clamped to two bodies; its centreline;
   a fixture with two fixed clamps; settling; deviation from a curve.
-* :mod:`sim.servo` — servo and link parameters and where they come from.
+* :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.servo_model`
+  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.wire_compensation`.
 * :mod:`sim.render` — optional offscreen video.
 * :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run.
 * :mod:`sim.evaluate` — how closely a run followed its plan (wire shape, tool path errors).
-* :mod:`sim.compliance` — the servos' give under the wire's loads and their lag, predicted
-  without the simulator; commands that make up for both.
 
 This package module does not import ``mujoco`` itself, so :func:`prefer_offscreen_gl` can
 still choose the OpenGL backend.
