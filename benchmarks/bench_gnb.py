@@ -109,11 +109,15 @@ def main() -> None:
         bvp = _bvp(s, e, L, th_end, bvp_prev.x, warm_z)
         t_bvp_w = median_time(lambda: _bvp(s, e, L, th_end, bvp_prev.x, warm_z), 5)
         err_bvp = abs(_bvp_energy(bvp, L) - ref.quality) / ref.quality
-        # solve_bvp at a looser tolerance, where its energy error is already at GNB's level
-        loose = _bvp(s, e, L, th_end, bvp_prev.x, warm_z, 1e-6)
-        t_loose = median_time(lambda: _bvp(s, e, L, th_end, bvp_prev.x, warm_z, 1e-6), 5)
+        # solve_bvp at a looser tolerance (its own neighbour at 1e-6, so its own coarser mesh),
+        # where its energy error is already at or below GNB's level
+        prev6 = _bvp(s, e, L - 1.0, th_end, sg, seed, 1e-6)
+        warm6 = prev6.y.copy()
+        warm6[:2] *= (L - 1.0) / L
+        warm6[3:] *= np.array([[L / (L - 1.0)], [(L / (L - 1.0)) ** 2], [(L / (L - 1.0)) ** 2]])
+        loose = _bvp(s, e, L, th_end, prev6.x, warm6, 1e-6)
+        t_loose = median_time(lambda: _bvp(s, e, L, th_end, prev6.x, warm6, 1e-6), 5)
         err_loose = abs(_bvp_energy(loose, L) - ref.quality) / ref.quality
-
         prev = rs.solve_clamped(start, end, L - 1.0, end_theta=th_end)
         costates = (prev.m[0], prev.nx[0], prev.ny[0])
         t_sh = median_time(lambda: rs.solve_clamped(start, end, L, end_theta=th_end, samples=2), 3)
@@ -127,10 +131,11 @@ def main() -> None:
     print("| problem | GNB cold ms | GNB warm ms | (no stability: cold / warm) | GNB energy err "
           "| solve_bvp cold ms | warm ms | nodes | energy err | shooting cold ms | warm ms | energy err "
           "| bvp/GNB cold | bvp/GNB warm | solve_bvp tol 1e-6 warm ms (err) | ratio |")
-    print("|" + "---|" * 17)
+    print("|" + "---|" * 16)
     for (label, tc, tw, tcn, twn, eg, tb, tbw, eb, nb, ts, tsw, es, tl, el) in rows:
+        bvp_cold = "fail" if math.isnan(tb) else f"{tb * 1e3:.1f}"
         print(f"| {label} | {tc*1e3:.2f} | {tw*1e3:.2f} | {tcn*1e3:.2f} / {twn*1e3:.2f} | {eg:.1e} "
-              f"| {'fail' if math.isnan(tb) else f'{tb*1e3:.1f}'} | {tbw*1e3:.1f} | {nb} | {eb:.1e} | {ts*1e3:.0f} | {tsw*1e3:.0f} | {es:.1e} "
+              f"| {bvp_cold} | {tbw*1e3:.1f} | {nb} | {eb:.1e} | {ts*1e3:.0f} | {tsw*1e3:.0f} | {es:.1e} "
               f"| {'-' if math.isnan(tb) else f'{tb/tc:.0f}x'} | {tbw/tw:.0f}x | {tl*1e3:.1f} ({el:.0e}) "
               f"| {tl/tw:.1f}x |")
     med = np.median(np.array([r[1:5] for r in rows]), axis=0) * 1e3

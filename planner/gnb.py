@@ -540,9 +540,10 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
 
     The first length is solved cold (or from ``guess=``), each next one warm-started from
     the secant prediction through the previous two results, with automatic step halving
-    between requested lengths when a step does not converge. ``kwargs`` are passed to :func:`solve`. ``progress``: ``True``
-    prints one line per length to stderr; a callable is called as
-    ``progress(index, count, result)``. Returns the results in the order of ``lengths``.
+    between requested lengths when a step does not converge. ``kwargs`` are passed to
+    :func:`solve`. ``progress``: ``True`` prints one line per length to stderr; a callable
+    is called as ``progress(index, count, result)``. Returns the results in the order of
+    ``lengths``.
     """
     Ls = [_positive("length", L) for L in lengths]
     if not Ls:
