@@ -151,9 +151,41 @@ def _cmd_cbs(args: argparse.Namespace) -> None:
 def _cmd_gnb(args: argparse.Namespace) -> None:
     from planner import fairness, gnb
 
+    if args.sweep is not None:
+        _gnb_sweep(args, gnb)
+        return
     result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei, radius=args.radius,
                        yield_strain=args.yield_strain)
     _finish_curve(args, result, fairness, extra=_gnb_facts(result))
+
+
+def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
+    """Energy against length along one branch (the seed's figure 5 for Task 1)."""
+    first, last, step = args.sweep
+    if not (step > 0 and last > first):
+        raise _Fail(f"--sweep FROM TO STEP needs FROM < TO and STEP > 0, got {first:g} {last:g} {step:g}")
+    import numpy as np
+
+    lengths = np.append(np.arange(first, last, step), last)
+    results = gnb.sweep(args.start, args.end, lengths, EI=args.ei, progress=not args.json)
+    files = []
+    if args.plot:
+        from planner import fairness, gnb_plots
+
+        reference = fairness.arc_reference(args.start, args.end)
+        files.append(gnb_plots.plot_energy_sweep(results, args.plot, reference=reference))
+    rows = [{"length": float(L), "bending_energy": r.bending_energy, "stable": r.stable} for L, r in zip(lengths, results)]
+    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end), "sweep": rows,
+               "files": [str(f) for f in files]}
+
+    def human() -> None:
+        print(f"{'length':>10}  {'energy':>12}  stable")
+        for row in rows:
+            print(f"{row['length']:10.3f}  {row['bending_energy']:12.7f}  {row['stable']}")
+        for f in files:
+            print(f"wrote {f}")
+
+    _emit(args, summary, human)
 
 
 def _gnb_facts(w: Any) -> dict[str, Any]:
@@ -292,7 +324,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("gnb", _cmd_gnb, "Equilibrium shape of a wire of given length held at two gripper poses.")
     p.add_argument("--start", type=pose_arg, required=True, metavar="X,Y,DEG", help="start gripper pose (degrees)")
     p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end gripper pose (degrees)")
-    p.add_argument("--length", type=float, required=True, metavar="L", help="wire length")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--length", type=float, metavar="L", help="wire length")
+    what.add_argument("--sweep", type=float, nargs=3, metavar=("FROM", "TO", "STEP"),
+                      help="follow one equilibrium branch over wire lengths FROM..TO (energy against length; "
+                           "with --plot, the seed's figure 5)")
     p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
     p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
     p.add_argument("--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic")

@@ -58,3 +58,21 @@ def test_negative_coordinates_are_values_not_options(capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert out["start"]["x"] == -20.0 and out["end"]["y"] == pytest.approx(-10.0)
+
+
+def test_gnb_sweep_follows_the_branch_and_plots(tmp_path, capsys):
+    import json
+
+    from planner import gnb
+
+    plot = tmp_path / "fig5.png"
+    assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--sweep", "230", "240", "5",
+                 "--plot", str(plot), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["sweep"]
+    assert [r["length"] for r in rows] == [230.0, 235.0, 240.0]
+    # each row equals an independent cold solve at that length (seed Table 1: 0.043024, 0.041181)
+    for r in rows:
+        cold = gnb.solve(pose_arg("0,0,90"), pose_arg("150,0,-90"), length=r["length"])
+        assert r["bending_energy"] == pytest.approx(cold.bending_energy, rel=1e-9)
+    assert plot.stat().st_size > 0
+    assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--sweep", "240", "230", "5"]) == 2
