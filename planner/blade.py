@@ -42,6 +42,7 @@ from planner import cbs
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Curve, FloatArray
+from planner.job_output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
 from planner.kinematics import PlanarArm, UnreachableError
 from planner.path import ToolPath, discretize
 from planner.progress import Progress
@@ -320,17 +321,8 @@ def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray,
 
 def summary(plan: BladePlan, files: list[Path] | tuple[Path, ...] = ()) -> dict[str, Any]:
     """Duration, samples and per-joint peaks against the limits (rad, rad/s, rad/s²), files written."""
-    traj, arm, spec = plan.trajectory, plan.arm, plan.config.arms[0]
-    peak_v = np.max(np.abs(traj.qd), axis=0)
-    peak_a = np.max(np.abs(traj.qdd), axis=0)
-    joints = []
-    for j, name in enumerate(traj.joint_names):
-        joints.append({"name": name,
-                       "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(spec.max_velocity[j]),
-                       "peak_acceleration_rad_s2": float(peak_a[j]),
-                       "max_acceleration_rad_s2": float(spec.max_acceleration[j]),
-                       "min_position_rad": float(np.min(traj.q[:, j])), "max_position_rad": float(np.max(traj.q[:, j])),
-                       "lower_limit_rad": float(arm.lower[j]), "upper_limit_rad": float(arm.upper[j])})
+    traj = plan.trajectory
+    joints = joint_peaks(traj, arm_limits(plan.config.arms))
     return {"job": "blade", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
             "rate_hz": traj.rate_hz, "contour_length_mm": plan.contour.length, "poses": len(plan.poses),
             "max_deviation_mm": plan.report["followed_path"]["max_deviation_mm"],
@@ -346,11 +338,11 @@ def write_plan(plan: BladePlan, out_dir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
     c = plan.contour
-    files.append(_write_csv(out / "contour.csv", ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
+    files.append(write_csv(out / "contour.csv", ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
                             np.column_stack([c.s, c.x, c.y, c.heading, c.curvature])))
     p = plan.poses
     names = [f"q_{n}_rad" for n in plan.arm.joint_names]
-    files.append(_write_csv(out / "poses.csv", ["segment", "s_mm", "x_mm", "y_mm", "heading_rad", *names],
+    files.append(write_csv(out / "poses.csv", ["segment", "s_mm", "x_mm", "y_mm", "heading_rad", *names],
                             np.column_stack([plan.segment, p.s, p.x, p.y, p.heading, plan.waypoints])))
     files += _plots(plan, out)
     summary_path = out / "summary.json"
@@ -359,20 +351,12 @@ def write_plan(plan: BladePlan, out_dir: str | Path) -> list[Path]:
     return files
 
 
-def _write_csv(path: Path, header: list[str], data: FloatArray) -> Path:
-    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
-    return path
-
-
 def _plots(plan: BladePlan, out: Path) -> list[Path]:
     """path.png (contour, leads, tool poses, arm), curvature.png, joints.png (limits dashed)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     def save(fig: Figure, name: str) -> Path:
-        FigureCanvasAgg(fig)
-        fig.savefig(out / name, dpi=120)
-        return out / name
+        return save_figure(fig, out / name, dpi=120)
 
     job = plan.config.job
     assert isinstance(job, BladeJob)
@@ -420,23 +404,5 @@ def _plots(plan: BladePlan, out: Path) -> list[Path]:
     ax.legend(fontsize=8)
     files.append(save(fig, "curvature.png"))
 
-    traj, spec = plan.trajectory, plan.config.arms[0]
-    fig = Figure(figsize=(10, 9), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    rows = ((traj.q, "position [deg]", spec.lower, spec.upper),
-            (traj.qd, "velocity [deg/s]", -spec.max_velocity, spec.max_velocity),
-            (traj.qdd, "acceleration [deg/s²]", -spec.max_acceleration, spec.max_acceleration))
-    colors = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-    for ax, (values, label, low, high) in zip(axes, rows):
-        for j, name in enumerate(traj.joint_names):
-            col = colors[j % len(colors)]
-            ax.plot(traj.t, np.degrees(values[:, j]), color=col, lw=1.2, label=name)
-            for bound in (low[j], high[j]):
-                ax.axhline(math.degrees(bound), color=col, ls="--", lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=len(traj.joint_names))
-    axes[0].set_title("joint trajectory (dashed: limits)")
-    axes[-1].set_xlabel("time [s]")
-    files.append(save(fig, "joints.png"))
+    files.append(plot_joints(plan.trajectory, arm_limits(plan.config.arms), out / "joints.png"))
     return files

@@ -12,13 +12,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Sequence, Union
+from typing import Any, Sequence
 
 from planner.config import CellConfig
 from planner.progress import Progress, StderrProgress, silent
-
-JobPlan = Union["planner.blade.BladePlan", "planner.wire.WirePlan"]  # noqa: F821 - names for readers
-
 
 def job_module(config: CellConfig) -> ModuleType:
     """The planner module of the config's job kind (``planner.wire`` or ``planner.blade``)."""

@@ -27,31 +27,10 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 
 from planner.geometry import FloatArray
-from planner.trajectory import JointTrajectory
+from planner.job_output import arm_limits, joint_peaks, write_csv
 
 if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
     from planner.wire import WirePlan
-
-
-def joint_peaks(traj: JointTrajectory, lower: FloatArray, upper: FloatArray, vmax: FloatArray,
-                amax: FloatArray) -> list[dict[str, Any]]:
-    """Per joint: peak |velocity| and |acceleration| and the position range, beside the limits
-    (rad, rad/s, rad/s²); the entries of the ``joints`` list of a job summary."""
-    peak_v, peak_a = np.max(np.abs(traj.qd), axis=0), np.max(np.abs(traj.qdd), axis=0)
-    lo, hi = np.min(traj.q, axis=0), np.max(traj.q, axis=0)
-    return [{"name": name, "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(vmax[j]),
-             "peak_acceleration_rad_s2": float(peak_a[j]), "max_acceleration_rad_s2": float(amax[j]),
-             "min_position_rad": float(lo[j]), "max_position_rad": float(hi[j]),
-             "lower_limit_rad": float(lower[j]), "upper_limit_rad": float(upper[j])}
-            for j, name in enumerate(traj.joint_names)]
-
-
-def joint_limits(plan: "WirePlan") -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Lower, upper position limits (rad), velocity (rad/s) and acceleration (rad/s²) limits of
-    all joints of both arms, in trajectory order."""
-    arms = plan.config.arms
-    return (np.concatenate([a.lower for a in arms]), np.concatenate([a.upper for a in arms]),
-            np.concatenate([a.max_velocity for a in arms]), np.concatenate([a.max_acceleration for a in arms]))
 
 
 def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
@@ -74,7 +53,7 @@ def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
                  servo_correction_max_deg=math.degrees(servo["max_correction_rad"]),
                  servo_lead_ms=1e3 * servo["lead_s"])
     return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
-            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, *joint_limits(plan)),
+            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, arm_limits(plan.config.arms)),
             "files": [str(f) for f in files]}
 
 
@@ -98,11 +77,6 @@ def grippers_table(plan: "WirePlan") -> tuple[list[str], FloatArray]:
     return header, rows
 
 
-def _write_csv(path: Path, header: list[str], data: FloatArray) -> Path:
-    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
-    return path
-
-
 def write_plan(plan: "WirePlan", out_dir: str | Path) -> list[Path]:
     """Write the plan's files into ``out_dir`` (created if needed); returns them (see the module
     docstring)."""
@@ -111,9 +85,9 @@ def write_plan(plan: "WirePlan", out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
-    files.append(_write_csv(out / "wire_shapes.csv", ["step", "time_s", "s_mm", "x_mm", "y_mm", "heading_rad",
+    files.append(write_csv(out / "wire_shapes.csv", ["step", "time_s", "s_mm", "x_mm", "y_mm", "heading_rad",
                                                       "curvature_per_mm"], shapes_table(plan)))
-    files.append(_write_csv(out / "grippers.csv", *grippers_table(plan)))
+    files.append(write_csv(out / "grippers.csv", *grippers_table(plan)))
     files += plot_plan(plan, out)
     path = out / "summary.json"
     files.append(path)

@@ -5,7 +5,7 @@
 * ``curvature.png`` — curvature profiles κ(s) of the same steps, with the yield curvature
   ± yield_strain / radius;
 * ``joints.png`` — positions, velocities and accelerations of all joints against time, their
-  limits dashed (:func:`plot_joints`, usable for any :class:`JointTrajectory`);
+  limits dashed (:func:`planner.job_output.plot_joints`);
 * :func:`plot_target_fit` — a target curve beside its best GNB fit, and their curvatures.
 
 Units on the axes: mm, 1/mm, s, degrees (the labels say so).
@@ -19,51 +19,20 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from planner.geometry import FloatArray
+from planner.job_output import arm_limits, plot_joints, save_figure
 from planner.kinematics import PlanarArm
-from planner.trajectory import JointTrajectory
 
 if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
     from planner.wire import WirePlan
     from planner.wire_target import TargetFit
 
 SHOWN_SHAPES = 12
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=110)
-    return path
 
 
 def _shown(n: int) -> list[int]:
     return sorted(set(np.linspace(0, n - 1, min(n, SHOWN_SHAPES)).round().astype(int).tolist()))
-
-
-def plot_joints(traj: JointTrajectory, limits: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
-                path: Path, title: str = "joint trajectory (dashed: limits)") -> Path:
-    """Positions, velocities, accelerations (degrees) of every joint against time, with the
-    ``limits`` = (lower, upper, max velocity, max acceleration) in rad, rad/s, rad/s² dashed."""
-    lower, upper, vmax, amax = (np.degrees(np.asarray(a, float)) for a in limits)
-    fig = Figure(figsize=(10, 9), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    rows = ((traj.q, "position [deg]", lower, upper), (traj.qd, "velocity [deg/s]", -vmax, vmax),
-            (traj.qdd, "acceleration [deg/s²]", -amax, amax))
-    for ax, (values, label, low, high) in zip(axes, rows):
-        for j, name in enumerate(traj.joint_names):
-            col = _COLORS[j % len(_COLORS)]
-            ax.plot(traj.t, np.degrees(values[:, j]), color=col, lw=1.2, label=name)
-            ax.hlines([low[j], high[j]], traj.t[0], traj.t[-1], colors=col, linestyles="--", lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=min(6, traj.dof))
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("time [s]")
-    return _save(fig, path)
 
 
 def _draw_arms(ax: Axes, plan: "WirePlan", shown: Sequence[int]) -> None:
@@ -81,7 +50,6 @@ def _draw_arms(ax: Axes, plan: "WirePlan", shown: Sequence[int]) -> None:
 
 def plot_plan(plan: "WirePlan", out: Path) -> list[Path]:
     """``shapes.png``, ``curvature.png`` and ``joints.png`` of a wire plan in ``out``."""
-    from planner.wire_output import joint_limits
 
     wire = plan.config.wire
     assert wire is not None
@@ -99,7 +67,7 @@ def plot_plan(plan: "WirePlan", out: Path) -> list[Path]:
     ax.set_title(f"{plan.config.name}: wire shapes (blue: start → red: goal), {len(plan.steps) - 1} steps\n"
                  f"{plan.method}")
     ax.legend(fontsize=8, loc="best")
-    files = [_save(fig, out / "shapes.png")]
+    files = [save_figure(fig, out / "shapes.png")]
 
     fig = Figure(figsize=(9, 4.5), layout="constrained")
     ax = fig.add_subplot()
@@ -113,8 +81,8 @@ def plot_plan(plan: "WirePlan", out: Path) -> list[Path]:
     ax.set_ylabel("curvature [1/mm]")
     ax.set_title("curvature profiles of the wire along the motion")
     ax.legend(fontsize=8)
-    files.append(_save(fig, out / "curvature.png"))
-    files.append(plot_joints(plan.trajectory, joint_limits(plan), out / "joints.png",
+    files.append(save_figure(fig, out / "curvature.png"))
+    files.append(plot_joints(plan.trajectory, arm_limits(plan.config.arms), out / "joints.png",
                              "joint trajectory of both arms, synchronised (dashed: limits)"))
     return files
 
@@ -142,4 +110,4 @@ def plot_target_fit(fit: "TargetFit", path: Path) -> Path:
     bottom.set_xlabel("normalised arc length s / L")
     bottom.set_ylabel("curvature [1/mm]")
     bottom.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -1,0 +1,77 @@
+"""Pieces every job's output shares: CSV tables, per-joint peaks against the limits, and the
+joint-trajectory figure. Used by :mod:`planner.blade` and :mod:`planner.wire_output`.
+
+Units: rad, rad/s, rad/s² in the data; degrees on the figure's axes (the labels say so).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from planner.config import ArmSpec
+from planner.geometry import FloatArray
+from planner.trajectory import JointTrajectory
+
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+Limits = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+def write_csv(path: Path, header: Sequence[str], data: FloatArray) -> Path:
+    """A numeric table with a one-line header, 10 significant digits; returns ``path``."""
+    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    return path
+
+
+def save_figure(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    """Render ``fig`` with the Agg backend (no display needed) into ``path``; returns it."""
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+def arm_limits(arms: Sequence[ArmSpec]) -> Limits:
+    """Lower and upper position limits (rad), velocity (rad/s) and acceleration (rad/s²) limits
+    of all joints of ``arms``, in trajectory order."""
+    return (np.concatenate([a.lower for a in arms]), np.concatenate([a.upper for a in arms]),
+            np.concatenate([a.max_velocity for a in arms]), np.concatenate([a.max_acceleration for a in arms]))
+
+
+def joint_peaks(traj: JointTrajectory, limits: Limits) -> list[dict[str, Any]]:
+    """Per joint: peak |velocity| and |acceleration| and the position range, beside the limits
+    (rad, rad/s, rad/s²); the entries of the ``joints`` list of a job summary."""
+    lower, upper, vmax, amax = limits
+    peak_v, peak_a = np.max(np.abs(traj.qd), axis=0), np.max(np.abs(traj.qdd), axis=0)
+    lo, hi = np.min(traj.q, axis=0), np.max(traj.q, axis=0)
+    return [{"name": name, "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(vmax[j]),
+             "peak_acceleration_rad_s2": float(peak_a[j]), "max_acceleration_rad_s2": float(amax[j]),
+             "min_position_rad": float(lo[j]), "max_position_rad": float(hi[j]),
+             "lower_limit_rad": float(lower[j]), "upper_limit_rad": float(upper[j])}
+            for j, name in enumerate(traj.joint_names)]
+
+
+def plot_joints(traj: JointTrajectory, limits: Limits, path: Path,
+                title: str = "joint trajectory (dashed: limits)") -> Path:
+    """Positions, velocities, accelerations (degrees) of every joint against time, with the
+    ``limits`` = (lower, upper, max velocity, max acceleration) in rad, rad/s, rad/s² dashed."""
+    lower, upper, vmax, amax = (np.degrees(np.asarray(a, float)) for a in limits)
+    fig = Figure(figsize=(10, 9), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    rows = ((traj.q, "position [deg]", lower, upper), (traj.qd, "velocity [deg/s]", -vmax, vmax),
+            (traj.qdd, "acceleration [deg/s²]", -amax, amax))
+    for ax, (values, label, low, high) in zip(axes, rows):
+        for j, name in enumerate(traj.joint_names):
+            col = COLORS[j % len(COLORS)]
+            ax.plot(traj.t, np.degrees(values[:, j]), color=col, lw=1.2, label=name)
+            ax.hlines([low[j], high[j]], traj.t[0], traj.t[-1], colors=col, linestyles="--", lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=min(6, traj.dof))
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("time [s]")
+    return save_figure(fig, path)
