@@ -182,7 +182,9 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(f"  achieved rate {st['achieved_rate_hz']:.1f} Hz, loop jitter p50 {st['jitter_p50_ms']:.3f} ms, "
                      f"p99 {st['jitter_p99_ms']:.3f} ms")
     errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
-    lines.append(f"  max tracking error (deg): {errs}")
+    compensated = s["plan"].get("wire", {}).get("servo_compensation")
+    lines.append(f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
+                 f"{errs}")
     shape = s.get("shape") or {}
     length = s["plan"].get("wire", {}).get("length_mm")
     if "wire_shape_error_max_mm" in shape:

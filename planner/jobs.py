@@ -61,11 +61,11 @@ def summary(config: CellConfig, job_plan: Any, files: Sequence[Path] = ()) -> di
 
 
 def _joint_lines(joints: Sequence[dict[str, Any]]) -> list[str]:
-    lines = [f"  {'joint':<12}{'peak vel':>10}{'limit':>8}{'peak acc':>11}{'limit':>8}   (deg/s, deg/s²)"]
+    lines = [f"  {'joint':<16}{'peak vel':>10}{'limit':>8}{'peak acc':>11}{'limit':>8}   (deg/s, deg/s²)"]
     for j in joints:
         v, vmax = math.degrees(j["peak_velocity_rad_s"]), math.degrees(j["max_velocity_rad_s"])
         a, amax = math.degrees(j["peak_acceleration_rad_s2"]), math.degrees(j["max_acceleration_rad_s2"])
-        lines.append(f"  {j['name']:<12}{v:10.1f}{vmax:8.1f}{a:11.1f}{amax:8.1f}")
+        lines.append(f"  {j['name']:<16}{v:10.1f}{vmax:8.1f}{a:11.1f}{amax:8.1f}")
     return lines
 
 
@@ -76,15 +76,23 @@ def format_summary(s: dict[str, Any]) -> str:
     if s["job"] == "blade":
         lines.append(f"  contour {s['contour_length_mm']:.1f} mm through {s['poses']} tool poses, "
                      f"feed {s['feed_speed_mm_s']:g} mm/s, max path deviation {s['max_deviation_mm']:.4f} mm")
-    for key, value in s.items():
-        if key == "wire" and isinstance(value, dict):
-            lines.append("  wire: " + ", ".join(f"{k} {_fmt(v)}" for k, v in value.items()))
+    if s["job"] == "wire":
+        lines += _wire_lines(s["wire"])
     lines += _joint_lines(s["joints"])
     lines += [f"  wrote {f}" for f in s.get("files", [])]
     return "\n".join(lines)
 
 
-def _fmt(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
+def _wire_lines(w: dict[str, Any]) -> list[str]:
+    """The wire facts of a wire-job summary (:func:`planner.wire_output.summary`) in words."""
+    how = "straight interpolation of the gripper poses" if not w["alternative_search"] else w["method"]
+    lines = [f"  wire {w['length_mm']:g} mm, {w['steps']} quasi-static steps ({how})",
+             f"  max bending strain {w['max_strain']:.5f} = {100.0 * w['strain_ratio']:.0f} % of the yield strain "
+             f"{w['yield_strain']:g}; every step stable (smallest margin {w['min_stability_margin']:.3g}); "
+             f"max elastic energy {w['max_elastic_energy_Nmm']:.4g} N·mm"]
+    if w.get("servo_compensation"):
+        lines.append(f"  servo-load compensation on: commands up to {w['servo_correction_max_deg']:.2f} deg off the "
+                     f"arm angles, {w['servo_lead_ms']:.0f} ms ahead")
+    else:
+        lines.append("  servo-load compensation off")
+    return lines

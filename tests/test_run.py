@@ -35,7 +35,7 @@ def test_run_on_the_simulated_cell(name, tmp_path):
         assert (tmp_path / f).stat().st_size > 0
     assert json.loads((tmp_path / "run.json").read_text())["stream"]["cycles"] == st["cycles"]
     text = run_mod.format_summary(s)
-    assert "streamed to" in text and "max tracking error" in text
+    assert "streamed to" in text and "commanded − measured" in text
 
 
 @pytest.mark.emulator
