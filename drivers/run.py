@@ -95,6 +95,53 @@ def _shape_report(plan: Any, drv: Driver) -> dict[str, Any]:
     return evaluate.summary(plan, samples)
 
 
+def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], path: str | Path) -> Path:
+    """Simulated against planned geometry: wire shapes at a few steps (wire cell) or the tool
+    point's track on the planned cut path (blade cell), and the error (mm) against time (s)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sim import evaluate
+
+    fig, (ax_xy, ax_e) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1.2, 1]})
+    if config.job_kind == "wire":
+        steps = plan.steps
+        picked = evaluate.nearest_samples(np.array([st.time for st in steps]), samples)
+        for k in sorted({0, len(steps) // 2, len(steps) - 1}):
+            ax_xy.plot(steps[k].shape.x, steps[k].shape.y, "-", color="tab:blue", lw=1.5,
+                       label="planned GNB shape" if k == 0 else None)
+            ax_xy.plot(picked[k].wire[:, 0], picked[k].wire[:, 1], "o", color="tab:red", ms=2.5,
+                       label="simulated wire (MuJoCo flexcomp)" if k == 0 else None)
+        ax_e.plot([st.time for st in steps], evaluate.wire_shape_errors(plan, samples), color="tab:red",
+                  label="wire vs planned shape")
+        ax_e.plot([st.time for st in steps], evaluate.wire_model_errors(plan, samples), color="tab:gray",
+                  label="wire vs GNB between the clamps reached (the wire model)")
+        ax_xy.set_title("wire at start, middle and goal")
+    else:
+        tool = np.array([[sm.tools[0].x, sm.tools[0].y] for sm in samples])
+        ax_xy.plot(plan.poses.x, plan.poses.y, "-", color="tab:blue", lw=1.5, label="planned tool path")
+        ax_xy.plot(tool[:, 0], tool[:, 1], ".", color="tab:red", ms=1.5, label="simulated tool point")
+        ax_e.plot([sm.t for sm in samples], evaluate.tool_path_errors(plan, samples), color="tab:red",
+                  label="tool point vs planned path")
+        ax_xy.set_title("cut path")
+    ax_xy.set_aspect("equal")
+    ax_xy.set_xlabel("x [mm]")
+    ax_xy.set_ylabel("y [mm]")
+    ax_xy.legend(fontsize=8)
+    ax_e.set_xlabel("time [s]")
+    ax_e.set_ylabel("distance [mm]")
+    ax_e.grid(alpha=0.3)
+    ax_e.legend(fontsize=8)
+    fig.suptitle(f"{config.name}: simulated against planned")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_tracking(log: StreamLog, path: str | Path) -> Path:
     """Commanded and measured joint angles (deg) and their difference against time (s)."""
     import matplotlib
@@ -160,6 +207,9 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
             partial.to_csv(out / "log.csv")
         raise
     files += [log.to_csv(out / "log.csv"), plot_tracking(log, out / "tracking.png")]
+    samples = getattr(drv, "samples", None)
+    if samples:
+        files.append(plot_sim_vs_plan(config, job_plan, samples, out / "sim_vs_plan.png"))
     video_path = getattr(drv, "video_path", None)
     if video_path is not None:
         files.append(Path(video_path))

@@ -31,7 +31,7 @@ def test_run_on_the_simulated_cell(name, tmp_path):
         assert shape["wire_shape_error_max_mm"] < 0.01 * config.wire.length
     else:
         assert shape["tool_path_error_max_mm"] < 2.0
-    for f in ("log.csv", "tracking.png", "run.json", "trajectory.csv"):
+    for f in ("log.csv", "tracking.png", "sim_vs_plan.png", "run.json", "trajectory.csv"):
         assert (tmp_path / f).stat().st_size > 0
     assert json.loads((tmp_path / "run.json").read_text())["stream"]["cycles"] == st["cycles"]
     text = run_mod.format_summary(s)
