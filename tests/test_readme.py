@@ -20,8 +20,8 @@ def _cli_lines():
     return [ln for ln in lines if ln.startswith("wireplan ")]
 
 
-def test_python_tour_runs(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_python_tour_runs(monkeypatch):
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])  # the tour reads configs/ as a user would
     (code,) = [b for b in _blocks("python") if "import" in b][:1]
     exec(compile(code, "README.md", "exec"), {})
 
