@@ -132,16 +132,21 @@ def _pose_dict(p: Pose) -> dict[str, float]:
 
 
 # --------------------------------------------------------------------------- cbs / gnb
+def _design_points(points: list[tuple[float, float, float | None]]
+                   ) -> tuple[list[tuple[float, float]], float | None, float | None]:
+    """``--point X,Y[,DEG]`` values → (x, y) pairs and the end headings (rad or None)."""
+    if len(points) < 2:
+        raise _Fail(f"give at least two --point X,Y[,DEG] (got {len(points)})")
+    inner = [i for i, p in enumerate(points[1:-1], start=1) if p[2] is not None]
+    if inner:
+        raise _Fail(f"a heading is only used at the ends; --point {inner[0] + 1} has one")
+    return [(p[0], p[1]) for p in points], points[0][2], points[-1][2]
+
+
 def _cmd_cbs(args: argparse.Namespace) -> None:
     from planner import cbs, fairness
 
-    if len(args.point) < 2:
-        raise _Fail(f"give at least two --point X,Y[,DEG] (got {len(args.point)})")
-    inner = [i for i, p in enumerate(args.point[1:-1], start=1) if p[2] is not None]
-    if inner:
-        raise _Fail(f"a heading is only used at the ends; --point {inner[0] + 1} has one")
-    xy = [(p[0], p[1]) for p in args.point]
-    start_heading, end_heading = args.point[0][2], args.point[-1][2]
+    xy, start_heading, end_heading = _design_points(args.point)
     if args.closed and (start_heading is not None or end_heading is not None):
         raise _Fail("a closed contour takes no end headings: give the points as X,Y")
     curve = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading, closed=args.closed)
@@ -221,6 +226,30 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
             print(f"{key:>20}: {_readable(value)}")
         for f in files:
             print(f"{'wrote':>20}: {f}")
+
+    _emit(args, summary, human)
+
+
+def _cmd_fit(args: argparse.Namespace) -> None:
+    from planner import cbs, wire_target
+
+    xy, start_heading, end_heading = _design_points(args.point)
+    target = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading)
+    fit = wire_target.fit_target(target, length=args.length)
+    files = wire_target.write_fit(fit, Path(args.out))
+    summary = {"target_length": target.length, "length": fit.length, "length_free": fit.length_free,
+               "start": _pose_dict(fit.start), "end": _pose_dict(fit.end), "max_deviation": fit.max_deviation,
+               "rms_deviation": fit.rms_deviation, "stable": fit.shape.stable, "files": [str(f) for f in files]}
+
+    def human() -> None:
+        s, e = fit.start, fit.end
+        print(f"target: CBS through {len(xy)} points, length {target.length:.4f}")
+        print(f"grippers: start ({s.x:.4f}, {s.y:.4f}, {math.degrees(s.heading):.3f} deg), "
+              f"end ({e.x:.4f}, {e.y:.4f}, {math.degrees(e.heading):.3f} deg)")
+        print(f"wire length {fit.length:.4f} ({'fitted' if fit.length_free else 'given'}); deviation from the "
+              f"target: max {fit.max_deviation:.4g}, rms {fit.rms_deviation:.4g}; stable: {fit.shape.stable}")
+        for f in files:
+            print(f"wrote {f}")
 
     _emit(args, summary, human)
 
@@ -333,6 +362,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
     p.add_argument("--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic")
     outputs(p)
+
+    p = add("fit", _cmd_fit, "Gripper poses (and wire length) whose equilibrium best fits the CBS through "
+                             "design points: bending a wire to a wanted shape.")
+    p.add_argument("--point", type=point_arg, action="append", default=[], required=True, metavar="X,Y[,DEG]",
+                   help="design point of the target shape; headings (degrees) only at the ends; repeat")
+    p.add_argument("--length", type=float, metavar="L", help="wire length (default: fitted too)")
+    p.add_argument("--out", default="wireplan-fit", metavar="DIR", help="output folder (default wireplan-fit)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
     p = add("plan", _cmd_plan, "Plan the job of a cell config into joint trajectories and plots.")
     p.add_argument("config", help="cell config (TOML; mm, degrees), or a built-in cell name: wire_cell, blade_cell")

@@ -245,14 +245,15 @@ def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False
 def write_fit(fit: TargetFit, out_dir: str | Path) -> list[Path]:
     """Write ``target_fit.json`` (poses, length, deviations; mm and degrees), ``target_fit.csv``
     (the GNB shape: s, x, y, heading, curvature) and ``target_fit.png``; returns the files."""
+    from planner.job_output import write_csv
     from planner.wire_plots import plot_target_fit
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     w = fit.shape
     csv = out / "target_fit.csv"
-    np.savetxt(csv, np.column_stack([w.s, w.x, w.y, w.heading, w.curvature]), delimiter=",",
-               header="s_mm,x_mm,y_mm,heading_rad,curvature_per_mm", comments="", fmt="%.10g")
+    write_csv(csv, ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
+              np.column_stack([w.s, w.x, w.y, w.heading, w.curvature]))
     files = [csv, plot_target_fit(fit, out / "target_fit.png")]
     report = {"start": [fit.start.x, fit.start.y, math.degrees(fit.start.heading)],
               "end": [fit.end.x, fit.end.y, math.degrees(fit.end.heading)],

@@ -3,7 +3,9 @@
 import math
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from planner.cli import main, point_arg, pose_arg
@@ -76,3 +78,30 @@ def test_gnb_sweep_follows_the_branch_and_plots(tmp_path, capsys):
         assert r["bending_energy"] == pytest.approx(cold.bending_energy, rel=1e-9)
     assert plot.stat().st_size > 0
     assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--sweep", "240", "230", "5"]) == 2
+
+
+def test_fit_finds_gripper_poses_for_a_target_shape(tmp_path, capsys):
+    import json
+
+    from planner import gnb
+
+    assert main(["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70",
+                 "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["length_free"] and out["max_deviation"] < 0.01 * out["target_length"]
+    assert all(Path(f).stat().st_size > 0 for f in out["files"])
+    # the reported poses and length hold a wire whose equilibrium is that close (independent re-solve)
+    s, e = out["start"], out["end"]
+    w = gnb.solve(pose_arg(f"{s['x']},{s['y']},{s['heading_deg']}"), pose_arg(f"{e['x']},{e['y']},{e['heading_deg']}"),
+                  length=out["length"])
+    from scipy.spatial import cKDTree
+
+    from planner import cbs
+
+    target = cbs.solve([(0, 0), (60, 40), (150, 0)], start_heading=math.radians(60), end_heading=math.radians(-70))
+    dense_w, dense_t = w.resample(samples=4001), target.resample(samples=4001)
+    far = cKDTree(np.column_stack([dense_t.x, dense_t.y])).query(np.column_stack([dense_w.x, dense_w.y]))[0].max()
+    assert w.stable and far <= out["max_deviation"] * (1 + 1e-3) + 1e-6
+    assert main(["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70", "--length", "200",
+                 "--out", str(tmp_path / "fixed"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["length"] == 200.0
