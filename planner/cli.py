@@ -271,6 +271,10 @@ def _cmd_run(args: argparse.Namespace) -> None:
     from planner.config import load_config
 
     config = load_config(_config_path(args.config))
+    if args.video:
+        from sim import prefer_offscreen_gl
+
+        prefer_offscreen_gl()  # a headless OpenGL backend unless MUJOCO_GL says otherwise
     from drivers import run as run_mod
 
     summary = run_mod.run(config, driver=args.driver, port=args.port, realtime=args.realtime,
