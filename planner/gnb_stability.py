@@ -20,6 +20,7 @@ loads are follower loads; their load-stiffness term is not included (see docs/gn
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -41,34 +42,58 @@ def _grid(n: int, step: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return idx, np.minimum((idx[:-1] + idx[1:]) // 2, n - 1)
 
 
+def _range_basis(C: FloatArray) -> FloatArray:
+    """Orthonormal basis of the range of the two columns of C (Gram–Schmidt, twice, larger
+    column first); a column dependent on the other to 1e-12 is dropped (a straight wire:
+    the closure constrains the transverse direction only)."""
+    a, b = (C[:, 0], C[:, 1]) if C[:, 0] @ C[:, 0] >= C[:, 1] @ C[:, 1] else (C[:, 1], C[:, 0])
+    na = math.sqrt(a @ a)
+    q1 = a / na
+    v = b - (q1 @ b) * q1
+    v -= (q1 @ v) * q1
+    nv = math.sqrt(v @ v)
+    if nv <= 1e-12 * na:
+        return q1[:, None]
+    return np.stack([q1, v / nv], axis=1)
+
+
 def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
               step: int, hold_end_heading: bool, hold_end_position: bool) -> float:
     """μ of the finite-difference second variation on every ``step``-th node."""
     idx, mid_element = _grid(len(s) - 1, step)
-    sg, th, N = s[idx], theta[idx], axial[idx]
-    EI = EI_elem[mid_element]
-    h = np.diff(sg)
-    w = np.zeros(len(sg))
-    w[:-1] += 0.5 * h
-    w[1:] += 0.5 * h
-    # stiffness Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ², symmetrically scaled by w^(−1/2):
-    # tridiagonal with diagonal d and off-diagonal e on the free nodes
-    k = EI / h
-    d = np.concatenate([k, [0.0]]) + np.concatenate([[0.0], k]) + w * N
-    last = len(sg) - 1 if hold_end_heading else len(sg)
-    winv = 1.0 / np.sqrt(w[1:last])
-    d = d[1:last] * winv**2
-    e = -k[1:last - 1] * winv[:-1] * winv[1:] if last - 1 > 1 else np.zeros(0)
+    h = np.diff(s[idx])
+    k = EI_elem[mid_element] / h
+    # stiffness Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ² (w: the nodes' trapezoid weights),
+    # symmetrically scaled by w^(−1/2): tridiagonal T (diagonal d, off-diagonal e) on the
+    # free nodes 1 … M − 1 (M intervals), and M too if the end heading is free
+    d = k[:-1] + k[1:]
+    w = 0.5 * (h[:-1] + h[1:])
+    if not hold_end_heading:
+        d = np.append(d, k[-1])
+        w = np.append(w, 0.5 * h[-1])
+    free = idx[1:len(d) + 1]
+    d += axial[free] * w
+    sw = np.sqrt(w)
+    d /= w
+    e = -k[1:len(d)] / (sw[:-1] * sw[1:])
+    m = len(d)
+    T = np.zeros((m, m))
+    T.flat[::m + 1] = d
+    T.flat[1::m + 1] = e
+    T.flat[m::m + 1] = e
     if hold_end_position:
-        C = np.stack([-np.sin(th[1:last]), np.cos(th[1:last])]) * w[1:last] * winv
-        Z = np.linalg.qr(C.T, mode="complete")[0][:, 2:]          # null space of C
-        KZ = d[:, None] * Z
-        KZ[:-1] += e[:, None] * Z[1:]
-        KZ[1:] += e[:, None] * Z[:-1]
-        K = Z.T @ KZ
-    else:
-        K = np.diag(d) + np.diag(e, 1) + np.diag(e, -1)
-    return float(dsyevr(K, compute_v=0, range="I", il=1, iu=1)[0][0])
+        # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
+        # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
+        # eigenvalues plus α (once per column of Q); α above T's Gershgorin bound keeps
+        # those above the smallest constrained one.
+        th = theta[free]
+        Q = _range_basis(np.stack([-np.sin(th) * sw, np.cos(th) * sw], axis=1))
+        G = T @ Q
+        B = Q.T @ G
+        B.flat[::len(B) + 1] += float(np.max(np.abs(d))) + 2.0 * float(np.max(np.abs(e), initial=0.0)) + 1.0
+        T -= Q @ G.T
+        T -= (G - Q @ B) @ Q.T
+    return float(dsyevr(T, compute_v=0, range="I", il=1, iu=1)[0][0])
 
 
 def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
