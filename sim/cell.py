@@ -104,7 +104,7 @@ class CellHandles:
 
 
 def _f(*values: float) -> str:
-    return " ".join(f"{v:.12g}" for v in values)
+    return " ".join(f"{v:.17g}" for v in values)
 
 
 def _quat_z(angle: float) -> str:
@@ -164,14 +164,20 @@ def _add_arm(world: ET.Element, arm: ArmSpec, q_rest: FloatArray) -> ET.Element:
             ET.SubElement(body, "geom", {"class": "servo", "pos": _f(length, 0, 0),
                                          "mass": _f(sv.servo_dynamics(nxt).mass)})
         parent, offset = body, length
-    ET.SubElement(parent, "site", {"name": f"{arm.name}_tool", "pos": _f(offset, 0, 0)})
+    ET.SubElement(parent, "site", {"name": f"{arm.name}_tool", **_tool_frame(arm)})
     return parent
+
+
+def _tool_frame(arm: ArmSpec) -> dict[str, str]:
+    """Position and orientation, in the last link's body, of the tool frame: the end of the
+    link plus the config's tool offset (x, y in mm, heading in rad)."""
+    return {"pos": _f(arm.links[-1] * MM + arm.tool.x * MM, arm.tool.y * MM, 0),
+            "quat": _quat_z(arm.tool.heading)}
 
 
 def _add_gripper(link: ET.Element, arm: ArmSpec, clamp_yaw: float) -> str:
     """A two-jaw gripper at the tool; returns the name of its clamp body."""
-    end = arm.links[-1] * MM
-    grip = ET.SubElement(link, "body", {"name": f"{arm.name}_gripper", "pos": _f(end, 0, 0)})
+    grip = ET.SubElement(link, "body", {"name": f"{arm.name}_gripper", **_tool_frame(arm)})
     ET.SubElement(grip, "geom", {"class": "gripper", "size": _f(0.012, 0.016, 0.012), "pos": _f(-0.012, 0, 0),
                                  "mass": _f(GRIPPER_MASS * 0.6)})
     for side in (-1, 1):
@@ -185,8 +191,7 @@ def _add_gripper(link: ET.Element, arm: ArmSpec, clamp_yaw: float) -> str:
 def _add_blade(link: ET.Element, arm: ArmSpec, config: CellConfig) -> None:
     blade = config.blade
     assert blade is not None
-    end = arm.links[-1] * MM
-    body = ET.SubElement(link, "body", {"name": f"{arm.name}_blade", "pos": _f(end, 0, 0)})
+    body = ET.SubElement(link, "body", {"name": f"{arm.name}_blade", **_tool_frame(arm)})
     ET.SubElement(body, "geom", {"class": "gripper", "size": _f(0.01, 0.006, 0.012), "mass": "0.03"})
     half = 0.5 * MM * np.array([blade.width, blade.thickness, blade.length])
     ET.SubElement(body, "geom", {"type": "box", "material": "blade", "size": _f(*half),

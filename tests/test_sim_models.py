@@ -4,6 +4,7 @@ forward kinematics, datasheet arithmetic done here, closed-form responses)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from planner.config import SERVO_MODELS, load_config
+from planner.geometry import Pose
 from planner.kinematics import PlanarArm
 from sim import cell as sc
 from sim import servo as sv
@@ -60,9 +62,12 @@ def test_every_config_compiles_and_steps_without_warnings(path):
     assert (model.nflex == 1) == (config.job_kind == "wire")
 
 
+@pytest.mark.parametrize("tool", [None, Pose(12.0, -5.0, 0.4)], ids=["no tool offset", "tool offset"])
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
-def test_tool_site_is_the_planners_forward_kinematics(path):
+def test_tool_site_is_the_planners_forward_kinematics(path, tool):
     config = load_config(path)
+    if tool is not None:
+        config = dataclasses.replace(config, arms=tuple(dataclasses.replace(a, tool=tool) for a in config.arms))
     model, data, handles = sc.build_model(config)
     arms = [PlanarArm.from_spec(a) for a in config.arms]
     rng = np.random.default_rng(3)
