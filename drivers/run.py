@@ -24,6 +24,7 @@ import numpy as np
 from drivers.base import Driver, StreamLog, stream
 from planner import jobs
 from planner.config import CellConfig, JointSpec
+from planner.job_output import save_figure
 from planner.timing import parametrize
 from planner.trajectory import JointTrajectory
 from planner.progress import Progress, StderrProgress, silent
@@ -98,14 +99,12 @@ def _shape_report(plan: Any, drv: Driver) -> dict[str, Any]:
 def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], path: str | Path) -> Path:
     """Simulated against planned geometry: wire shapes at a few steps (wire cell) or the tool
     point's track on the planned cut path (blade cell), and the error (mm) against time (s)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from sim import evaluate
 
-    fig, (ax_xy, ax_e) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1.2, 1]})
+    fig = Figure(figsize=(12, 5), layout="constrained")
+    ax_xy, ax_e = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1]})
     if config.job_kind == "wire":
         steps = plan.steps
         picked = evaluate.nearest_samples(np.array([st.time for st in steps]), samples)
@@ -135,21 +134,15 @@ def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], path
     ax_e.grid(alpha=0.3)
     ax_e.legend(fontsize=8)
     fig.suptitle(f"{config.name}: simulated against planned")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, Path(path))
 
 
 def plot_tracking(log: StreamLog, path: str | Path) -> Path:
     """Commanded and measured joint angles (deg) and their difference against time (s)."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_q, ax_e) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    fig = Figure(figsize=(9, 6.5), layout="constrained")
+    ax_q, ax_e = fig.subplots(2, 1, sharex=True)
     for j, name in enumerate(log.joint_names):
         line, = ax_q.plot(log.t, np.degrees(log.commanded[:, j]), lw=1.2, label=f"{name} commanded")
         ax_q.plot(log.t, np.degrees(log.measured[:, j]), lw=0.8, ls="--", color=line.get_color())
@@ -160,11 +153,7 @@ def plot_tracking(log: StreamLog, path: str | Path) -> Path:
     ax_e.set_xlabel("time (s)")
     ax_e.legend(fontsize=7, ncol=6)
     ax_q.set_title(f"streamed to {log.driver}: {log.cycles} cycles, {log.ended}")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, Path(path))
 
 
 def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None, realtime: bool = False,
