@@ -556,14 +556,14 @@ def _parametrize(config: CellConfig, cell: _Cell, path: FloatArray) -> JointTraj
     joints = config.joints
     copies = path.shape[1] // len(joints)
     split = np.cumsum([0] + [a.dof for a in cell.arms] * copies)
-    gripper_speed = None
-    if job.max_gripper_speed is not None:
-        arms = cell.arms * copies
+    arms = cell.arms * copies
 
-        def gripper_speed(qq: FloatArray, qd: FloatArray) -> FloatArray:
-            """The fastest gripper (mm/s)."""
-            return np.max([arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])],
-                          axis=0)
+    def fastest_gripper(qq: FloatArray, qd: FloatArray) -> FloatArray:
+        """The fastest gripper (mm/s)."""
+        return np.max([arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])],
+                      axis=0)
+
+    gripper_speed = None if job.max_gripper_speed is None else fastest_gripper
 
     def per_joint(values: Sequence[float]) -> FloatArray:
         return np.tile(np.asarray(values, dtype=float), copies)

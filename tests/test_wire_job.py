@@ -65,7 +65,7 @@ def arms_of(config):
 def check_every_step(plan):
     """Equilibrium, stability, strain, crossings and reach at every step, independently."""
     config, spec = plan.config, plan.config.wire
-    EI, L = spec.bending_stiffness, spec.length
+    L = spec.length
     left_arm, right_arm = arms_of(config)
     shapes = [st.shape for st in plan.steps]
     # equilibrium: moment affine in position (the elastica), ends at the commanded clamps
