@@ -114,7 +114,10 @@ def _vector2(name: str, value: ArrayLike | None) -> FloatArray:
 def _stiffness(EI: float | ArrayLike, elements: int) -> FloatArray:
     arr = np.asarray(EI, dtype=float)
     if arr.ndim == 0:
-        arr = np.full(elements, float(arr))
+        value = float(arr)
+        if not math.isfinite(value) or value <= 0:
+            raise ValueError(f"EI must be positive and finite, got {value!r}")
+        return np.full(elements, value)
     if arr.shape != (elements,):
         raise ValueError(f"EI must be a number or one value per element ({elements}), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
@@ -161,7 +164,7 @@ class _Factor:
     def step(self, F: FloatArray) -> FloatArray:
         """dz with J dz = −F."""
         dz, info = dgbtrs(self.lu, _BAND, _BAND, -F, self.piv)
-        if info != 0 or not np.all(np.isfinite(dz)):
+        if info != 0 or not math.isfinite(float(dz.sum())):
             raise np.linalg.LinAlgError(f"banded back substitution failed (LAPACK gbtrs info {info})")
         return dz.reshape(self.elements + 1, NSTATE)
 
@@ -181,7 +184,7 @@ def _factorize(J: FloatArray, end_condition: str) -> _Factor:
 
 
 def _tolerance(X: FloatArray, tol: float) -> float:
-    return tol * max(1.0, float(np.max(np.abs(X[:, 3:]))))
+    return tol * max(1.0, float(np.abs(X[:, 3:]).max()))
 
 
 def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
@@ -198,7 +201,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     """
     R, _ = residuals(X, el, False)
     F = _residual(X, el, bc, end_condition, R)
-    norm = float(np.max(np.abs(F)))
+    norm = float(np.abs(F).max())
     g = 1.0
     it = 0
     fresh = False                                    # factor evaluated at the current point?
@@ -218,7 +221,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
             X_new = X + g * dz
             R, _ = residuals(X_new, el, False)
             F_new = _residual(X_new, el, bc, end_condition, R)
-            norm_new = float(np.max(np.abs(F_new)))
+            norm_new = float(np.abs(F_new).max())
             done = bool(np.isfinite(norm_new)) and norm_new <= _tolerance(X_new, tol)
             if not fresh:                            # chord step: keep it only if it contracts
                 if not (done or (np.isfinite(norm_new) and norm_new <= CHORD_CONTRACTION * norm)):
@@ -264,14 +267,16 @@ def _warm_states(guess: Curve, start: Pose, sigma: FloatArray, L: float) -> Floa
         X[:, 2] += start.heading - X[0, 2]
         return X
     G = guess.nodes
-    sg = np.linspace(0.0, 1.0, len(G))
+    if len(G) != len(sigma):                         # other element count: interpolate
+        sg = np.linspace(0.0, 1.0, len(G))
+        G = np.column_stack([np.interp(sigma, sg, G[:, k]) for k in range(NSTATE)])
     rot = start.heading - G[0, 2]
     c, s = math.cos(rot), math.sin(rot)
     scale = guess.reference_length / L
     X = np.empty((len(sigma), NSTATE))
-    X[:, 2] = np.interp(sigma, sg, G[:, 2]) + rot
-    X[:, 3] = np.interp(sigma, sg, G[:, 3]) * scale
-    nx, ny = np.interp(sigma, sg, G[:, 4]), np.interp(sigma, sg, G[:, 5])
+    X[:, 2] = G[:, 2] + rot
+    X[:, 3] = G[:, 3] * scale
+    nx, ny = G[:, 4], G[:, 5]
     X[:, 4] = (c * nx - s * ny) * scale**2
     X[:, 5] = (s * nx + c * ny) * scale**2
     return X
@@ -414,34 +419,42 @@ def _hermite_basis(spe: int) -> tuple[FloatArray, FloatArray, FloatArray]:
     return u, values, integrals
 
 
-def _samples(X: FloatArray, el: ElementData, spe: int) -> FloatArray:
+def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: FloatArray,
+             slopes: FloatArray) -> FloatArray:
     """Sample each element at ``spe`` points: rows s, x, y, θ, m, n_x, n_y (nondimensional).
 
     m is the cubic Hermite interpolant of the node moments and slopes m' = n × t, θ its
     integral, (x, y) the Hermite cubic of the node positions and tangents, and
     n(s) = n_a − f (s − s_a) + P R90 (r(s) − r_a) exactly (n' = −f + P ν).
+    ``ell``: element lengths, ``ln``: node arc lengths, ``slopes``: (cos θ, sin θ, m') at
+    the nodes, shape (3, n + 1).
     """
     n = len(el.h)
-    ell = element_lengths(X, el)
-    th = X[:, 2]
-    c, sn = np.cos(th), np.sin(th)
     u, values, integrals = _hermite_basis(spe)
-    cm = np.stack([X[:-1, 3], ell * (X[:-1, 4] * sn[:-1] - X[:-1, 5] * c[:-1]),
-                   X[1:, 3], ell * (X[1:, 4] * sn[1:] - X[1:, 5] * c[1:])], axis=1)
-    cx = np.stack([X[:-1, 0], ell * c[:-1], X[1:, 0], ell * c[1:]], axis=1)
-    cy = np.stack([X[:-1, 1], ell * sn[:-1], X[1:, 1], ell * sn[1:]], axis=1)
+    # Hermite coefficients of x, y, m per element: value and ℓ·slope at both ends
+    coef = np.empty((3, n, 4))
+    values_at_nodes = X[:, (0, 1, 3)].T
+    coef[:, :, 0] = values_at_nodes[:, :-1]
+    coef[:, :, 2] = values_at_nodes[:, 1:]
+    coef[:, :, 1] = slopes[:, :-1] * ell
+    coef[:, :, 3] = slopes[:, 1:] * ell
     out = np.empty((7, n, spe))
-    out[0] = np.concatenate([[0.0], np.cumsum(ell)[:-1]])[:, None] + ell[:, None] * u
-    out[1] = cx @ values
-    out[2] = cy @ values
-    out[3] = th[:-1, None] + (ell / el.EI)[:, None] * (cm @ integrals)
-    out[4] = cm @ values
-    hu = el.h[:, None] * u
-    out[5] = X[:-1, 4, None] - el.f[0] * hu - el.P * (out[2] - X[:-1, 1, None])
-    out[6] = X[:-1, 5, None] - el.f[1] * hu + el.P * (out[1] - X[:-1, 0, None])
+    out[0] = ln[:-1, None] + ell[:, None] * u
+    out[(1, 2, 4), :, :] = coef @ values
+    out[3] = X[:-1, 2, None] + (ell / el.EI)[:, None] * (coef[2] @ integrals)
+    out[5] = X[:-1, 4, None]
+    out[6] = X[:-1, 5, None]
+    if el.f.any():
+        hu = el.h[:, None] * u
+        out[5] -= el.f[0] * hu
+        out[6] -= el.f[1] * hu
+    if el.P:
+        out[5] -= el.P * (out[2] - X[:-1, 1, None])
+        out[6] += el.P * (out[1] - X[:-1, 0, None])
     flat = np.empty((7, n * spe + 1))
     flat[:, :-1] = out.reshape(7, -1)
-    flat[:, -1] = [out[0, -1, 0] + ell[-1], X[-1, 0], X[-1, 1], th[-1], X[-1, 3], X[-1, 4], X[-1, 5]]
+    flat[0, -1] = ln[-1]
+    flat[1:, -1] = X[-1]
     return flat
 
 
@@ -449,16 +462,23 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
             resid: float, end_condition: str, stability: bool, spe: int,
             radius: float | None, yield_strain: float | None, label: str,
             factor: _Factor | None = None) -> GNBResult:
-    s, x, y, th, mm, nx, ny = _samples(X, el, spe)
-    spe_EI = np.concatenate([np.repeat(el.EI, spe), el.EI[-1:]])
-    per_element = quality_per_element(X, el)
+    ell = element_lengths(X, el)
+    ln = np.empty(len(X))
+    ln[0] = 0.0
+    np.cumsum(ell, out=ln[1:])
+    c_n, s_n = np.cos(X[:, 2]), np.sin(X[:, 2])
+    slopes = np.stack([c_n, s_n, X[:, 4] * s_n - X[:, 5] * c_n])
+    s, x, y, th, mm, nx, ny = _samples(X, el, spe, ell, ln, slopes)
+    spe_EI = np.empty(len(s))
+    spe_EI[:-1] = np.repeat(el.EI, spe)
+    spe_EI[-1] = el.EI[-1]
+    per_element = quality_per_element(X[:, 3], slopes[2], ell, el.EI)
     q = float(np.sum(per_element))
     # dimensional
     ms, fs = EIr / L, EIr / L**2
-    nodes = X.copy()
-    nodes[:, :2] = nodes[:, :2] * L + start.xy
-    nodes[:, 3] *= ms
-    nodes[:, 4:] *= fs
+    nodes = X * np.array([L, L, 1.0, ms, fs, fs])
+    nodes[:, 0] += start.x
+    nodes[:, 1] += start.y
     c, sn = np.cos(th), np.sin(th)
     axial = (nx * c + ny * sn) * fs
     shear = (ny * c - nx * sn) * fs
@@ -466,13 +486,12 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     margin = float("nan")
     stable = None
     if stability:
-        ln = np.concatenate([[0.0], np.cumsum(element_lengths(X, el))])
-        ax_nodes = X[:, 4] * np.cos(X[:, 2]) + X[:, 5] * np.sin(X[:, 2])
+        ax_nodes = X[:, 4] * c_n + X[:, 5] * s_n
         margin = stability_margin(ln, X[:, 2], ax_nodes, el.EI,
                                   hold_end_heading=end_condition == "clamped",
                                   hold_end_position=end_condition != "free")
         stable = bool(margin > STABILITY_THRESHOLD)
-    kmax = float(np.max(np.abs(kap_d)))
+    kmax = float(np.abs(kap_d).max())
     max_strain = None if radius is None else kmax * float(radius)
     elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
     q_dim = q / L

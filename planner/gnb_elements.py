@@ -58,17 +58,15 @@ class ElementData:
     P: float               # normal pressure (pushes towards the right-hand side of travel)
 
 
-def _sinc_and_derivative(u: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """S(u) = sin(u)/u and S'(u); Taylor series (error < 1e-17) when all |u| < 0.05."""
-    if float(np.max(np.abs(u), initial=0.0)) < 0.05:
+def _sinc(u: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
+    """S(u) = sin(u)/u and (if asked) S'(u); Taylor series (error < 1e-17) when all |u| < 0.05."""
+    if float(np.abs(u).max(initial=0.0)) < 0.05:
         u2 = u * u
         S = 1.0 - u2 * (1.0 / 6.0 - u2 * (1.0 / 120.0 - u2 / 5040.0))
-        dS = -u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0))
-        return S, dS
+        return S, (-u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)) if derivative else None)
     us = np.where(u == 0.0, 1.0, u)
     S = np.where(u == 0.0, 1.0, np.sin(us) / us)
-    dS = np.where(u == 0.0, 0.0, (np.cos(us) - S) / us)
-    return S, dS
+    return S, (np.where(u == 0.0, 0.0, (np.cos(us) - S) / us) if derivative else None)
 
 
 def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
@@ -78,38 +76,44 @@ def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
     ``X`` has shape (n + 1, 6); J[r, k, i] = ∂R_r(element i)/∂(X_i, X_{i+1})_k.
     """
     h, EI, c, f, P = el.h, el.EI, el.compliance, el.f, el.P
-    xa, ya, tha, ma, nxa, nya = X[:-1].T
-    xb, yb, thb, mb, nxb, nyb = X[1:].T
-    dx, dy, dth, dm = xb - xa, yb - ya, thb - tha, mb - ma
-    thm = 0.5 * (tha + thb)
-    mm = 0.5 * (ma + mb)
-    nxm, nym = 0.5 * (nxa + nxb), 0.5 * (nya + nyb)
+    Xt = X.T
+    dX = Xt[:, 1:] - Xt[:, :-1]
+    mean = 0.5 * (Xt[:, 1:] + Xt[:, :-1])
+    dx, dy, dth, dm = dX[0], dX[1], dX[2], dX[3]
+    thm, mm, nxm, nym = mean[2], mean[3], mean[4], mean[5]
     ct, st = np.cos(thm), np.sin(thm)
-    sa, ca, sb, cb = np.sin(tha), np.cos(tha), np.sin(thb), np.cos(thb)
+    sn, cs = np.sin(Xt[2]), np.cos(Xt[2])
+    mp = Xt[4] * sn - Xt[5] * cs                        # m'_j = n_x sin θ_j − n_y cos θ_j
     if c:
         Nm = nxm * ct + nym * st                  # mean axial force n̄·t̄
         ell = h * (1.0 + c * Nm)
     else:
         ell = h
-    D = (nxa * sa - nya * ca) - (nxb * sb - nyb * cb)   # m'_a − m'_b
+    D = mp[:-1] - mp[1:]                                # m'_a − m'_b
     e12 = ell * ell / (12.0 * EI)
-    phi = ell * mm / EI + e12 * D
-    S, dS = _sinc_and_derivative(0.5 * dth)
+    S, dS = _sinc(0.5 * dth, jacobian)
     C = ell * S
     W = e12 * dm
-    ft = f[0] * ct + f[1] * st
     g12 = h * h / 12.0
 
     R = np.empty((NSTATE, len(h)))
-    R[0] = dth - phi
+    R[0] = dth - (ell * mm / EI + e12 * D)
     R[1] = dx - (C * ct + W * st)                # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
     R[2] = dy - (C * st - W * ct)
-    R[3] = dm - (nxm * dy - nym * dx) + g12 * dth * ft
-    R[4] = (nxb - nxa) + f[0] * h + P * dy
-    R[5] = (nyb - nya) + f[1] * h - P * dx
+    R[3] = dm - (nxm * dy - nym * dx)
+    R[4] = dX[4] + f[0] * h
+    R[5] = dX[5] + f[1] * h
+    ft = f[0] * ct + f[1] * st if jacobian or f.any() else 0.0   # f·t̄
+    if f.any():
+        R[3] += g12 * dth * ft
+    if P:
+        R[4] += P * dy
+        R[5] -= P * dx
     if not jacobian:
         return R, None
 
+    nxa, nya, nxb, nyb = Xt[4, :-1], Xt[5, :-1], Xt[4, 1:], Xt[5, 1:]
+    sa, ca, sb, cb = sn[:-1], cs[:-1], sn[1:], cs[1:]
     J = np.zeros((NSTATE, 2 * NSTATE, len(h)))
     Na = nxa * ca + nya * sa
     Nb = nxb * cb + nyb * sb
@@ -169,21 +173,26 @@ def chord_positions(theta: FloatArray, h: FloatArray, m: FloatArray, EI: FloatAr
     """Node positions from node headings and moments (the R1, R2 relations, inextensible)."""
     dth = np.diff(theta)
     thm = 0.5 * (theta[1:] + theta[:-1])
-    S, _ = _sinc_and_derivative(0.5 * dth)
+    S, _ = _sinc(0.5 * dth, False)
     W = h**2 * np.diff(m) / (12.0 * EI)
-    dx = h * S * np.cos(thm) + W * np.sin(thm)
-    dy = h * S * np.sin(thm) - W * np.cos(thm)
-    return (x0 + np.concatenate([[0.0], np.cumsum(dx)]),
-            y0 + np.concatenate([[0.0], np.cumsum(dy)]))
+    C = h * S
+    ct, st = np.cos(thm), np.sin(thm)
+    pos = np.empty((2, len(theta)))
+    pos[:, 0] = x0, y0
+    np.cumsum(C * ct + W * st, out=pos[0, 1:])
+    np.cumsum(C * st - W * ct, out=pos[1, 1:])
+    pos[0, 1:] += x0
+    pos[1, 1:] += y0
+    return pos[0], pos[1]
 
 
-def quality_per_element(X: FloatArray, el: ElementData) -> FloatArray:
-    """∫ κ² ds per element, κ = M/EI (Hermite-corrected trapezoid with M' = n×..., fourth order)."""
-    m, th = X[:, 3], X[:, 2]
-    dp = X[:, 4] * np.sin(th) - X[:, 5] * np.cos(th)
-    h = element_lengths(X, el)
-    per = h * (m[:-1] ** 2 + m[1:] ** 2) / 2.0 + h**2 * (m[:-1] * dp[:-1] - m[1:] * dp[1:]) / 6.0
-    return per / el.EI**2
+def quality_per_element(m: FloatArray, dm: FloatArray, ell: FloatArray, EI: FloatArray) -> FloatArray:
+    """∫ κ² ds per element, κ = M/EI, from the node moments ``m``, their slopes ``dm``
+    (m' = n_x sin θ − n_y cos θ) and the element lengths (Hermite-corrected trapezoid,
+    fourth order)."""
+    p = m * dm
+    per = ell * (m[:-1] ** 2 + m[1:] ** 2) / 2.0 + ell**2 * (p[:-1] - p[1:]) / 6.0
+    return per / EI**2
 
 
 def _mean_axial(X: FloatArray) -> FloatArray:

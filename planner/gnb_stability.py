@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dsyevr
+from scipy.linalg.lapack import dgeqp3, dorgqr, dsyevr
 
 FloatArray = NDArray[np.float64]
 
@@ -43,25 +43,20 @@ def _grid(n: int, step: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
 
 
 def _range_basis(C: FloatArray) -> FloatArray:
-    """Orthonormal basis of the range of the two columns of C (Gram–Schmidt, twice, larger
-    column first); a column dependent on the other to 1e-12 is dropped (a straight wire:
-    the closure constrains the transverse direction only)."""
-    a, b = (C[:, 0], C[:, 1]) if C[:, 0] @ C[:, 0] >= C[:, 1] @ C[:, 1] else (C[:, 1], C[:, 0])
-    na = math.sqrt(a @ a)
-    q1 = a / na
-    v = b - (q1 @ b) * q1
-    v -= (q1 @ v) * q1
-    nv = math.sqrt(v @ v)
-    if nv <= 1e-12 * na:
-        return q1[:, None]
-    return np.stack([q1, v / nv], axis=1)
+    """Orthonormal basis of the range of C (m, 2) by column-pivoted Householder QR; a
+    column dependent on the other to 1e-12 is dropped (a straight wire: the closure then
+    constrains the transverse direction only)."""
+    qr, _, tau, _, _ = dgeqp3(C)
+    rank = 2 if abs(qr[1, 1]) > 1e-12 * abs(qr[0, 0]) else 1
+    return dorgqr(qr, tau)[0][:, :rank]
 
 
 def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
               step: int, hold_end_heading: bool, hold_end_position: bool) -> float:
     """μ of the finite-difference second variation on every ``step``-th node."""
     idx, mid_element = _grid(len(s) - 1, step)
-    h = np.diff(s[idx])
+    sg = s[idx]
+    h = sg[1:] - sg[:-1]
     k = EI_elem[mid_element] / h
     # stiffness Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ² (w: the nodes' trapezoid weights),
     # symmetrically scaled by w^(−1/2): tridiagonal T (diagonal d, off-diagonal e) on the
@@ -84,13 +79,16 @@ def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: Floa
     if hold_end_position:
         # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
         # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
-        # eigenvalues plus α (once per column of Q); α above T's Gershgorin bound keeps
-        # those above the smallest constrained one.
+        # eigenvalues plus α (once per column of Q); α above ‖T‖_F keeps those above the
+        # smallest constrained one.
         th = theta[free]
-        Q = _range_basis(np.stack([-np.sin(th) * sw, np.cos(th) * sw], axis=1))
+        C = np.empty((m, 2), order="F")
+        np.multiply(-np.sin(th), sw, out=C[:, 0])
+        np.multiply(np.cos(th), sw, out=C[:, 1])
+        Q = _range_basis(C)
         G = T @ Q
         B = Q.T @ G
-        B.flat[::len(B) + 1] += float(np.max(np.abs(d))) + 2.0 * float(np.max(np.abs(e), initial=0.0)) + 1.0
+        B.flat[::len(B) + 1] += math.sqrt(d @ d + 2.0 * (e @ e)) + 1.0
         T -= Q @ G.T
         T -= (G - Q @ B) @ Q.T
     return float(dsyevr(T, compute_v=0, range="I", il=1, iu=1)[0][0])
