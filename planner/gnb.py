@@ -147,9 +147,15 @@ def _band_index(n: int, end_condition: str) -> tuple[FloatArray, FloatArray]:
 _END_STATES = {"clamped": np.array([0, 1, 2]), "pinned": np.array([0, 1, 3]), "free": np.array([3, 4, 5])}
 
 
-def _residual(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
-              R: FloatArray) -> FloatArray:
-    return np.concatenate([X[0, :3] - bc[:3], R.T.ravel(), X[-1, _END_STATES[end_condition]] - bc[3:]])
+def _equations(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str) -> tuple[FloatArray, float]:
+    """The discrete equations F (3 start conditions, 6 residuals per element, 3 end
+    conditions; the Newton system's row order) and max |F| (nan if not finite)."""
+    F = np.empty(NSTATE * len(X))
+    F[:3] = X[0, :3] - bc[:3]
+    F[-3:] = X[-1, _END_STATES[end_condition]] - bc[3:]
+    residuals(X, el, False, out=F[3:-3].reshape(-1, NSTATE).T)
+    norm = float(np.abs(F).max())
+    return F, norm if math.isfinite(norm) else math.nan
 
 
 @dataclass(frozen=True)
@@ -199,13 +205,12 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     relative to the largest nondimensional moment/force (at least 1), i.e. to the size of
     the terms balanced.
     """
-    R, _ = residuals(X, el, False)
-    F = _residual(X, el, bc, end_condition, R)
-    norm = float(np.abs(F).max())
+    F, norm = _equations(X, el, bc, end_condition)
+    limit = _tolerance(X, tol)
     g = 1.0
     it = 0
     fresh = False                                    # factor evaluated at the current point?
-    while norm > _tolerance(X, tol):
+    while not norm <= limit:
         if it >= max_iterations:
             raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
         it += 1
@@ -219,15 +224,14 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
                                    residual=norm) from exc
         while True:
             X_new = X + g * dz
-            R, _ = residuals(X_new, el, False)
-            F_new = _residual(X_new, el, bc, end_condition, R)
-            norm_new = float(np.abs(F_new).max())
-            done = bool(np.isfinite(norm_new)) and norm_new <= _tolerance(X_new, tol)
+            F_new, norm_new = _equations(X_new, el, bc, end_condition)   # nan compares False
+            limit_new = _tolerance(X_new, tol)
+            done = norm_new <= limit_new
             if not fresh:                            # chord step: keep it only if it contracts
-                if not (done or (np.isfinite(norm_new) and norm_new <= CHORD_CONTRACTION * norm)):
+                if not (done or norm_new <= CHORD_CONTRACTION * norm):
                     factor = None
                 break
-            if done or (np.isfinite(norm_new) and norm_new < norm):
+            if done or norm_new < norm:
                 g_used, g = g, min(1.0, 2.0 * g)
                 break
             g *= 0.5
@@ -236,7 +240,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
                                        iterations=it, residual=norm)
         if factor is None:                           # stale Jacobian: refresh, same point
             continue
-        X, F, norm = X_new, F_new, norm_new
+        X, F, norm, limit = X_new, F_new, norm_new, limit_new
         if fresh and g_used < 1.0:                   # still globalising: no chord step next
             factor = None
         fresh = False
@@ -358,7 +362,7 @@ def solve(
                 f"needs length > gripper distance")
 
     # nondimensionalise: length 1, stiffness mean(EI), origin at the start
-    EIr = float(np.mean(EIe))
+    EIr = float(EIe.sum()) / n
     el = ElementData(h=np.full(n, 1.0 / n), EI=EIe / EIr, compliance=compliance * EIr / L**2,
                      f=f * L**3 / EIr, P=P * L**3 / EIr)
     sigma = np.linspace(0.0, 1.0, n + 1)
@@ -375,21 +379,22 @@ def solve(
             X[:, 3] *= np.concatenate([EIe, EIe[-1:]])
         X[:, 2] -= X[0, 2] - th0
     if end_condition == "free":
-        bc_end = np.zeros(3)
+        bc = np.array([0.0, 0.0, th0, 0.0, 0.0, 0.0])
         dr = None
     else:
         assert end is not None
-        dr = np.array([end.x - start.x, end.y - start.y]) / L
-        th_end = th0 + _chord_turning(start, end) + 2.0 * math.pi * winding
-        if guess is not None:
+        if guess is None:
+            th_end = th0 + _chord_turning(start, end) + 2.0 * math.pi * winding
+        else:
             th_end = end.heading + 2.0 * math.pi * round((X[-1, 2] - end.heading) / (2.0 * math.pi))
-        bc_end = np.array([dr[0], dr[1], th_end if end_condition == "clamped" else 0.0])
+        bc = np.array([0.0, 0.0, th0, (end.x - start.x) / L, (end.y - start.y) / L,
+                       th_end if end_condition == "clamped" else 0.0])
+        dr = bc[3:5]
     if guess is None:
-        dth = (bc_end[2] - th0) if end_condition == "clamped" else 0.0
+        dth = (bc[5] - th0) if end_condition == "clamped" else 0.0
         theta, m, nn = guess_states(th0, dth, dr, el.EI, el.f, end_condition == "clamped")
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
-    X[:, 0], X[:, 1] = chord_positions(X[:, 2], el.h, X[:, 3], el.EI, 0.0, 0.0)
-    bc = np.concatenate([[0.0, 0.0, th0], bc_end])
+    X[:, :2] = chord_positions(X[:, 2], X[:, 3], el).T
     factor = guess._factor if isinstance(guess, GNBResult) else None
     if factor is not None and (factor.elements != n or factor.end_condition != end_condition):
         factor = None
@@ -438,7 +443,8 @@ def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: Floa
     coef[:, :, 2] = values_at_nodes[:, 1:]
     coef[:, :, 1] = slopes[:, :-1] * ell
     coef[:, :, 3] = slopes[:, 1:] * ell
-    out = np.empty((7, n, spe))
+    flat = np.empty((7, n * spe + 1))
+    out = flat[:, :-1].reshape(7, n, spe)               # a view: the samples of each element
     out[0] = ln[:-1, None] + ell[:, None] * u
     out[(1, 2, 4), :, :] = coef @ values
     out[3] = X[:-1, 2, None] + (ell / el.EI)[:, None] * (coef[2] @ integrals)
@@ -451,8 +457,6 @@ def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: Floa
     if el.P:
         out[5] -= el.P * (out[2] - X[:-1, 1, None])
         out[6] += el.P * (out[1] - X[:-1, 0, None])
-    flat = np.empty((7, n * spe + 1))
-    flat[:, :-1] = out.reshape(7, -1)
     flat[0, -1] = ln[-1]
     flat[1:, -1] = X[-1]
     return flat
@@ -466,8 +470,9 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     ln = np.empty(len(X))
     ln[0] = 0.0
     np.cumsum(ell, out=ln[1:])
-    c_n, s_n = np.cos(X[:, 2]), np.sin(X[:, 2])
-    slopes = np.stack([c_n, s_n, X[:, 4] * s_n - X[:, 5] * c_n])
+    slopes = np.empty((3, len(X)))
+    c_n, s_n = np.cos(X[:, 2], out=slopes[0]), np.sin(X[:, 2], out=slopes[1])
+    np.subtract(X[:, 4] * s_n, X[:, 5] * c_n, out=slopes[2])
     s, x, y, th, mm, nx, ny = _samples(X, el, spe, ell, ln, slopes)
     spe_EI = np.empty(len(s))
     spe_EI[:-1] = np.repeat(el.EI, spe)

@@ -37,7 +37,7 @@ is kept in global components (in the seed's local bases they are the frame rotat
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,6 +56,14 @@ class ElementData:
     compliance: float      # 1/EF (0: inextensible)
     f: FloatArray          # dead load per length, shape (2,)
     P: float               # normal pressure (pushes towards the right-hand side of travel)
+    h_EI: FloatArray = field(init=False)       # h / EI
+    h2_12EI: FloatArray = field(init=False)    # h² / (12 EI)
+    loaded: bool = field(init=False)           # any dead load
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "h_EI", self.h / self.EI)
+        object.__setattr__(self, "h2_12EI", self.h * self.h_EI / 12.0)
+        object.__setattr__(self, "loaded", bool(self.f.any()))
 
 
 def _sinc(u: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
@@ -69,11 +77,12 @@ def _sinc(u: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArra
     return S, (np.where(u == 0.0, 0.0, (np.cos(us) - S) / us) if derivative else None)
 
 
-def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
+def residuals(X: FloatArray, el: ElementData, jacobian: bool = True, out: FloatArray | None = None
               ) -> tuple[FloatArray, FloatArray | None]:
     """Element residuals R (6, n) and Jacobian blocks J (6, 12, n) w.r.t. (X_a, X_b).
 
-    ``X`` has shape (n + 1, 6); J[r, k, i] = ∂R_r(element i)/∂(X_i, X_{i+1})_k.
+    ``X`` has shape (n + 1, 6); J[r, k, i] = ∂R_r(element i)/∂(X_i, X_{i+1})_k. R is
+    written into ``out`` (shape (6, n)) if given.
     """
     h, EI, c, f, P = el.h, el.EI, el.compliance, el.f, el.P
     Xt = X.T
@@ -87,24 +96,25 @@ def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
     if c:
         Nm = nxm * ct + nym * st                  # mean axial force n̄·t̄
         ell = h * (1.0 + c * Nm)
+        l_EI = ell / EI
+        e12 = ell * l_EI / 12.0
     else:
-        ell = h
+        ell, l_EI, e12 = h, el.h_EI, el.h2_12EI
     D = mp[:-1] - mp[1:]                                # m'_a − m'_b
-    e12 = ell * ell / (12.0 * EI)
     S, dS = _sinc(0.5 * dth, jacobian)
     C = ell * S
     W = e12 * dm
-    g12 = h * h / 12.0
 
-    R = np.empty((NSTATE, len(h)))
-    R[0] = dth - (ell * mm / EI + e12 * D)
+    R = np.empty((NSTATE, len(h))) if out is None else out
+    R[0] = dth - (l_EI * mm + e12 * D)
     R[1] = dx - (C * ct + W * st)                # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
     R[2] = dy - (C * st - W * ct)
     R[3] = dm - (nxm * dy - nym * dx)
     R[4] = dX[4] + f[0] * h
     R[5] = dX[5] + f[1] * h
-    ft = f[0] * ct + f[1] * st if jacobian or f.any() else 0.0   # f·t̄
-    if f.any():
+    g12 = h * h / 12.0 if jacobian or el.loaded else 0.0
+    ft = f[0] * ct + f[1] * st if jacobian or el.loaded else 0.0   # f·t̄
+    if el.loaded:
         R[3] += g12 * dth * ft
     if P:
         R[4] += P * dy
@@ -120,7 +130,7 @@ def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
     # R0 = Δθ − φ
     J[0, 2] = -1.0 - e12 * Na
     J[0, 8] = 1.0 + e12 * Nb
-    J[0, 3] = J[0, 9] = -0.5 * ell / EI
+    J[0, 3] = J[0, 9] = -0.5 * l_EI
     J[0, 4] = -e12 * sa
     J[0, 5] = e12 * ca
     J[0, 10] = e12 * sb
@@ -168,22 +178,19 @@ def residuals(X: FloatArray, el: ElementData, jacobian: bool = True
     return R, J
 
 
-def chord_positions(theta: FloatArray, h: FloatArray, m: FloatArray, EI: FloatArray,
-                    x0: float, y0: float) -> tuple[FloatArray, FloatArray]:
-    """Node positions from node headings and moments (the R1, R2 relations, inextensible)."""
-    dth = np.diff(theta)
+def chord_positions(theta: FloatArray, m: FloatArray, el: ElementData) -> FloatArray:
+    """Node positions (2, n + 1) from the origin, from node headings and moments (the R1, R2
+    relations, inextensible)."""
+    S, _ = _sinc(0.5 * (theta[1:] - theta[:-1]), False)
     thm = 0.5 * (theta[1:] + theta[:-1])
-    S, _ = _sinc(0.5 * dth, False)
-    W = h**2 * np.diff(m) / (12.0 * EI)
-    C = h * S
+    W = el.h2_12EI * (m[1:] - m[:-1])
+    C = el.h * S
     ct, st = np.cos(thm), np.sin(thm)
     pos = np.empty((2, len(theta)))
-    pos[:, 0] = x0, y0
+    pos[:, 0] = 0.0
     np.cumsum(C * ct + W * st, out=pos[0, 1:])
     np.cumsum(C * st - W * ct, out=pos[1, 1:])
-    pos[0, 1:] += x0
-    pos[1, 1:] += y0
-    return pos[0], pos[1]
+    return pos
 
 
 def quality_per_element(m: FloatArray, dm: FloatArray, ell: FloatArray, EI: FloatArray) -> FloatArray:

@@ -114,4 +114,4 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
     if abs(mid - coarse) > REFINE * abs(mu):
         fine = _smallest(*args, step, hold_end_heading, hold_end_position)
         mu = (4.0 * fine - mid) / 3.0
-    return mu * L**2 / float(np.mean(EI_elem))
+    return mu * L**2 * len(EI_elem) / float(EI_elem.sum())
