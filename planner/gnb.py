@@ -263,27 +263,34 @@ def _curve_states(guess: Curve, sigma: FloatArray, L: float) -> FloatArray:
     return X
 
 
-def _warm_states(guess: Curve, start: Pose, sigma: FloatArray, L: float) -> FloatArray:
-    """Guess node states (dimensional moments/forces with EI = 1 for a plain curve) from a
-    previous result or a curve, rotated onto ``start``'s heading and rescaled to L."""
+def _warm_states(guess: Curve, start: Pose, n: int, L: float) -> tuple[FloatArray, bool]:
+    """Guess node states for n elements (dimensional moments/forces with EI = 1 for a plain
+    curve) from a previous result or a curve, rotated onto ``start``'s heading and rescaled
+    to L; and whether the positions are filled in (a result with n elements: its own
+    nondimensional positions, consistent with its headings and moments)."""
     if not isinstance(guess, GNBResult):
-        X = _curve_states(guess, sigma, L)
+        X = _curve_states(guess, np.linspace(0.0, 1.0, n + 1), L)
         X[:, 2] += start.heading - X[0, 2]
-        return X
+        return X, False
     G = guess.nodes
-    if len(G) != len(sigma):                         # other element count: interpolate
-        sg = np.linspace(0.0, 1.0, len(G))
+    positioned = len(G) == n + 1
+    if not positioned:                               # other element count: interpolate
+        sigma, sg = np.linspace(0.0, 1.0, n + 1), np.linspace(0.0, 1.0, len(G))
         G = np.column_stack([np.interp(sigma, sg, G[:, k]) for k in range(NSTATE)])
     rot = start.heading - G[0, 2]
     c, s = math.cos(rot), math.sin(rot)
     scale = guess.reference_length / L
-    X = np.empty((len(sigma), NSTATE))
+    X = np.empty((n + 1, NSTATE))
+    if positioned:
+        px, py = G[:, 0] - G[0, 0], G[:, 1] - G[0, 1]
+        X[:, 0] = (c * px - s * py) / guess.reference_length
+        X[:, 1] = (s * px + c * py) / guess.reference_length
     X[:, 2] = G[:, 2] + rot
     X[:, 3] = G[:, 3] * scale
     nx, ny = G[:, 4], G[:, 5]
     X[:, 4] = (c * nx - s * ny) * scale**2
     X[:, 5] = (s * nx + c * ny) * scale**2
-    return X
+    return X, positioned
 
 
 def solve(
@@ -365,14 +372,14 @@ def solve(
     EIr = float(EIe.sum()) / n
     el = ElementData(h=np.full(n, 1.0 / n), EI=EIe / EIr, compliance=compliance * EIr / L**2,
                      f=f * L**3 / EIr, P=P * L**3 / EIr)
-    sigma = np.linspace(0.0, 1.0, n + 1)
     th0 = start.heading
+    positioned = False
     if guess is not None:
         if not isinstance(guess, Curve):
             raise ValueError(f"guess must be a GNBResult or a Curve, got {type(guess).__name__}")
         if warm and guess.nodes.shape[0] < 2:
             raise ValueError("guess has no node states (not a GNBResult from gnb.solve)")
-        X = _warm_states(guess, start, sigma, L)
+        X, positioned = _warm_states(guess, start, n, L)
         X[:, 3] *= L / EIr
         X[:, 4:] *= L**2 / EIr
         if not warm:                      # a plain curve: m = EI κ
@@ -394,7 +401,8 @@ def solve(
         dth = (bc[5] - th0) if end_condition == "clamped" else 0.0
         theta, m, nn = guess_states(th0, dth, dr, el.EI, el.f, end_condition == "clamped")
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
-    X[:, :2] = chord_positions(X[:, 2], X[:, 3], el).T
+    if not positioned:
+        X[:, :2] = chord_positions(X[:, 2], X[:, 3], el).T
     factor = guess._factor if isinstance(guess, GNBResult) else None
     if factor is not None and (factor.elements != n or factor.end_condition != end_condition):
         factor = None

@@ -21,6 +21,7 @@ loads are follower loads; their load-stiffness term is not included (see docs/gn
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -34,12 +35,41 @@ GRID = 64
 REFINE = 0.1
 
 
-@lru_cache(maxsize=16)
-def _grid(n: int, step: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """Every ``step``-th node of n elements (and the last), and the element at each
-    coarse interval's middle."""
+@dataclass(frozen=True)
+class _Level:
+    """The load-free part of the scaled second variation on one grid (see :func:`_level`)."""
+
+    free: NDArray[np.intp]        # node indices of the free unknowns
+    T0: FloatArray                # dense tridiagonal, the bending term (scaled by w^(−1/2))
+    sw: FloatArray                # √w at the free nodes (w: the nodes' trapezoid weights)
+    norm: float                   # Frobenius norm of T0
+
+
+@lru_cache(maxsize=32)
+def _level(s_bytes: bytes, EI_bytes: bytes, step: int, hold_end_heading: bool) -> _Level:
+    """Every ``step``-th node of the grid ``s`` (and the last) as a second-variation grid.
+
+    The bending energy Σ EI (δθ_{i+1} − δθ_i)² / h (EI of the element at each interval's
+    middle), symmetrically scaled by w^(−1/2), is the tridiagonal T0 on the free nodes
+    1 … M − 1 of the M intervals, and M too if the end heading is free. The axial term
+    Σ w N δθ² adds N to its diagonal. Cached: the grid is the same solve after solve.
+    """
+    s, EI_elem = np.frombuffer(s_bytes), np.frombuffer(EI_bytes)
+    n = len(EI_elem)
     idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
-    return idx, np.minimum((idx[:-1] + idx[1:]) // 2, n - 1)
+    h = np.diff(s[idx])
+    k = EI_elem[np.minimum((idx[:-1] + idx[1:]) // 2, n - 1)] / h
+    d = k[:-1] + k[1:]
+    w = 0.5 * (h[:-1] + h[1:])
+    if not hold_end_heading:
+        d = np.append(d, k[-1])
+        w = np.append(w, 0.5 * h[-1])
+    sw = np.sqrt(w)
+    m = len(d)
+    T0 = np.zeros((m, m))
+    T0.flat[::m + 1] = d / w
+    T0.flat[1::m + 1] = T0.flat[m::m + 1] = -k[1:m] / (sw[:-1] * sw[1:])
+    return _Level(idx[1:m + 1], T0, sw, float(np.linalg.norm(T0)))
 
 
 def _range_basis(C: FloatArray) -> FloatArray:
@@ -51,44 +81,24 @@ def _range_basis(C: FloatArray) -> FloatArray:
     return dorgqr(qr, tau)[0][:, :rank]
 
 
-def _smallest(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
-              step: int, hold_end_heading: bool, hold_end_position: bool) -> float:
-    """μ of the finite-difference second variation on every ``step``-th node."""
-    idx, mid_element = _grid(len(s) - 1, step)
-    sg = s[idx]
-    h = sg[1:] - sg[:-1]
-    k = EI_elem[mid_element] / h
-    # stiffness Σ EI (δθ_{i+1} − δθ_i)² / h + Σ w N δθ² (w: the nodes' trapezoid weights),
-    # symmetrically scaled by w^(−1/2): tridiagonal T (diagonal d, off-diagonal e) on the
-    # free nodes 1 … M − 1 (M intervals), and M too if the end heading is free
-    d = k[:-1] + k[1:]
-    w = 0.5 * (h[:-1] + h[1:])
-    if not hold_end_heading:
-        d = np.append(d, k[-1])
-        w = np.append(w, 0.5 * h[-1])
-    free = idx[1:len(d) + 1]
-    d += axial[free] * w
-    sw = np.sqrt(w)
-    d /= w
-    e = -k[1:len(d)] / (sw[:-1] * sw[1:])
-    m = len(d)
-    T = np.zeros((m, m))
-    T.flat[::m + 1] = d
-    T.flat[1::m + 1] = e
-    T.flat[m::m + 1] = e
+def _smallest(level: _Level, theta: FloatArray, axial: FloatArray, hold_end_position: bool) -> float:
+    """μ of the finite-difference second variation on one grid."""
+    N = axial[level.free]
+    T = level.T0.copy()
+    T.flat[::len(T) + 1] += N
     if hold_end_position:
         # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
         # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
-        # eigenvalues plus α (once per column of Q); α above ‖T‖_F keeps those above the
+        # eigenvalues plus α (once per column of Q); α above ‖T‖ keeps those above the
         # smallest constrained one.
-        th = theta[free]
-        C = np.empty((m, 2), order="F")
-        np.multiply(-np.sin(th), sw, out=C[:, 0])
-        np.multiply(np.cos(th), sw, out=C[:, 1])
+        th = theta[level.free]
+        C = np.empty((len(T), 2), order="F")
+        np.multiply(np.sin(th), -level.sw, out=C[:, 0])
+        np.multiply(np.cos(th), level.sw, out=C[:, 1])
         Q = _range_basis(C)
         G = T @ Q
         B = Q.T @ G
-        B.flat[::len(B) + 1] += math.sqrt(d @ d + 2.0 * (e @ e)) + 1.0
+        B.flat[::len(B) + 1] += level.norm + float(np.abs(N).max()) + 1.0
         T -= Q @ G.T
         T -= (G - Q @ B) @ Q.T
     return float(dsyevr(T, compute_v=0, range="I", il=1, iu=1)[0][0])
@@ -105,13 +115,15 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
     folds: margins near zero), it is redone on ``GRID`` and ``GRID/2`` intervals.
     """
     L = float(s[-1] - s[0])
-    n = len(s) - 1
-    step = max(1, int(np.ceil(n / GRID)))
-    args = (s, theta, axial, EI_elem)
-    mid = _smallest(*args, 2 * step, hold_end_heading, hold_end_position)
-    coarse = _smallest(*args, 4 * step, hold_end_heading, hold_end_position)
+    step = max(1, math.ceil((len(s) - 1) / GRID))
+    key = (s.tobytes(), EI_elem.tobytes())
+
+    def smallest(step: int) -> float:
+        return _smallest(_level(*key, step, hold_end_heading), theta, axial, hold_end_position)
+    mid = smallest(2 * step)
+    coarse = smallest(4 * step)
     mu = (4.0 * mid - coarse) / 3.0
     if abs(mid - coarse) > REFINE * abs(mu):
-        fine = _smallest(*args, step, hold_end_heading, hold_end_position)
+        fine = smallest(step)
         mu = (4.0 * fine - mid) / 3.0
     return mu * L**2 * len(EI_elem) / float(EI_elem.sum())
