@@ -68,9 +68,14 @@ class ElementData:
 
 def _sinc(u: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
     """S(u) = sin(u)/u and (if asked) S'(u); Taylor series (error < 1e-17) when all |u| < 0.05."""
-    if float(np.abs(u).max(initial=0.0)) < 0.05:
+    if float(np.abs(u).max()) < 0.05:
         u2 = u * u
-        S = 1.0 - u2 * (1.0 / 6.0 - u2 * (1.0 / 120.0 - u2 / 5040.0))
+        S = u2 * (-1.0 / 5040.0)
+        S += 1.0 / 120.0
+        S *= u2
+        S -= 1.0 / 6.0
+        S *= u2
+        S += 1.0
         return S, (-u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)) if derivative else None)
     us = np.where(u == 0.0, 1.0, u)
     S = np.where(u == 0.0, 1.0, np.sin(us) / us)
@@ -110,12 +115,14 @@ def residuals(X: FloatArray, el: ElementData, jacobian: bool = True, out: FloatA
     R[1] = dx - (C * ct + W * st)                # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
     R[2] = dy - (C * st - W * ct)
     R[3] = dm - (nxm * dy - nym * dx)
-    R[4] = dX[4] + f[0] * h
-    R[5] = dX[5] + f[1] * h
+    R[4] = dX[4]
+    R[5] = dX[5]
     g12 = h * h / 12.0 if jacobian or el.loaded else 0.0
     ft = f[0] * ct + f[1] * st if jacobian or el.loaded else 0.0   # f·t̄
     if el.loaded:
         R[3] += g12 * dth * ft
+        R[4] += f[0] * h
+        R[5] += f[1] * h
     if P:
         R[4] += P * dy
         R[5] -= P * dx
