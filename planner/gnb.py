@@ -223,7 +223,7 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
             raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it,
                                    residual=norm) from exc
         while True:
-            X_new = X + g * dz
+            X_new = X + dz if g == 1.0 else X + g * dz
             F_new, norm_new = _equations(X_new, el, bc, end_condition)   # nan compares False
             limit_new = _tolerance(X_new, tol)
             done = norm_new <= limit_new
@@ -500,7 +500,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     stable = None
     if stability:
         ax_nodes = X[:, 4] * c_n + X[:, 5] * s_n
-        margin = stability_margin(ln, X[:, 2], ax_nodes, el.EI,
+        margin = stability_margin(ln, slopes[:2], ax_nodes, el.EI,
                                   hold_end_heading=end_condition == "clamped",
                                   hold_end_position=end_condition != "free")
         stable = bool(margin > STABILITY_THRESHOLD)

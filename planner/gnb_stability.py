@@ -81,34 +81,34 @@ def _range_basis(C: FloatArray) -> FloatArray:
     return dorgqr(qr, tau)[0][:, :rank]
 
 
-def _smallest(level: _Level, theta: FloatArray, axial: FloatArray, hold_end_position: bool) -> float:
-    """μ of the finite-difference second variation on one grid."""
-    N = axial[level.free]
+def _smallest(level: _Level, tangent: FloatArray, axial: FloatArray, axial_max: float,
+              hold_end_position: bool) -> float:
+    """μ of the finite-difference second variation on one grid (``axial_max`` = max |axial|)."""
     T = level.T0.copy()
-    T.flat[::len(T) + 1] += N
+    T.flat[::len(T) + 1] += axial[level.free]
     if hold_end_position:
         # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
         # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
         # eigenvalues plus α (once per column of Q); α above ‖T‖ keeps those above the
         # smallest constrained one.
-        th = theta[level.free]
         C = np.empty((len(T), 2), order="F")
-        np.multiply(np.sin(th), -level.sw, out=C[:, 0])
-        np.multiply(np.cos(th), level.sw, out=C[:, 1])
+        np.multiply(tangent[1, level.free], -level.sw, out=C[:, 0])
+        np.multiply(tangent[0, level.free], level.sw, out=C[:, 1])
         Q = _range_basis(C)
         G = T @ Q
         B = Q.T @ G
-        B.flat[::len(B) + 1] += level.norm + float(np.abs(N).max()) + 1.0
+        B.flat[::len(B) + 1] += level.norm + axial_max + 1.0
         T -= Q @ G.T
         T -= (G - Q @ B) @ Q.T
     return float(dsyevr(T, compute_v=0, range="I", il=1, iu=1)[0][0])
 
 
-def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
+def stability_margin(s: FloatArray, tangent: FloatArray, axial: FloatArray, EI_elem: FloatArray,
                      hold_end_heading: bool, hold_end_position: bool) -> float:
     """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
 
-    ``s``, ``theta``, ``axial`` are node values (n + 1); ``EI_elem`` per element (n).
+    ``s``, ``axial`` are node values (n + 1), ``tangent`` the node tangents (cos θ, sin θ),
+    shape (2, n + 1); ``EI_elem`` per element (n).
     μ is computed on about ``GRID/2`` and ``GRID/4`` intervals and Richardson-extrapolated
     (the finite-difference error is O(h²) with an even expansion, so the result is fourth
     order). If the extrapolation changes μ by more than ``REFINE`` of its value (loops,
@@ -117,9 +117,10 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
     L = float(s[-1] - s[0])
     step = max(1, math.ceil((len(s) - 1) / GRID))
     key = (s.tobytes(), EI_elem.tobytes())
+    axial_max = float(np.abs(axial).max())
 
     def smallest(step: int) -> float:
-        return _smallest(_level(*key, step, hold_end_heading), theta, axial, hold_end_position)
+        return _smallest(_level(*key, step, hold_end_heading), tangent, axial, axial_max, hold_end_position)
     mid = smallest(2 * step)
     coarse = smallest(4 * step)
     mu = (4.0 * mid - coarse) / 3.0
