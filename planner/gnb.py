@@ -93,6 +93,9 @@ class GNBResult(Curve):
     elastic: bool | None = None
     nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NSTATE)))
     _factor: "_Factor | None" = field(default=None, repr=False)
+    #: (reference EI, nondimensional EI per element) when the nodes solve load-free,
+    #: inextensible element equations: these hold again at another length (scale-free).
+    _unloaded_stiffness: tuple[float, FloatArray] | None = field(default=None, repr=False)
 
 
 def _positive(name: str, value: float) -> float:
@@ -147,13 +150,18 @@ def _band_index(n: int, end_condition: str) -> tuple[FloatArray, FloatArray]:
 _END_STATES = {"clamped": np.array([0, 1, 2]), "pinned": np.array([0, 1, 3]), "free": np.array([3, 4, 5])}
 
 
-def _equations(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str) -> tuple[FloatArray, float]:
+def _equations(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
+               elements: bool = True) -> tuple[FloatArray, float]:
     """The discrete equations F (3 start conditions, 6 residuals per element, 3 end
-    conditions; the Newton system's row order) and max |F| (nan if not finite)."""
+    conditions; the Newton system's row order) and max |F| (nan if not finite).
+    ``elements=False``: the element rows are taken as zero (known to hold)."""
     F = np.empty(NSTATE * len(X))
     F[:3] = X[0, :3] - bc[:3]
     F[-3:] = X[-1, _END_STATES[end_condition]] - bc[3:]
-    residuals(X, el, False, out=F[3:-3].reshape(-1, NSTATE).T)
+    if elements:
+        residuals(X, el, False, out=F[3:-3].reshape(-1, NSTATE).T)
+    else:
+        F[3:-3] = 0.0
     norm = float(np.abs(F).max())
     return F, norm if math.isfinite(norm) else math.nan
 
@@ -194,8 +202,8 @@ def _tolerance(X: FloatArray, tol: float) -> float:
 
 
 def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
-            tol: float, max_iterations: int, factor: _Factor | None = None
-            ) -> tuple[FloatArray, int, float, _Factor | None]:
+            tol: float, max_iterations: int, factor: _Factor | None = None,
+            elements_hold: bool = False) -> tuple[FloatArray, int, float, _Factor | None]:
     """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
 
     The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
@@ -203,10 +211,16 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     steps, also from a warm start's ``factor``) while a full step reduces the residual by
     ``CHORD_CONTRACTION``; otherwise the Jacobian is re-evaluated at the current point. The tolerance is
     relative to the largest nondimensional moment/force (at least 1), i.e. to the size of
-    the terms balanced.
+    the terms balanced. ``elements_hold``: the element equations hold at ``X`` to a
+    previous solve's tolerance (a warm start): the first step takes only the boundary rows;
+    every residual that decides anything afterwards is evaluated in full.
     """
-    F, norm = _equations(X, el, bc, end_condition)
+    F, norm = _equations(X, el, bc, end_condition, not elements_hold)
     limit = _tolerance(X, tol)
+    exact = not elements_hold
+    if not exact and norm <= limit:
+        F, norm = _equations(X, el, bc, end_condition)
+        exact = True
     g = 1.0
     it = 0
     fresh = False                                    # factor evaluated at the current point?
@@ -239,8 +253,11 @@ def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
                 raise ConvergenceError("GNB iteration stalled (retardation coefficient below 1e-6)",
                                        iterations=it, residual=norm)
         if factor is None:                           # stale Jacobian: refresh, same point
+            if not exact:
+                F, norm = _equations(X, el, bc, end_condition)
+                exact = True
             continue
-        X, F, norm, limit = X_new, F_new, norm_new, limit_new
+        X, F, norm, limit, exact = X_new, F_new, norm_new, limit_new, True
         if fresh and g_used < 1.0:                   # still globalising: no chord step next
             factor = None
         fresh = False
@@ -406,8 +423,12 @@ def solve(
     factor = guess._factor if isinstance(guess, GNBResult) else None
     if factor is not None and (factor.elements != n or factor.end_condition != end_condition):
         factor = None
+    unloaded = not (el.loaded or el.P or el.compliance)
+    held = guess._unloaded_stiffness if positioned and unloaded else None  # type: ignore[union-attr]
+    elements_hold = held is not None and held[0] == EIr and np.array_equal(held[1], el.EI)
     try:
-        X, iterations, resid, factor = _newton(X, el, bc, end_condition, tol, max_iterations, factor)
+        X, iterations, resid, factor = _newton(X, el, bc, end_condition, tol, max_iterations, factor,
+                                               elements_hold)
     except ConvergenceError:
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
@@ -419,7 +440,8 @@ def solve(
         easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
         return _continue(easy, start, end, L, kwargs)
     return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
-                   samples_per_element, radius, yield_strain, label, factor)
+                   samples_per_element, radius, yield_strain, label, factor,
+                   (EIr, el.EI) if unloaded else None)
 
 
 @lru_cache(maxsize=8)
@@ -473,7 +495,8 @@ def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: Floa
 def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
             resid: float, end_condition: str, stability: bool, spe: int,
             radius: float | None, yield_strain: float | None, label: str,
-            factor: _Factor | None = None) -> GNBResult:
+            factor: _Factor | None = None, unloaded_stiffness: tuple[float, FloatArray] | None = None
+            ) -> GNBResult:
     ell = element_lengths(X, el)
     ln = np.empty(len(X))
     ln[0] = 0.0
@@ -519,7 +542,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         bending_energy=q_dim, elastic_energy=elastic_energy, reference_length=L,
         iterations=iterations, residual=resid, elements=len(el.h), end_condition=end_condition,
         stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
-        elastic=elastic, nodes=nodes, _factor=factor,
+        elastic=elastic, nodes=nodes, _factor=factor, _unloaded_stiffness=unloaded_stiffness,
     )
 
 
@@ -530,7 +553,7 @@ def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBR
         return current
     t = (L_next - current.reference_length) / (current.reference_length - older.reference_length)
     nodes = current.nodes + t * (current.nodes - older.nodes)
-    return dataclasses.replace(current, nodes=nodes, reference_length=L_next)
+    return dataclasses.replace(current, nodes=nodes, reference_length=L_next, _unloaded_stiffness=None)
 
 
 def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
