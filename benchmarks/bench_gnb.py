@@ -35,6 +35,9 @@ PROBLEMS = [  # label, start, end, length
     ("buckled, L=1.5d", Pose(0, 0, 0), Pose(100, 0, 0), 150.0),
 ]
 TOL = 1e-9
+#: Timed calls per GNB median (a GNB solve takes about a millisecond; the medians of 101
+#: calls move less with the load of a shared machine than those of 31).
+GNB_REPEAT = 101
 
 
 def _rhs(_s: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -86,10 +89,11 @@ def main() -> None:
         rs.RTOL = rs.ATOL = 1e-10
         neighbour = gnb.solve(s, e, L - 1.0, tol=TOL)
 
-        t_cold = median_time(lambda: gnb.solve(s, e, L, tol=TOL), 31)
-        t_warm = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour), 31)
-        t_cold_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, stability=False), 31)
-        t_warm_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False), 31)
+        t_cold = median_time(lambda: gnb.solve(s, e, L, tol=TOL), GNB_REPEAT)
+        t_warm = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour), GNB_REPEAT)
+        t_cold_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, stability=False), GNB_REPEAT)
+        t_warm_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False),
+                                GNB_REPEAT)
         err_gnb = abs(w.bending_energy - ref.quality) / ref.quality
 
         mesh, z0 = _arc_guess(s, th_end)

@@ -87,6 +87,10 @@ def _smallest(level: _Level, tangent: FloatArray, axial: FloatArray, axial_max: 
     T = level.T0.copy()
     T.flat[::len(T) + 1] += axial[level.free]
     if hold_end_position:
+        if len(T) < 3:
+            raise ValueError(f"too few elements for the stability check: its coarse grid has {len(T)} "
+                             f"free nodes, the end-position constraint needs at least 3 (use at least "
+                             f"16 elements, or stability=False)")
         # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
         # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
         # eigenvalues plus α (once per column of Q); α above ‖T‖ keeps those above the
