@@ -297,16 +297,13 @@ def _warm_states(guess: Curve, start: Pose, n: int, L: float) -> tuple[FloatArra
     rot = start.heading - G[0, 2]
     c, s = math.cos(rot), math.sin(rot)
     scale = guess.reference_length / L
+    Rt = np.array([[c, s], [-s, c]])                 # transposed rotation by rot
     X = np.empty((n + 1, NSTATE))
     if positioned:
-        px, py = G[:, 0] - G[0, 0], G[:, 1] - G[0, 1]
-        X[:, 0] = (c * px - s * py) / guess.reference_length
-        X[:, 1] = (s * px + c * py) / guess.reference_length
+        np.matmul(G[:, :2] - G[0, :2], Rt / guess.reference_length, out=X[:, :2])
     X[:, 2] = G[:, 2] + rot
     X[:, 3] = G[:, 3] * scale
-    nx, ny = G[:, 4], G[:, 5]
-    X[:, 4] = (c * nx - s * ny) * scale**2
-    X[:, 5] = (s * nx + c * ny) * scale**2
+    np.matmul(G[:, 4:], Rt * scale**2, out=X[:, 4:])
     return X, positioned
 
 
@@ -536,7 +533,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         s=s * L, x=x * L + start.x, y=y * L + start.y, heading=th, curvature=kap_d,
         label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": len(el.h),
                                            "iterations": iterations, "residual": resid},
-        force=-nodes[0, 4:6].copy(), moment=-float(nodes[0, 3]),
+        force=-nodes[0, 4:6], moment=-float(nodes[0, 3]),
         end_force=nodes[-1, 4:6].copy(), end_moment=float(nodes[-1, 3]),
         axial_force=axial, shear_force=shear, bending_moment=mm * ms,
         bending_energy=q_dim, elastic_energy=elastic_energy, reference_length=L,
