@@ -14,8 +14,11 @@ energy error against the shooting reference at rtol 1e-12. Prints medians and ra
 from __future__ import annotations
 
 import math
+import statistics
 import sys
+import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_bvp
@@ -38,6 +41,21 @@ TOL = 1e-9
 #: Timed calls per GNB median (a GNB solve takes about a millisecond; the medians of 101
 #: calls move less with the load of a shared machine than those of 31).
 GNB_REPEAT = 101
+
+
+def _interleaved_medians(fns: list[Callable[[], object]], repeat: int) -> list[float]:
+    """Median wall times (s) of ``repeat`` calls of each of ``fns``, called in turn (one
+    round calls each once, after one warm-up round), so that a spell of load on a shared
+    machine falls on all of them alike."""
+    for fn in fns:
+        fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
 
 
 def _rhs(_s: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -89,11 +107,11 @@ def main() -> None:
         rs.RTOL = rs.ATOL = 1e-10
         neighbour = gnb.solve(s, e, L - 1.0, tol=TOL)
 
-        t_cold = median_time(lambda: gnb.solve(s, e, L, tol=TOL), GNB_REPEAT)
-        t_warm = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour), GNB_REPEAT)
-        t_cold_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, stability=False), GNB_REPEAT)
-        t_warm_ns = median_time(lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False),
-                                GNB_REPEAT)
+        t_cold, t_warm, t_cold_ns, t_warm_ns = _interleaved_medians([
+            lambda: gnb.solve(s, e, L, tol=TOL),
+            lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour),
+            lambda: gnb.solve(s, e, L, tol=TOL, stability=False),
+            lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False)], GNB_REPEAT)
         err_gnb = abs(w.bending_energy - ref.quality) / ref.quality
 
         mesh, z0 = _arc_guess(s, th_end)
