@@ -506,7 +506,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     spe_EI[:-1] = np.repeat(el.EI, spe)
     spe_EI[-1] = el.EI[-1]
     per_element = quality_per_element(X[:, 3], slopes[2], ell, el.EI)
-    q = float(np.sum(per_element))
+    q = float(per_element.sum())
     # dimensional
     ms, fs = EIr / L, EIr / L**2
     nodes = X * np.array([L, L, 1.0, ms, fs, fs])
@@ -528,7 +528,7 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     max_strain = None if radius is None else kmax * float(radius)
     elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
     q_dim = q / L
-    elastic_energy = 0.5 * EIr * float(np.sum(per_element * el.EI)) / L
+    elastic_energy = 0.5 * EIr * float(per_element @ el.EI) / L
     return GNBResult(
         s=s * L, x=x * L + start.x, y=y * L + start.y, heading=th, curvature=kap_d,
         label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": len(el.h),

@@ -42,6 +42,7 @@ class _Level:
     free: NDArray[np.intp]        # node indices of the free unknowns
     T0: FloatArray                # dense tridiagonal, the bending term (scaled by w^(−1/2))
     sw: FloatArray                # √w at the free nodes (w: the nodes' trapezoid weights)
+    minus_sw: FloatArray          # −√w
     norm: float                   # Frobenius norm of T0
 
 
@@ -69,7 +70,7 @@ def _level(s_bytes: bytes, EI_bytes: bytes, step: int, hold_end_heading: bool) -
     T0 = np.zeros((m, m))
     T0.flat[::m + 1] = d / w
     T0.flat[1::m + 1] = T0.flat[m::m + 1] = -k[1:m] / (sw[:-1] * sw[1:])
-    return _Level(idx[1:m + 1], T0, sw, float(np.linalg.norm(T0)))
+    return _Level(idx[1:m + 1], T0, sw, -sw, float(np.linalg.norm(T0)))
 
 
 def _range_basis(C: FloatArray) -> FloatArray:
@@ -96,7 +97,7 @@ def _smallest(level: _Level, tangent: FloatArray, axial: FloatArray, axial_max: 
         # eigenvalues plus α (once per column of Q); α above ‖T‖ keeps those above the
         # smallest constrained one.
         C = np.empty((len(T), 2), order="F")
-        np.multiply(tangent[1, level.free], -level.sw, out=C[:, 0])
+        np.multiply(tangent[1, level.free], level.minus_sw, out=C[:, 0])
         np.multiply(tangent[0, level.free], level.sw, out=C[:, 1])
         Q = _range_basis(C)
         G = T @ Q
@@ -104,7 +105,8 @@ def _smallest(level: _Level, tangent: FloatArray, axial: FloatArray, axial_max: 
         B.flat[::len(B) + 1] += level.norm + axial_max + 1.0
         T -= Q @ G.T
         T -= (G - Q @ B) @ Q.T
-    return float(dsyevr(T, compute_v=0, range="I", il=1, iu=1)[0][0])
+    # T is symmetric: its transpose is the same matrix in LAPACK's (column-major) order
+    return float(dsyevr(T.T, compute_v=0, range="I", il=1, iu=1, overwrite_a=1)[0][0])
 
 
 def stability_margin(s: FloatArray, tangent: FloatArray, axial: FloatArray, EI_elem: FloatArray,
