@@ -442,13 +442,14 @@ def solve(
 
 
 @lru_cache(maxsize=8)
-def _hermite_basis(spe: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Sample fractions u, cubic Hermite basis (4, spe) and its integrals from 0 to u."""
+def _hermite_basis(spe: int) -> tuple[FloatArray, FloatArray]:
+    """Sample fractions u and the cubic Hermite basis beside its integrals from 0 to u,
+    shape (4, 2 spe): columns :spe the values, spe: the integrals."""
     u = np.arange(spe) / spe
     values = np.array([2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2])
     integrals = np.array([u - u**3 + u**4 / 2, u**2 / 2 - 2 * u**3 / 3 + u**4 / 4,
                           u**3 - u**4 / 2, -(u**3) / 3 + u**4 / 4])
-    return u, values, integrals
+    return u, np.concatenate([values, integrals], axis=1)
 
 
 def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: FloatArray,
@@ -462,7 +463,7 @@ def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: Floa
     the nodes, shape (3, n + 1).
     """
     n = len(el.h)
-    u, values, integrals = _hermite_basis(spe)
+    u, basis = _hermite_basis(spe)
     # Hermite coefficients of x, y, m per element: value and ℓ·slope at both ends
     coef = np.empty((3, n, 4))
     values_at_nodes = X[:, (0, 1, 3)].T
@@ -473,8 +474,10 @@ def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: Floa
     flat = np.empty((7, n * spe + 1))
     out = flat[:, :-1].reshape(7, n, spe)               # a view: the samples of each element
     out[0] = ln[:-1, None] + ell[:, None] * u
-    out[(1, 2, 4), :, :] = coef @ values
-    out[3] = X[:-1, 2, None] + (ell / el.EI)[:, None] * (coef[2] @ integrals)
+    both = coef @ basis                                 # values and integrals of x, y, m
+    out[(1, 2, 4), :, :] = both[:, :, :spe]
+    l_EI = ell / el.EI if el.compliance else el.h_EI
+    out[3] = X[:-1, 2, None] + l_EI[:, None] * both[2, :, spe:]
     out[5] = X[:-1, 4, None]
     out[6] = X[:-1, 5, None]
     if el.f.any():
