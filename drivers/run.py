@@ -27,7 +27,7 @@ from planner.config import CellConfig, JointSpec
 from planner.job_output import save_figure
 from planner.timing import parametrize
 from planner.trajectory import JointTrajectory
-from planner.progress import Progress, StderrProgress, silent
+from planner.progress import Progress, as_callback
 
 DriverName = Literal["sim", "dynamixel"]
 
@@ -85,20 +85,11 @@ def _start_video(drv: Driver, video: str | Path | None, notes: list[str]) -> Non
         notes.append(f"no video: {exc}")
 
 
-def _shape_report(plan: Any, drv: Driver) -> dict[str, Any]:
-    """Simulated against planned geometry (:func:`sim.evaluate.summary`: mm, rad); empty for
-    drivers that record no samples (real servos)."""
-    samples = getattr(drv, "samples", None)
-    if not samples:
-        return {}
-    from sim import evaluate
-
-    return evaluate.summary(plan, samples)
-
-
-def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], path: str | Path) -> Path:
+def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], errs: dict[str, np.ndarray],
+                     path: str | Path) -> Path:
     """Simulated against planned geometry: wire shapes at a few steps (wire cell) or the tool
-    point's track on the planned cut path (blade cell), and the error (mm) against time (s)."""
+    point's track on the planned cut path (blade cell), and the errors ``errs``
+    (:func:`sim.evaluate.errors`, mm) against time (s)."""
     from matplotlib.figure import Figure
 
     from sim import evaluate
@@ -107,23 +98,21 @@ def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], path
     ax_xy, ax_e = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1]})
     if config.job_kind == "wire":
         steps = plan.steps
-        picked = evaluate.nearest_samples(np.array([st.time for st in steps]), samples)
+        picked = evaluate.nearest_samples(errs["time_s"], samples)
         for k in sorted({0, len(steps) // 2, len(steps) - 1}):
             ax_xy.plot(steps[k].shape.x, steps[k].shape.y, "-", color="tab:blue", lw=1.5,
                        label="planned GNB shape" if k == 0 else None)
             ax_xy.plot(picked[k].wire[:, 0], picked[k].wire[:, 1], "o", color="tab:red", ms=2.5,
                        label="simulated wire (MuJoCo flexcomp)" if k == 0 else None)
-        ax_e.plot([st.time for st in steps], evaluate.wire_shape_errors(plan, samples), color="tab:red",
-                  label="wire vs planned shape")
-        ax_e.plot([st.time for st in steps], evaluate.wire_model_errors(plan, samples), color="tab:gray",
+        ax_e.plot(errs["time_s"], errs["wire_shape_error_mm"], color="tab:red", label="wire vs planned shape")
+        ax_e.plot(errs["time_s"], errs["wire_model_error_mm"], color="tab:gray",
                   label="wire vs GNB between the clamps reached (the wire model)")
         ax_xy.set_title("wire at start, middle and goal")
     else:
         tool = np.array([[sm.tools[0].x, sm.tools[0].y] for sm in samples])
         ax_xy.plot(plan.poses.x, plan.poses.y, "-", color="tab:blue", lw=1.5, label="planned tool path")
         ax_xy.plot(tool[:, 0], tool[:, 1], ".", color="tab:red", ms=1.5, label="simulated tool point")
-        ax_e.plot([sm.t for sm in samples], evaluate.tool_path_errors(plan, samples), color="tab:red",
-                  label="tool point vs planned path")
+        ax_e.plot(errs["time_s"], errs["tool_path_error_mm"], color="tab:red", label="tool point vs planned path")
         ax_xy.set_title("cut path")
     ax_xy.set_aspect("equal")
     ax_xy.set_xlabel("x [mm]")
@@ -167,7 +156,7 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
     (simulated vs planned geometry in mm, sim only), ``notes`` and ``files``.
     A stream that ends with an error still writes its log before the error is raised.
     """
-    report = progress if callable(progress) else (StderrProgress() if progress else silent)
+    report = as_callback(progress)
     out = Path(out_dir)
     job_plan = jobs.plan(config, progress=report)
     files = jobs.write_plan(config, job_plan, out)
@@ -196,13 +185,18 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
             partial.to_csv(out / "log.csv")
         raise
     files += [log.to_csv(out / "log.csv"), plot_tracking(log, out / "tracking.png")]
-    samples = getattr(drv, "samples", None)
+    samples = getattr(drv, "samples", None)  # recorded by simulated drivers only
+    shape: dict[str, Any] = {}
     if samples:
-        files.append(plot_sim_vs_plan(config, job_plan, samples, out / "sim_vs_plan.png"))
+        from sim import evaluate
+
+        errs = evaluate.errors(job_plan, samples)
+        shape = evaluate.summary(job_plan, samples, errs)
+        files.append(plot_sim_vs_plan(config, job_plan, samples, errs, out / "sim_vs_plan.png"))
     video_path = getattr(drv, "video_path", None)
     if video_path is not None:
         files.append(Path(video_path))
-    summary = {"plan": plan_summary, "driver": driver, "realtime": realtime, "stream": log.summary(), "shape": _shape_report(job_plan, drv),
+    summary = {"plan": plan_summary, "driver": driver, "realtime": realtime, "stream": log.summary(), "shape": shape,
                "notes": notes, "files": [str(f) for f in files]}
     summary_path = out / "run.json"
     summary["files"].append(str(summary_path))

@@ -15,7 +15,7 @@ from types import ModuleType
 from typing import Any, Sequence
 
 from planner.config import CellConfig
-from planner.progress import Progress, StderrProgress, silent
+from planner.progress import Progress, as_callback
 
 def job_module(config: CellConfig) -> ModuleType:
     """The planner module of the config's job kind (``planner.wire`` or ``planner.blade``)."""
@@ -30,14 +30,6 @@ def job_module(config: CellConfig) -> ModuleType:
     raise ValueError(f"unknown job kind {config.job_kind!r} in {config.path}; expected 'wire' or 'blade'")
 
 
-def _progress(progress: bool | Progress | None) -> Progress:
-    if progress is True:
-        return StderrProgress()
-    if not progress:
-        return silent
-    return progress
-
-
 def plan(config: CellConfig, progress: bool | Progress | None = False) -> Any:
     """Plan the job of ``config``; returns a ``WirePlan`` or ``BladePlan``.
 
@@ -47,7 +39,7 @@ def plan(config: CellConfig, progress: bool | Progress | None = False) -> Any:
     """
     module = job_module(config)
     planner_fn = module.plan_wire if config.job_kind == "wire" else module.plan_blade
-    return planner_fn(config, progress=_progress(progress))
+    return planner_fn(config, progress=as_callback(progress))
 
 
 def write_plan(config: CellConfig, job_plan: Any, out_dir: str | Path) -> list[Path]:

@@ -46,3 +46,12 @@ class StderrProgress:
 
 def silent(stage: str, fraction: float) -> None:
     """A progress callback that reports nothing."""
+
+
+def as_callback(progress: bool | Progress | None) -> Progress:
+    """``True`` → a :class:`StderrProgress`; ``False``/``None`` → :func:`silent`; a callable as is."""
+    if progress is True:
+        return StderrProgress()
+    if not progress:
+        return silent
+    return progress

@@ -107,7 +107,25 @@ def _stats(name: str, unit: str, values: FloatArray) -> dict[str, float]:
             f"{name}_final_{unit}": float(values[-1])}
 
 
-def summary(plan: WirePlan | BladePlan, samples: Sequence[SimSample]) -> dict[str, Any]:
+def errors(plan: WirePlan | BladePlan, samples: Sequence[SimSample]) -> dict[str, FloatArray]:
+    """The error arrays of a run, each computed once, with the times they belong to (s).
+
+    Wire job, per planned step: ``time_s``, ``wire_shape_error_mm`` (:func:`wire_shape_errors`),
+    ``wire_model_error_mm`` (:func:`wire_model_errors`). Blade job, per sample: ``time_s``,
+    ``tool_path_error_mm``, ``tool_heading_error_rad``.
+    """
+    if isinstance(plan, WirePlan):
+        return {"time_s": np.array([st.time for st in plan.steps]),
+                "wire_shape_error_mm": wire_shape_errors(plan, samples),
+                "wire_model_error_mm": wire_model_errors(plan, samples)}
+    if isinstance(plan, BladePlan):
+        return {"time_s": _times(samples), "tool_path_error_mm": tool_path_errors(plan, samples),
+                "tool_heading_error_rad": tool_heading_errors(plan, samples)}
+    raise TypeError(f"plan must be a WirePlan or a BladePlan, got {type(plan).__name__}")
+
+
+def summary(plan: WirePlan | BladePlan, samples: Sequence[SimSample],
+            errs: dict[str, FloatArray] | None = None) -> dict[str, Any]:
     """What the run achieved against the plan, as a flat JSON-ready dict (mm, rad, s).
 
     Wire job: ``wire_shape_error_{max,median,final}_mm`` (:func:`wire_shape_errors`) and
@@ -115,22 +133,21 @@ def summary(plan: WirePlan | BladePlan, samples: Sequence[SimSample]) -> dict[st
     clamp position error ``clamp_position_error_max_mm`` (simulated vs planned clamp poses at
     the steps). Blade job: ``tool_path_error_{max,median,final}_mm`` and
     ``tool_heading_error_{max,median,final}_rad``. Both: ``simulated_time_s``, ``samples``.
+    ``errs``: the arrays of :func:`errors` when the caller has them already.
     """
+    errs = errors(plan, samples) if errs is None else errs
     out: dict[str, Any] = {"simulated_time_s": float(_times(samples)[-1]), "samples": len(samples)}
+    for key, values in errs.items():
+        if key != "time_s":
+            name, unit = key.rsplit("_", 1)
+            out.update(_stats(name, unit, values))
     if isinstance(plan, WirePlan):
-        out.update(_stats("wire_shape_error", "mm", wire_shape_errors(plan, samples)))
-        out.update(_stats("wire_model_error", "mm", wire_model_errors(plan, samples)))
-        picked = nearest_samples(np.array([st.time for st in plan.steps]), samples)
+        picked = nearest_samples(errs["time_s"], samples)
         out["clamp_position_error_max_mm"] = float(max(
             max(sm.clamps[0].distance_to(st.left), sm.clamps[1].distance_to(st.right))  # type: ignore[index]
             for sm, st in zip(picked, plan.steps)))
-    elif isinstance(plan, BladePlan):
-        out.update(_stats("tool_path_error", "mm", tool_path_errors(plan, samples)))
-        out.update(_stats("tool_heading_error", "rad", tool_heading_errors(plan, samples)))
-    else:
-        raise TypeError(f"plan must be a WirePlan or a BladePlan, got {type(plan).__name__}")
     return out
 
 
 __all__ = ["nearest_samples", "wire_distance", "wire_shape_errors", "wire_model_errors", "tool_path_errors",
-           "tool_heading_errors", "summary"]
+           "tool_heading_errors", "errors", "summary"]
