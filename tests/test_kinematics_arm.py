@@ -78,10 +78,14 @@ def test_round_trip_two_joints(q1, q2):
 @settings(max_examples=50, deadline=None)
 @given(joint, joint.filter(lambda v: abs(v) > 0.02), joint)
 def test_round_trip_three_joints(q1, q2, q3):
-    q = np.array([q1, q2, q3])
-    pose = ARM3.fk(q)
-    sol = ARM3.ik(Pose(*pose), branch=int(np.sign(q2)))
-    got = ARM3.fk(sol)
+    assert_three_joint_round_trip(ARM3, np.array([q1, q2, q3]))
+
+
+def assert_three_joint_round_trip(a, q):
+    """FK then closed-form IK on the elbow branch of q: the same pose and the same angles."""
+    pose = a.fk(q)
+    sol = a.ik(Pose(*pose), branch=int(np.sign(q[1])))
+    got = a.fk(sol)
     np.testing.assert_allclose(got[:2], pose[:2], atol=1e-8)
     assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-9
     np.testing.assert_allclose(sol, q, atol=1e-7)
@@ -132,13 +136,7 @@ def test_round_trip_two_joints_with_tool_offset(q1, q2, tool):
 @given(joint, joint.filter(lambda v: abs(v) > 0.02), joint, TOOLS)
 def test_round_trip_three_joints_with_tool_offset(q1, q2, q3, tool):
     a = arm([180.0, 150.0, 50.0], Pose(0, -250, math.pi / 2), tool=Pose(*tool))
-    q = np.array([q1, q2, q3])
-    pose = a.fk(q)
-    sol = a.ik(Pose(*pose), branch=int(np.sign(q2)))
-    got = a.fk(sol)
-    np.testing.assert_allclose(got[:2], pose[:2], atol=1e-8)
-    assert abs(math.remainder(got[2] - pose[2], 2 * math.pi)) < 1e-9
-    np.testing.assert_allclose(sol, q, atol=1e-7)
+    assert_three_joint_round_trip(a, np.array([q1, q2, q3]))
 
 
 @settings(max_examples=25, deadline=None)
