@@ -13,7 +13,7 @@ import numpy as np
 import scipy.interpolate as si
 from scipy.integrate import quad
 
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from planner import fairness
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import BSpline
@@ -73,10 +73,7 @@ def main() -> None:
     rows.append(("bending energy of BZ 110 (rtol 1e-10)", median_time(lambda: fairness.bending_energy(bz), 50),
                  "scipy quad", median_time(quad_energy, 50), abs(fairness.bending_energy(bz) - quad_energy())))
 
-    print("| case | wireplan | peer | peer time | wireplan / peer | max abs difference |")
-    print("|---|---:|---|---:|---:|---:|")
-    for name, ours_t, peer, peer_t, diff in rows:
-        print(f"| {name} | {ours_t * 1e3:.3f} ms | {peer} | {peer_t * 1e3:.3f} ms | {ours_t / peer_t:.2f} | {diff:.1e} |")
+    print_side_by_side(rows, "case")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize, root
 
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from planner import synthesis as S
 from planner import weights as W
 from planner.curves.rational import RationalBezier
@@ -94,10 +94,7 @@ def main() -> None:
                      quad_energy, [0.0, 0.0], method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-14}), 3),
                  f"{np.abs(design.weights[1:3] - np.exp(nm.x)).max():.1e}"))
 
-    print("| task | wireplan [ms] | peer | peer [ms] | wireplan / peer | max difference |")
-    print("|---|---:|---|---:|---:|---:|")
-    for task, ours_t, peer_name, peer_t, diff in rows:
-        print(f"| {task} | {1e3 * ours_t:.2f} | {peer_name} | {1e3 * peer_t:.2f} | {ours_t / peer_t:.3f} | {diff} |")
+    print_side_by_side(rows, "task")
 
 
 if __name__ == "__main__":

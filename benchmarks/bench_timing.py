@@ -22,7 +22,7 @@ import toppra as ta
 import toppra.algorithm as algo
 import toppra.constraint as constraint
 
-from bench_curves import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import blade
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Pose

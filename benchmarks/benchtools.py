@@ -16,3 +16,13 @@ def median_time(fn: Callable[[], object], repeat: int = 15) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
+
+
+def print_side_by_side(rows: list[tuple[str, float, str, float, float | str]], first: str = "case") -> None:
+    """A Markdown table of (name, wireplan s, peer name, peer s, difference) rows: times in ms
+    and their ratio wireplan / peer; a float difference printed as %.1e, a string as is."""
+    print(f"| {first} | wireplan [ms] | peer | peer [ms] | wireplan / peer | max difference |")
+    print("|---|---:|---|---:|---:|---:|")
+    for name, ours_t, peer, peer_t, diff in rows:
+        shown = f"{diff:.1e}" if isinstance(diff, float) else diff
+        print(f"| {name} | {1e3 * ours_t:.3f} | {peer} | {1e3 * peer_t:.3f} | {ours_t / peer_t:.3f} | {shown} |")
