@@ -30,17 +30,17 @@ import dataclasses
 import math
 import sys
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any, Callable, Literal, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from planner.errors import ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose, wrap_angle
-from planner.gnb_elements import NSTATE, ElementData, chord_positions, element_lengths, quality_per_element, residuals
+from planner.gnb_elements import NSTATE, ElementData, chord_positions
 from planner.gnb_guess import guess_states
+from planner.gnb_newton import Factor, newton
+from planner.gnb_samples import ROWS, sample
 from planner.gnb_stability import stability_margin
 
 FloatArray = NDArray[np.float64]
@@ -53,12 +53,9 @@ EndCondition = Literal["clamped", "pinned", "free"]
 DEFAULT_ELEMENTS = 128
 #: Stability threshold on the dimensionless criterion μ L²/EI.
 STABILITY_THRESHOLD = 1e-6
-_BAND = 8
 #: A cold start that fails on a wire shorter than EASY_SLACK × gripper distance is retried
 #: by continuation from that length.
 EASY_SLACK = 1.5
-#: A chord step (reused Jacobian factors) is kept only if it shrinks the residual this much.
-CHORD_CONTRACTION = 0.1
 #: Continuation: at most this many solves per requested length step.
 MAX_CONTINUATION_SOLVES = 40
 
@@ -92,7 +89,7 @@ class GNBResult(Curve):
     max_strain: float | None = None
     elastic: bool | None = None
     nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NSTATE)))
-    _factor: "_Factor | None" = field(default=None, repr=False)
+    _factor: "Factor | None" = field(default=None, repr=False)
     #: (reference EI, nondimensional EI per element) when the nodes solve load-free,
     #: inextensible element equations: these hold again at another length (scale-free).
     _unloaded_stiffness: tuple[float, FloatArray] | None = field(default=None, repr=False)
@@ -126,142 +123,6 @@ def _stiffness(EI: float | ArrayLike, elements: int) -> FloatArray:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise ValueError(f"EI must be positive and finite, got {arr[~(np.isfinite(arr) & (arr > 0))][0]!r}")
     return arr
-
-
-@lru_cache(maxsize=32)
-def _band_index(n: int, end_condition: str) -> tuple[FloatArray, FloatArray]:
-    """Flat indices into LAPACK band storage of the element blocks J (6, 12, n) and the BC rows.
-
-    Unknowns are ordered node by node (6 per node); rows are the 3 start conditions, the
-    6 residuals of each element in turn, and the 3 end conditions: bandwidth 8 + 8. The
-    storage is LAPACK's ``gbsv`` layout (2·8 + 8 + 1 rows; row 2·8 + i − j holds a_ij).
-    """
-    r = np.arange(NSTATE)[:, None, None]
-    k = np.arange(2 * NSTATE)[None, :, None]
-    i = np.arange(n)[None, None, :]
-    rows = 3 + NSTATE * i + r + 0 * k
-    cols = NSTATE * i + k + 0 * r
-    bc_rows = np.array([0, 1, 2] + [3 + NSTATE * n + j for j in range(3)])
-    bc_cols = np.array([0, 1, 2] + [NSTATE * n + j for j in _END_STATES[end_condition]])
-    width = NSTATE * (n + 1)
-    return ((2 * _BAND + rows - cols) * width + cols).ravel(), (2 * _BAND + bc_rows - bc_cols) * width + bc_cols
-
-
-_END_STATES = {"clamped": np.array([0, 1, 2]), "pinned": np.array([0, 1, 3]), "free": np.array([3, 4, 5])}
-
-
-def _equations(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
-               elements: bool = True) -> tuple[FloatArray, float]:
-    """The discrete equations F (3 start conditions, 6 residuals per element, 3 end
-    conditions; the Newton system's row order) and max |F| (nan if not finite).
-    ``elements=False``: the element rows are taken as zero (known to hold)."""
-    F = np.empty(NSTATE * len(X))
-    F[:3] = X[0, :3] - bc[:3]
-    F[-3:] = X[-1, _END_STATES[end_condition]] - bc[3:]
-    if elements:
-        residuals(X, el, False, out=F[3:-3].reshape(-1, NSTATE).T)
-    else:
-        F[3:-3] = 0.0
-    norm = float(np.abs(F).max())
-    return F, norm if math.isfinite(norm) else math.nan
-
-
-@dataclass(frozen=True)
-class _Factor:
-    """LU factors (LAPACK gbtrf) of a banded Newton matrix, reusable for chord steps."""
-
-    lu: FloatArray
-    piv: NDArray[np.int32]
-    elements: int
-    end_condition: str
-
-    def step(self, F: FloatArray) -> FloatArray:
-        """dz with J dz = −F."""
-        dz, info = dgbtrs(self.lu, _BAND, _BAND, -F, self.piv)
-        if info != 0 or not math.isfinite(float(dz.sum())):
-            raise np.linalg.LinAlgError(f"banded back substitution failed (LAPACK gbtrs info {info})")
-        return dz.reshape(self.elements + 1, NSTATE)
-
-
-def _factorize(J: FloatArray, end_condition: str) -> _Factor:
-    """Factor the banded Newton matrix (O(n)); J blocks (6, 12, n) plus identity BC rows."""
-    n = J.shape[2]
-    width = NSTATE * (n + 1)
-    ab = np.zeros((3 * _BAND + 1) * width)
-    flat_el, flat_bc = _band_index(n, end_condition)
-    ab[flat_el] = J.ravel()
-    ab[flat_bc] = 1.0
-    lu, piv, info = dgbtrf(ab.reshape(3 * _BAND + 1, width), _BAND, _BAND, overwrite_ab=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular Newton system (LAPACK gbtrf info {info})")
-    return _Factor(lu, piv, n, end_condition)
-
-
-def _tolerance(X: FloatArray, tol: float) -> float:
-    return tol * max(1.0, float(np.abs(X[:, 3:]).max()))
-
-
-def _newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
-            tol: float, max_iterations: int, factor: _Factor | None = None,
-            elements_hold: bool = False) -> tuple[FloatArray, int, float, _Factor | None]:
-    """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
-
-    The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
-    doubled (up to 1) after each accepted step. The Jacobian's factors are reused (chord
-    steps, also from a warm start's ``factor``) while a full step reduces the residual by
-    ``CHORD_CONTRACTION``; otherwise the Jacobian is re-evaluated at the current point. The tolerance is
-    relative to the largest nondimensional moment/force (at least 1), i.e. to the size of
-    the terms balanced. ``elements_hold``: the element equations hold at ``X`` to a
-    previous solve's tolerance (a warm start): the first step takes only the boundary rows;
-    every residual that decides anything afterwards is evaluated in full.
-    """
-    F, norm = _equations(X, el, bc, end_condition, not elements_hold)
-    limit = _tolerance(X, tol)
-    exact = not elements_hold
-    if not exact and norm <= limit:
-        F, norm = _equations(X, el, bc, end_condition)
-        exact = True
-    g = 1.0
-    it = 0
-    fresh = False                                    # factor evaluated at the current point?
-    while not norm <= limit:
-        if it >= max_iterations:
-            raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
-        it += 1
-        try:
-            if factor is None or g < 1.0:            # chord steps only in the full-step phase
-                _, J = residuals(X, el, True)
-                factor, fresh = _factorize(J, end_condition), True  # type: ignore[arg-type]
-            dz = factor.step(F)
-        except np.linalg.LinAlgError as exc:
-            raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it,
-                                   residual=norm) from exc
-        while True:
-            X_new = X + dz if g == 1.0 else X + g * dz
-            F_new, norm_new = _equations(X_new, el, bc, end_condition)   # nan compares False
-            limit_new = _tolerance(X_new, tol)
-            done = norm_new <= limit_new
-            if not fresh:                            # chord step: keep it only if it contracts
-                if not (done or norm_new <= CHORD_CONTRACTION * norm):
-                    factor = None
-                break
-            if done or norm_new < norm:
-                g_used, g = g, min(1.0, 2.0 * g)
-                break
-            g *= 0.5
-            if g < 1e-6:
-                raise ConvergenceError("GNB iteration stalled (retardation coefficient below 1e-6)",
-                                       iterations=it, residual=norm)
-        if factor is None:                           # stale Jacobian: refresh, same point
-            if not exact:
-                F, norm = _equations(X, el, bc, end_condition)
-                exact = True
-            continue
-        X, F, norm, limit, exact = X_new, F_new, norm_new, limit_new, True
-        if fresh and g_used < 1.0:                   # still globalising: no chord step next
-            factor = None
-        fresh = False
-    return X, it, norm, factor
 
 
 def _chord_turning(start: Pose, end: Pose) -> float:
@@ -424,8 +285,8 @@ def solve(
     held = guess._unloaded_stiffness if positioned and unloaded else None  # type: ignore[union-attr]
     elements_hold = held is not None and held[0] == EIr and np.array_equal(held[1], el.EI)
     try:
-        X, iterations, resid, factor = _newton(X, el, bc, end_condition, tol, max_iterations, factor,
-                                               elements_hold)
+        X, iterations, resid, factor = newton(X, el, bc, end_condition, tol, max_iterations, factor,
+                                              elements_hold)
     except ConvergenceError:
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
@@ -441,110 +302,42 @@ def solve(
                    (EIr, el.EI) if unloaded else None)
 
 
-@lru_cache(maxsize=8)
-def _hermite_basis(spe: int) -> tuple[FloatArray, FloatArray]:
-    """Sample fractions u and the cubic Hermite basis beside its integrals from 0 to u,
-    shape (4, 2 spe): columns :spe the values, spe: the integrals."""
-    u = np.arange(spe) / spe
-    values = np.array([2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2])
-    integrals = np.array([u - u**3 + u**4 / 2, u**2 / 2 - 2 * u**3 / 3 + u**4 / 4,
-                          u**3 - u**4 / 2, -(u**3) / 3 + u**4 / 4])
-    return u, np.concatenate([values, integrals], axis=1)
-
-
-def _samples(X: FloatArray, el: ElementData, spe: int, ell: FloatArray, ln: FloatArray,
-             slopes: FloatArray) -> FloatArray:
-    """Sample each element at ``spe`` points: rows s, x, y, θ, m, n_x, n_y (nondimensional).
-
-    m is the cubic Hermite interpolant of the node moments and slopes m' = n × t, θ its
-    integral, (x, y) the Hermite cubic of the node positions and tangents, and
-    n(s) = n_a − f (s − s_a) + P R90 (r(s) − r_a) exactly (n' = −f + P ν).
-    ``ell``: element lengths, ``ln``: node arc lengths, ``slopes``: (cos θ, sin θ, m') at
-    the nodes, shape (3, n + 1).
-    """
-    n = len(el.h)
-    u, basis = _hermite_basis(spe)
-    # Hermite coefficients of x, y, m per element: value and ℓ·slope at both ends
-    coef = np.empty((3, n, 4))
-    values_at_nodes = X[:, (0, 1, 3)].T
-    coef[:, :, 0] = values_at_nodes[:, :-1]
-    coef[:, :, 2] = values_at_nodes[:, 1:]
-    coef[:, :, 1] = slopes[:, :-1] * ell
-    coef[:, :, 3] = slopes[:, 1:] * ell
-    flat = np.empty((7, n * spe + 1))
-    out = flat[:, :-1].reshape(7, n, spe)               # a view: the samples of each element
-    out[0] = ln[:-1, None] + ell[:, None] * u
-    both = coef @ basis                                 # values and integrals of x, y, m
-    out[(1, 2, 4), :, :] = both[:, :, :spe]
-    l_EI = ell / el.EI if el.compliance else el.h_EI
-    out[3] = X[:-1, 2, None] + l_EI[:, None] * both[2, :, spe:]
-    out[5] = X[:-1, 4, None]
-    out[6] = X[:-1, 5, None]
-    if el.f.any():
-        hu = el.h[:, None] * u
-        out[5] -= el.f[0] * hu
-        out[6] -= el.f[1] * hu
-    if el.P:
-        out[5] -= el.P * (out[2] - X[:-1, 1, None])
-        out[6] += el.P * (out[1] - X[:-1, 0, None])
-    flat[0, -1] = ln[-1]
-    flat[1:, -1] = X[-1]
-    return flat
-
-
 def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
             resid: float, end_condition: str, stability: bool, spe: int,
             radius: float | None, yield_strain: float | None, label: str,
-            factor: _Factor | None = None, unloaded_stiffness: tuple[float, FloatArray] | None = None
+            factor: Factor | None = None, unloaded_stiffness: tuple[float, FloatArray] | None = None
             ) -> GNBResult:
-    ell = element_lengths(X, el)
-    ln = np.empty(len(X))
-    ln[0] = 0.0
-    np.cumsum(ell, out=ln[1:])
-    slopes = np.empty((3, len(X)))
-    c_n, s_n = np.cos(X[:, 2], out=slopes[0]), np.sin(X[:, 2], out=slopes[1])
-    np.subtract(X[:, 4] * s_n, X[:, 5] * c_n, out=slopes[2])
-    s, x, y, th, mm, nx, ny = _samples(X, el, spe, ell, ln, slopes)
-    spe_EI = np.empty(len(s))
-    spe_EI[:-1] = np.repeat(el.EI, spe)
-    spe_EI[-1] = el.EI[-1]
-    per_element = quality_per_element(X[:, 3], slopes[2], ell, el.EI)
-    q = float(per_element.sum())
-    # dimensional
-    ms, fs = EIr / L, EIr / L**2
-    nodes = X * np.array([L, L, 1.0, ms, fs, fs])
+    n = len(el.h)
+    samples = np.empty((len(ROWS), n * spe + 1))
+    node_s, per_element = np.empty(n + 1), np.empty(n)
+    sample(X, el.h, el.EI, el.compliance, el.f, el.P, spe, L, EIr, start.x, start.y, samples, node_s,
+           per_element)
+    s, x, y, th, kap_d, axial, shear, moment = samples
+    nodes = X * np.array([L, L, 1.0, EIr / L, EIr / L**2, EIr / L**2])
     nodes[:, 0] += start.x
     nodes[:, 1] += start.y
-    c, sn = np.cos(th), np.sin(th)
-    axial = (nx * c + ny * sn) * fs
-    shear = (ny * c - nx * sn) * fs
-    kap_d = mm / (spe_EI * L)
     margin = float("nan")
     stable = None
     if stability:
-        ax_nodes = X[:, 4] * c_n + X[:, 5] * s_n
-        margin = stability_margin(ln, slopes[:2], ax_nodes, el.EI,
+        margin = stability_margin(node_s, X[:, 2], X[:, 4], X[:, 5], el.EI,
                                   hold_end_heading=end_condition == "clamped",
                                   hold_end_position=end_condition != "free")
         stable = bool(margin > STABILITY_THRESHOLD)
     kmax = float(np.abs(kap_d).max())
     max_strain = None if radius is None else kmax * float(radius)
     elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
-    q_dim = q / L
-    elastic_energy = 0.5 * EIr * float(per_element @ el.EI) / L
     return GNBResult(
-        s=s * L, x=x * L + start.x, y=y * L + start.y, heading=th, curvature=kap_d,
-        label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": len(el.h),
+        s=s, x=x, y=y, heading=th, curvature=kap_d,
+        label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": n,
                                            "iterations": iterations, "residual": resid},
         force=-nodes[0, 4:6], moment=-float(nodes[0, 3]),
         end_force=nodes[-1, 4:6].copy(), end_moment=float(nodes[-1, 3]),
-        axial_force=axial, shear_force=shear, bending_moment=mm * ms,
-        bending_energy=q_dim, elastic_energy=elastic_energy, reference_length=L,
-        iterations=iterations, residual=resid, elements=len(el.h), end_condition=end_condition,
+        axial_force=axial, shear_force=shear, bending_moment=moment,
+        bending_energy=float(per_element.sum()) / L, elastic_energy=0.5 * EIr * float(per_element @ el.EI) / L,
+        reference_length=L, iterations=iterations, residual=resid, elements=n, end_condition=end_condition,
         stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
         elastic=elastic, nodes=nodes, _factor=factor, _unloaded_stiffness=unloaded_stiffness,
     )
-
 
 
 def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBResult:

@@ -37,8 +37,10 @@ is kept in global components (in the seed's local bases they are the frame rotat
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -66,129 +68,130 @@ class ElementData:
         object.__setattr__(self, "loaded", bool(self.f.any()))
 
 
-def _sinc(u: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
-    """S(u) = sin(u)/u and (if asked) S'(u); Taylor series (error < 1e-17) when all |u| < 0.05."""
-    if float(np.abs(u).max()) < 0.05:
+@numba.njit(cache=True, inline="always")
+def _sinc(u: float) -> tuple[float, float]:
+    """S(u) = sin(u)/u and S'(u); Taylor series (error < 1e-17) for |u| < 0.05."""
+    if abs(u) < 0.05:
         u2 = u * u
-        S = u2 * (-1.0 / 5040.0)
-        S += 1.0 / 120.0
-        S *= u2
-        S -= 1.0 / 6.0
-        S *= u2
-        S += 1.0
-        return S, (-u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)) if derivative else None)
-    us = np.where(u == 0.0, 1.0, u)
-    S = np.where(u == 0.0, 1.0, np.sin(us) / us)
-    return S, (np.where(u == 0.0, 0.0, (np.cos(us) - S) / us) if derivative else None)
+        return (1.0 + u2 * (-1.0 / 6.0 + u2 * (1.0 / 120.0 - u2 / 5040.0)),
+                -u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)))
+    S = math.sin(u) / u
+    return S, (math.cos(u) - S) / u
 
 
-def residuals(X: FloatArray, el: ElementData, jacobian: bool = True, out: FloatArray | None = None
-              ) -> tuple[FloatArray, FloatArray | None]:
-    """Element residuals R (6, n) and Jacobian blocks J (6, 12, n) w.r.t. (X_a, X_b).
-
-    ``X`` has shape (n + 1, 6); J[r, k, i] = ∂R_r(element i)/∂(X_i, X_{i+1})_k. R is
-    written into ``out`` (shape (6, n)) if given.
-    """
-    h, EI, c, f, P = el.h, el.EI, el.compliance, el.f, el.P
-    Xt = X.T
-    dX = Xt[:, 1:] - Xt[:, :-1]
-    mean = 0.5 * (Xt[:, 1:] + Xt[:, :-1])
-    dx, dy, dth, dm = dX[0], dX[1], dX[2], dX[3]
-    thm, mm, nxm, nym = mean[2], mean[3], mean[4], mean[5]
-    ct, st = np.cos(thm), np.sin(thm)
-    sn, cs = np.sin(Xt[2]), np.cos(Xt[2])
-    mp = Xt[4] * sn - Xt[5] * cs                        # m'_j = n_x sin θ_j − n_y cos θ_j
-    if c:
-        Nm = nxm * ct + nym * st                  # mean axial force n̄·t̄
-        ell = h * (1.0 + c * Nm)
-        l_EI = ell / EI
+@numba.njit(cache=True)
+def element_equations(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray, P: float,
+                      R: FloatArray, offset: int, J: FloatArray, jacobian: bool) -> None:
+    """R[offset + 6 i + r] = residual r of element i (R flat); J[i] = the derivatives (6, 12)
+    of element i's residuals w.r.t. (X_i, X_{i+1}) if ``jacobian``. The formulas of the
+    module docstring, element by element; X (n + 1, 6) C-contiguous."""
+    f0, f1 = f[0], f[1]
+    for i in range(len(h)):
+        hi, EIi = h[i], EI[i]
+        o = offset + NSTATE * i
+        xa, ya, tha, ma, nxa, nya = X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5]
+        xb, yb, thb, mb, nxb, nyb = X[i + 1, 0], X[i + 1, 1], X[i + 1, 2], X[i + 1, 3], X[i + 1, 4], X[i + 1, 5]
+        dx, dy, dth, dm = xb - xa, yb - ya, thb - tha, mb - ma
+        thm, mm = 0.5 * (tha + thb), 0.5 * (ma + mb)
+        nxm, nym = 0.5 * (nxa + nxb), 0.5 * (nya + nyb)
+        ct, st = math.cos(thm), math.sin(thm)
+        sa, ca, sb, cb = math.sin(tha), math.cos(tha), math.sin(thb), math.cos(thb)
+        ell = hi * (1.0 + c * (nxm * ct + nym * st)) if c else hi   # ℓ = h (1 + c n̄·t̄)
+        l_EI = ell / EIi
         e12 = ell * l_EI / 12.0
-    else:
-        ell, l_EI, e12 = h, el.h_EI, el.h2_12EI
-    D = mp[:-1] - mp[1:]                                # m'_a − m'_b
-    S, dS = _sinc(0.5 * dth, jacobian)
-    C = ell * S
-    W = e12 * dm
+        D = (nxa * sa - nya * ca) - (nxb * sb - nyb * cb)           # m'_a − m'_b
+        S, dS = _sinc(0.5 * dth)
+        C = ell * S
+        W = e12 * dm
+        g12 = hi * hi / 12.0
+        ft = f0 * ct + f1 * st                                      # f·t̄
+        R[o + 0] = dth - (l_EI * mm + e12 * D)
+        R[o + 1] = dx - (C * ct + W * st)           # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
+        R[o + 2] = dy - (C * st - W * ct)
+        R[o + 3] = dm - (nxm * dy - nym * dx) + g12 * dth * ft
+        R[o + 4] = nxb - nxa + f0 * hi + P * dy
+        R[o + 5] = nyb - nya + f1 * hi - P * dx
+        if not jacobian:
+            continue
+        Ji = J[i]
+        Ji[:, :] = 0.0
+        Na = nxa * ca + nya * sa
+        Nb = nxb * cb + nyb * sb
+        # R0 = Δθ − φ
+        Ji[0, 2] = -1.0 - e12 * Na
+        Ji[0, 8] = 1.0 + e12 * Nb
+        Ji[0, 3] = Ji[0, 9] = -0.5 * l_EI
+        Ji[0, 4] = -e12 * sa
+        Ji[0, 5] = e12 * ca
+        Ji[0, 10] = e12 * sb
+        Ji[0, 11] = -e12 * cb
+        # R1, R2 = Δr − V
+        hdS = 0.5 * ell * dS
+        vx = 0.5 * (-C * st + W * ct)              # ∂V/∂θ̄ · ½
+        vy = 0.5 * (C * ct + W * st)
+        Ji[1, 0], Ji[1, 6] = -1.0, 1.0
+        Ji[2, 1], Ji[2, 7] = -1.0, 1.0
+        Ji[1, 2] = hdS * ct - vx
+        Ji[1, 8] = -hdS * ct - vx
+        Ji[2, 2] = hdS * st - vy
+        Ji[2, 8] = -hdS * st - vy
+        Ji[1, 3] = e12 * st
+        Ji[1, 9] = -e12 * st
+        Ji[2, 3] = -e12 * ct
+        Ji[2, 9] = e12 * ct
+        # R3 = Δm − n̄ × Δr + (h²Δθ/12) f·t̄
+        fn = -f0 * st + f1 * ct
+        Ji[3, 3], Ji[3, 9] = -1.0, 1.0
+        Ji[3, 0], Ji[3, 6] = -nym, nym
+        Ji[3, 1], Ji[3, 7] = nxm, -nxm
+        Ji[3, 4] = Ji[3, 10] = -0.5 * dy
+        Ji[3, 5] = Ji[3, 11] = 0.5 * dx
+        Ji[3, 2] = g12 * (-ft + 0.5 * dth * fn)
+        Ji[3, 8] = g12 * (ft + 0.5 * dth * fn)
+        # R4, R5 = Δn + f h − P R90(Δr)
+        Ji[4, 4], Ji[4, 10] = -1.0, 1.0
+        Ji[5, 5], Ji[5, 11] = -1.0, 1.0
+        Ji[4, 1], Ji[4, 7] = -P, P
+        Ji[5, 0], Ji[5, 6] = P, -P
+        if c:
+            # extensibility: ℓ depends on θ̄ and n̄ through N̄ = n̄·t̄ (∂ℓ/∂ of θ·, nx·, ny·)
+            half = 0.5 * hi * c
+            p_l = mm / EIi + ell * D / (6.0 * EIi)
+            w_l = ell * dm / (6.0 * EIi)
+            r1, r2 = S * ct + w_l * st, S * st - w_l * ct
+            for k in range(3):
+                dl = half * (-nxm * st + nym * ct if k == 0 else (ct if k == 1 else st))
+                for col in ((2, 8), (4, 10), (5, 11))[k]:
+                    Ji[0, col] -= p_l * dl
+                    Ji[1, col] -= r1 * dl
+                    Ji[2, col] -= r2 * dl
 
-    R = np.empty((NSTATE, len(h))) if out is None else out
-    R[0] = dth - (l_EI * mm + e12 * D)
-    R[1] = dx - (C * ct + W * st)                # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
-    R[2] = dy - (C * st - W * ct)
-    R[3] = dm - (nxm * dy - nym * dx)
-    R[4] = dX[4]
-    R[5] = dX[5]
-    g12 = h * h / 12.0 if jacobian or el.loaded else 0.0
-    ft = f[0] * ct + f[1] * st if jacobian or el.loaded else 0.0   # f·t̄
-    if el.loaded:
-        R[3] += g12 * dth * ft
-        R[4] += f[0] * h
-        R[5] += f[1] * h
-    if P:
-        R[4] += P * dy
-        R[5] -= P * dx
-    if not jacobian:
-        return R, None
 
-    nxa, nya, nxb, nyb = Xt[4, :-1], Xt[5, :-1], Xt[4, 1:], Xt[5, 1:]
-    sa, ca, sb, cb = sn[:-1], cs[:-1], sn[1:], cs[1:]
-    J = np.zeros((NSTATE, 2 * NSTATE, len(h)))
-    Na = nxa * ca + nya * sa
-    Nb = nxb * cb + nyb * sb
-    # R0 = Δθ − φ
-    J[0, 2] = -1.0 - e12 * Na
-    J[0, 8] = 1.0 + e12 * Nb
-    J[0, 3] = J[0, 9] = -0.5 * l_EI
-    J[0, 4] = -e12 * sa
-    J[0, 5] = e12 * ca
-    J[0, 10] = e12 * sb
-    J[0, 11] = -e12 * cb
-    # R1, R2 = Δr − V
-    hdS = 0.5 * ell * dS
-    vx = 0.5 * (-C * st + W * ct)                 # ∂V/∂θ̄ · ½
-    vy = 0.5 * (C * ct + W * st)
-    J[1, 0], J[1, 6] = -1.0, 1.0
-    J[2, 1], J[2, 7] = -1.0, 1.0
-    J[1, 2] = hdS * ct - vx
-    J[1, 8] = -hdS * ct - vx
-    J[2, 2] = hdS * st - vy
-    J[2, 8] = -hdS * st - vy
-    J[1, 3] = e12 * st
-    J[1, 9] = -e12 * st
-    J[2, 3] = -e12 * ct
-    J[2, 9] = e12 * ct
-    # R3 = Δm − n̄ × Δr + (h²Δθ/12) f·t̄
-    fn = -f[0] * st + f[1] * ct
-    J[3, 3], J[3, 9] = -1.0, 1.0
-    J[3, 0], J[3, 6] = -nym, nym
-    J[3, 1], J[3, 7] = nxm, -nxm
-    J[3, 4] = J[3, 10] = -0.5 * dy
-    J[3, 5] = J[3, 11] = 0.5 * dx
-    J[3, 2] = g12 * (-ft + 0.5 * dth * fn)
-    J[3, 8] = g12 * (ft + 0.5 * dth * fn)
-    # R4, R5 = Δn + f h − P R90(Δr)
-    J[4, 4], J[4, 10] = -1.0, 1.0
-    J[5, 5], J[5, 11] = -1.0, 1.0
-    if P:
-        J[4, 1], J[4, 7] = -P, P
-        J[5, 0], J[5, 6] = P, -P
-    if c:
-        # extensibility: ℓ depends on θ̄ and n̄ through N̄ = n̄·t̄
-        Qm = -nxm * st + nym * ct
-        dl = 0.5 * h * c * np.stack([Qm, ct, st])          # ∂ℓ/∂(θ·, nx·, ny·)
-        p_l = mm / EI + ell * D / (6.0 * EI)
-        w_l = ell * dm / (6.0 * EI)
-        for k, cols in enumerate(((2, 8), (4, 10), (5, 11))):
-            for col in cols:
-                J[0, col] -= p_l * dl[k]
-                J[1, col] -= (S * ct + w_l * st) * dl[k]
-                J[2, col] -= (S * st - w_l * ct) * dl[k]
-    return R, J
+def residuals(X: FloatArray, el: ElementData) -> FloatArray:
+    """Element residuals R (n, 6): row i holds the six residuals of element i (X (n + 1, 6))."""
+    R = np.empty((len(el.h), NSTATE))
+    element_equations(np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, R.reshape(-1), 0,
+                      _NO_JACOBIAN, False)
+    return R
+
+
+def jacobian(X: FloatArray, el: ElementData) -> FloatArray:
+    """Jacobian blocks J (n, 6, 12): J[i, r, k] = ∂R_r(element i)/∂(X_i, X_{i+1})_k, i.e. the
+    element's linearisation A (columns :6) and B (columns 6:) of the module docstring."""
+    n = len(el.h)
+    J = np.empty((n, NSTATE, 2 * NSTATE))
+    element_equations(np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, np.empty(NSTATE * n), 0,
+                      J, True)
+    return J
+
+
+_NO_JACOBIAN = np.empty((0, NSTATE, 2 * NSTATE))
 
 
 def chord_positions(theta: FloatArray, m: FloatArray, el: ElementData) -> FloatArray:
     """Node positions (2, n + 1) from the origin, from node headings and moments (the R1, R2
     relations, inextensible)."""
-    S, _ = _sinc(0.5 * (theta[1:] - theta[:-1]), False)
+    S = np.sinc((0.5 / np.pi) * (theta[1:] - theta[:-1]))   # numpy's sinc is sin(πx)/(πx)
     thm = 0.5 * (theta[1:] + theta[:-1])
     W = el.h2_12EI * (m[1:] - m[:-1])
     C = el.h * S

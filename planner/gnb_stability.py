@@ -16,105 +16,181 @@ computed from a finite-difference discretisation (second order) on two grids of 
 ``GRID`` intervals, Richardson-extrapolated (fourth order). μ > 0: stable; μ < 0:
 unstable; μ → 0 at folds and bifurcations. Pressure
 loads are follower loads; their load-stiffness term is not included (see docs/gnb.md).
+
+On a grid the second variation is the symmetric tridiagonal T (bending, scaled by the
+trapezoid weights, with N on its diagonal) restricted to the complement of the closure
+constraint's columns Q (orthonormal, rank r ≤ 2). Its smallest eigenvalue is found by
+bisection on the count of constrained eigenvalues below σ, which by the inertia of the
+bordered matrix [[T − σI, Q], [Qᵀ, 0]] (Haynsworth; Gould 1985) is
+
+    neg(T − σI) + neg(−Qᵀ (T − σI)⁻¹ Q) − r,
+
+both terms from one LDLᵀ factorisation of the tridiagonal T − σI (O(m) per count;
+compiled with numba).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import lru_cache
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgeqp3, dorgqr, dsyevr
 
 FloatArray = NDArray[np.float64]
 
 GRID = 64
 #: Relative size of the Richardson correction above which the finer grids are used.
 REFINE = 0.1
+#: Bisection stops when the bracket is this many units of roundoff of ‖T‖ wide.
+_ROUNDOFF_WIDTHS = 4.0
 
 
-@dataclass(frozen=True)
-class _Level:
-    """The load-free part of the scaled second variation on one grid (see :func:`_level`)."""
+@numba.njit(cache=True)
+def _grid(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
+          hold_end_heading: bool) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Every ``step``-th node of the node grid ``s`` (and the last) as a second-variation grid.
 
-    free: NDArray[np.intp]        # node indices of the free unknowns
-    T0: FloatArray                # dense tridiagonal, the bending term (scaled by w^(−1/2))
-    sw: FloatArray                # √w at the free nodes (w: the nodes' trapezoid weights)
-    minus_sw: FloatArray          # −√w
-    norm: float                   # Frobenius norm of T0
-
-
-@lru_cache(maxsize=32)
-def _level(s_bytes: bytes, EI_bytes: bytes, step: int, hold_end_heading: bool) -> _Level:
-    """Every ``step``-th node of the grid ``s`` (and the last) as a second-variation grid.
-
-    The bending energy Σ EI (δθ_{i+1} − δθ_i)² / h (EI of the element at each interval's
-    middle), symmetrically scaled by w^(−1/2), is the tridiagonal T0 on the free nodes
-    1 … M − 1 of the M intervals, and M too if the end heading is free. The axial term
-    Σ w N δθ² adds N to its diagonal. Cached: the grid is the same solve after solve.
+    Returns the diagonal ``a`` and off-diagonal ``b`` of T and the two closure columns
+    √w (−sin θ, cos θ) at the free nodes 1 … M − 1 of the M intervals (and M if the end
+    heading is free). The bending energy Σ EI (δθ_{j+1} − δθ_j)² / h_j uses the EI of the
+    element at each interval's middle; the axial term Σ w N δθ² adds N to the diagonal;
+    both are scaled symmetrically by w^(−1/2) (w: the nodes' trapezoid weights).
     """
-    s, EI_elem = np.frombuffer(s_bytes), np.frombuffer(EI_bytes)
     n = len(EI_elem)
-    idx = np.unique(np.concatenate([np.arange(0, n + 1, step), [n]]))
-    h = np.diff(s[idx])
-    k = EI_elem[np.minimum((idx[:-1] + idx[1:]) // 2, n - 1)] / h
-    d = k[:-1] + k[1:]
-    w = 0.5 * (h[:-1] + h[1:])
-    if not hold_end_heading:
-        d = np.append(d, k[-1])
-        w = np.append(w, 0.5 * h[-1])
-    sw = np.sqrt(w)
-    m = len(d)
-    T0 = np.zeros((m, m))
-    T0.flat[::m + 1] = d / w
-    T0.flat[1::m + 1] = T0.flat[m::m + 1] = -k[1:m] / (sw[:-1] * sw[1:])
-    return _Level(idx[1:m + 1], T0, sw, -sw, float(np.linalg.norm(T0)))
+    M = (n + step - 1) // step
+    k = np.empty(M)
+    h = np.empty(M)
+    for j in range(M):
+        lo, hi = j * step, min((j + 1) * step, n)
+        h[j] = s[hi] - s[lo]
+        k[j] = EI_elem[min((lo + hi) // 2, n - 1)] / h[j]
+    m = M if not hold_end_heading else M - 1
+    a, b, C0, C1 = np.empty(m), np.empty(max(m - 1, 0)), np.empty(m), np.empty(m)
+    sw_prev = 0.0
+    for i in range(m):
+        node = min((i + 1) * step, n)
+        if i < M - 1:
+            d, w = k[i] + k[i + 1], 0.5 * (h[i] + h[i + 1])
+        else:                                        # the free end heading
+            d, w = k[i], 0.5 * h[i]
+        sw = math.sqrt(w)
+        a[i] = d / w + axial[node]
+        if i > 0:
+            b[i - 1] = -k[i] / (sw_prev * sw)
+        C0[i] = -math.sin(theta[node]) * sw
+        C1[i] = math.cos(theta[node]) * sw
+        sw_prev = sw
+    return a, b, C0, C1
 
 
-def _range_basis(C: FloatArray) -> FloatArray:
-    """Orthonormal basis of the range of C (m, 2) by column-pivoted Householder QR; a
-    column dependent on the other to 1e-12 is dropped (a straight wire: the closure then
-    constrains the transverse direction only)."""
-    qr, _, tau, _, _ = dgeqp3(C)
-    rank = 2 if abs(qr[1, 1]) > 1e-12 * abs(qr[0, 0]) else 1
-    return dorgqr(qr, tau)[0][:, :rank]
+@numba.njit(cache=True)
+def _orthonormal(C0: FloatArray, C1: FloatArray) -> tuple[FloatArray, FloatArray, int]:
+    """Orthonormal basis (q0, q1) of span(C0, C1) and its rank r: Gram–Schmidt (twice) with
+    the longer column first; the other is dropped if its remainder is below 1e-12 of the
+    first (a straight wire: the closure then constrains the transverse direction only)."""
+    n0, n1 = math.sqrt(np.dot(C0, C0)), math.sqrt(np.dot(C1, C1))
+    first, other = (C0, C1) if n0 >= n1 else (C1, C0)
+    big = max(n0, n1)
+    q0 = first / big
+    q1 = other - np.dot(q0, other) * q0
+    q1 -= np.dot(q0, q1) * q0
+    rest = math.sqrt(np.dot(q1, q1))
+    if not rest > 1e-12 * big:
+        return q0, q1, 1
+    return q0, q1 / rest, 2
 
 
-def _smallest(level: _Level, tangent: FloatArray, axial: FloatArray, axial_max: float,
-              hold_end_position: bool) -> float:
-    """μ of the finite-difference second variation on one grid (``axial_max`` = max |axial|)."""
-    T = level.T0.copy()
-    T.flat[::len(T) + 1] += axial[level.free]
+@numba.njit(cache=True)
+def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1: FloatArray, r: int,
+                 pivmin: float) -> int:
+    """Number of eigenvalues below σ of T restricted to the complement of span(q0[, q1])
+    (r = 0: of T itself)."""
+    m = len(a)
+    d = np.empty(m)
+    y0, y1 = np.empty(m), np.empty(m)
+    neg = 0
+    for i in range(m):
+        di = a[i] - sigma
+        z0, z1 = q0[i], q1[i]
+        if i > 0:
+            li = b[i - 1] / d[i - 1]
+            di -= li * b[i - 1]
+            z0 -= li * y0[i - 1]
+            z1 -= li * y1[i - 1]
+        if abs(di) < pivmin:
+            di = -pivmin
+        d[i] = di
+        if di < 0.0:
+            neg += 1
+        y0[i], y1[i] = z0, z1                        # L z = q (forward)
+    if r == 0:
+        return neg
+    s00 = s01 = s11 = 0.0                            # Qᵀ (T − σ)⁻¹ Q = Σ z zᵀ / d (L D Lᵀ)
+    for i in range(m):
+        s00 += y0[i] * y0[i] / d[i]
+        if r == 2:
+            s01 += y0[i] * y1[i] / d[i]
+            s11 += y1[i] * y1[i] / d[i]
+    # negative eigenvalues of S = −Qᵀ (T − σ)⁻¹ Q
+    if r == 1:
+        return neg + (1 if s00 > 0.0 else 0) - 1
+    det = s00 * s11 - s01 * s01
+    tr = s00 + s11
+    if det < 0.0:
+        neg_s = 1
+    elif det > 0.0:
+        neg_s = 2 if tr > 0.0 else 0
+    else:                                            # one eigenvalue zero, the other −tr
+        neg_s = 1 if tr > 0.0 else 0
+    return neg + neg_s - 2
+
+
+@numba.njit(cache=True)
+def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_end_position: bool) -> float:
+    """Smallest eigenvalue of T (diagonal a, off-diagonal b), restricted to the complement of
+    the closure columns if ``hold_end_position``: bisection inside T's Gershgorin interval."""
+    m = len(a)
+    lo, hi = np.inf, -np.inf
+    for i in range(m):
+        rad = (abs(b[i - 1]) if i > 0 else 0.0) + (abs(b[i]) if i < m - 1 else 0.0)
+        lo, hi = min(lo, a[i] - rad), max(hi, a[i] + rad)
+    norm = max(abs(lo), abs(hi))
+    pivmin = np.finfo(np.float64).tiny * max(1.0, norm * norm)   # LAPACK dstebz's guard
     if hold_end_position:
-        if len(T) < 3:
-            raise ValueError(f"too few elements for the stability check: its coarse grid has {len(T)} "
-                             f"free nodes, the end-position constraint needs at least 3 (use at least "
-                             f"16 elements, or stability=False)")
-        # closure ∫ ν δθ = 0, scaled: Cᵀ δθ̃ = 0 with C = √w (−sin θ, cos θ). With Q an
-        # orthonormal basis of range(C) and P = I − QQᵀ, PTP + α QQᵀ has the constrained
-        # eigenvalues plus α (once per column of Q); α above ‖T‖ keeps those above the
-        # smallest constrained one.
-        C = np.empty((len(T), 2), order="F")
-        np.multiply(tangent[1, level.free], level.minus_sw, out=C[:, 0])
-        np.multiply(tangent[0, level.free], level.sw, out=C[:, 1])
-        Q = _range_basis(C)
-        G = T @ Q
-        B = Q.T @ G
-        B.flat[::len(B) + 1] += level.norm + axial_max + 1.0
-        T -= Q @ G.T
-        T -= (G - Q @ B) @ Q.T
-    # T is symmetric: its transpose is the same matrix in LAPACK's (column-major) order
-    return float(dsyevr(T.T, compute_v=0, range="I", il=1, iu=1, overwrite_a=1)[0][0])
+        q0, q1, r = _orthonormal(C0, C1)
+    else:
+        q0, q1, r = C0, C1, 0
+    hi += 1e-12 * norm + pivmin
+    lo -= 1e-12 * norm + pivmin
+    width = _ROUNDOFF_WIDTHS * np.finfo(np.float64).eps * norm
+    while hi - lo > width:
+        mid = 0.5 * (lo + hi)
+        if mid == lo or mid == hi:
+            break
+        if _count_below(mid, a, b, q0, q1, r, pivmin) >= 1:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
 
 
-def stability_margin(s: FloatArray, tangent: FloatArray, axial: FloatArray, EI_elem: FloatArray,
+def _grid_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
+                hold_end_heading: bool, hold_end_position: bool) -> float:
+    a, b, C0, C1 = _grid(s, theta, axial, EI_elem, step, hold_end_heading)
+    if hold_end_position and len(a) < 3:
+        raise ValueError(f"too few elements for the stability check: its coarse grid has {len(a)} "
+                         f"free nodes, the end-position constraint needs at least 3 (use at least "
+                         f"16 elements, or stability=False)")
+    return float(_smallest(a, b, C0, C1, hold_end_position))
+
+
+def stability_margin(s: FloatArray, theta: FloatArray, nx: FloatArray, ny: FloatArray, EI_elem: FloatArray,
                      hold_end_heading: bool, hold_end_position: bool) -> float:
     """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
 
-    ``s``, ``axial`` are node values (n + 1), ``tangent`` the node tangents (cos θ, sin θ),
-    shape (2, n + 1); ``EI_elem`` per element (n).
+    ``s``, ``theta``, ``nx``, ``ny``: node arc lengths, headings and internal forces
+    (n + 1 each); ``EI_elem`` per element (n).
     μ is computed on about ``GRID/2`` and ``GRID/4`` intervals and Richardson-extrapolated
     (the finite-difference error is O(h²) with an even expansion, so the result is fourth
     order). If the extrapolation changes μ by more than ``REFINE`` of its value (loops,
@@ -122,11 +198,10 @@ def stability_margin(s: FloatArray, tangent: FloatArray, axial: FloatArray, EI_e
     """
     L = float(s[-1] - s[0])
     step = max(1, math.ceil((len(s) - 1) / GRID))
-    key = (s.tobytes(), EI_elem.tobytes())
-    axial_max = float(np.abs(axial).max())
+    axial = nx * np.cos(theta) + ny * np.sin(theta)
 
     def smallest(step: int) -> float:
-        return _smallest(_level(*key, step, hold_end_heading), tangent, axial, axial_max, hold_end_position)
+        return _grid_value(s, theta, axial, EI_elem, step, hold_end_heading, hold_end_position)
     mid = smallest(2 * step)
     coarse = smallest(4 * step)
     mu = (4.0 * mid - coarse) / 3.0

@@ -1,0 +1,46 @@
+"""The bisection/inertia eigenvalue of planner.gnb_stability against a dense reference: the
+constraint projected out by scipy's null_space and the smallest eigenvalue by eigh."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import eigh, null_space
+
+from planner.gnb_stability import _smallest
+
+
+def _dense_reference(a: np.ndarray, b: np.ndarray, C: np.ndarray | None) -> float:
+    T = np.diag(a) + np.diag(b, 1) + np.diag(b, -1)
+    if C is None:
+        return float(eigh(T, eigvals_only=True)[0])
+    Z = null_space(C.T, rcond=1e-10)
+    return float(eigh(Z.T @ T @ Z, eigvals_only=True)[0])
+
+
+@settings(max_examples=80, deadline=None)
+@given(m=st.integers(3, 70), seed=st.integers(0, 2**32 - 1), constrained=st.booleans(),
+       parallel=st.booleans(), shift=st.floats(-3e3, 3e3))
+def test_smallest_constrained_eigenvalue_equals_a_dense_solution(m: int, seed: int, constrained: bool,
+                                                                parallel: bool, shift: float) -> None:
+    rng = np.random.default_rng(seed)
+    h = 1.0 / m
+    # the shape of a second variation: 2/h² on the diagonal plus an axial-force profile
+    a = 2.0 / h**2 + shift * (1.0 + rng.normal(size=m))
+    b = -1.0 / h**2 * (1.0 + 0.3 * rng.random(m - 1))
+    theta = np.cumsum(rng.normal(scale=0.3, size=m))
+    if parallel:                                     # a straight wire: one constraint only
+        theta[:] = theta[0]
+    C0, C1 = -np.sin(theta) * np.sqrt(h), np.cos(theta) * np.sqrt(h)
+    got = _smallest(a, b, C0, C1, constrained)
+    expected = _dense_reference(a, b, np.column_stack([C0, C1]) if constrained else None)
+    scale = np.abs(a).max() + 2 * np.abs(b).max()
+    assert abs(got - expected) <= 1e-12 * scale
+
+
+def test_a_tridiagonal_with_known_spectrum() -> None:
+    """The second difference matrix: eigenvalues 2 − 2 cos(kπ/(m + 1))."""
+    m = 40
+    got = _smallest(np.full(m, 2.0), np.full(m - 1, -1.0), np.zeros(m), np.zeros(m), False)
+    assert abs(got - (2 - 2 * np.cos(np.pi / (m + 1)))) < 1e-14
