@@ -105,34 +105,32 @@ def _orthonormal(C0: FloatArray, C1: FloatArray) -> tuple[FloatArray, FloatArray
 def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1: FloatArray, r: int,
                  pivmin: float) -> int:
     """Number of eigenvalues below σ of T restricted to the complement of span(q0[, q1])
-    (r = 0: of T itself)."""
-    m = len(a)
-    d = np.empty(m)
-    y0, y1 = np.empty(m), np.empty(m)
+    (r = 0: of T itself). One pass of the LDLᵀ factorisation of T − σI, which also gives
+    S = Qᵀ (T − σ)⁻¹ Q = Σ z zᵀ / d with L z = q."""
     neg = 0
-    for i in range(m):
+    d = 1.0
+    z0 = z1 = 0.0
+    s00 = s01 = s11 = 0.0
+    for i in range(len(a)):
         di = a[i] - sigma
-        z0, z1 = q0[i], q1[i]
+        y0, y1 = q0[i], q1[i]
         if i > 0:
-            li = b[i - 1] / d[i - 1]
+            li = b[i - 1] / d
             di -= li * b[i - 1]
-            z0 -= li * y0[i - 1]
-            z1 -= li * y1[i - 1]
+            y0 -= li * z0
+            y1 -= li * z1
         if abs(di) < pivmin:
             di = -pivmin
-        d[i] = di
         if di < 0.0:
             neg += 1
-        y0[i], y1[i] = z0, z1                        # L z = q (forward)
+        inv = 1.0 / di
+        s00 += y0 * y0 * inv
+        s01 += y0 * y1 * inv
+        s11 += y1 * y1 * inv
+        d, z0, z1 = di, y0, y1
     if r == 0:
         return neg
-    s00 = s01 = s11 = 0.0                            # Qᵀ (T − σ)⁻¹ Q = Σ z zᵀ / d (L D Lᵀ)
-    for i in range(m):
-        s00 += y0[i] * y0[i] / d[i]
-        if r == 2:
-            s01 += y0[i] * y1[i] / d[i]
-            s11 += y1[i] * y1[i] / d[i]
-    # negative eigenvalues of S = −Qᵀ (T − σ)⁻¹ Q
+    # negative eigenvalues of −S
     if r == 1:
         return neg + (1 if s00 > 0.0 else 0) - 1
     det = s00 * s11 - s01 * s01
