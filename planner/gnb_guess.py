@@ -16,6 +16,9 @@ six TMM parameters. Starting from the arc with the chord-relative turning (see
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -35,76 +38,115 @@ def _basis(sigma: FloatArray, fixed_end_heading: bool) -> tuple[FloatArray, Floa
 
 
 _BASIS = {flag: _basis(_QX, flag) for flag in (True, False)}
+_NO_CHORD = np.zeros(2)
 
 
-def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArray | None,
-         EI_q: FloatArray, f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray
-         ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-    """KKT residual and matrix of the Ritz problem, plus the constraint gradient A (modes, 2)."""
-    th = theta0 + lin * _QX + phi @ c
-    dth = lin + dphi @ c
-    cs, sn = np.cos(th), np.sin(th)
-    nx = lam[0] + _W1 * f[0]
-    ny = lam[1] + _W1 * f[1]
-    grad = dphi.T @ (_QW * EI_q * dth) - phi.T @ (_QW * (-nx * sn + ny * cs))
-    H = H0 + (phi * (_QW * (nx * cs + ny * sn))[:, None]).T @ phi
-    if dr is None:
-        return grad, H, None
-    A = (phi * _QW[:, None]).T @ np.stack([-sn, cs]).T   # (MODES, 2): ∂(∫t)/∂c
-    K = np.zeros((MODES + 2, MODES + 2))
-    K[:MODES, :MODES] = H
-    K[:MODES, MODES:] = -A
-    K[MODES:, :MODES] = -A.T
-    return np.concatenate([grad, dr - np.array([_QW @ cs, _QW @ sn])]), K, A
+@numba.njit(cache=True)
+def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool,
+         EI_q: FloatArray, f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
+         F: FloatArray, K: FloatArray, A: FloatArray) -> None:
+    """KKT residual F and matrix K of the Ritz problem, and the constraint gradient A
+    (modes, 2) = ∂(∫t)/∂c; with ``held`` false (end position free) only the first MODES
+    rows and columns are used."""
+    F[:] = 0.0
+    K[:, :] = 0.0
+    A[:, :] = 0.0
+    K[:MODES, :MODES] = H0
+    tx = ty = 0.0
+    for q in range(len(_QX)):
+        th = theta0 + lin * _QX[q]
+        dth = lin
+        for k in range(MODES):
+            th += phi[q, k] * c[k]
+            dth += dphi[q, k] * c[k]
+        cs, sn = math.cos(th), math.sin(th)
+        nx = lam[0] + _W1[q] * f[0]
+        ny = lam[1] + _W1[q] * f[1]
+        w = _QW[q]
+        ge, gl = w * EI_q[q] * dth, w * (-nx * sn + ny * cs)
+        hq = w * (nx * cs + ny * sn)
+        for k in range(MODES):
+            F[k] += dphi[q, k] * ge - phi[q, k] * gl
+            pk = phi[q, k] * hq
+            for j in range(MODES):
+                K[k, j] += pk * phi[q, j]
+            A[k, 0] -= w * phi[q, k] * sn
+            A[k, 1] += w * phi[q, k] * cs
+        tx += w * cs
+        ty += w * sn
+    if held:
+        F[MODES] = dr[0] - tx
+        F[MODES + 1] = dr[1] - ty
+        for k in range(MODES):
+            K[k, MODES], K[k, MODES + 1] = -A[k, 0], -A[k, 1]
+            K[MODES, k], K[MODES + 1, k] = -A[k, 0], -A[k, 1]
 
 
+@numba.njit(cache=True)
 def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, H0: FloatArray,
              phi: FloatArray) -> FloatArray:
     """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change."""
+    c = c.copy()
+    A = np.empty((MODES, 2))
     for _ in range(8):
-        th = theta0 + lin * _QX + phi @ c
-        t = np.stack([np.cos(th), np.sin(th)])
-        g = t @ _QW - dr
-        if np.max(np.abs(g)) < 1e-3:
+        tx = ty = 0.0
+        A[:, :] = 0.0
+        for q in range(len(_QX)):
+            th = theta0 + lin * _QX[q]
+            for k in range(MODES):
+                th += phi[q, k] * c[k]
+            cs, sn = math.cos(th), math.sin(th)
+            tx += _QW[q] * cs
+            ty += _QW[q] * sn
+            for k in range(MODES):
+                A[k, 0] -= _QW[q] * phi[q, k] * sn
+                A[k, 1] += _QW[q] * phi[q, k] * cs
+        g = np.array([tx - dr[0], ty - dr[1]])
+        if max(abs(g[0]), abs(g[1])) < 1e-3:
             break
-        A = (phi * _QW[:, None]).T @ np.stack([-t[1], t[0]]).T
         Hinv_A = np.linalg.solve(H0, A)
         mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
         c = Hinv_A @ mu
     return c
 
 
-def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, EI_q: FloatArray,
+@numba.njit(cache=True)
+def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool, EI_q: FloatArray,
                f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
-               max_iterations: int) -> tuple[FloatArray, FloatArray, float] | None:
-    """KKT Newton from amplitudes c; return (c, λ, reduced-Hessian minimum eigenvalue) or None."""
-    ncon = 0 if dr is None else 2
+               max_iterations: int) -> tuple[bool, FloatArray, FloatArray, float]:
+    """KKT Newton from amplitudes c; return (converged, c, λ, reduced-Hessian minimum eigenvalue)."""
+    size = MODES + 2 if held else MODES
     lam = np.zeros(2)
-    F, K, A = _kkt(c, lam, theta0, lin, dr, EI_q, f, H0, phi, dphi)
-    norm = float(np.max(np.abs(F)))
+    F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
+    F_new, K_new, A_new = np.empty_like(F), np.empty_like(K), np.empty_like(A)
+    _kkt(c, lam, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F, K, A)
+    norm = np.abs(F[:size]).max()
     for _ in range(max_iterations):
         if norm < 1e-9:
             break
-        step = np.linalg.lstsq(K, -F, rcond=1e-12)[0]
+        step = np.linalg.lstsq(K[:size, :size], -F[:size], rcond=1e-12)[0]
         g = 1.0
         while True:
             c_new = c + g * step[:MODES]
-            lam_new = lam + g * step[MODES:] if ncon else lam
-            F_new, K_new, A_new = _kkt(c_new, lam_new, theta0, lin, dr, EI_q, f, H0, phi, dphi)
-            norm_new = float(np.max(np.abs(F_new)))
+            lam_new = lam + g * step[MODES:] if held else lam
+            _kkt(c_new, lam_new, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F_new, K_new, A_new)
+            norm_new = np.abs(F_new[:size]).max()
             if norm_new < norm:
                 break
             g *= 0.5
             if g < 1.0 / 32.0:
-                return None
-        c, lam, F, K, A, norm = c_new, lam_new, F_new, K_new, A_new, norm_new
-    if norm >= 1e-6:
-        return None
-    H = K[:MODES, :MODES]
-    if A is not None:
-        Z = np.linalg.svd(A.T, full_matrices=True)[2][2:].T
+                return False, c, lam, 0.0
+        c, lam, norm = c_new, lam_new, norm_new
+        F, F_new = F_new, F
+        K, K_new = K_new, K
+        A, A_new = A_new, A
+    if not norm < 1e-6:
+        return False, c, lam, 0.0
+    H = K[:MODES, :MODES].copy()
+    if held:
+        Z = np.ascontiguousarray(np.linalg.svd(np.ascontiguousarray(A.T))[2][2:].T)
         H = Z.T @ H @ Z
-    return c, lam, float(np.linalg.eigvalsh(H)[0])
+    return True, c, lam, np.linalg.eigvalsh(H)[0]
 
 
 def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
@@ -124,9 +166,11 @@ def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: Flo
     rather than jumping to a curled-over equilibrium)."""
     c = np.zeros(MODES)
     lam = np.zeros(2)
+    F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
     energy = _potential(c, theta0, lin, EI_q, f, phi, dphi)
     for _ in range(max_iterations):
-        grad, H, _ = _kkt(c, lam, theta0, lin, None, EI_q, f, H0, phi, dphi)
+        _kkt(c, lam, theta0, lin, _NO_CHORD, False, EI_q, f, H0, phi, dphi, F, K, A)
+        grad, H = F[:MODES], K[:MODES, :MODES]
         if np.max(np.abs(grad)) < 1e-9:
             break
         low = float(np.linalg.eigvalsh(H)[0])
@@ -175,11 +219,12 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     else:
         starts = (_restore(c, theta0, lin, dr, H0, phi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
+    chord = _NO_CHORD if dr is None else np.asarray(dr, dtype=float)
     for c0 in starts:
-        sol = _ritz_from(c0, theta0, lin, dr, EI_q, f, H0, phi, dphi, max_iterations)
-        if sol is None:
+        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, chord, dr is not None, EI_q, f, H0, phi,
+                                                  dphi, max_iterations)
+        if not converged:
             continue
-        c, lam, curvature = sol
         if curvature > 0.0:
             return c, lam
         if fallback is None:
