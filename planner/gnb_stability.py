@@ -44,6 +44,10 @@ GRID = 64
 REFINE = 0.1
 #: Bisection stops when the bracket is this many units of roundoff of ‖T‖ wide.
 _ROUNDOFF_WIDTHS = 4.0
+#: Pivots of T − σI below this fraction of ‖T‖ count as zero (σ on a pole of S(σ)) …
+_GUARD = 1e-12
+#: … and the bisection point is moved (within the bracket) up to this many times.
+_NUDGES = 4
 
 
 @numba.njit(cache=True)
@@ -103,10 +107,13 @@ def _orthonormal(C0: FloatArray, C1: FloatArray) -> tuple[FloatArray, FloatArray
 
 @numba.njit(cache=True)
 def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1: FloatArray, r: int,
-                 pivmin: float) -> int:
+                 guard: float) -> tuple[int, bool]:
     """Number of eigenvalues below σ of T restricted to the complement of span(q0[, q1])
-    (r = 0: of T itself). One pass of the LDLᵀ factorisation of T − σI, which also gives
-    S = Qᵀ (T − σ)⁻¹ Q = Σ z zᵀ / d with L z = q."""
+    (r = 0: of T itself), and whether a pivot fell below ``guard``. One pass of the LDLᵀ
+    factorisation of T − σI, which also gives S = Qᵀ (T − σ)⁻¹ Q = Σ z zᵀ / d with L z = q.
+    A pivot below ``guard`` (σ at or next to an eigenvalue of a leading block of T) is set
+    to ±guard: the count is then that of T perturbed by at most 2·guard on the diagonal."""
+    near_singular = False
     neg = 0
     d = 1.0
     z0 = z1 = 0.0
@@ -119,8 +126,9 @@ def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1:
             di -= li * b[i - 1]
             y0 -= li * z0
             y1 -= li * z1
-        if abs(di) < pivmin:
-            di = -pivmin
+        if abs(di) < guard:
+            di = guard if di > 0.0 else -guard
+            near_singular = True
         if di < 0.0:
             neg += 1
         inv = 1.0 / di
@@ -129,10 +137,10 @@ def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1:
         s11 += y1 * y1 * inv
         d, z0, z1 = di, y0, y1
     if r == 0:
-        return neg
+        return neg, near_singular
     # negative eigenvalues of −S
     if r == 1:
-        return neg + (1 if s00 > 0.0 else 0) - 1
+        return neg + (1 if s00 > 0.0 else 0) - 1, near_singular
     det = s00 * s11 - s01 * s01
     tr = s00 + s11
     if det < 0.0:
@@ -141,7 +149,7 @@ def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1:
         neg_s = 2 if tr > 0.0 else 0
     else:                                            # one eigenvalue zero, the other −tr
         neg_s = 1 if tr > 0.0 else 0
-    return neg + neg_s - 2
+    return neg + neg_s - 2, near_singular
 
 
 @numba.njit(cache=True)
@@ -153,20 +161,26 @@ def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold
     for i in range(m):
         rad = (abs(b[i - 1]) if i > 0 else 0.0) + (abs(b[i]) if i < m - 1 else 0.0)
         lo, hi = min(lo, a[i] - rad), max(hi, a[i] + rad)
-    norm = max(abs(lo), abs(hi))
-    pivmin = np.finfo(np.float64).tiny * max(1.0, norm * norm)   # LAPACK dstebz's guard
+    norm = max(abs(lo), abs(hi), np.finfo(np.float64).tiny)
+    guard = _GUARD * norm
     if hold_end_position:
         q0, q1, r = _orthonormal(C0, C1)
     else:
         q0, q1, r = C0, C1, 0
-    hi += 1e-12 * norm + pivmin
-    lo -= 1e-12 * norm + pivmin
+    hi += 1e-12 * norm
+    lo -= 1e-12 * norm
     width = _ROUNDOFF_WIDTHS * np.finfo(np.float64).eps * norm
     while hi - lo > width:
         mid = 0.5 * (lo + hi)
         if mid == lo or mid == hi:
             break
-        if _count_below(mid, a, b, q0, q1, r, pivmin) >= 1:
+        count, near_singular = _count_below(mid, a, b, q0, q1, r, guard)
+        nudge = 0
+        while near_singular and nudge < _NUDGES:      # step off a pole of (T − σ)⁻¹
+            nudge += 1
+            mid = lo + (hi - lo) * (0.5 + 0.1 * nudge)
+            count, near_singular = _count_below(mid, a, b, q0, q1, r, guard)
+        if count >= 1:
             hi = mid
         else:
             lo = mid

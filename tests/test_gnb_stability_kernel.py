@@ -4,7 +4,7 @@ constraint projected out by scipy's null_space and the smallest eigenvalue by ei
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import eigh, null_space
 
@@ -22,6 +22,7 @@ def _dense_reference(a: np.ndarray, b: np.ndarray, C: np.ndarray | None) -> floa
 @settings(max_examples=80, deadline=None)
 @given(m=st.integers(3, 70), seed=st.integers(0, 2**32 - 1), constrained=st.booleans(),
        parallel=st.booleans(), shift=st.floats(-3e3, 3e3))
+@example(m=3, seed=0, constrained=True, parallel=False, shift=0.0)   # first bisection point on a pole
 def test_smallest_constrained_eigenvalue_equals_a_dense_solution(m: int, seed: int, constrained: bool,
                                                                 parallel: bool, shift: float) -> None:
     rng = np.random.default_rng(seed)
