@@ -82,27 +82,14 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
             K[MODES, k], K[MODES + 1, k] = -A[k, 0], -A[k, 1]
 
 
-@numba.njit(cache=True)
-def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, H0: FloatArray,
-             phi: FloatArray) -> FloatArray:
+def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: FloatArray, f: FloatArray,
+             H0: FloatArray, phi: FloatArray, dphi: FloatArray) -> FloatArray:
     """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change."""
-    c = c.copy()
-    A = np.empty((MODES, 2))
+    F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
     for _ in range(8):
-        tx = ty = 0.0
-        A[:, :] = 0.0
-        for q in range(len(_QX)):
-            th = theta0 + lin * _QX[q]
-            for k in range(MODES):
-                th += phi[q, k] * c[k]
-            cs, sn = math.cos(th), math.sin(th)
-            tx += _QW[q] * cs
-            ty += _QW[q] * sn
-            for k in range(MODES):
-                A[k, 0] -= _QW[q] * phi[q, k] * sn
-                A[k, 1] += _QW[q] * phi[q, k] * cs
-        g = np.array([tx - dr[0], ty - dr[1]])
-        if max(abs(g[0]), abs(g[1])) < 1e-3:
+        _kkt(c, _NO_CHORD, theta0, lin, dr, True, EI_q, f, H0, phi, dphi, F, K, A)
+        g = -F[MODES:]                                # ∫t − Δr
+        if np.max(np.abs(g)) < 1e-3:
             break
         Hinv_A = np.linalg.solve(H0, A)
         mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
@@ -110,17 +97,18 @@ def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, H0: Float
     return c
 
 
-@numba.njit(cache=True)
-def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool, EI_q: FloatArray,
+def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, EI_q: FloatArray,
                f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
-               max_iterations: int) -> tuple[bool, FloatArray, FloatArray, float]:
-    """KKT Newton from amplitudes c; return (converged, c, λ, reduced-Hessian minimum eigenvalue)."""
+               max_iterations: int) -> tuple[FloatArray, FloatArray, float] | None:
+    """KKT Newton from amplitudes c; return (c, λ, reduced-Hessian minimum eigenvalue) or None."""
+    held = dr is not None
     size = MODES + 2 if held else MODES
+    chord = dr if held else _NO_CHORD
     lam = np.zeros(2)
     F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
     F_new, K_new, A_new = np.empty_like(F), np.empty_like(K), np.empty_like(A)
-    _kkt(c, lam, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F, K, A)
-    norm = np.abs(F[:size]).max()
+    _kkt(c, lam, theta0, lin, chord, held, EI_q, f, H0, phi, dphi, F, K, A)
+    norm = float(np.max(np.abs(F[:size])))
     for _ in range(max_iterations):
         if norm < 1e-9:
             break
@@ -129,24 +117,22 @@ def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray, held: b
         while True:
             c_new = c + g * step[:MODES]
             lam_new = lam + g * step[MODES:] if held else lam
-            _kkt(c_new, lam_new, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F_new, K_new, A_new)
-            norm_new = np.abs(F_new[:size]).max()
+            _kkt(c_new, lam_new, theta0, lin, chord, held, EI_q, f, H0, phi, dphi, F_new, K_new, A_new)
+            norm_new = float(np.max(np.abs(F_new[:size])))
             if norm_new < norm:
                 break
             g *= 0.5
             if g < 1.0 / 32.0:
-                return False, c, lam, 0.0
+                return None
         c, lam, norm = c_new, lam_new, norm_new
-        F, F_new = F_new, F
-        K, K_new = K_new, K
-        A, A_new = A_new, A
-    if not norm < 1e-6:
-        return False, c, lam, 0.0
-    H = K[:MODES, :MODES].copy()
+        F, K, A, F_new, K_new, A_new = F_new, K_new, A_new, F, K, A
+    if norm >= 1e-6:
+        return None
+    H = K[:MODES, :MODES]
     if held:
-        Z = np.ascontiguousarray(np.linalg.svd(np.ascontiguousarray(A.T))[2][2:].T)
+        Z = np.linalg.svd(A.T, full_matrices=True)[2][2:].T
         H = Z.T @ H @ Z
-    return True, c, lam, np.linalg.eigvalsh(H)[0]
+    return c, lam, float(np.linalg.eigvalsh(H)[0])
 
 
 def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
@@ -217,14 +203,13 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     if dr is None:
         starts = iter([_descend(theta0, lin, EI_q, f, H0, phi, dphi, max_iterations)])
     else:
-        starts = (_restore(c, theta0, lin, dr, H0, phi) for c in [base, *bumps])
+        starts = (_restore(c, theta0, lin, dr, EI_q, f, H0, phi, dphi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
-    chord = _NO_CHORD if dr is None else np.asarray(dr, dtype=float)
     for c0 in starts:
-        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, chord, dr is not None, EI_q, f, H0, phi,
-                                                  dphi, max_iterations)
-        if not converged:
+        sol = _ritz_from(c0, theta0, lin, dr, EI_q, f, H0, phi, dphi, max_iterations)
+        if sol is None:
             continue
+        c, lam, curvature = sol
         if curvature > 0.0:
             return c, lam
         if fallback is None:
