@@ -22,6 +22,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from planner import jacobi
+
 FloatArray = NDArray[np.float64]
 
 MODES = 8
@@ -48,10 +50,12 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
     """KKT residual F and matrix K of the Ritz problem, and the constraint gradient A
     (modes, 2) = ∂(∫t)/∂c; with ``held`` false (end position free) only the first MODES
     rows and columns are used."""
-    F[:] = 0.0
-    K[:, :] = 0.0
-    A[:, :] = 0.0
-    K[:MODES, :MODES] = H0
+    for i in range(MODES + 2):
+        F[i] = 0.0
+        for j in range(MODES + 2):
+            K[i, j] = H0[i, j] if i < MODES and j < MODES else 0.0
+    for i in range(MODES):
+        A[i, 0] = A[i, 1] = 0.0
     tx = ty = 0.0
     for q in range(len(_QX)):
         th = theta0 + lin * _QX[q]
@@ -82,6 +86,12 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
             K[MODES, k], K[MODES + 1, k] = -A[k, 0], -A[k, 1]
 
 
+def _solve(S: FloatArray, b: FloatArray) -> FloatArray:
+    """Minimum-norm least-squares solve with a small symmetric S (b: vector or columns)."""
+    x = jacobi.lstsq(S, b.reshape(len(b), -1), 1e-12)
+    return x.reshape(b.shape)
+
+
 def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: FloatArray, f: FloatArray,
              H0: FloatArray, phi: FloatArray, dphi: FloatArray) -> FloatArray:
     """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change."""
@@ -91,9 +101,8 @@ def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: Flo
         g = -F[MODES:]                                # ∫t − Δr
         if np.max(np.abs(g)) < 1e-3:
             break
-        Hinv_A = np.linalg.solve(H0, A)
-        mu = np.linalg.lstsq(A.T @ Hinv_A, A.T @ c - g, rcond=1e-12)[0]
-        c = Hinv_A @ mu
+        Hinv_A = _solve(H0, A)
+        c = Hinv_A @ _solve(A.T @ Hinv_A, A.T @ c - g)
     return c
 
 
@@ -112,7 +121,7 @@ def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, 
     for _ in range(max_iterations):
         if norm < 1e-9:
             break
-        step = np.linalg.lstsq(K[:size, :size], -F[:size], rcond=1e-12)[0]
+        step = _solve(K[:size, :size], -F[:size])
         g = 1.0
         while True:
             c_new = c + g * step[:MODES]
@@ -129,10 +138,10 @@ def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, 
     if norm >= 1e-6:
         return None
     H = K[:MODES, :MODES]
-    if held:
-        Z = np.linalg.svd(A.T, full_matrices=True)[2][2:].T
+    if held:                         # on the tangent space of the closure: Z ⟂ columns of A
+        Z = jacobi.eigh(A @ A.T)[1][:, :MODES - 2]
         H = Z.T @ H @ Z
-    return c, lam, float(np.linalg.eigvalsh(H)[0])
+    return c, lam, float(jacobi.eigh(np.ascontiguousarray(H))[0][0])
 
 
 def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
