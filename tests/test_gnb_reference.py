@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from planner import gnb
+from planner.errors import ConvergenceError
 from planner.geometry import Pose
 import rod_shooting as rs
 
@@ -71,3 +72,33 @@ def test_gnb_matches_shooting(a, b, ratio, winding) -> None:
     assert w.moment == pytest.approx(-ref.m[0], abs=1e-5 / L * 10)
     assert w.end_moment == pytest.approx(ref.m[-1], abs=1e-5 / L * 10)
     assert w.stable == ref.stable
+
+
+# Cold starts whose Ritz guess lies between two buckled branches: plain Newton from it
+# stalls (found by a random sweep of 3,000 configurations); the solve retries by
+# continuation from easier lengths and keeps the lowest-energy stable arrival.
+STALLING = [
+    ((0.0, 0.0, -0.8148972764085172), (76.03449077856607, -64.95195310415347, -0.955176211351525), 164.6542007661366),
+    ((0.0, 0.0, 1.786244293189399), (3.535250090733224, 99.93749049678989, 2.1303297508027264), 195.02997375373837),
+    ((0.0, 0.0, -2.3628459930924315), (-28.937219445663104, -95.7216659422178, -2.4169705383919733), 180.2805555092077),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("a,b,L", STALLING)
+def test_stalling_cold_starts_reach_the_shooting_equilibrium(a, b, L, monkeypatch) -> None:
+    s, e = Pose(*a), Pose(*b)
+    th_end = _end_heading(s, e, 0)
+    ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L, end_theta=th_end)
+    w = gnb.solve(s, e, L)
+    assert w.heading[-1] == pytest.approx(th_end, abs=1e-9)
+    assert w.bending_energy == pytest.approx(ref.quality, rel=1e-7)
+    x, y, _, _ = w.at(ref.s)
+    assert np.max(np.hypot(x - ref.x, y - ref.y)) < 1e-6 * L
+    assert w.stable and ref.stable
+    # the plain cold start does stall here: without the continuation retry the solve fails
+    def no_retry(*args: object) -> None:
+        raise args[-1]                           # the cold start's own ConvergenceError
+    monkeypatch.setattr(gnb, "_by_continuation", no_retry)
+    with pytest.raises(ConvergenceError):
+        gnb.solve(s, e, L)
