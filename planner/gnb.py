@@ -26,7 +26,6 @@ strain energy ½∫EIκ² ds.
 
 from __future__ import annotations
 
-import contextvars
 import dataclasses
 import math
 import sys
@@ -54,13 +53,9 @@ EndCondition = Literal["clamped", "pinned", "free"]
 DEFAULT_ELEMENTS = 128
 #: Stability threshold on the dimensionless criterion μ L²/EI.
 STABILITY_THRESHOLD = 1e-6
-#: A cold start that fails is retried by continuation from easier lengths (× the gripper
-#: distance): a short wire (tight boundary layers) from EASY_SLACK, a longer one (a Ritz
-#: start between two buckled branches) from each of SLACK_STARTS; the lowest-energy stable
-#: result wins.
+#: A cold start that fails on a wire shorter than EASY_SLACK × gripper distance is retried
+#: by continuation from that length.
 EASY_SLACK = 1.5
-SLACK_STARTS = (1.2, EASY_SLACK)
-_RETRYING: contextvars.ContextVar[bool] = contextvars.ContextVar("gnb_retrying", default=False)
 #: Continuation: at most this many solves per requested length step.
 MAX_CONTINUATION_SOLVES = 40
 
@@ -292,14 +287,16 @@ def solve(
     try:
         X, iterations, resid, factor = newton(X, el, bc, end_condition, tol, max_iterations, factor,
                                               elements_hold)
-    except ConvergenceError as failure:
-        if guess is not None or end_condition == "free" or winding:
+    except ConvergenceError:
+        if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
+        # short wire (tight boundary layers): solve at an easier length, follow the branch
         kwargs = dict(EI=EI, end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure,
                       elements=n, radius=radius, yield_strain=yield_strain, stability=stability,
                       samples_per_element=samples_per_element, tol=tol, max_iterations=max_iterations,
                       label=label)
-        return _by_continuation(start, end, L, d, kwargs, failure)  # type: ignore[arg-type]
+        easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
+        return _continue(easy, start, end, L, kwargs)
     return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
                    samples_per_element, radius, yield_strain, label, factor,
                    (EIr, el.EI) if unloaded else None)
@@ -341,29 +338,6 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
         elastic=elastic, nodes=nodes, _factor=factor, _unloaded_stiffness=unloaded_stiffness,
     )
-
-
-def _by_continuation(start: Pose, end: Pose, L: float, d: float, kwargs: dict[str, Any],
-                     failure: ConvergenceError) -> GNBResult:
-    """The equilibrium at length L reached by continuation from easier cold starts (see
-    ``SLACK_STARTS``): of those that arrive, a stable one of least bending energy (the
-    least energy if stability is not checked). Raises ``failure`` if none arrives."""
-    if _RETRYING.get():                              # the easier solves do not retry themselves
-        raise failure
-    slacks = (EASY_SLACK,) if L < EASY_SLACK * d else SLACK_STARTS
-    found: list[GNBResult] = []
-    token = _RETRYING.set(True)
-    try:
-        for slack in slacks:
-            try:
-                found.append(_continue(solve(start, end, slack * d, **kwargs), start, end, L, kwargs))
-            except (ConvergenceError, InfeasibleError):
-                continue
-    finally:
-        _RETRYING.reset(token)
-    if not found:
-        raise failure
-    return min(found, key=lambda r: (r.stable is False, r.bending_energy))
 
 
 def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBResult:
