@@ -86,71 +86,125 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
             K[MODES, k], K[MODES + 1, k] = -A[k, 0], -A[k, 1]
 
 
-def _solve(S: FloatArray, b: FloatArray) -> FloatArray:
-    """Minimum-norm least-squares solve with a small symmetric S (b: vector or columns)."""
-    x = jacobi.lstsq(S, b.reshape(len(b), -1), 1e-12)
-    return x.reshape(b.shape)
+@numba.njit(cache=True)
+def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
+               phi: FloatArray, dphi: FloatArray) -> float:
+    """Total potential ½∫EI θ'² − ∫ f·r (dead load, r(0) = 0) of the Ritz shape."""
+    total = 0.0
+    for q in range(len(_QX)):
+        th = theta0 + lin * _QX[q]
+        dth = lin
+        for k in range(MODES):
+            th += phi[q, k] * c[k]
+            dth += dphi[q, k] * c[k]
+        total += _QW[q] * (0.5 * EI_q[q] * dth * dth - _W1[q] * (f[0] * math.cos(th) + f[1] * math.sin(th)))
+    return total
 
 
-def _restore(c: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: FloatArray, f: FloatArray,
-             H0: FloatArray, phi: FloatArray, dphi: FloatArray) -> FloatArray:
-    """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change."""
+@numba.njit(cache=True)
+def _restore(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: FloatArray, f: FloatArray,
+             H0: FloatArray, H0_inv: FloatArray, phi: FloatArray, dphi: FloatArray) -> FloatArray:
+    """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change:
+    c ← H0⁻¹A μ with Aᵀ H0⁻¹ A μ = Aᵀ c − g (g = ∫t − Δr), the minimum of cᵀH0c on the
+    linearised closure."""
+    c = c0.copy()
     F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
+    HA = np.empty((MODES, 2))
+    M, rhs = np.empty((2, 2)), np.empty((2, 1))
     for _ in range(8):
-        _kkt(c, _NO_CHORD, theta0, lin, dr, True, EI_q, f, H0, phi, dphi, F, K, A)
-        g = -F[MODES:]                                # ∫t − Δr
-        if np.max(np.abs(g)) < 1e-3:
+        _kkt(c, np.zeros(2), theta0, lin, dr, True, EI_q, f, H0, phi, dphi, F, K, A)
+        if max(abs(F[MODES]), abs(F[MODES + 1])) < 1e-3:
             break
-        Hinv_A = _solve(H0, A)
-        c = Hinv_A @ _solve(A.T @ Hinv_A, A.T @ c - g)
+        for i in range(MODES):                       # H0⁻¹ A
+            for col in range(2):
+                acc = 0.0
+                for j in range(MODES):
+                    acc += H0_inv[i, j] * A[j, col]
+                HA[i, col] = acc
+        for a in range(2):                           # Aᵀ H0⁻¹ A and Aᵀ c − g (−g = F[MODES:])
+            rhs[a, 0] = F[MODES + a]
+            for i in range(MODES):
+                rhs[a, 0] += A[i, a] * c[i]
+            for b in range(2):
+                acc = 0.0
+                for i in range(MODES):
+                    acc += A[i, a] * HA[i, b]
+                M[a, b] = acc
+        mu = jacobi.lstsq(M, rhs, 1e-12)
+        for i in range(MODES):
+            c[i] = HA[i, 0] * mu[0, 0] + HA[i, 1] * mu[1, 0]
     return c
 
 
-def _ritz_from(c: FloatArray, theta0: float, lin: float, dr: FloatArray | None, EI_q: FloatArray,
+@numba.njit(cache=True)
+def _max_abs(F: FloatArray, size: int) -> float:
+    """max |F[:size]| (nan if any is nan)."""
+    out = 0.0
+    for i in range(size):
+        v = abs(F[i])
+        if not v <= out:
+            out = v
+    return out
+
+
+@numba.njit(cache=True)
+def _ritz_from(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool, EI_q: FloatArray,
                f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
-               max_iterations: int) -> tuple[FloatArray, FloatArray, float] | None:
-    """KKT Newton from amplitudes c; return (c, λ, reduced-Hessian minimum eigenvalue) or None."""
-    held = dr is not None
+               max_iterations: int) -> tuple[bool, FloatArray, FloatArray, float]:
+    """KKT Newton from amplitudes c0 (step halving while the residual does not drop);
+    return (converged, c, λ, smallest eigenvalue of the Hessian reduced to the closure's
+    tangent space). ``held``: the end position is prescribed (``dr``, multipliers λ)."""
     size = MODES + 2 if held else MODES
-    chord = dr if held else _NO_CHORD
-    lam = np.zeros(2)
+    c, c_new = c0.copy(), np.empty(MODES)
+    lam, lam_new = np.zeros(2), np.zeros(2)
     F, K, A = np.empty(MODES + 2), np.empty((MODES + 2, MODES + 2)), np.empty((MODES, 2))
     F_new, K_new, A_new = np.empty_like(F), np.empty_like(K), np.empty_like(A)
-    _kkt(c, lam, theta0, lin, chord, held, EI_q, f, H0, phi, dphi, F, K, A)
-    norm = float(np.max(np.abs(F[:size])))
+    Ks, rhs = np.empty((size, size)), np.empty((size, 1))
+    _kkt(c, lam, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F, K, A)
+    norm = _max_abs(F, size)
     for _ in range(max_iterations):
         if norm < 1e-9:
             break
-        step = _solve(K[:size, :size], -F[:size])
+        for i in range(size):
+            rhs[i, 0] = -F[i]
+            for j in range(size):
+                Ks[i, j] = K[i, j]
+        step = jacobi.lstsq(Ks, rhs, 1e-12)
         g = 1.0
         while True:
-            c_new = c + g * step[:MODES]
-            lam_new = lam + g * step[MODES:] if held else lam
-            _kkt(c_new, lam_new, theta0, lin, chord, held, EI_q, f, H0, phi, dphi, F_new, K_new, A_new)
-            norm_new = float(np.max(np.abs(F_new[:size])))
+            for i in range(MODES):
+                c_new[i] = c[i] + g * step[i, 0]
+            if held:
+                lam_new[0] = lam[0] + g * step[MODES, 0]
+                lam_new[1] = lam[1] + g * step[MODES + 1, 0]
+            _kkt(c_new, lam_new, theta0, lin, dr, held, EI_q, f, H0, phi, dphi, F_new, K_new, A_new)
+            norm_new = _max_abs(F_new, size)
             if norm_new < norm:
                 break
             g *= 0.5
             if g < 1.0 / 32.0:
-                return None
-        c, lam, norm = c_new, lam_new, norm_new
-        F, K, A, F_new, K_new, A_new = F_new, K_new, A_new, F, K, A
-    if norm >= 1e-6:
-        return None
-    H = K[:MODES, :MODES]
+                return False, c, lam, 0.0
+        c, c_new, lam, lam_new, norm = c_new, c, lam_new, lam, norm_new
+        F, F_new, K, K_new, A, A_new = F_new, F, K_new, K, A_new, A
+    if not norm < 1e-6:
+        return False, c, lam, 0.0
+    m = MODES - 2 if held else MODES
+    Z = np.eye(MODES)
     if held:                         # on the tangent space of the closure: Z ⟂ columns of A
-        Z = jacobi.eigh(A @ A.T)[1][:, :MODES - 2]
-        H = Z.T @ H @ Z
-    return c, lam, float(jacobi.eigh(np.ascontiguousarray(H))[0][0])
-
-
-def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
-               phi: FloatArray, dphi: FloatArray) -> float:
-    """Total potential ½∫EI θ'² − ∫ f·r (dead load, r(0) = 0) of the Ritz shape."""
-    th = theta0 + lin * _QX + phi @ c
-    dth = lin + dphi @ c
-    load = _QW @ (_W1 * (f[0] * np.cos(th) + f[1] * np.sin(th)))
-    return float(0.5 * _QW @ (EI_q * dth**2) - load)
+        AAt = np.empty((MODES, MODES))
+        for i in range(MODES):
+            for j in range(MODES):
+                AAt[i, j] = A[i, 0] * A[j, 0] + A[i, 1] * A[j, 1]
+        Z = jacobi.eigh(AAt)[1]      # ascending: the first MODES − 2 span the null space of Aᵀ
+    R = np.empty((m, m))             # Zᵀ H Z
+    for a in range(m):
+        for b in range(m):
+            acc = 0.0
+            for i in range(MODES):
+                for j in range(MODES):
+                    acc += Z[i, a] * K[i, j] * Z[j, b]
+            R[a, b] = acc
+    return True, c, lam, jacobi.eigh(R)[0][0]
 
 
 def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: FloatArray,
@@ -193,8 +247,9 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     Held end position: the arc whose first mode points the mean heading along the chord, restored to
     closure by Gauss–Newton steps (least energy change); then the same plus a ±buckling
     bump of the second mode sized by the slack 1 − |Δr|. Each start is followed by the KKT
-    Newton iteration. The first start whose stationary point is a constrained minimum
-    (reduced Hessian positive definite) wins; failing that, the first stationary point.
+    Newton iteration. Of the stationary points that are constrained minima (reduced Hessian
+    positive definite) the one of least potential wins; failing that, the first stationary
+    point.
     """
     phi, dphi = _BASIS[fixed_end_heading]
     lin = dtheta if fixed_end_heading else 0.0
@@ -212,18 +267,24 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     if dr is None:
         starts = iter([_descend(theta0, lin, EI_q, f, H0, phi, dphi, max_iterations)])
     else:
-        starts = (_restore(c, theta0, lin, dr, EI_q, f, H0, phi, dphi) for c in [base, *bumps])
+        H0_inv = jacobi.lstsq(H0, np.eye(MODES), 1e-12)
+        closure = np.ascontiguousarray(dr, dtype=float)
+        starts = (_restore(c, theta0, lin, closure, EI_q, f, H0, H0_inv, phi, dphi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
+    best: tuple[float, FloatArray, FloatArray] | None = None
+    chord = _NO_CHORD if dr is None else np.ascontiguousarray(dr, dtype=float)
     for c0 in starts:
-        sol = _ritz_from(c0, theta0, lin, dr, EI_q, f, H0, phi, dphi, max_iterations)
-        if sol is None:
+        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, chord, dr is not None, EI_q, f, H0, phi,
+                                                  dphi, max_iterations)
+        if not converged:
             continue
-        c, lam, curvature = sol
         if curvature > 0.0:
-            return c, lam
-        if fallback is None:
+            energy = _potential(c, theta0, lin, EI_q, f, phi, dphi)
+            if best is None or energy < best[0]:
+                best = (energy, c, lam)
+        elif fallback is None:
             fallback = (c, lam)
-    return fallback
+    return fallback if best is None else (best[1], best[2])
 
 
 def guess_states(theta0: float, dtheta: float, dr: FloatArray | None, EI_elem: FloatArray,

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.errors import ConvergenceError
 from planner.geometry import Pose
 import rod_shooting as rs
 
@@ -74,31 +73,54 @@ def test_gnb_matches_shooting(a, b, ratio, winding) -> None:
     assert w.stable == ref.stable
 
 
-# Cold starts whose Ritz guess lies between two buckled branches: plain Newton from it
-# stalls (found by a random sweep of 3,000 configurations); the solve retries by
-# continuation from easier lengths and keeps the lowest-energy stable arrival.
-STALLING = [
-    ((0.0, 0.0, -0.8148972764085172), (76.03449077856607, -64.95195310415347, -0.955176211351525), 164.6542007661366),
-    ((0.0, 0.0, 1.786244293189399), (3.535250090733224, 99.93749049678989, 2.1303297508027264), 195.02997375373837),
-    ((0.0, 0.0, -2.3628459930924315), (-28.937219445663104, -95.7216659422178, -2.4169705383919733), 180.2805555092077),
+# Cold starts on long wires with several stable equilibria, found by random sweeps (3,000
+# and 8,000 solves; 150 against the shooting reference): with the first stable Ritz
+# stationary point as the start, Newton stalled on the first five and landed on a branch
+# 23–96 % above the shooting reference's energy on the other seven. The default start is
+# now the stable Ritz stationary point of least potential. (start, end, length, load:
+# None / "pinned" / weight per length.)
+BRANCHES = [
+    ((0.0, 0.0, -0.8148972764085172), (76.03449077856607, -64.95195310415347, -0.955176211351525), 164.6542007661366,
+     None),
+    ((0.0, 0.0, 1.786244293189399), (3.535250090733224, 99.93749049678989, 2.1303297508027264), 195.02997375373837,
+     None),
+    ((0.0, 0.0, -2.3628459930924315), (-28.937219445663104, -95.7216659422178, -2.4169705383919733), 180.2805555092077,
+     None),
+    ((0.0, 0.0, -2.6750597957882842), (-82.66771150072911, -56.26765923007834, -2.0039550487083444), 132.88911868578012,
+     "pinned"),
+    ((0.0, 0.0, 1.3111516622617287), (39.89822997483756, 91.69586274677269, 1.3659633439590255), 143.616262679185,
+     6.094596701364084e-06),
+    ((0.0, 0.0, -2.700318210804254), (-54.77784700597039, -83.66234205059348, -1.998962437517886), 268.49749399731763,
+     None),
+    ((0.0, 0.0, -3.0502585103868385), (-91.32655742760285, 40.736469022520325, -2.6023333040559584), 269.7607262873539,
+     None),
+    ((0.0, 0.0, -2.7506794761844877), (-95.82623611217703, -28.58902713583131, -2.4937965062372744), 238.00276423148122,
+     None),
+    ((0.0, 0.0, 1.4094797995112787), (-35.74654348635816, 93.39263690879439, 2.3388668535882084), 200.876071542424,
+     "pinned"),
+    ((0.0, 0.0, 0.14136386716224525), (72.65061316673328, 68.71599818453983, 2.4936622774320947), 288.0814601506575,
+     "pinned"),
+    ((0.0, 0.0, 1.6559992647375505), (45.75444256971305, 88.9186762448409, -0.24420152908262827), 196.058644489285,
+     "pinned"),
+    ((0.0, 0.0, 2.4338710167978572), (-90.8320409698472, 41.827506897399466, -1.1095620620894056), 218.92620679592562,
+     "pinned"),
 ]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("a,b,L", STALLING)
-def test_stalling_cold_starts_reach_the_shooting_equilibrium(a, b, L, monkeypatch) -> None:
+@pytest.mark.parametrize("a,b,L,load", BRANCHES)
+def test_cold_start_reaches_the_shooting_equilibrium_among_several(a, b, L, load) -> None:
     s, e = Pose(*a), Pose(*b)
     th_end = _end_heading(s, e, 0)
-    ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L, end_theta=th_end)
-    w = gnb.solve(s, e, L)
-    assert w.heading[-1] == pytest.approx(th_end, abs=1e-9)
+    pinned = load == "pinned"
+    weight = (0.0, -load) if isinstance(load, float) else (0.0, 0.0)
+    ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L, f=weight, end_theta=th_end,
+                           pinned=pinned)
+    w = gnb.solve(s, e, L, **({"end_condition": "pinned"} if pinned else {"gravity": weight}))
+    if not pinned:
+        assert w.heading[-1] == pytest.approx(th_end, abs=1e-9)
+        assert ref.stable                        # (its conjugate-point test is for clamped ends)
     assert w.bending_energy == pytest.approx(ref.quality, rel=1e-7)
     x, y, _, _ = w.at(ref.s)
     assert np.max(np.hypot(x - ref.x, y - ref.y)) < 1e-6 * L
-    assert w.stable and ref.stable
-    # the plain cold start does stall here: without the continuation retry the solve fails
-    def no_retry(*args: object) -> None:
-        raise args[-1]                           # the cold start's own ConvergenceError
-    monkeypatch.setattr(gnb, "_by_continuation", no_retry)
-    with pytest.raises(ConvergenceError):
-        gnb.solve(s, e, L)
+    assert w.stable
