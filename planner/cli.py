@@ -160,7 +160,7 @@ def _cmd_gnb(args: argparse.Namespace) -> None:
         _gnb_sweep(args, gnb)
         return
     result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei, radius=args.radius,
-                       yield_strain=args.yield_strain)
+                       yield_strain=args.yield_strain, accuracy=args.accuracy)
     _finish_curve(args, result, fairness, extra=_gnb_facts(result))
 
 
@@ -198,7 +198,9 @@ def _gnb_facts(w: Any) -> dict[str, Any]:
     facts = {"start_force": [float(v) for v in w.force], "start_moment": float(w.moment),
              "end_force": [float(v) for v in w.end_force], "end_moment": float(w.end_moment),
              "elastic_energy": float(w.elastic_energy), "stable": w.stable,
-             "stability_margin": float(w.stability_margin)}
+             "stability_margin": float(w.stability_margin), "elements": int(w.elements)}
+    if "error_estimate" in w.info:
+        facts["error_estimate"] = float(w.info["error_estimate"])
     if w.max_strain is not None:
         facts.update(max_strain=float(w.max_strain), elastic=w.elastic)
     return facts
@@ -365,6 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
     p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
     p.add_argument("--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic")
+    p.add_argument("--accuracy", type=float, metavar="A",
+                   help="refine the elements until the estimated discretisation error of the energy and the "
+                        "shape is at most A (relative; e.g. 1e-9)")
     outputs(p)
 
     p = add("fit", _cmd_fit, "Gripper poses (and wire length) whose equilibrium best fits the CBS through "

@@ -26,6 +26,7 @@ strain energy ½∫EIκ² ds.
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import math
 import sys
@@ -58,6 +59,10 @@ STABILITY_THRESHOLD = 1e-6
 EASY_SLACK = 1.5
 #: Continuation: at most this many solves per requested length step.
 MAX_CONTINUATION_SOLVES = 40
+#: ``solve(accuracy=...)`` refines the elements up to this many.
+MAX_ELEMENTS = 8192
+#: Set while ``solve(accuracy=...)`` runs: its solves (and their retries) polish.
+_POLISH: contextvars.ContextVar[bool] = contextvars.ContextVar("gnb_polish", default=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,6 +193,7 @@ def solve(
     tol: float = 1e-12,
     max_iterations: int = 60,
     label: str = "",
+    accuracy: float | None = None,
 ) -> GNBResult:
     """Equilibrium of an elastic wire of ``length`` clamped at ``start``.
 
@@ -206,11 +212,23 @@ def solve(
     ``radius`` and ``yield_strain`` (both or neither): report ``max_strain`` = max|κ|·r and
     ``elastic`` = max_strain ≤ yield_strain.
     ``tol``: residual tolerance, relative to the length (positions) and absolute in angle.
+    ``accuracy``: wanted discretisation error — of the bending energy relative to
+    max(energy, 1/length), and of the node positions relative to the length. The element
+    count (from ``elements``, default 128) is doubled until the Richardson estimate
+    |coarse − fine| / 15 (fourth order) meets it, at most to ``MAX_ELEMENTS``; the estimate is
+    ``info["error_estimate"]`` of the result (the finer of the last two solves). These
+    solves are polished (full Newton steps after convergence) so that the iteration error
+    stays below the discretisation error being estimated.
 
     Raises :class:`InfeasibleError` if the grippers are farther apart than the wire is long
     (inextensible), ``ValueError`` for bad numbers, :class:`ConvergenceError` if the
-    iteration fails (with iterations and residual).
+    iteration fails (with iterations and residual) or ``accuracy`` is not reached.
     """
+    if accuracy is not None:
+        return _refined(start, end, length, EI, accuracy, elements, guess, dict(
+            end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure, winding=winding,
+            radius=radius, yield_strain=yield_strain, stability=stability,
+            samples_per_element=samples_per_element, tol=tol, max_iterations=max_iterations, label=label))
     if not isinstance(start, Pose):
         raise ValueError(f"start must be a Pose, got {start!r}")
     L = _positive("length", length)
@@ -286,7 +304,7 @@ def solve(
     elements_hold = held is not None and held[0] == EIr and np.array_equal(held[1], el.EI)
     try:
         X, iterations, resid, factor = newton(X, el, bc, end_condition, tol, max_iterations, factor,
-                                              elements_hold)
+                                              elements_hold, _POLISH.get())
     except ConvergenceError:
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
@@ -338,6 +356,36 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
         stable=stable, stability_margin=margin, max_curvature=kmax, max_strain=max_strain,
         elastic=elastic, nodes=nodes, _factor=factor, _unloaded_stiffness=unloaded_stiffness,
     )
+
+
+def _refined(start: Pose, end: Pose | None, length: float, EI: float | ArrayLike, accuracy: float,
+             elements: int | None, guess: Curve | None, kwargs: dict[str, Any]) -> GNBResult:
+    """``solve`` with the element count doubled until the Richardson error estimate of the
+    energy and the node positions meets ``accuracy`` (see :func:`solve`)."""
+    a = float(accuracy)
+    if not (math.isfinite(a) and 0.0 < a < 1.0):
+        raise ValueError(f"accuracy must be a number in (0, 1), got {accuracy!r}")
+    L = _positive("length", length)
+    n = int(elements) if elements is not None else DEFAULT_ELEMENTS
+    per_element = np.ndim(EI) > 0
+    token = _POLISH.set(True)
+    try:
+        coarse = solve(start, end, L, EI, elements=n, guess=guess, **kwargs)
+        estimate = math.inf
+        while 2 * n <= MAX_ELEMENTS:
+            if per_element:
+                EI = np.repeat(np.asarray(EI, dtype=float), 2)   # the same wire, each element halved
+            fine = solve(start, end, L, EI, elements=2 * n, guess=coarse, **kwargs)
+            energy = abs(fine.bending_energy - coarse.bending_energy) / max(fine.bending_energy, 1.0 / L)
+            position = float(np.abs(fine.nodes[::2, :2] - coarse.nodes[:, :2]).max()) / L
+            estimate = max(energy, position) / 15.0
+            if estimate <= a:
+                return dataclasses.replace(fine, info={**fine.info, "error_estimate": estimate})
+            coarse, n = fine, 2 * n
+    finally:
+        _POLISH.reset(token)
+    raise ConvergenceError(f"GNB accuracy {a:g} not reached with {n} elements (error estimate {estimate:.2g}; "
+                           f"at most {MAX_ELEMENTS} elements)", iterations=n, residual=estimate)
 
 
 def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBResult:

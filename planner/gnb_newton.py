@@ -27,6 +27,8 @@ BAND = banded.KL
 assert banded.KU == BAND
 #: A chord step (reused Jacobian factors) is kept only if it shrinks the residual this much.
 CHORD_CONTRACTION = 0.1
+#: Fresh Newton steps after convergence when asked to polish.
+POLISH_STEPS = 2
 #: The end states each end condition fixes (x, y, θ, m, n_x, n_y = 0 … 5).
 END_STATES = {"clamped": np.array([0, 1, 2]), "pinned": np.array([0, 1, 3]), "free": np.array([3, 4, 5])}
 
@@ -121,7 +123,7 @@ def factorize(J: FloatArray, end_condition: str) -> Factor:
 
 def newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
            tol: float, max_iterations: int, factor: Factor | None = None,
-           elements_hold: bool = False) -> tuple[FloatArray, int, float, Factor | None]:
+           elements_hold: bool = False, polish: bool = False) -> tuple[FloatArray, int, float, Factor | None]:
     """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations.
 
     The step is scaled by g ∈ (0, 1]: halved while the residual does not decrease,
@@ -131,7 +133,9 @@ def newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
     relative to the largest nondimensional moment/force (at least 1), i.e. to the size of
     the terms balanced (:func:`equations`). ``elements_hold``: the element equations hold at ``X`` to a
     previous solve's tolerance (a warm start): the first step takes only the boundary rows;
-    every residual that decides anything afterwards is evaluated in full.
+    every residual that decides anything afterwards is evaluated in full. ``polish``: after
+    convergence, take up to ``POLISH_STEPS`` full Newton steps with a fresh Jacobian while
+    they lower the residual (the iteration error then falls to roundoff, far below ``tol``).
     """
     F, norm, scale = equations(X, el, bc, end_condition, not elements_hold)
     limit = tol * scale
@@ -179,4 +183,15 @@ def newton(X: FloatArray, el: ElementData, bc: FloatArray, end_condition: str,
         if fresh and g_used < 1.0:                   # still globalising: no chord step next
             factor = None
         fresh = False
+    if polish:
+        for _ in range(POLISH_STEPS):
+            try:
+                factor = factorize(jacobian(X, el), end_condition)
+                X_new = X + factor.step(F)
+            except np.linalg.LinAlgError:
+                break
+            F_new, norm_new, _ = equations(X_new, el, bc, end_condition)
+            if not norm_new < norm:
+                break
+            X, F, norm, it = X_new, F_new, norm_new, it + 1
     return X, it, norm, factor

@@ -19,6 +19,19 @@ def test_gnb_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert out["end"]["heading_deg"] == pytest.approx(-90.0)
 
 
+def test_gnb_accuracy_refines_and_reports_the_estimate(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "165", "--json"]
+    assert main(argv) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert default["elements"] == 128 and "error_estimate" not in default
+    assert main([*argv, "--accuracy", "1e-9"]) == 0
+    refined = json.loads(capsys.readouterr().out)
+    assert refined["elements"] > 128 and refined["error_estimate"] <= 1e-9
+    assert refined["bending_energy"] == pytest.approx(default["bending_energy"], rel=1e-6)
+    assert main([*argv, "--accuracy", "2"]) == 2
+    assert "accuracy must be a number in (0, 1)" in capsys.readouterr().err
+
+
 def test_gnb_too_short_is_a_one_line_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "100"]) == 2
     err = capsys.readouterr().err
