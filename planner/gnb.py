@@ -339,7 +339,8 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     if stability:
         margin = stability_margin(node_s, X[:, 2], X[:, 4], X[:, 5], el.EI,
                                   hold_end_heading=end_condition == "clamped",
-                                  hold_end_position=end_condition != "free")
+                                  hold_end_position=end_condition != "free", x=X[:, 0], y=X[:, 1],
+                                  pressure=el.P)
         stable = bool(margin > STABILITY_THRESHOLD)
     kmax = float(np.abs(kap_d).max())
     max_strain = None if radius is None else kmax * float(radius)

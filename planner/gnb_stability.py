@@ -14,8 +14,11 @@ point. The criterion value is the smallest Rayleigh quotient
 
 computed from a finite-difference discretisation (second order) on two grids of at most
 ``GRID`` intervals, Richardson-extrapolated (fourth order). μ > 0: stable; μ < 0:
-unstable; μ → 0 at folds and bifurcations. Pressure
-loads are follower loads; their load-stiffness term is not included (see docs/gnb.md).
+unstable; μ → 0 at folds and bifurcations. A normal pressure is a follower load; with
+both end positions held it is conservative (potential −P × the area against the chord) and
+its load stiffness is added (:func:`_follower_pressure`, a dense term: that grid's
+eigenvalue is then found densely); with a free end it is not conservative, and the verdict
+treats the pressure forces as fixed in direction.
 
 On a grid the second variation is the symmetric tridiagonal T (bending, scaled by the
 trapezoid weights, with N on its diagonal) restricted to the complement of the closure
@@ -187,22 +190,80 @@ def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold
     return 0.5 * (lo + hi)
 
 
+def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: FloatArray, step: int, m: int,
+                       pressure: float) -> FloatArray:
+    """The load-stiffness term of a normal pressure P on the grid of :func:`_grid` (its m
+    free nodes, scaled like T): the second variation of its potential −P·A minus that of
+    the same forces held fixed in direction (which T already has through N).
+
+    With both end positions held, uniform pressure does the work P·δA (A = ½∫ r × t ds, the
+    area swept against the chord), so it is conservative. For δθ = η, the positions vary by
+    r₁ = ∫₀^s η ν and r₂ = −½∫₀^s η² t, and
+
+        δ²(−P A) − δ²(dead) = −P ∫ [−½ η² r × t + η r₁ × ν + r₂ × t] ds − 2P ∫ ν · r₂ ds
+                              − ½P ∫ η² r_L × t ds,
+
+    the last term because the end force conjugate to this A is n(L) − ½P R90 r_L, not n(L)
+    (A's first variation has the boundary term ½ r_L × δr(L)); with r measured from r_L it
+    merges into the first. A dense quadratic form in η (r₁ couples every node with those
+    before it), integrated by the trapezoid rule on the grid like the rest of δ²Π.
+    """
+    n = len(s) - 1
+    idx = np.append(np.arange(0, n, step), n)
+    sg, th = s[idx], theta[idx]
+    h = np.diff(sg)
+    W = np.zeros(len(idx))                        # trapezoid weights of ∫ ds
+    W[:-1] += 0.5 * h
+    W[1:] += 0.5 * h
+    # B[i, j]: weight of node j in the cumulative trapezoid ∫₀^{s_i}
+    i, j = np.indices((len(idx), len(idx)))
+    hj = np.append(h, 0.0)
+    hjm = np.concatenate([[0.0], h])
+    B = 0.5 * (np.where(j < i, hj[j], 0.0) + np.where((j >= 1) & (j <= i), hjm[j], 0.0))
+    sin_ij = np.sin(th[:, None] - th[None, :])                          # sin(θ_i − θ_j)
+    cross = (x[idx] - x[-1]) * np.sin(th) - (y[idx] - y[-1]) * np.cos(th)    # (r − r_L) × t
+    diag = 0.5 * pressure * W * cross - 0.5 * pressure * np.einsum("k,ki,ki->i", W, B, sin_ij)
+    coupled = W[:, None] * B * sin_ij                                     # ∫ η r₁ × ν
+    D = np.diag(diag) - 0.5 * pressure * (coupled + coupled.T)
+    free = np.arange(1, m + 1)
+    return D[np.ix_(free, free)] / np.sqrt(np.outer(W[free], W[free]))
+
+
+def _dense_smallest(a: FloatArray, b: FloatArray, extra: FloatArray, C0: FloatArray, C1: FloatArray) -> float:
+    """Smallest eigenvalue of the dense T + extra restricted to the complement of the closure
+    columns: of PTP + α QQᵀ (P = I − QQᵀ, α above ‖T‖, so the eigenvalues α stay on top)."""
+    T = np.diag(a) + np.diag(b, 1) + np.diag(b, -1) + extra
+    q0, q1, r = _orthonormal(C0, C1)
+    Q = np.column_stack([q0, q1])[:, :r]
+    G = T @ Q
+    alpha = float(np.linalg.norm(T)) + 1.0
+    M = T - Q @ G.T - (G - Q @ (Q.T @ G + alpha * np.eye(r))) @ Q.T
+    return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
+
+
 def _grid_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
-                hold_end_heading: bool, hold_end_position: bool) -> float:
+                hold_end_heading: bool, hold_end_position: bool, x: FloatArray, y: FloatArray,
+                pressure: float) -> float:
     a, b, C0, C1 = _grid(s, theta, axial, EI_elem, step, hold_end_heading)
     if hold_end_position and len(a) < 3:
         raise ValueError(f"too few elements for the stability check: its coarse grid has {len(a)} "
                          f"free nodes, the end-position constraint needs at least 3 (use at least "
                          f"16 elements, or stability=False)")
+    if pressure and hold_end_position:
+        return _dense_smallest(a, b, _follower_pressure(s, theta, x, y, step, len(a), pressure), C0, C1)
     return float(_smallest(a, b, C0, C1, hold_end_position))
 
 
 def stability_margin(s: FloatArray, theta: FloatArray, nx: FloatArray, ny: FloatArray, EI_elem: FloatArray,
-                     hold_end_heading: bool, hold_end_position: bool) -> float:
+                     hold_end_heading: bool, hold_end_position: bool, x: FloatArray | None = None,
+                     y: FloatArray | None = None, pressure: float = 0.0) -> float:
     """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation.
 
     ``s``, ``theta``, ``nx``, ``ny``: node arc lengths, headings and internal forces
-    (n + 1 each); ``EI_elem`` per element (n).
+    (n + 1 each); ``EI_elem`` per element (n). ``pressure`` (with the node positions ``x``,
+    ``y`` from the start): a normal pressure's load stiffness is included when the end
+    position is held (the load is then conservative); for a free end it is not (the verdict
+    treats the pressure forces as fixed in direction).
     μ is computed on about ``GRID/2`` and ``GRID/4`` intervals and Richardson-extrapolated
     (the finite-difference error is O(h²) with an even expansion, so the result is fourth
     order). If the extrapolation changes μ by more than ``REFINE`` of its value (loops,
@@ -212,8 +273,12 @@ def stability_margin(s: FloatArray, theta: FloatArray, nx: FloatArray, ny: Float
     step = max(1, math.ceil((len(s) - 1) / GRID))
     axial = nx * np.cos(theta) + ny * np.sin(theta)
 
+    if pressure and hold_end_position and (x is None or y is None):
+        raise ValueError("the pressure term of the stability check needs the node positions x, y")
+
     def smallest(step: int) -> float:
-        return _grid_value(s, theta, axial, EI_elem, step, hold_end_heading, hold_end_position)
+        return _grid_value(s, theta, axial, EI_elem, step, hold_end_heading, hold_end_position, x, y,  # type: ignore[arg-type]
+                           pressure)
     mid = smallest(2 * step)
     coarse = smallest(4 * step)
     mu = (4.0 * mid - coarse) / 3.0
