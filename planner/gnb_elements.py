@@ -58,13 +58,11 @@ class ElementData:
     compliance: float      # 1/EF (0: inextensible)
     f: FloatArray          # dead load per length, shape (2,)
     P: float               # normal pressure (pushes towards the right-hand side of travel)
-    h_EI: FloatArray = field(init=False)       # h / EI
     h2_12EI: FloatArray = field(init=False)    # h² / (12 EI)
     loaded: bool = field(init=False)           # any dead load
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "h_EI", self.h / self.EI)
-        object.__setattr__(self, "h2_12EI", self.h * self.h_EI / 12.0)
+        object.__setattr__(self, "h2_12EI", self.h * self.h / (12.0 * self.EI))
         object.__setattr__(self, "loaded", bool(self.f.any()))
 
 
@@ -201,26 +199,3 @@ def chord_positions(theta: FloatArray, m: FloatArray, el: ElementData) -> FloatA
     np.cumsum(C * ct + W * st, out=pos[0, 1:])
     np.cumsum(C * st - W * ct, out=pos[1, 1:])
     return pos
-
-
-def quality_per_element(m: FloatArray, dm: FloatArray, ell: FloatArray, EI: FloatArray) -> FloatArray:
-    """∫ κ² ds per element, κ = M/EI, from the node moments ``m``, their slopes ``dm``
-    (m' = n_x sin θ − n_y cos θ) and the element lengths (Hermite-corrected trapezoid,
-    fourth order)."""
-    p = m * dm
-    per = ell * (m[:-1] ** 2 + m[1:] ** 2) / 2.0 + ell**2 * (p[:-1] - p[1:]) / 6.0
-    return per / EI**2
-
-
-def _mean_axial(X: FloatArray) -> FloatArray:
-    thm = 0.5 * (X[1:, 2] + X[:-1, 2])
-    nxm = 0.5 * (X[1:, 4] + X[:-1, 4])
-    nym = 0.5 * (X[1:, 5] + X[:-1, 5])
-    return nxm * np.cos(thm) + nym * np.sin(thm)
-
-
-def element_lengths(X: FloatArray, el: ElementData) -> FloatArray:
-    """Deformed element lengths ℓ = h (1 + n̄·t̄ / EF)."""
-    if not el.compliance:
-        return el.h.copy()
-    return el.h * (1.0 + el.compliance * _mean_axial(X))
