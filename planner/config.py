@@ -136,12 +136,6 @@ class WireSpec:
         """EI in N·mm² for a solid round section, I = π r⁴ / 4."""
         return self.youngs_modulus * math.pi * self.radius**4 / 4.0
 
-    @property
-    def weight_per_length(self) -> float:
-        """Weight per unit length in N/mm (g = 9.81 m/s²)."""
-        area_m2 = math.pi * (self.radius * 1e-3) ** 2
-        return self.density * area_m2 * 9.81 * 1e-3
-
 
 @dataclass(frozen=True)
 class BladeSpec:

@@ -310,12 +310,6 @@ def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray,
 
 
 # --------------------------------------------------------------------------- costate search
-def _relative(base: Pose, p: Pose) -> FloatArray:
-    c, s = math.cos(base.heading), math.sin(base.heading)
-    dx, dy = p.x - base.x, p.y - base.y
-    return np.array([c * dx + s * dy, -s * dx + c * dy, p.heading - base.heading])
-
-
 def _costates(w: GNBResult) -> FloatArray:
     return costates_from_shape(w.start, w.s, w.x, w.y, w.curvature, w.length)
 

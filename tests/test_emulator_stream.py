@@ -346,6 +346,8 @@ def test_emulated_bus_and_from_config():
         with drv:
             np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)  # within half a tick
             baud = drv.read_register(IDS[0], 8, 1)
+            drv.write_register(IDS[1], 112, 4, 123)             # profile velocity (RAM)
+            assert drv.read_register(IDS[1], 112, 4) == 123
         assert baud == {1_000_000: 3, 2_000_000: 4, 4_000_000: 6}[CONFIG.bus.baudrate]  # e-Manual table
         assert _pty_alive(port)  # closing the driver leaves a bus it did not start
     assert not _pty_alive(port)  # stopped on exit
