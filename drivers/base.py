@@ -24,12 +24,14 @@ Safety
 
 from __future__ import annotations
 
+import gc
 import signal
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, Iterator, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -293,6 +295,22 @@ class _SigintFlag:
             signal.signal(signal.SIGINT, self._previous)
 
 
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off while streaming: a full collection stalls every
+    thread (here 50–100 ms with the planner's modules loaded), longer than a servo's reply
+    allowance and several cycles at 100 Hz. Collected once before; the previous state is
+    restored after (reference counting still frees the loop's own objects meanwhile)."""
+    was_enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def _wait_until(deadline: float) -> None:
     while True:
         remaining = deadline - time.perf_counter()
@@ -312,7 +330,9 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     enable → per cycle: wait for the absolute deadline, re-check and send ``q[k]``, read
     back → stop (hold) → close. ``realtime`` matters for simulated drivers only:
     ``False`` runs them as fast as possible (still advanced one period per cycle); real
-    drivers are always paced. ``progress(k, n)`` is called after each cycle.
+    drivers are always paced. ``progress(k, n)`` is called after each cycle. Python's cyclic
+    garbage collector is paused from open to the end of the loop (its full collections stall
+    for tens of milliseconds).
 
     ``start_tolerance`` (rad): when given, the joints are read after ``enable`` and the
     stream is refused with ``LimitError`` (nothing sent, controlled stop) unless every joint
@@ -343,7 +363,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     wall0 = time.perf_counter()
 
     try:
-        with _SigintFlag() as sigint:
+        with _SigintFlag() as sigint, _collector_paused():
             driver.open()
             driver.enable()
             if start_tolerance is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import signal
@@ -266,3 +267,20 @@ def test_summary_of_known_log():
     assert s["achieved_rate_hz"] == pytest.approx(100.0)
     assert s["duration_s"] == pytest.approx(0.04)
     assert math.isclose(s["jitter_max_ms"], 4.0)
+
+
+@pytest.mark.parametrize("enabled_before", [True, False])
+def test_garbage_collector_is_paused_while_streaming_and_restored(enabled_before: bool):
+    states: list[bool] = []
+    drv = FakeDriver(on_send=lambda k: states.append(gc.isenabled()))
+    (gc.enable if enabled_before else gc.disable)()
+    try:
+        stream(drv, smooth([0.3, -0.2], duration=1.0, rate=100.0), JOINTS, realtime=False)
+        assert states and not any(states)
+        assert gc.isenabled() is enabled_before
+        drv = FakeDriver(fail_at=3, exc=DriverError("bus gone"))
+        with pytest.raises(DriverError):
+            stream(drv, smooth([0.3, -0.2], duration=1.0, rate=100.0), JOINTS, realtime=False)
+        assert gc.isenabled() is enabled_before        # restored on errors too
+    finally:
+        gc.enable()
