@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner import gnb
-from planner.blade import BladePlan, distance_to_polyline
+from planner.blade import BladePlan, distance_to_polyline, project_to_polyline
 from planner.geometry import Curve
 from planner.wire import WirePlan
 from sim.sample import SimSample
@@ -92,14 +92,18 @@ def tool_path_errors(plan: BladePlan, samples: Sequence[SimSample]) -> FloatArra
 
 
 def tool_heading_errors(plan: BladePlan, samples: Sequence[SimSample]) -> FloatArray:
-    """Per sample: |simulated tool heading − planned heading at the nearest planned pose| (rad,
-    wrapped to [0, π]); the blade should stay tangent to the cut."""
+    """Per sample: |simulated tool heading − planned heading at the simulated tool point's
+    projection onto the planned tool path| (rad, wrapped to [0, π]); the blade should stay
+    tangent to the cut. The planned heading is interpolated linearly between the two planned
+    poses around the projection (comparing with the nearest pose instead would count the
+    heading change across half a pose spacing, κ·Δs/2 — 1.9° on the built-in contour)."""
     _times(samples)
     tool = np.array([[sm.tools[0].x, sm.tools[0].y, sm.tools[0].heading] for sm in samples])
     planned = plan.poses.array
-    d2 = (tool[:, None, 0] - planned[None, :, 0]) ** 2 + (tool[:, None, 1] - planned[None, :, 1]) ** 2
-    nearest = planned[np.argmin(d2, axis=1), 2]
-    return np.abs(np.remainder(tool[:, 2] - nearest + np.pi, 2 * np.pi) - np.pi)
+    _, i, u = project_to_polyline(tool[:, :2], planned[:, :2])
+    heading = np.unwrap(planned[:, 2])
+    along = heading[i] + u * (heading[i + 1] - heading[i])
+    return np.abs(np.remainder(tool[:, 2] - along + np.pi, 2 * np.pi) - np.pi)
 
 
 def _stats(name: str, unit: str, values: FloatArray) -> dict[str, float]:

@@ -22,6 +22,7 @@ plan's max_chord_error) of the planned tool path, and the blade within 0.05 rad 
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ from drivers.base import stream
 from drivers.mujoco import MujocoDriver
 from planner.blade import plan_blade
 from planner.config import load_config
+from planner.geometry import Pose
 from planner.wire import plan_wire
 from planner.wire_compensation import held_equilibrium
 from sim import evaluate as ev
@@ -43,7 +45,7 @@ WIRE_PLAN_TOL = 0.5  # mm (0.2 % of L): against the planner's prediction, servos
 HELD_TOL = 0.1  # mm: after a hold, against the predicted servo-wire equilibrium
 REST_TOL = 1e-4  # rad: arms at rest against the prediction
 TOOL_PATH_TOL = 0.1  # mm
-TOOL_HEADING_TOL = 0.05  # rad
+TOOL_HEADING_TOL = math.radians(0.2)  # the plan allows 0.057° (0.1 mm over the 100 mm blade)
 
 
 def _stream_wire(config):
@@ -166,8 +168,6 @@ def test_blade_tool_follows_the_cut(blade_run):
 
 def test_tool_path_error_sees_an_offset(blade_run):
     """The metric is not blind: the same samples shifted 1 mm across the path read ~1 mm."""
-    from planner.geometry import Pose
-
     _, plan, drv, _ = blade_run
     contour = [sm for sm in drv.samples[len(drv.samples) // 3: len(drv.samples) // 3 + 5]]
     shifted = []
@@ -176,6 +176,18 @@ def test_tool_path_error_sees_an_offset(blade_run):
         n = np.array([-np.sin(t.heading), np.cos(t.heading)])
         shifted.append(dataclasses.replace(sm, tools=(Pose(t.x + n[0], t.y + n[1], t.heading),)))
     assert ev.tool_path_errors(plan, shifted) == pytest.approx(np.ones(5), abs=0.06)
+
+
+def test_tool_heading_error_sees_a_turned_blade(blade_run):
+    """The heading metric is not blind either, and does not read the heading change between
+    planned poses as an error: samples turned by 0.5° read 0.5° (± the servos' 0.1°)."""
+    _, plan, drv, _ = blade_run
+    some = drv.samples[len(drv.samples) // 3: len(drv.samples) // 3 + 20]
+    turned = [dataclasses.replace(sm, tools=(Pose(sm.tools[0].x, sm.tools[0].y, sm.tools[0].heading
+                                                  + math.radians(0.5)),)) for sm in some]
+    base = ev.tool_heading_errors(plan, some)
+    assert np.degrees(base).max() < 0.1
+    assert np.degrees(ev.tool_heading_errors(plan, turned)) == pytest.approx(np.full(20, 0.5), abs=0.1)
 
 
 def test_evaluate_rejects_empty_or_wrong_input(wire_run, blade_run):
