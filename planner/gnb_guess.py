@@ -43,6 +43,18 @@ _BASIS = {flag: _basis(_QX, flag) for flag in (True, False)}
 _NO_CHORD = np.zeros(2)
 
 
+@numba.njit(cache=True, inline="always")
+def _shape_at(q: int, c: FloatArray, theta0: float, lin: float, phi: FloatArray, dphi: FloatArray
+              ) -> tuple[float, float]:
+    """Ritz heading θ and its slope θ' at quadrature point q."""
+    th = theta0 + lin * _QX[q]
+    dth = lin
+    for k in range(MODES):
+        th += phi[q, k] * c[k]
+        dth += dphi[q, k] * c[k]
+    return th, dth
+
+
 @numba.njit(cache=True)
 def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool,
          EI_q: FloatArray, f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
@@ -58,11 +70,7 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
         A[i, 0] = A[i, 1] = 0.0
     tx = ty = 0.0
     for q in range(len(_QX)):
-        th = theta0 + lin * _QX[q]
-        dth = lin
-        for k in range(MODES):
-            th += phi[q, k] * c[k]
-            dth += dphi[q, k] * c[k]
+        th, dth = _shape_at(q, c, theta0, lin, phi, dphi)
         cs, sn = math.cos(th), math.sin(th)
         nx = lam[0] + _W1[q] * f[0]
         ny = lam[1] + _W1[q] * f[1]
@@ -92,11 +100,7 @@ def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: Fl
     """Total potential ½∫EI θ'² − ∫ f·r (dead load, r(0) = 0) of the Ritz shape."""
     total = 0.0
     for q in range(len(_QX)):
-        th = theta0 + lin * _QX[q]
-        dth = lin
-        for k in range(MODES):
-            th += phi[q, k] * c[k]
-            dth += dphi[q, k] * c[k]
+        th, dth = _shape_at(q, c, theta0, lin, phi, dphi)
         total += _QW[q] * (0.5 * EI_q[q] * dth * dth - _W1[q] * (f[0] * math.cos(th) + f[1] * math.sin(th)))
     return total
 
