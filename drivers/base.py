@@ -299,10 +299,10 @@ class _SigintFlag:
 def _collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector off while streaming: a full collection stalls every
     thread (here 50–100 ms with the planner's modules loaded), longer than a servo's reply
-    allowance and several cycles at 100 Hz. Collected once before; the previous state is
-    restored after (reference counting still frees the loop's own objects meanwhile)."""
+    allowance and several cycles at 100 Hz. Not collected before either (that is the same
+    stall, at the start); the previous state is restored after, and reference counting
+    still frees the loop's own objects meanwhile."""
     was_enabled = gc.isenabled()
-    gc.collect()
     gc.disable()
     try:
         yield
