@@ -224,11 +224,11 @@ def solve(
     (inextensible), ``ValueError`` for bad numbers, :class:`ConvergenceError` if the
     iteration fails (with iterations and residual) or ``accuracy`` is not reached.
     """
+    options = dict(end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure, radius=radius,
+                   yield_strain=yield_strain, stability=stability, samples_per_element=samples_per_element,
+                   tol=tol, max_iterations=max_iterations, label=label)
     if accuracy is not None:
-        return _refined(start, end, length, EI, accuracy, elements, guess, dict(
-            end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure, winding=winding,
-            radius=radius, yield_strain=yield_strain, stability=stability,
-            samples_per_element=samples_per_element, tol=tol, max_iterations=max_iterations, label=label))
+        return _refined(start, end, length, EI, accuracy, elements, guess, dict(options, winding=winding))
     if not isinstance(start, Pose):
         raise ValueError(f"start must be a Pose, got {start!r}")
     L = _positive("length", length)
@@ -277,7 +277,6 @@ def solve(
         X[:, 4:] *= L**2 / EIr
         if not warm:                      # a plain curve: m = EI κ
             X[:, 3] *= np.concatenate([EIe, EIe[-1:]])
-        X[:, 2] -= X[0, 2] - th0
     if end_condition == "free":
         bc = np.array([0.0, 0.0, th0, 0.0, 0.0, 0.0])
         dr = None
@@ -309,10 +308,7 @@ def solve(
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
         # short wire (tight boundary layers): solve at an easier length, follow the branch
-        kwargs = dict(EI=EI, end_condition=end_condition, EF=EF, gravity=gravity, pressure=pressure,
-                      elements=n, radius=radius, yield_strain=yield_strain, stability=stability,
-                      samples_per_element=samples_per_element, tol=tol, max_iterations=max_iterations,
-                      label=label)
+        kwargs = dict(options, EI=EI, elements=n)
         easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
         return _continue(easy, start, end, L, kwargs)
     return _result(X, el, start, L, EIr, iterations, resid, end_condition, stability,
