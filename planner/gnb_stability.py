@@ -54,9 +54,9 @@ _NUDGES = 4
 
 
 @numba.njit(cache=True)
-def _grid(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
+def _grid(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, idx: NDArray[np.intp],
           hold_end_heading: bool) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Every ``step``-th node of the node grid ``s`` (and the last) as a second-variation grid.
+    """The nodes ``idx`` (:func:`_grid_nodes`) of the node grid ``s`` as a second-variation grid.
 
     Returns the diagonal ``a`` and off-diagonal ``b`` of T and the two closure columns
     √w (−sin θ, cos θ) at the free nodes 1 … M − 1 of the M intervals (and M if the end
@@ -65,18 +65,18 @@ def _grid(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArr
     both are scaled symmetrically by w^(−1/2) (w: the nodes' trapezoid weights).
     """
     n = len(EI_elem)
-    M = (n + step - 1) // step
+    M = len(idx) - 1
     k = np.empty(M)
     h = np.empty(M)
     for j in range(M):
-        lo, hi = j * step, min((j + 1) * step, n)
+        lo, hi = idx[j], idx[j + 1]
         h[j] = s[hi] - s[lo]
         k[j] = EI_elem[min((lo + hi) // 2, n - 1)] / h[j]
     m = M if not hold_end_heading else M - 1
     a, b, C0, C1 = np.empty(m), np.empty(max(m - 1, 0)), np.empty(m), np.empty(m)
     sw_prev = 0.0
     for i in range(m):
-        node = min((i + 1) * step, n)
+        node = idx[i + 1]
         if i < M - 1:
             d, w = k[i] + k[i + 1], 0.5 * (h[i] + h[i + 1])
         else:                                        # the free end heading
@@ -190,8 +190,8 @@ def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold
     return 0.5 * (lo + hi)
 
 
-def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: FloatArray, step: int, m: int,
-                       pressure: float) -> FloatArray:
+def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: FloatArray, idx: NDArray[np.intp],
+                       m: int, pressure: float) -> FloatArray:
     """The load-stiffness term of a normal pressure P on the grid of :func:`_grid` (its m
     free nodes, scaled like T): the second variation of its potential −P·A minus that of
     the same forces held fixed in direction (which T already has through N).
@@ -208,8 +208,6 @@ def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: Float
     merges into the first. A dense quadratic form in η (r₁ couples every node with those
     before it), integrated by the trapezoid rule on the grid like the rest of δ²Π.
     """
-    n = len(s) - 1
-    idx = np.append(np.arange(0, n, step), n)
     sg, th = s[idx], theta[idx]
     h = np.diff(sg)
     W = np.zeros(len(idx))                        # trapezoid weights of ∫ ds
@@ -241,16 +239,22 @@ def _dense_smallest(a: FloatArray, b: FloatArray, extra: FloatArray, C0: FloatAr
     return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
 
 
+def _grid_nodes(n: int, step: int) -> NDArray[np.intp]:
+    """Every ``step``-th of the n + 1 element nodes, and the last."""
+    return np.append(np.arange(0, n, step), n)
+
+
 def _grid_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
                 hold_end_heading: bool, hold_end_position: bool, x: FloatArray, y: FloatArray,
                 pressure: float) -> float:
-    a, b, C0, C1 = _grid(s, theta, axial, EI_elem, step, hold_end_heading)
+    idx = _grid_nodes(len(EI_elem), step)
+    a, b, C0, C1 = _grid(s, theta, axial, EI_elem, idx, hold_end_heading)
     if hold_end_position and len(a) < 3:
         raise ValueError(f"too few elements for the stability check: its coarse grid has {len(a)} "
                          f"free nodes, the end-position constraint needs at least 3 (use at least "
                          f"16 elements, or stability=False)")
     if pressure and hold_end_position:
-        return _dense_smallest(a, b, _follower_pressure(s, theta, x, y, step, len(a), pressure), C0, C1)
+        return _dense_smallest(a, b, _follower_pressure(s, theta, x, y, idx, len(a), pressure), C0, C1)
     return float(_smallest(a, b, C0, C1, hold_end_position))
 
 
