@@ -258,6 +258,7 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     phi, dphi = _BASIS[fixed_end_heading]
     lin = dtheta if fixed_end_heading else 0.0
     H0 = (dphi * (_QW * EI_q)[:, None]).T @ dphi
+    closure = _NO_CHORD if dr is None else np.ascontiguousarray(dr, dtype=float)
     base = np.zeros(MODES)
     bumps: list[FloatArray] = []
     if dr is not None:
@@ -272,13 +273,11 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
         starts = iter([_descend(theta0, lin, EI_q, f, H0, phi, dphi, max_iterations)])
     else:
         H0_inv = jacobi.lstsq(H0, np.eye(MODES), 1e-12)
-        closure = np.ascontiguousarray(dr, dtype=float)
         starts = (_restore(c, theta0, lin, closure, EI_q, f, H0, H0_inv, phi, dphi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
     best: tuple[float, FloatArray, FloatArray] | None = None
-    chord = _NO_CHORD if dr is None else np.ascontiguousarray(dr, dtype=float)
     for c0 in starts:
-        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, chord, dr is not None, EI_q, f, H0, phi,
+        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, closure, dr is not None, EI_q, f, H0, phi,
                                                   dphi, max_iterations)
         if not converged:
             continue
