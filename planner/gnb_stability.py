@@ -35,6 +35,7 @@ compiled with numba).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numba
 import numpy as np
@@ -239,9 +240,13 @@ def _dense_smallest(a: FloatArray, b: FloatArray, extra: FloatArray, C0: FloatAr
     return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
 
 
+@lru_cache(maxsize=64)
 def _grid_nodes(n: int, step: int) -> NDArray[np.intp]:
-    """Every ``step``-th of the n + 1 element nodes, and the last."""
-    return np.append(np.arange(0, n, step), n)
+    """Every ``step``-th of the n + 1 element nodes, and the last (cached: the same few grids
+    serve solve after solve; read-only)."""
+    idx = np.append(np.arange(0, n, step), n)
+    idx.setflags(write=False)
+    return idx
 
 
 def _grid_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, step: int,
