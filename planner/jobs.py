@@ -17,6 +17,7 @@ from typing import Any, Sequence
 from planner.config import CellConfig
 from planner.progress import Progress, as_callback
 
+
 def job_module(config: CellConfig) -> ModuleType:
     """The planner module of the config's job kind (``planner.wire`` or ``planner.blade``)."""
     if config.job_kind == "wire":
