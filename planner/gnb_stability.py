@@ -176,13 +176,16 @@ def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold
     width = _ROUNDOFF_WIDTHS * np.finfo(np.float64).eps * norm
     while hi - lo > width:
         mid = 0.5 * (lo + hi)
-        if mid == lo or mid == hi:
+        if not lo < mid < hi:                        # the bracket is down to adjacent doubles
             break
         count, near_singular = _count_below(mid, a, b, q0, q1, r, guard)
         nudge = 0
         while near_singular and nudge < _NUDGES:      # step off a pole of (T − σ)⁻¹
             nudge += 1
-            mid = lo + (hi - lo) * (0.5 + 0.1 * nudge)
+            trial = lo + (hi - lo) * (0.5 + 0.1 * nudge)
+            if not lo < trial < hi:                  # (rounds onto an end: keep mid, so the
+                break                                #  bracket still shrinks)
+            mid = trial
             count, near_singular = _count_below(mid, a, b, q0, q1, r, guard)
         if count >= 1:
             hi = mid

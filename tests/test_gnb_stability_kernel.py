@@ -23,6 +23,8 @@ def _dense_reference(a: np.ndarray, b: np.ndarray, C: np.ndarray | None) -> floa
 @given(m=st.integers(3, 70), seed=st.integers(0, 2**32 - 1), constrained=st.booleans(),
        parallel=st.booleans(), shift=st.floats(-3e3, 3e3))
 @example(m=3, seed=0, constrained=True, parallel=False, shift=0.0)   # first bisection point on a pole
+@example(m=3, seed=121758, constrained=False, parallel=False, shift=-1410.6002710066825)  # a nudge that
+# rounded onto the bracket's end once the bracket was a few doubles wide: the bisection never ended
 def test_smallest_constrained_eigenvalue_equals_a_dense_solution(m: int, seed: int, constrained: bool,
                                                                 parallel: bool, shift: float) -> None:
     rng = np.random.default_rng(seed)
