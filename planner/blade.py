@@ -42,7 +42,7 @@ from scipy.spatial import cKDTree
 from planner import cbs
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
-from planner.geometry import Curve, FloatArray
+from planner.geometry import Curve, FloatArray, wrap_angle
 from planner.job_output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
 from planner.kinematics import PlanarArm, UnreachableError
 from planner.path import ToolPath, discretize
@@ -207,7 +207,7 @@ def _followed_deviation(arm: PlanarArm, path: ToolPath, q: FloatArray, reference
     s = np.concatenate([(path.s[:-1, None] + np.diff(path.s)[:, None] * frac).ravel(), path.s[-1:]])
     tool = arm.fk(spline(s))
     dist = float(np.max(distance_to_polyline(tool[:, :2], reference)))
-    herr = float(np.max(np.abs(np.remainder(tool[:, 2] - heading_at(s) + math.pi, 2 * math.pi) - math.pi)))
+    herr = float(np.max(np.abs(wrap_angle(tool[:, 2] - heading_at(s)))))
     return dist, herr
 
 

@@ -376,7 +376,7 @@ def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measu
     if conds[0] == "clamped":
         phi0[0] = h0
     if conds[1] == "clamped":
-        phi0[-1] += float(np.pi - np.mod(np.pi - (h1 - phi0[-1]), 2 * np.pi))
+        phi0[-1] += float(wrap_angle(h1 - phi0[-1]))
     turning = round((heading[-1] - heading[0]) / (2 * math.pi)) if closed else 0
     springs = {}
     if np.any(np.isfinite(k)):

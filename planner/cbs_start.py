@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cbs_tmm import Polygon, misalignment
-from .geometry import FloatArray
+from .geometry import FloatArray, wrap_angle
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
@@ -73,7 +73,7 @@ def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | 
     chord = p1 - p0
     c = np.hypot(chord[:, 0], chord[:, 1])
     cdir = np.arctan2(chord[:, 1], chord[:, 0])
-    f0, f1 = _wrap(ha - cdir), _wrap(hb - cdir)
+    f0, f1 = wrap_angle(ha - cdir), wrap_angle(hb - cdir)
     a = _closure(f0, f1)
     b = f1 - f0 - a
     if per_span is None:
@@ -139,7 +139,3 @@ def _closure(f0: FloatArray, f1: FloatArray) -> FloatArray:
         F = np.where(better, Ft, F)
         dF = np.where(better, np.cos(ph) @ wd, dF)
     return a
-
-
-def _wrap(x: FloatArray) -> FloatArray:
-    return np.pi - np.mod(np.pi - x, 2 * np.pi)

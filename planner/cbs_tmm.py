@@ -51,7 +51,7 @@ import scipy.linalg.lapack
 import scipy.sparse
 import scipy.sparse.linalg
 
-from .geometry import FloatArray
+from .geometry import FloatArray, wrap_angle
 
 #: End conditions accepted at an open end.
 END_CONDITIONS = ("clamped", "natural", "zero_shear")
@@ -118,10 +118,6 @@ def misalignment(t_prev: FloatArray, t_next: FloatArray) -> FloatArray:
     cross = t_prev[:, 0] * t_next[:, 1] - t_prev[:, 1] * t_next[:, 0]
     dot = t_prev[:, 0] * t_next[:, 0] + t_prev[:, 1] * t_next[:, 1]
     return np.arctan2(cross, dot)
-
-
-def _wrap(a: FloatArray | float) -> FloatArray:
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
 def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offset: FloatArray) -> StepResult:
@@ -272,7 +268,7 @@ def _tangent_rows(n, L, G, H, psi_R, closed, ends, direction):
             lo[row] = di[row] = up[row] = wl[row] = wd[row] = wu[row] = rhs[row] = 0.0
         # Start. clamped: a_0 = alpha_0, i.e. L(2 M_0 + M_1)/6 - (w_1 - w_0)/L = G_0/L - alpha_0.
         if ends.start == "clamped":
-            alpha = float(_wrap(ends.start_heading - direction[0]))
+            alpha = float(wrap_angle(ends.start_heading - direction[0]))
             di[0], up[0], wd[0], wu[0] = L[0] / 3, L[0] / 6, 1 / L[0], -1 / L[0]
             rhs[0] = G[0] / L[0] - alpha
         elif ends.start == "natural":                      # M_0 = 0
@@ -281,7 +277,7 @@ def _tangent_rows(n, L, G, H, psi_R, closed, ends, direction):
             di[0], up[0] = 1.0, -1.0
         # End. clamped: b_{n-2} = alpha, i.e. L(M_{n-2} + 2 M_{n-1})/6 + (w_{n-1} - w_{n-2})/L = alpha + H.
         if ends.end == "clamped":
-            alpha = float(_wrap(ends.end_heading - direction[-1]))
+            alpha = float(wrap_angle(ends.end_heading - direction[-1]))
             lo[last], di[last], wl[last], wd[last] = L[-1] / 6, L[-1] / 3, -1 / L[-1], 1 / L[-1]
             rhs[last] = alpha + H[-1]
         elif ends.end == "natural":

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner import jacobi
+from planner.geometry import wrap_angle
 
 FloatArray = NDArray[np.float64]
 
@@ -264,7 +265,7 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     if dr is not None:
         chord = np.arctan2(dr[1], dr[0])
         mean = theta0 + 0.5 * lin
-        base[0] = 0.5 * np.pi * (np.pi - np.mod(np.pi - (chord - mean), 2.0 * np.pi))
+        base[0] = 0.5 * np.pi * wrap_angle(chord - mean)
         slack = max(0.0, 1.0 - float(np.hypot(dr[0], dr[1])))
         bump = np.zeros(MODES)
         bump[1] = 2.0 * np.sqrt(slack)

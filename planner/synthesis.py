@@ -40,7 +40,7 @@ import scipy.linalg as la
 from numpy.typing import ArrayLike
 
 from planner.errors import ConfigError, ConvergenceError
-from planner.geometry import Curve, FloatArray, check_finite, check_points, curve_from_parametric
+from planner.geometry import Curve, FloatArray, check_finite, check_points, curve_from_parametric, wrap_angle
 
 #: ∂κ/∂z counts as singular when its smallest singular value is below this fraction of
 #: ‖[∂κ/∂x ∂κ/∂y]‖·‖[V; W]‖ (the size it would have if z moved the points effectively).
@@ -353,7 +353,7 @@ def polar_parametrisation(
     for j, p in enumerate(phi):
         for img in _mirror_images(float(p), symmetry):
             ang = img % (2.0 * math.pi)
-            dup = [e for e in entries if abs((e[0] - ang + math.pi) % (2 * math.pi) - math.pi) < 1e-9]
+            dup = [e for e in entries if abs(wrap_angle(e[0] - ang)) < 1e-9]
             if dup and dup[0][1] != j:
                 raise ValueError(f"angles {math.degrees(phi[dup[0][1]]):g} and {math.degrees(p):g} deg "
                                  "give the same supporting point")
@@ -369,7 +369,7 @@ def polar_parametrisation(
     w = np.zeros((n, m))
     v[np.arange(n), owner] = np.cos(ang)
     w[np.arange(n), owner] = np.sin(ang)
-    rows = tuple(int(np.flatnonzero(np.abs((ang - p % (2 * math.pi) + math.pi) % (2 * math.pi) - math.pi) < 1e-9)[0])
+    rows = tuple(int(np.flatnonzero(np.abs(wrap_angle(ang - p)) < 1e-9)[0])
                  for p in phi)
     return Parametrisation(v=v, w=w, a=np.full(n, float(center[0])), b=np.full(n, float(center[1])),
                            rows=rows, angles=ang)

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from planner import gnb
 from planner.blade import BladePlan, distance_to_polyline, project_to_polyline
-from planner.geometry import Curve
+from planner.geometry import Curve, wrap_angle
 from planner.wire import WirePlan
 from sim.sample import SimSample
 
@@ -103,7 +103,7 @@ def tool_heading_errors(plan: BladePlan, samples: Sequence[SimSample]) -> FloatA
     _, i, u = project_to_polyline(tool[:, :2], planned[:, :2])
     heading = np.unwrap(planned[:, 2])
     along = heading[i] + u * (heading[i + 1] - heading[i])
-    return np.abs(np.remainder(tool[:, 2] - along + np.pi, 2 * np.pi) - np.pi)
+    return np.abs(wrap_angle(tool[:, 2] - along))
 
 
 def _stats(name: str, unit: str, values: FloatArray) -> dict[str, float]:
