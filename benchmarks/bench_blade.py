@@ -5,7 +5,7 @@ Run: python benchmarks/bench_blade.py
 The demo cell's arm cannot reach a 2 m contour, so the script builds the same cell with a
 longer arm (links 1000, 850, 100 mm, base 1100 mm below the cut) and an S-shaped contour: the
 CBS through 9 design points on one period of a sine, x in [-700, 700] mm, scaled so that the
-contour is 2 m long. Prints the median wall time of :func:`planner.blade.plan_blade` (contour,
+contour is 2 m long. Prints the median wall time of :func:`planner.jobs.blade.plan_blade` (contour,
 poses, inverse kinematics, path check, time parametrisation) and of each stage, and beside it
 toppra (ParametrizeConstAccel, 1000 gridpoints, joint limits only: it has no tool-speed cap)
 timing the same joint path: the peer of the last stage, and the yardstick of the target.
@@ -23,7 +23,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from bench_timing import toppra_run  # run as a script, benchmarks/ is on sys.path
-from planner import blade, cbs
+from planner import cbs
+from planner.jobs import blade
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.geometry import Pose
 

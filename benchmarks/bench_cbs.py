@@ -31,7 +31,7 @@ from benchtools import median_time  # run as a script, benchmarks/ is on sys.pat
 from pyclothoids import Clothoid
 
 from planner import cbs
-from planner.cbs_tmm import EndSpec, Polygon, linear_step
+from planner.cbs._tmm import EndSpec, Polygon, linear_step
 from planner.geometry import Pose
 
 #: Targets, as ratios to the peer measured in the same run.

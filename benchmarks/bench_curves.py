@@ -14,7 +14,7 @@ import scipy.interpolate as si
 from scipy.integrate import quad
 
 from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
-from planner import fairness
+from planner.curves import fairness
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import BSpline
 from planner.curves.spline import cubic_spline

@@ -20,10 +20,10 @@ from benchtools import median_time
 from drivers.base import stream
 from drivers.mujoco import MujocoDriver
 from planner import gnb
-from planner.blade import plan_blade
+from planner.jobs.blade import plan_blade
 from planner.config import load_config
 from planner.geometry import Pose
-from planner.wire import plan_wire
+from planner.jobs.wire import plan_wire
 from sim import wire as sw
 from sim.evaluate import wire_distance
 from sim.sample import SimSample

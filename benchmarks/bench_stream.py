@@ -40,7 +40,7 @@ from drivers.dynamixel import DynamixelDriver
 from drivers import protocol2 as p2
 from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_PRESENT_POSITION, u32
 from planner.config import CellConfig, builtin_config_dir, load_config
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 EMULATOR = """
 import sys

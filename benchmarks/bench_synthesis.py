@@ -21,8 +21,8 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize, root
 
 from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
-from planner import synthesis as S
-from planner import weights as W
+from planner.curves import synthesis as S
+from planner.curves import weight_design as W
 from planner.curves.rational import RationalBezier
 
 

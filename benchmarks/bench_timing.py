@@ -1,4 +1,4 @@
-"""Time parametrisation: planner.timing.parametrize beside toppra on the same paths and limits.
+"""Time parametrisation: planner.motion.timing.parametrize beside toppra on the same paths and limits.
 
 Run: python benchmarks/bench_timing.py
 For each path both libraries get the same not-a-knot cubic spline through the waypoints, the
@@ -23,11 +23,11 @@ import toppra.algorithm as algo
 import toppra.constraint as constraint
 
 from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
-from planner import blade
+from planner.jobs import blade
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm
-from planner.timing import parametrize
+from planner.motion.kinematics import PlanarArm
+from planner.motion.timing import parametrize
 
 RATE_HZ = 100.0
 GRIDPOINTS = 1000

@@ -19,7 +19,8 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
-from planner import gnb, wire
+from planner import gnb
+from planner.jobs import wire
 from planner.config import builtin_config_dir, load_config_text
 from planner.geometry import Pose
 

@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 from planner.calibration import Calibration
 from planner.config import JointSpec
 from planner.errors import LimitError
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 #: Relative tolerance on velocity and step limits (absorbs floating-point round-off of
 #: trajectories that sit exactly on a limit). Position limits get an absolute 1e-9 rad.

@@ -663,7 +663,7 @@ class DynamixelDriver(DriverBase):
                 pass  # the port is already gone
 
 
-#: The name ``drivers.run`` calls: ``open_driver(config, port)``.
+#: The name ``planner.run`` calls: ``open_driver(config, port)``.
 open_driver = DynamixelDriver.from_config
 
 __all__ = ["DynamixelDriver", "open_driver", "StuffingPacketHandler", "MonotonicPortHandler",

@@ -1,7 +1,7 @@
 """Banded LU with partial pivoting, compiled (numba): the GNB Newton systems' linear algebra.
 
 The matrices have ``KL`` = 8 sub- and ``KU`` = 8 superdiagonals (six states per node, one
-element's equations coupling two nodes, see :mod:`planner.gnb_newton`); a narrower band is
+element's equations coupling two nodes, see :mod:`planner.gnb._newton`); a narrower band is
 held the same way with zeros. Storage is row-compact: ``rows`` of shape (n, WIDTH), entry
 (i, j) at ``rows[i, j − i + KL]``; the last ``KL`` columns take the fill-in of row
 interchanges (as in LAPACK's gbtrf, whose layout is column-compact). After :func:`factor`

@@ -154,7 +154,7 @@ def _json_default(value: Any) -> Any:
 
 # --------------------------------------------------------------------------- fairness
 def _cmd_fairness(args: argparse.Namespace) -> None:
-    from planner import fairness
+    from planner.curves import fairness
     from planner.curves import bezier
 
     curves = [bezier.cubic_between(args.start, args.end, d, d).to_curve(label=f"BZ {d:g}") for d in args.bezier]
@@ -197,7 +197,8 @@ def _design_points(points: list[tuple[float, float, float | None]]
 
 
 def _cmd_cbs(args: argparse.Namespace) -> None:
-    from planner import cbs, fairness
+    from planner import cbs
+    from planner.curves import fairness
 
     xy, start_heading, end_heading = _design_points(args.point)
     if args.closed and (start_heading is not None or end_heading is not None):
@@ -207,7 +208,8 @@ def _cmd_cbs(args: argparse.Namespace) -> None:
 
 
 def _cmd_gnb(args: argparse.Namespace) -> None:
-    from planner import fairness, gnb
+    from planner import gnb
+    from planner.curves import fairness
 
     if args.sweep is not None:
         _gnb_sweep(args, gnb)
@@ -235,7 +237,8 @@ def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
     results = gnb.sweep(args.start, args.end, lengths, EI=args.ei, progress=not args.json)
     files = []
     if args.plot:
-        from planner import fairness, gnb_plots
+        from planner.curves import fairness
+        from planner.gnb import _plots as gnb_plots
 
         reference = fairness.arc_reference(args.start, args.end)
         files.append(gnb_plots.plot_energy_sweep(results, args.plot, reference=reference))
@@ -296,7 +299,8 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
 
 
 def _cmd_fit(args: argparse.Namespace) -> None:
-    from planner import cbs, wire_target
+    from planner import cbs
+    from planner.jobs.wire import _target as wire_target
 
     xy, start_heading, end_heading = _design_points(args.point)
     target = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading)
@@ -374,7 +378,7 @@ def _cmd_emulate(args: argparse.Namespace) -> None:
 
 
 def _cmd_synthesize(args: argparse.Namespace) -> None:
-    from planner import synthesis
+    from planner.curves import synthesis
 
     summary = synthesis.run_cli(args.problem, out_dir=args.out, announce=None if args.json else print)
     _emit(args, summary, lambda: None)

@@ -28,7 +28,7 @@ import numpy as np
 from planner import calibration
 from planner.errors import ConfigError
 from planner.geometry import Pose
-from planner.path import MIN_RELATIVE_CHORD_ERROR
+from planner.motion.path import MIN_RELATIVE_CHORD_ERROR
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,7 @@ class WireJob:
     motion keeps the servos' dynamic lag and the wire's inertia out of the shape.
     ``compensate_servo_load`` (default true): stream joint commands that make the servos,
     springs under the wire's end loads and lagging a ramp, hold the planned joint angles
-    (:mod:`planner.wire_compensation`); false streams the planned joint angles themselves."""
+    (:mod:`planner.jobs.wire._compensation`); false streams the planned joint angles themselves."""
 
     start: tuple[Pose, Pose]
     goal: tuple[Pose, Pose]
@@ -440,7 +440,7 @@ def _blade_job(t: _Table) -> BladeJob:
         feed_speed=t.number("feed_speed", positive=True),
         lead_in=t.number("lead_in", 0.0, low=0.0),
         lead_out=t.number("lead_out", 0.0, low=0.0),
-        # floor: planner.path's, relative to the design points' extent (the contour's is checked when planning)
+        # floor: planner.motion.path's, relative to the design points' extent (the contour's is checked when planning)
         max_chord_error=t.number("max_chord_error", 0.1, positive=True,
                                  low=MIN_RELATIVE_CHORD_ERROR * math.hypot(*np.ptp(np.array(points), axis=0))),
         rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0),

@@ -12,7 +12,7 @@ Every curve family (Bézier, splines, NURBS, CBS, GNB, ...) produces a :class:`C
 fairness metrics and plots treat all families alike. A family that has an exact
 parametric form implements :class:`ParametricCurve`; :func:`curve_from_parametric`
 samples it and keeps a reference to it in ``Curve.source`` so that
-:mod:`planner.fairness` can integrate the exact derivatives instead of the samples.
+:mod:`planner.curves.fairness` can integrate the exact derivatives instead of the samples.
 """
 
 from __future__ import annotations

@@ -21,11 +21,11 @@ from numba.core.registry import CPUDispatcher
 from planner.progress import Progress
 
 #: The modules whose kernels every GNB solve (:func:`planner.gnb.solve`) runs
-#: (``planner.gnb_twins``' kernel runs on symmetric configurations only).
-GNB_MODULES = ("planner.banded", "planner.jacobi", "planner.gnb_elements", "planner.gnb_guess",
-               "planner.gnb_newton", "planner.gnb_samples", "planner.gnb_stability")
+#: (``planner.gnb._twins``' kernel runs on symmetric configurations only).
+GNB_MODULES = ("planner.banded", "planner.gnb._jacobi", "planner.gnb._elements", "planner.gnb._guess",
+               "planner.gnb._newton", "planner.gnb._element_sampling", "planner.gnb._stability")
 #: The modules whose kernels a CBS solve (:func:`planner.cbs.solve`) runs.
-CBS_MODULES = ("planner.banded", "planner.cbs", "planner.cbs_clothoid", "planner.cbs_start", "planner.cbs_tmm")
+CBS_MODULES = ("planner.banded", "planner.cbs._solve", "planner.cbs._clothoid", "planner.cbs._initial_placement", "planner.cbs._tmm")
 #: The progress stage reported while kernels compile.
 STAGE = "compiling kernels, once per install"
 

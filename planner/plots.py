@@ -4,7 +4,7 @@
 * :func:`plot_curvature` signed curvature versus arc length, as in seed 000 figs. 4, 7, 9, 11;
 * :func:`plot_comparison` both panels side by side in one figure.
 
-(The comparison table is :func:`planner.fairness.format_table`.)
+(The comparison table is :func:`planner.curves.fairness.format_table`.)
 
 Each function writes ``path`` (the format follows the file suffix, one of
 :data:`FIGURE_FORMATS`; a name without a suffix gets ``.png``, as matplotlib does) and

@@ -3,8 +3,8 @@
 * :mod:`sim.cell` — ``build_model(config) -> (model, data, handles)``, joint/tool/clamp getters.
 * :mod:`sim.wire` — the wire as a 1D flexcomp clamped to two bodies; its centreline;
   a fixture with two fixed clamps; settling; deviation from a curve.
-* :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.servo_model`
-  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.wire_compensation`.
+* :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.motion.servo_dynamics`
+  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs.wire._compensation`.
 * :mod:`sim.render` — optional offscreen video.
 * :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run.
 * :mod:`sim.evaluate` — how closely a run followed its plan (wire shape, tool path errors).

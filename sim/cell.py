@@ -12,7 +12,7 @@ table top (z = 0): hinge joints about z, so gravity (−z, kept on) loads only t
   ``a_link1..a_linkn``, each turned by the hinge joint named as in the config (its range
   the config's limits), each link an aluminium tube with the next joint's servo at its end
   (:mod:`sim.servo` has the masses, gains and their sources). The site ``a_tool`` is the end
-  of the last link: its pose is the planner's tool pose (``planner.kinematics.PlanarArm.fk``).
+  of the last link: its pose is the planner's tool pose (``planner.motion.kinematics.PlanarArm.fk``).
 * One position actuator per joint (named like the joint), class = servo model: gain,
   force limit and joint damping/armature as derived in :mod:`sim.servo`; ctrl = target
   angle (rad), limited to the joint range.
@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from planner.config import ArmSpec, CellConfig, WireJob
 from planner.errors import InfeasibleError
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm
+from planner.motion.kinematics import PlanarArm
 from sim import servo as sv
 from sim import wire as wr
 

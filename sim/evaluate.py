@@ -1,6 +1,6 @@
 """How closely a simulated run followed its plan: the numbers ``wireplan run`` prints.
 
-Inputs are a plan (:class:`planner.wire.WirePlan` or :class:`planner.blade.BladePlan`) and
+Inputs are a plan (:class:`planner.jobs.wire.WirePlan` or :class:`planner.jobs.blade.BladePlan`) and
 the :class:`sim.sample.SimSample` list a :class:`drivers.mujoco.MujocoDriver` recorded
 (one sample per streamed cycle, ``driver.samples``). All distances are millimetres.
 
@@ -27,9 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner import gnb
-from planner.blade import BladePlan, distance_to_polyline, project_to_polyline
+from planner.jobs.blade._plan import BladePlan, distance_to_polyline, project_to_polyline
 from planner.geometry import Curve, wrap_angle
-from planner.wire import WirePlan
+from planner.jobs.wire import WirePlan
 from sim.sample import SimSample
 
 FloatArray = NDArray[np.float64]

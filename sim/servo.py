@@ -2,7 +2,7 @@
 
 All values are SI (N·m, rad, kg, m, s). The servo's position loop (stiffness ``kp``,
 back-EMF damping ``b``, stall torque, mass, from the data sheets) is
-:mod:`planner.servo_model`; it maps exactly onto a MuJoCo position actuator plus joint
+:mod:`planner.motion.servo_dynamics`; it maps exactly onto a MuJoCo position actuator plus joint
 damping:
 
 * actuator gain ``kp``, force range ``±τ_stall`` (the saturated PWM);
@@ -26,7 +26,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from planner import servo_model
+from planner.motion import servo_dynamics as servo_model
 from planner.config import ServoModel
 
 ROTOR_INERTIA = 1.0e-7  # kg·m², estimate (see module docstring)
@@ -39,7 +39,7 @@ SERVO_SIZE = (0.0465, 0.0285, 0.034)  # m, along the link, across, height (X-ser
 
 @dataclass(frozen=True)
 class ServoDynamics(servo_model.ServoDynamics):
-    """The data-sheet servo of :mod:`planner.servo_model` plus what only the simulation needs."""
+    """The data-sheet servo of :mod:`planner.motion.servo_dynamics` plus what only the simulation needs."""
 
     @property
     def armature(self) -> float:
@@ -49,7 +49,7 @@ class ServoDynamics(servo_model.ServoDynamics):
 
 def servo_dynamics(model: ServoModel) -> ServoDynamics:
     """The simulation parameters of a configured servo model (see
-    :func:`planner.servo_model.servo_dynamics`; ``ValueError`` for a model without data)."""
+    :func:`planner.motion.servo_dynamics.servo_dynamics`; ``ValueError`` for a model without data)."""
     return ServoDynamics(**dataclasses.asdict(servo_model.servo_dynamics(model)))
 
 

@@ -18,11 +18,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner import cbs, fairness, gnb, path, synthesis, timing, wire_target
+from planner import cbs, gnb
+from planner.curves import fairness
+from planner.motion import path
+from planner.curves import synthesis
+from planner.motion import timing
+from planner.jobs.wire import _target as wire_target
 from planner.curves import bezier, bspline, hermite, rational, spline
 from planner.errors import WireplanError
 from planner.geometry import Curve, Pose, curve_from_parametric
-from planner.kinematics import PlanarArm
+from planner.motion.kinematics import PlanarArm
 from planner.validate import MAX_MAGNITUDE
 
 S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)

@@ -1,4 +1,4 @@
-"""planner.blade: the demo cut, checked independently (finite differences, forward kinematics
+"""planner.jobs.blade: the demo cut, checked independently (finite differences, forward kinematics
 against the contour), and clear failures before anything is written."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from planner import blade
+from planner.jobs import blade
 from planner.config import builtin_config_dir, load_config, load_config_text
 from planner.errors import ConfigError, InfeasibleError
-from planner.kinematics import UnreachableError
-from planner.trajectory import JointTrajectory
+from planner.motion.kinematics import UnreachableError
+from planner.motion.trajectory import JointTrajectory
 
 CONFIG = builtin_config_dir() / "blade_cell.toml"
 
@@ -31,7 +31,7 @@ def edited(old: str, new: str):
 
 
 def dense_contour(plan):
-    """The contour as a dense polyline, resampled independently of planner.path."""
+    """The contour as a dense polyline, resampled independently of planner.motion.path."""
     c = plan.contour.resample(step=0.05)
     return np.column_stack([c.x, c.y]), c.heading
 

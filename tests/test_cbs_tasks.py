@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 from pyclothoids import Clothoid
 
-from planner import cbs, fairness
+from planner import cbs
+from planner.curves import fairness
 from planner.geometry import Pose
 
 

@@ -1,4 +1,4 @@
-"""One linear CBS step (planner.cbs_tmm) against the seed's full transfer-matrix system.
+"""One linear CBS step (planner.cbs._tmm) against the seed's full transfer-matrix system.
 
 The reference below is written straight from seed 000, "Short introduction to CBS": four
 unknowns Z = (W, theta, M, Q) at the start of *every* section (imaginary points included,
@@ -7,7 +7,7 @@ relation per border - real points (8)-(10) and (12) (W = 0, Q jumps by the unkno
 force), imaginary points continuity up to Q with theta jumping by -psi - plus the end
 conditions, or the periodic border for a closed polygon. With springs (approximation
 mode) condition (12) becomes the support force -k (W + d) in the jump of Q (11). It is
-solved densely with numpy. planner.cbs_tmm eliminates the imaginary points (eqs. 13-16)
+solved densely with numpy. planner.cbs._tmm eliminates the imaginary points (eqs. 13-16)
 and solves a banded system for the real points only; both must agree to rounding.
 
 Signs (README, Conventions): normals are the CCW-rotated tangents, psi is the CCW angle from one
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.cbs_tmm import EndSpec, Polygon, linear_step
+from planner.cbs._tmm import EndSpec, Polygon, linear_step
 
 
 def field_matrix(s: float) -> np.ndarray:

@@ -38,7 +38,7 @@ def _never(*args, **kwargs):
 
 @pytest.mark.parametrize("argv, patch, fragment", [
     (["plan", "blade_cell", "--out", "/proc/x"], ("planner.jobs", "plan"), "/proc/x"),
-    ([*FIT, "--out", "AFILE"], ("planner.wire_target", "fit_target"), "a file of that name exists"),
+    ([*FIT, "--out", "AFILE"], ("planner.jobs.wire._target", "fit_target"), "a file of that name exists"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "x.foo"], ("planner.cbs", "solve"), "figure format"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--csv", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
@@ -47,7 +47,7 @@ def _never(*args, **kwargs):
     (["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--cbs", "--plot", "/proc/x.png"],
      ("planner.cbs", "solve"), "/proc/x.png"),
     (["synthesize", str(ROOT / "examples" / "synthesis_circle.toml"), "--out", "AFILE"],
-     ("planner.synthesis", "solve_problem"), "a file of that name exists"),
+     ("planner.curves.synthesis", "solve_problem"), "a file of that name exists"),
     (["plan", "blade_cell", "--out", "mine"], ("planner.jobs", "plan"), "files wireplan did not write"),
 ])
 def test_output_paths_are_checked_before_the_work(argv, patch, fragment, tmp_path, monkeypatch, capsys):
@@ -162,7 +162,7 @@ def test_a_plan_that_fails_while_writing_leaves_the_old_report_whole(tmp_path, m
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("planner.blade.plot_joints", disk_full)
+    monkeypatch.setattr("planner.jobs.blade._plan.plot_joints", disk_full)
     assert main(["plan", "blade_cell", "--out", str(out), "--json"]) == 2
     assert "No space left on device" in _one_line_error(capsys.readouterr().err, "plan")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == old
@@ -170,7 +170,7 @@ def test_a_plan_that_fails_while_writing_leaves_the_old_report_whole(tmp_path, m
 
 
 def test_fit_writes_its_folder_whole(tmp_path, monkeypatch, capsys):
-    from planner import wire_plots
+    from planner.jobs.wire import _plots as wire_plots
 
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
@@ -185,7 +185,7 @@ def test_writers_raise_output_errors_not_oserror(tmp_path):
     import numpy as np
     from matplotlib.figure import Figure
 
-    from planner.job_output import write_csv
+    from planner.jobs._output import write_csv
     from planner.plots import save_figure
 
     with pytest.raises(OutputError, match="cannot write"):

@@ -87,7 +87,7 @@ def test_blade_points_validated():
 
 
 def test_tool_offset_is_optional_and_reaches_the_kinematics():
-    from planner.kinematics import PlanarArm
+    from planner.motion.kinematics import PlanarArm
 
     plain = load_config(CONFIGS / "blade_cell.toml").arms[0]
     assert (plain.tool.x, plain.tool.y, plain.tool.heading) == (0.0, 0.0, 0.0)

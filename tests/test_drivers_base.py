@@ -14,7 +14,7 @@ from drivers import DriverError, base
 from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, joint_limits, stream
 from planner.config import SERVO_MODELS, JointSpec, ServoSpec
 from planner.errors import LimitError
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 XM = SERVO_MODELS["XM430-W350"]
 

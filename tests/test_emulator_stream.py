@@ -24,7 +24,7 @@ from drivers.emulator import ServoEmulator, emulated_bus
 from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_OPERATING_MODE, ADDR_TORQUE_ENABLE
 from planner.config import builtin_config_dir, load_config
 from planner.errors import LimitError
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 pytestmark = pytest.mark.emulator
 

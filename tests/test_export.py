@@ -13,7 +13,7 @@ from planner import export
 from planner.curves.bspline import NURBS
 from planner.curves.rational import circular_arc
 from planner.geometry import Curve, curve_from_parametric
-from planner.synthesis import spline_curve
+from planner.curves.synthesis import spline_curve
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 

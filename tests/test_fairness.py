@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from planner import fairness as F
+from planner.curves import fairness as F
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import NURBS
 from planner.curves.hermite import HermiteSpline

@@ -5,7 +5,7 @@ import math
 import matplotlib.image as mpimg
 import pytest
 
-from planner import fairness as F
+from planner.curves import fairness as F
 from planner import plots
 from planner.curves.bezier import cubic_between
 from planner.geometry import Pose

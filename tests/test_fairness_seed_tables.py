@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from planner import fairness as F
+from planner.curves import fairness as F
 from planner.curves.bezier import cubic_between
 from planner.curves.rational import circular_arc
 from planner.geometry import Pose

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from planner import gnb
+from planner.gnb import _solve as gnb_solve
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
 import rod_shooting as rs
@@ -71,7 +72,7 @@ def test_bad_accuracy_is_refused(bad: float) -> None:
 
 
 def test_unreachable_accuracy_raises_with_the_estimate(monkeypatch) -> None:
-    monkeypatch.setattr(gnb, "MAX_ELEMENTS", 512)
+    monkeypatch.setattr(gnb_solve, "MAX_ELEMENTS", 512)
     with pytest.raises(ConvergenceError, match="not reached: error estimate .* with 512 elements") as info:
         gnb.solve(S, E, TAUT, accuracy=1e-11)
     assert info.value.residual > 1e-11

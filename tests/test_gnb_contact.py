@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from planner import gnb, wire_checks
+from planner import gnb
+from planner import crossings as wire_checks
 from planner.cli import main
 from planner.geometry import Pose
 from planner.gnb import GNBResult

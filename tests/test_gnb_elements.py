@@ -1,4 +1,4 @@
-"""planner.gnb_elements: the compiled element equations against closed forms, and their
+"""planner.gnb._elements: the compiled element equations against closed forms, and their
 Jacobian against central differences of the residuals."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.gnb_elements import ElementData, jacobian, residuals
+from planner.gnb._elements import ElementData, jacobian, residuals
 
 
 def _elements(n: int, rng: np.random.Generator, compliance: float, f: tuple[float, float], P: float) -> ElementData:

@@ -1,5 +1,5 @@
 """Stability under a normal pressure (a follower load, conservative with both end positions
-held): the load-stiffness term of planner.gnb_stability against Timoshenko's closed form for
+held): the load-stiffness term of planner.gnb._stability against Timoshenko's closed form for
 the buckling of a clamped circular arch, the shooting reference's conjugate-point test, and
 a fine direct evaluation of the second variation of the pressure's potential."""
 
@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 import rod_shooting as rs
 from planner import gnb
 from planner.geometry import Pose
-from planner.gnb_stability import _follower_pressure
+from planner.gnb._stability import _follower_pressure
 
 R = 100.0
 

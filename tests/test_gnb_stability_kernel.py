@@ -1,4 +1,4 @@
-"""The bisection/inertia eigenvalue of planner.gnb_stability against a dense reference: the
+"""The bisection/inertia eigenvalue of planner.gnb._stability against a dense reference: the
 constraint projected out by scipy's null_space and the smallest eigenvalue by eigh."""
 
 from __future__ import annotations
@@ -9,9 +9,10 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import eigh, null_space
 
-from planner import gnb, gnb_stability
+from planner import gnb
+from planner.gnb import _stability as gnb_stability
 from planner.geometry import Pose
-from planner.gnb_stability import _bracket, _smallest
+from planner.gnb._stability import _bracket, _smallest
 
 
 def _dense_reference(a: np.ndarray, b: np.ndarray, C: np.ndarray | None) -> float:

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from planner import gnb, gnb_plots
+from planner import gnb
+from planner.gnb import _plots as gnb_plots
 from planner.geometry import Pose
 
 S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)

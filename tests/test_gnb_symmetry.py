@@ -27,10 +27,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from planner import gnb, gnb_twins, ties
+from planner import gnb, ties
+from planner.gnb import _twins as gnb_twins
 from planner.geometry import Pose, wrap_angle
-from planner.kinematics import PlanarArm
-from planner.wire import _attempt_order
+from planner.motion.kinematics import PlanarArm
+from planner.jobs.wire._plan import _attempt_order
 import rod_shooting as rs
 import twin_reference
 

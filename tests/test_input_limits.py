@@ -12,7 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from planner import blade, cbs, gnb, path, wire_target
+from planner import cbs, gnb
+from planner.jobs import blade
+from planner.motion import path
+from planner.jobs.wire import _target as wire_target
 from planner.cli import main
 from planner.config import builtin_config_dir, load_config_text
 from planner.curves.bezier import Bezier

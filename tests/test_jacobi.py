@@ -1,4 +1,4 @@
-"""planner.jacobi against LAPACK (numpy's eigh and lstsq)."""
+"""planner.gnb._jacobi against LAPACK (numpy's eigh and lstsq)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner import jacobi
+from planner.gnb import _jacobi as jacobi
 
 
 def _symmetric(n: int, seed: int, rank: int) -> np.ndarray:

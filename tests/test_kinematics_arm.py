@@ -1,4 +1,4 @@
-"""planner.kinematics: FK against hand computation, FK∘IK round trips, continuity, clear failures."""
+"""planner.motion.kinematics: FK against hand computation, FK∘IK round trips, continuity, clear failures."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from planner.config import load_config
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm, UnreachableError
+from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.errors import InfeasibleError
 
 DEG = math.pi / 180

@@ -16,7 +16,7 @@ from drivers.base import Driver, StreamLog, stream
 from drivers.mujoco import MujocoDriver, SimSample
 from planner.config import load_config
 from planner.errors import LimitError
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 from sim import servo as sv
 
 pytestmark = pytest.mark.mujoco

@@ -2,7 +2,7 @@
 what sim.evaluate reports about them.
 
 Wire job (configs/wire_cell.toml). The plan streams servo commands that make up for the
-servos' give under the wire's end loads and their ramp lag (planner.wire_compensation); the
+servos' give under the wire's end loads and their ramp lag (planner.jobs.wire._compensation); the
 simulated wire is compared with two references at every planned step (sim.evaluate,
 equal-arc-length distance):
 
@@ -30,11 +30,11 @@ import pytest
 
 from drivers.base import stream
 from drivers.mujoco import MujocoDriver
-from planner.blade import plan_blade
+from planner.jobs.blade import plan_blade
 from planner.config import load_config
 from planner.geometry import Pose
-from planner.wire import plan_wire
-from planner.wire_compensation import held_equilibrium
+from planner.jobs.wire import plan_wire
+from planner.jobs.wire._compensation import held_equilibrium
 from sim import evaluate as ev
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]

@@ -1,4 +1,4 @@
-"""planner.path.discretize: the chord error bound is measured on the exact curve, never trusted."""
+"""planner.motion.path.discretize: the chord error bound is measured on the exact curve, never trusted."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from planner.geometry import Curve, arc_length_parametric, curve_from_parametric
-from planner.path import discretize
+from planner.motion.path import discretize
 
 
 class CubicBezier:

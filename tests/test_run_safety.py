@@ -28,7 +28,7 @@ from planner.cli import main
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.errors import LimitError
 from planner.outputs import staged_dir
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 WIRE = load_config(builtin_config_dir() / "wire_cell.toml")
 BLADE = load_config(builtin_config_dir() / "blade_cell.toml")

@@ -14,7 +14,7 @@ import pytest
 
 from planner.config import SERVO_MODELS, load_config
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm
+from planner.motion.kinematics import PlanarArm
 from sim import cell as sc
 from sim import servo as sv
 
@@ -107,7 +107,7 @@ def test_actuators_carry_the_servo_class_values(blade_cell):
 
 
 def test_sim_servo_is_the_planners_servo_model_plus_armature():
-    from planner import servo_model
+    from planner.motion import servo_dynamics as servo_model
 
     for model in SERVO_MODELS.values():
         sim, planner = sv.servo_dynamics(model), servo_model.servo_dynamics(model)

@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
-from planner import synthesis as S
+from planner.curves import synthesis as S
 from planner.errors import ConvergenceError
 
 

@@ -1,6 +1,6 @@
 """``wireplan synthesize PROBLEM`` end to end through planner.cli.main.
 
-References (not computed by planner.synthesis): the closed form of the node curvature of
+References (not computed by planner.curves.synthesis): the closed form of the node curvature of
 the chord-length spline through a regular n-gon (tests/test_synthesis.py), and
 scipy.interpolate.CubicSpline(bc_type="periodic") on the chord-length parameter for the
 curvature at the supporting points rebuilt from the printed radii.

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from planner import synthesis as S
+from planner.curves import synthesis as S
 from planner.errors import ConfigError
 
 EXAMPLE2 = """

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from planner.timing import JointTrajectory, parametrize
+from planner.motion.timing import JointTrajectory, parametrize
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""planner.timing.parametrize: limits checked independently by finite differences of q,
+"""planner.motion.timing.parametrize: limits checked independently by finite differences of q,
 rest at both ends, closed-form bang-bang durations, toppra within 2 %, clear errors."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 from planner.errors import LimitError
-from planner.timing import JointTrajectory, check_limits, parametrize
+from planner.motion.timing import JointTrajectory, check_limits, parametrize
 
 VMAX = np.array([1.5, 1.5, 2.0])
 AMAX = np.array([6.0, 6.0, 8.0])
@@ -81,7 +81,7 @@ def toppra_duration(ss, W, vmax, amax, gridpoints=1000):
 def arm_arc_path():
     """Joint path of a 3-link arm following a quarter circle, parameterised by tool arc length."""
     from planner.geometry import Pose
-    from planner.kinematics import PlanarArm
+    from planner.motion.kinematics import PlanarArm
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-3.0,) * 3, (3.0,) * 3, ("a", "b", "c"))
     phi = np.linspace(0, math.pi / 2, 60)
     poses = np.column_stack([80 * np.cos(phi), 80 * np.sin(phi) - 40, phi + math.pi / 2])
@@ -135,7 +135,7 @@ def test_arm_tool_speed_cap_holds_where_the_parameter_is_not_arc_length():
     arm's true tool speed is what is capped; checked by finite differences of the forward kinematics."""
     ss, W = arm_arc_path()
     from planner.geometry import Pose
-    from planner.kinematics import PlanarArm
+    from planner.motion.kinematics import PlanarArm
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-3.0,) * 3, (3.0,) * 3, ("a", "b", "c"))
     vmax, amax = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
     traj = parametrize(W, vmax, amax, rate_hz=100.0, path_s=np.arange(len(W)) ** 1.5, tool_speed=25.0,
@@ -154,7 +154,7 @@ def test_arm_arcs_never_exceed_feed_or_joint_limits(radius, turn, sense, feed, p
     """Random tangent arcs for the 3-link arm, timed with the true tool speed capped at the feed:
     finite differences of the forward kinematics stay below the feed, of q below the joint limits."""
     from planner.geometry import Pose
-    from planner.kinematics import PlanarArm
+    from planner.motion.kinematics import PlanarArm
     # centred 190 mm from the shoulder: wrist points stay 80 to 300 mm from it (reach 30 to 330)
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-6.0,) * 3, (6.0,) * 3, ("a", "b", "c"))
     phi = np.linspace(0.0, turn, poses)

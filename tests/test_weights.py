@@ -1,6 +1,6 @@
 """Rational Bézier weight design (seed 003, Hagen & Bonneau 1991).
 
-Independent references: planner.fairness (adaptive Gauss-Kronrod on the exact
+Independent references: planner.curves.fairness (adaptive Gauss-Kronrod on the exact
 derivatives, written separately) for the integrals, central finite differences of it
 for stationarity, closed-form end derivatives for the trapezoid rules, and the seed's
 tabulated Examples 3 and 4 (the control polygons are not printed in the seed; they were
@@ -17,8 +17,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner import fairness
-from planner import weights as W
+from planner.curves import fairness
+from planner.curves import weight_design as W
 from planner.curves.rational import RationalBezier
 from planner.errors import ConvergenceError
 

@@ -1,4 +1,4 @@
-"""planner.servo_model / planner.wire_compensation: the servo numbers from datasheet arithmetic
+"""planner.motion.servo_dynamics / planner.jobs.wire._compensation: the servo numbers from datasheet arithmetic
 done here, and the wire plan's servo commands checked against an independent statics.
 
 The statics: a position servo is a spring kp towards its goal, and the wire is conservative,
@@ -17,14 +17,15 @@ import math
 import numpy as np
 import pytest
 
-from planner import gnb, wire
-from planner import wire_compensation as wc
+from planner import gnb
+from planner.jobs.wire import _plan as wire
+from planner.jobs.wire import _compensation as wc
 from planner.config import SERVO_MODELS, builtin_config_dir, load_config
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm
-from planner.servo_model import servo_dynamics
-from planner.trajectory import JointTrajectory
+from planner.motion.kinematics import PlanarArm
+from planner.motion.servo_dynamics import servo_dynamics
+from planner.motion.trajectory import JointTrajectory
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
 # XM430-W350: 4.1 N·m stall at 12 V, P gain register 800 (KPP/128 PWM units per tick),

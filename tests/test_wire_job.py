@@ -1,9 +1,9 @@
-"""planner.wire: the quasi-static wire job, checked step by step with independent references.
+"""planner.jobs.wire: the quasi-static wire job, checked step by step with independent references.
 
 Every step's shape is an equilibrium (moment balance fit, shooting on the Kirchhoff
 equations for a few), stable (the shooting reference's conjugate-point test and the base-
 costate chart), elastic, free of crossings (a parametric segment test unlike
-planner.wire_checks) and held by both arms (forward kinematics); the trajectory is checked
+planner.crossings) and held by both arms (forward kinematics); the trajectory is checked
 by finite differences. A snap-through on the straight interpolation triggers the costate
 search; impossible requests fail with clear errors before anything is written.
 """
@@ -21,12 +21,13 @@ from hypothesis import strategies as hst
 
 import rod_shooting
 import wire_reference as ref
-from planner import gnb, wire
+from planner import gnb
+from planner.jobs.wire import _plan as wire
 from planner.config import builtin_config_dir, load_config, load_config_text
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Pose
-from planner.kinematics import PlanarArm
-from planner.wire_rod import costates_from_shape, integrate
+from planner.motion.kinematics import PlanarArm
+from planner.rod._costate_chart import costates_from_shape, integrate
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
 THIN = ("radius = 0.4 ", "radius = 0.15 ")  # a thinner wire: stability, not strain, limits the motion

@@ -1,5 +1,5 @@
-"""planner.wire.write_plan / summary: the files of a wire plan read back, and the summary
-shaped like planner.blade's (the lead's jobs module treats both alike)."""
+"""planner.jobs.wire.write_plan / summary: the files of a wire plan read back, and the summary
+shaped like planner.jobs.blade's (the lead's jobs module treats both alike)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import json
 import numpy as np
 import pytest
 
-from planner import wire
+from planner.jobs import wire
 from planner.config import builtin_config_dir, load_config
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
-# the keys planner.blade.summary shares with every job summary, and its per-joint entries
+# the keys planner.jobs.blade.summary shares with every job summary, and its per-joint entries
 COMMON = {"job", "cell", "duration_s", "samples", "rate_hz", "joints", "files"}
 JOINT = {"name", "peak_velocity_rad_s", "max_velocity_rad_s", "peak_acceleration_rad_s2", "max_acceleration_rad_s2",
          "min_position_rad", "max_position_rad", "lower_limit_rad", "upper_limit_rad"}

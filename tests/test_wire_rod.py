@@ -1,4 +1,4 @@
-"""planner.wire_rod (base-costate chart) and planner.wire_checks against independent references:
+"""planner.rod._costate_chart (base-costate chart) and planner.crossings against independent references:
 closed-form circles, scipy's DOP853 on the Kirchhoff equations, finite differences, the
 pendulum (elliptic-integral) buckling modes, and hand-made segment configurations."""
 
@@ -12,9 +12,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 from scipy.special import ellipk
 
-from planner import wire_checks
+from planner import crossings as wire_checks
 from planner.geometry import Pose
-from planner.wire_rod import costates_from_shape, integrate
+from planner.rod._costate_chart import costates_from_shape, integrate
 
 
 def _dop853(a, u_eval):

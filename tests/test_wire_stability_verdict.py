@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from planner import gnb, wire
+from planner import gnb
+from planner.jobs.wire import _plan as wire
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Curve, Pose
 

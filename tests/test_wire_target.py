@@ -1,4 +1,4 @@
-"""planner.wire_target: the gripper poses and length whose equilibrium best fits a target.
+"""planner.jobs.wire._target: the gripper poses and length whose equilibrium best fits a target.
 
 A target that is itself an equilibrium (by GNB, and by the independent shooting
 reference) is recovered; a CBS target gets a fit whose reported deviation is recomputed
@@ -21,7 +21,7 @@ import rod_shooting
 import wire_reference as ref
 from planner import cbs, gnb
 from planner.geometry import Curve, Pose
-from planner.wire_target import fit_target, write_fit
+from planner.jobs.wire._target import fit_target, write_fit
 
 P0, P1, L = Pose.from_degrees(10, 5, 80), Pose.from_degrees(160, 20, -70), 240.0
 DESIGN = np.array([[0.0, 0.0], [60.0, 90.0], [150.0, 110.0], [220.0, 40.0]])
@@ -161,7 +161,7 @@ def test_write_fit(tmp_path, cbs_fit):
 def test_fit_for_the_demo_cell():
     from planner.config import builtin_config_dir, load_config
     from planner.errors import InfeasibleError
-    from planner.wire_target import fit_for_cell
+    from planner.jobs.wire._target import fit_for_cell
 
     config = load_config(builtin_config_dir() / "wire_cell.toml")
     # the demo start shape moved a little: recovered with the cell's fixed length

@@ -1,4 +1,4 @@
-"""Independent checks for the wire-job tests (no planner.wire / planner.wire_checks code).
+"""Independent checks for the wire-job tests (no planner.jobs.wire / planner.crossings code).
 
 * :func:`equilibrium_residual` — a sampled shape is an elastica iff the bending moment is
   affine in position, EI κ(s) = m0 + n × (r(s) − r0) (moment balance of the part [0, s]
@@ -6,7 +6,7 @@
   largest misfit of κ·L (dimensionless);
 * :func:`segments_cross` — proper crossings of two sets of segments by solving the 2×2
   systems p + t d = q + u e for (t, u) ∈ (0, 1)² (a formulation unlike the orientation test
-  of planner.wire_checks);
+  of planner.crossings);
 * :func:`shooting_check` — the shooting reference of tests/rod_shooting.py between the same
   clamps, started from the GNB reactions, compared point by point.
 """

@@ -36,11 +36,11 @@ from drivers.base import Driver, StreamLog, stream
 from planner import jobs
 from planner.config import CellConfig, JointSpec
 from planner.errors import OutputError, WireplanError
-from planner.job_output import save_figure
+from planner.jobs._output import save_figure
 from planner.outputs import Staging, check_output_dir, check_output_file, staged_dir
 from planner.progress import Progress, as_callback
-from planner.timing import parametrize
-from planner.trajectory import JointTrajectory
+from planner.motion.timing import parametrize
+from planner.motion.trajectory import JointTrajectory
 
 DriverName = Literal["sim", "dynamixel"]
 DRIVERS = ("sim", "dynamixel")

@@ -1,5 +1,5 @@
 """Pieces every job's output shares: CSV tables, per-joint peaks against the limits, and the
-joint-trajectory figure. Used by :mod:`planner.blade` and :mod:`planner.wire_output`.
+joint-trajectory figure. Used by :mod:`planner.jobs.blade` and :mod:`planner.jobs.wire._output`.
 
 Units: rad, rad/s, rad/s² in the data; degrees on the figure's axes (the labels say so).
 """
@@ -16,7 +16,7 @@ from planner.config import ArmSpec
 from planner.export import writing
 from planner.geometry import FloatArray
 from planner.plots import save_figure  # the job figures are saved as every figure is (re-exported)
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 

@@ -5,7 +5,7 @@
 * ``curvature.png`` — curvature profiles κ(s) of the same steps, with the yield curvature
   ± yield_strain / radius;
 * ``joints.png`` — positions, velocities and accelerations of all joints against time, their
-  limits dashed (:func:`planner.job_output.plot_joints`);
+  limits dashed (:func:`planner.jobs._output.plot_joints`);
 * :func:`plot_target_fit` — a target curve beside its best GNB fit, and their curvatures.
 
 Units on the axes: mm, 1/mm, s, degrees (the labels say so).
@@ -21,12 +21,12 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from planner.job_output import arm_limits, plot_joints, save_figure
-from planner.kinematics import PlanarArm
+from planner.jobs._output import arm_limits, plot_joints, save_figure
+from planner.motion.kinematics import PlanarArm
 
 if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
-    from planner.wire import WirePlan
-    from planner.wire_target import TargetFit
+    from planner.jobs.wire._plan import WirePlan
+    from planner.jobs.wire._target import TargetFit
 
 SHOWN_SHAPES = 12
 

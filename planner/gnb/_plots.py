@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from planner.gnb import GNBResult
+from planner.gnb._solve import GNBResult
 from planner.plots import save_figure
 
 

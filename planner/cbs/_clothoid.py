@@ -40,10 +40,10 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from . import banded
-from .cbs_tmm import chord_extent
-from .errors import ConvergenceError
-from .geometry import FloatArray
+from planner import banded
+from planner.cbs._tmm import chord_extent
+from planner.errors import ConvergenceError
+from planner.geometry import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(8)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW

@@ -1,9 +1,9 @@
 """Joint commands that make position servos hold the wire job's planned joint angles.
 
 A Dynamixel in position mode is a spring of stiffness ``kp`` towards its goal
-(:mod:`planner.servo_model`): at rest ``kp (q_goal − q) + τ_ext = 0``. The wire loads both
+(:mod:`planner.motion.servo_dynamics`): at rest ``kp (q_goal − q) + τ_ext = 0``. The wire loads both
 grippers with its end reactions (:func:`planner.gnb.solve`), which act on the joints as
-``τ_ext = Jᵀ w`` (``J`` the tool Jacobian of :class:`planner.kinematics.PlanarArm`, ``w``
+``τ_ext = Jᵀ w`` (``J`` the tool Jacobian of :class:`planner.motion.kinematics.PlanarArm`, ``w``
 the force and moment the wire applies to the gripper at the clamp point). Commanding
 the planned ``q`` would leave the arms at ``q + τ_ext/kp``; commanding
 
@@ -20,7 +20,7 @@ In motion a position servo with back-EMF damping ``b`` also trails a ramp by the
 streamed at ``rate_hz`` is held for a period, half a period late on average: the commands
 lead the arms by the sum (:func:`command_lead`, 50 ms at 100 Hz), so the arms pass each
 planned step that long after the command does, and the stream ends with the last command
-held that long (:func:`hold_at_end`) while the arms arrive. :func:`planner.wire.plan_wire` does all this
+held that long (:func:`hold_at_end`) while the arms arrive. :func:`planner.jobs.wire.plan_wire` does all this
 when ``[job] compensate_servo_load`` is true.
 
 Units: rad, N·m (joint torques), N·m/rad (stiffness), s; poses mm and rad; GNB forces N
@@ -41,9 +41,9 @@ from planner.config import CellConfig, JointSpec
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
 from planner.gnb import GNBResult
-from planner.kinematics import PlanarArm
-from planner.servo_model import servo_dynamics
-from planner.trajectory import JointTrajectory
+from planner.motion.kinematics import PlanarArm
+from planner.motion.servo_dynamics import servo_dynamics
+from planner.motion.trajectory import JointTrajectory
 
 __all__ = ["joint_stiffness", "servo_lag", "command_lead", "clamp_poses", "wire_joint_torques",
            "load_corrections", "held_equilibrium", "hold_at_end"]
@@ -78,7 +78,7 @@ def _split(arms: Sequence[PlanarArm], q: FloatArray) -> list[FloatArray]:
 def clamp_poses(arms: Sequence[PlanarArm], q: FloatArray) -> tuple[Pose, Pose]:
     """The wire's end poses (mm, rad) held by the two grippers at joint angles ``q`` (rad):
     the left tool pose, and the right tool pose turned by π (the wire leaves both clamps
-    along +x_tool, see :mod:`planner.wire`)."""
+    along +x_tool, see :mod:`planner.jobs.wire`)."""
     left, right = (arm.fk(part) for arm, part in zip(arms, _split(arms, q)))
     return (Pose(float(left[0]), float(left[1]), float(left[2])),
             Pose(float(right[0]), float(right[1]), float(right[2]) - math.pi))

@@ -7,7 +7,7 @@ GNB equilibrium is closest to it in the least-squares sense (Brander, Gravesen &
 "Approximation by planar elastic curves", Adv. Comput. Math. 2017; ref. [45] of seed 000).
 
 Parametrisation. Every equilibrium of a wire clamped at ``P0`` is given by its three
-dimensionless base costates ``a`` (:mod:`planner.wire_rod`); the shape relative to ``P0`` is
+dimensionless base costates ``a`` (:mod:`planner.rod._costate_chart`); the shape relative to ``P0`` is
 ``L · ξ(u; a)`` with ``u = s / L``. The unknowns are ``(x0, y0, θ0, a1, a2, a3[, L])`` and
 the residuals the distances between the fit and the target at ``samples`` equally spaced
 values of the normalised arc length,
@@ -48,15 +48,15 @@ from planner.config import CellConfig
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import GNBResult
-from planner.kinematics import PlanarArm, UnreachableError
+from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.outputs import Staging, staged
-from planner.wire_rod import costates_from_shape, integrate
+from planner.rod._costate_chart import costates_from_shape, integrate
 
 FloatArray = NDArray[np.float64]
 
 #: Matched points along the curves in the least-squares problem.
 DEFAULT_SAMPLES = 201
-#: RK4 steps of the chart integration in the fit (error ≲ 1e-7·L, see planner.wire_rod).
+#: RK4 steps of the chart integration in the fit (error ≲ 1e-7·L, see planner.rod._costate_chart).
 FIT_STEPS = 256
 #: Largest deviation (fraction of L) of GNB's re-solved shape from the chart's fit.
 BRANCH_TOL = 1e-4
@@ -230,12 +230,12 @@ def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, s
 def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False) -> TargetFit:
     """:func:`fit_target` with the wire of a wire cell (its length unless ``free_length``, EI,
     radius, yield strain), checked for the cell: the fitted wire must be stable and elastic
-    and both arms must reach their tool poses (see :func:`planner.wire.tool_poses`).
+    and both arms must reach their tool poses (see :func:`planner.jobs.wire.tool_poses`).
 
     Raises :class:`~planner.errors.ConfigError` for a blade cell and
     :class:`~planner.errors.InfeasibleError` naming what fails.
     """
-    from planner.wire import tool_poses
+    from planner.jobs.wire._plan import tool_poses
 
     spec = config.wire
     if config.job_kind != "wire" or spec is None:
@@ -263,8 +263,8 @@ def write_fit(fit: TargetFit, out_dir: str | Path | Staging) -> list[Path]:
     (the GNB shape: s, x, y, heading, curvature) and ``target_fit.png`` into the folder
     ``out_dir``, whole or not at all (:func:`planner.outputs.staged`); returns the files'
     final paths."""
-    from planner.job_output import write_csv
-    from planner.wire_plots import plot_target_fit
+    from planner.jobs._output import write_csv
+    from planner.jobs.wire._plots import plot_target_fit
 
     with staged(out_dir) as staging:
         out = staging.path

@@ -14,7 +14,7 @@ towards its goal with a viscous back-EMF damping:
 * on a ramp of speed ``v`` it trails by ``b v / kp``, i.e. by the time ``b / kp``
   (the steady error of ``kp (q_goal − q) = b q̇``; the inertia adds no steady error).
 
-:mod:`planner.wire_compensation` uses these to command the wire job; :mod:`sim.servo`
+:mod:`planner.jobs.wire._compensation` uses these to command the wire job; :mod:`sim.servo`
 builds the MuJoCo actuators from the same numbers.
 
 Data sheet values (ROBOTIS e-Manual, XM430-W350 and XL430-W250 pages; the no-load speed

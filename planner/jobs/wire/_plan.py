@@ -6,7 +6,7 @@ Conventions
 there, pointing along the wire from the left (start) gripper to the right (end) one.
 
 *Tool frames* (the end of each arm's last link, heading = base heading + Σ joints, see
-:mod:`planner.kinematics`): the clamp point is the tool point and the tool's x-axis (the
+:mod:`planner.motion.kinematics`): the clamp point is the tool point and the tool's x-axis (the
 direction from the wrist joint to the clamp) points **into the wire** at both grippers.
 The gripper body is on the far side of the clamp, behind the wire's end. Hence
 
@@ -31,7 +31,7 @@ free of self-crossings, of crossings with the arms' links and of jumps (a warm s
 lands far from the previous shape is a snap-through), with both tool poses reachable on a
 continuous elbow branch inside the joint limits. The first attempt moves both grippers
 along the straight interpolation of their poses. If a step fails, the planner searches in
-the chart of the wire's base costates (:mod:`planner.wire_rod`, Bretl & McCarthy): the
+the chart of the wire's base costates (:mod:`planner.rod._costate_chart`, Bretl & McCarthy): the
 left gripper keeps its straight path, the costates go from the start shape's to the goal
 shape's along a straight line or, failing that, through one via point; the right
 gripper's poses follow by integration. Costate paths are screened for stability, strain
@@ -41,11 +41,11 @@ and the reason of each attempt.
 
 Streaming
 ---------
-The servos are springs under the wire's end loads and trail a ramp (:mod:`planner.servo_model`).
+The servos are springs under the wire's end loads and trail a ramp (:mod:`planner.motion.servo_dynamics`).
 With ``[job] compensate_servo_load`` (default) each step's servo goals are
-``command = q − τ_ext/kp`` (:mod:`planner.wire_compensation`), which holds the arms at the
+``command = q − τ_ext/kp`` (:mod:`planner.jobs.wire._compensation`), which holds the arms at the
 planned ``q``. The commands of both arms (6 joints) and the joint path the arms will follow
-are time-parametrised as one path (:func:`planner.timing.parametrize`: joint velocity,
+are time-parametrised as one path (:func:`planner.motion.timing.parametrize`: joint velocity,
 acceleration and position limits on both, ``max_gripper_speed`` on all four grippers),
 which keeps the two arms synchronised. The commands lead the arms by the servos' lag
 ``b/kp`` plus half a streaming period: a step's ``time`` (when the arms pass it) is that
@@ -54,8 +54,8 @@ the arms arrive. Without the compensation the trajectory goes through the planne
 and the times are its own.
 ``WirePlan.trajectory`` is what to stream, to the servos or the simulation alike.
 
-:func:`write_plan` and :func:`summary` (from :mod:`planner.wire_output`) write the files and
-give the numbers of a plan; :mod:`planner.wire_target` is the target-shape mode.
+:func:`write_plan` and :func:`summary` (from :mod:`planner.jobs.wire._output`) write the files and
+give the numbers of a plan; :mod:`planner.jobs.wire._target` is the target-shape mode.
 
 Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
 """
@@ -70,16 +70,19 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import gnb, kernels, ties, timing, wire_checks, wire_compensation
+from planner import gnb, kernels, ties
+from planner.motion import timing
+from planner import crossings as wire_checks
+from planner.jobs.wire import _compensation as wire_compensation
 from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
-from planner.kinematics import PlanarArm, UnreachableError
+from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.progress import Progress
-from planner.trajectory import JointTrajectory
-from planner.wire_output import summary, write_plan
-from planner.wire_rod import RodShapes, costates_from_shape, integrate
+from planner.motion.trajectory import JointTrajectory
+from planner.jobs.wire._output import summary, write_plan
+from planner.rod._costate_chart import RodShapes, costates_from_shape, integrate
 
 __all__ = ["WirePlan", "WireStep", "plan_wire", "write_plan", "summary", "follow", "costate_search",
            "interpolate_poses", "tool_poses", "step_times", "StepFailure"]
@@ -534,10 +537,10 @@ def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | Non
 def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
               shapes: Sequence[GNBResult], q: FloatArray, method: str, attempts: tuple[str, ...]) -> WirePlan:
     """Steps and the trajectory to stream: with ``compensate_servo_load`` the commands are
-    ``q − τ_ext/kp`` (:mod:`planner.wire_compensation`), time-parametrised together with the
+    ``q − τ_ext/kp`` (:mod:`planner.jobs.wire._compensation`), time-parametrised together with the
     joint path the arms will follow (both within the joint limits, all four grippers —
     commanded and real — within ``max_gripper_speed``), and lead the arms by
-    :func:`~planner.wire_compensation.command_lead`; the steps' ``time`` is when the arms
+    :func:`~planner.jobs.wire._compensation.command_lead`; the steps' ``time`` is when the arms
     pass them."""
     job = config.job
     assert isinstance(job, WireJob)
@@ -600,7 +603,7 @@ def _columns(traj: JointTrajectory, dof: int, names: tuple[str, ...]) -> JointTr
 def step_times(traj: JointTrajectory, q: FloatArray) -> FloatArray:
     """Time (s) at which the trajectory passes each waypoint of the joint path ``q`` (N, dof).
 
-    :func:`planner.timing.parametrize` follows the spline through the waypoints at the
+    :func:`planner.motion.timing.parametrize` follows the spline through the waypoints at the
     cumulative joint-space distance ``path_s``; its ``info["path_s"]`` gives the path
     parameter of every sample, which is interpolated in time.
     """

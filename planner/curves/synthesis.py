@@ -714,7 +714,8 @@ def run(
     against arc length (:func:`planner.plots.plot_comparison`). ``damped`` overrides
     ``problem.damped``.
     """
-    from planner import export, fairness
+    from planner import export
+    from planner.curves import fairness
 
     result = solve_problem(problem, damped=damped)
     outputs: dict[str, str] = {}

@@ -16,7 +16,7 @@ smallest Rayleigh quotient
 Discretisation: a finite-difference (lumped linear finite-element) form on two grids that
 refine with the solver's elements — the element nodes (h = element length) and the
 element nodes plus the element midpoints (h/2), where the heading and axial force come from
-the element interpolants of the GNB solution (:mod:`planner.gnb_samples`). Every grid
+the element interpolants of the GNB solution (:mod:`planner.gnb._element_sampling`). Every grid
 interval lies inside one element, so per-element EI (stiffness steps) enters exactly. The
 error is O(h²) with an even expansion, so the two values μ_h, μ_{h/2} give the
 Richardson value (4 μ_{h/2} − μ_h)/3 (fourth order), which is reported, and the error

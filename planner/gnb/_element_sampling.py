@@ -1,6 +1,6 @@
 """Sampling a solved GNB wire inside its elements (compiled, numba).
 
-From the node states X (nondimensional, see :mod:`planner.gnb_elements`) every element is
+From the node states X (nondimensional, see :mod:`planner.gnb._elements`) every element is
 sampled at ``spe`` equally spaced fractions u = 0, 1/spe, … of its length (the last node
 closes the list): the moment m is the cubic Hermite interpolant of the node moments and
 slopes m' = n × t, the heading θ its integral, θ = θ_a + (ℓ/EI)∫₀ᵘ m, the position the

@@ -4,7 +4,7 @@ Seed ``000_dc2dcba210429c17.txt`` ("Short introduction to CBS"). The user's poin
 *real* points; *imaginary* points are inserted between them and move freely. Consecutive
 points are joined by straight sections with local frames (eq. 4); each section is a
 linear beam (state Z = (W, theta, M, Q), field matrix (7)); the misalignment angles psi
-between sections (eq. 5) are the "load". :mod:`planner.cbs_tmm` solves one linear step
+between sections (eq. 5) are the "load". :mod:`planner.cbs._tmm` solves one linear step
 with the imaginary points eliminated (eqs. 13-16) in O(n). The iteration here moves every
 imaginary point by its W along the vertex normal and recomputes psi until max |W| < tol,
 inserting new imaginary points (on the section's deflected shape) into every section whose
@@ -21,7 +21,7 @@ Two ways to finish (``finish=``):
   2.0, e.g. energy error 5e-5 with 128 imaginary points on the seed's Task 3).
 * ``"clothoid"`` (default) - the converged CBS is the starting point of a Newton solve of
   its own limit (infinitely many imaginary points): a G2 piecewise clothoid, curvature
-  linear in arc length between real points (see :mod:`planner.cbs_clothoid`). This gives
+  linear in arc length between real points (see :mod:`planner.cbs._clothoid`). This gives
   length and energy to ~1e-11 (Newton residual) at a fraction of the cost of the ~300 imaginary
   points per span the seed's scheme needs for 1e-5 (Task 3).
 
@@ -43,13 +43,13 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import cbs_clothoid
-from .cbs_start import initial_polygon
-from .cbs_tmm import (END_CONDITIONS, EndSpec, Polygon, StepResult, chord_extent, linear_step, real_indices,
+from planner.cbs import _clothoid as cbs_clothoid
+from planner.cbs._initial_placement import initial_polygon
+from planner.cbs._tmm import (END_CONDITIONS, EndSpec, Polygon, StepResult, chord_extent, linear_step, real_indices,
                       vertex_normals, wrap)
-from . import validate
-from .errors import ConvergenceError, InputError, InputTypeError
-from .geometry import Curve, FloatArray, Pose
+from planner import validate
+from planner.errors import ConvergenceError, InputError, InputTypeError
+from planner.geometry import Curve, FloatArray, Pose
 
 FINISHES = ("clothoid", "cbs")
 #: Default convergence of max |W| (relative to the longest chord). The clothoid finish only
@@ -76,7 +76,7 @@ class CBSResult(Curve):
     the real points on the curve (equal to the input unless ``stiffness`` is given).
     """
 
-    #: read by planner.fairness: curvature is linear in s between samples (exact energy rule)
+    #: read by planner.curves.fairness: curvature is linear in s between samples (exact energy rule)
     curvature_interpolation: ClassVar[str] = "linear"
 
     iterations: int = 0
@@ -120,7 +120,7 @@ def solve(
 
     Solver knobs: ``theta_max`` insertion threshold (rad); ``imaginary_per_span`` initial
     imaginary points per span (default: from the peak heading rate of the starting guess
-    and ``theta_max``, see :mod:`planner.cbs_start`); ``tol`` convergence of max |W|
+    and ``theta_max``, see :mod:`planner.cbs._initial_placement`); ``tol`` convergence of max |W|
     relative to the largest chord (default 1e-3 with the clothoid finish, whose Newton
     polish then converges to 1e-11, and 1e-10 with ``finish="cbs"``); ``max_iter``;
     ``max_points`` cap on the polygon size; ``finish`` ("clothoid" or "cbs", see the module

@@ -20,7 +20,7 @@ it must hold); the wire pulls the gripper with the opposite force. ``end_force``
 ``end_moment`` likewise for the end gripper. Moments are CCW positive.
 
 Energies: ``bending_energy`` is the seed's "quality" ∫κ² ds (geometric, EI-free, the same
-quantity as :func:`planner.fairness.bending_energy`); ``elastic_energy`` is the physical
+quantity as :func:`planner.curves.fairness.bending_energy`); ``elastic_energy`` is the physical
 strain energy ½∫EIκ² ds.
 """
 
@@ -37,14 +37,16 @@ from typing import Any, Callable, Literal, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner import gnb_twins, validate, wire_checks
+from planner import validate
+from planner.gnb import _twins as gnb_twins
+from planner import crossings as wire_checks
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
-from planner.gnb_elements import NSTATE, ElementData, chord_positions
-from planner.gnb_guess import guess_states
-from planner.gnb_newton import Ends, Factor, newton
-from planner.gnb_samples import ROWS, sample
-from planner.gnb_stability import SUBDIVISIONS, stability_margin
+from planner.gnb._elements import NSTATE, ElementData, chord_positions
+from planner.gnb._guess import guess_states
+from planner.gnb._newton import Ends, Factor, newton
+from planner.gnb._element_sampling import ROWS, sample
+from planner.gnb._stability import SUBDIVISIONS, stability_margin
 
 FloatArray = NDArray[np.float64]
 Progress = Union[bool, Callable[[int, int, "GNBResult"], None]]
@@ -152,7 +154,7 @@ class GNBResult(Curve):
         """Arc lengths (s_i, s_j), s_i < s_j, where the wire first crosses or touches itself, or None.
 
         Tested (on first use, ~1 ms) on the polyline through at most ``CONTACT_SEGMENTS`` + 1
-        of the samples by :func:`planner.wire_checks.self_crossing`: non-adjacent segments
+        of the samples by :func:`planner.crossings.self_crossing`: non-adjacent segments
         that cross, or come closer than twice the polyline's chord error bound
         max|κ|·h²/8 (h its longest segment) plus 1e-9·L of rounding — closer than that
         the wire itself may touch. The wire's radius is not included.
@@ -186,9 +188,9 @@ def _stiffness(EI: float | ArrayLike, elements: int) -> FloatArray:
 def chord_turning(start: Pose, end: Pose) -> float:
     """Default total turning (rad): end minus start heading, both measured from the chord in
     (−π, π]; a heading within ``gnb_twins.OPPOSITE_TOL`` of −π from the chord counts as +π
-    (:func:`planner.gnb_twins.from_chord`), so rounding cannot flip a wire that must turn
+    (:func:`planner.gnb._twins.from_chord`), so rounding cannot flip a wire that must turn
     back between its mirror branches (turning ±π). Coincident grippers measure from the start
-    heading (:func:`planner.gnb_twins.chord_direction`)."""
+    heading (:func:`planner.gnb._twins.chord_direction`)."""
     chord = math.atan2(*gnb_twins.chord_direction(start, end)[::-1])
     return gnb_twins.from_chord(end.heading - chord) - gnb_twins.from_chord(start.heading - chord)
 
@@ -282,7 +284,7 @@ def solve(
     Twins: on a symmetric configuration (unchanged by a half turn about the chord's midpoint,
     or by the mirror in the chord or in its perpendicular bisector) equilibria come in twins
     of equal energy. A cold start returns the twin a geometric rule names, not the one
-    rounding favours (:mod:`planner.gnb_twins`): the larger signed area to the left of the
+    rounding favours (:mod:`planner.gnb._twins`): the larger signed area to the left of the
     chord (seen from start towards end), then the midpoint farther along the chord towards
     the end, then the wire first farther to the left going from the start. The same input
     gives the same equilibrium on every machine, and the choice moves with a rotation,
@@ -418,7 +420,7 @@ def solve(
 
 def _twin_by_rule(w: GNBResult, start: Pose, end: Pose | None, el: ElementData,
                   kwargs: dict[str, Any]) -> GNBResult:
-    """The twin of a cold start's equilibrium ``w`` that the rule of :mod:`planner.gnb_twins`
+    """The twin of a cold start's equilibrium ``w`` that the rule of :mod:`planner.gnb._twins`
     picks when the configuration is symmetric: ``w`` itself, or a warm solve (``kwargs`` for
     :func:`solve`) from the image of its node states."""
     if end is None:

@@ -369,9 +369,9 @@ def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = 
     path's samples (:class:`ConvergenceError` if a span of fewer than 7 samples still is
     not). The weight design minimises ``criterion`` per span and may move the curve away
     from the path: ``deviation_after`` reports by how much. Energies are computed by
-    :func:`planner.fairness.bending_energy`.
+    :func:`planner.curves.fairness.bending_energy`.
     """
-    from planner import fairness
+    from planner.curves import fairness
 
     if breaks is None:
         breaks = getattr(path, "real_indices", None)

@@ -22,7 +22,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import gnb_twins, jacobi, ties
+from planner import ties
+from planner.gnb import _twins as gnb_twins
+from planner.gnb import _jacobi as jacobi
 
 FloatArray = NDArray[np.float64]
 
@@ -45,7 +47,7 @@ _NO_CHORD = np.zeros(2)
 #: max(1, |least potential|) tie, and the earlier start wins. Rounding moves a potential by
 #: ~1e-15 relative (a Newton stopping test that flips between machines by the square of the
 #: 1e-9 KKT residual), so twins of a symmetric configuration always tie; which twin the
-#: solver returns is then decided by :mod:`planner.gnb_twins`.
+#: solver returns is then decided by :mod:`planner.gnb._twins`.
 ENERGY_TIE = 1e-9
 
 
@@ -264,7 +266,7 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     Potentials within ``ENERGY_TIE`` (relative) are equal and the earlier start wins, so
     rounding does not choose (the starts are measured from the chord, so the choice moves
     with a rotation of the grippers); :func:`planner.gnb.solve` then returns the twin
-    :mod:`planner.gnb_twins` names.
+    :mod:`planner.gnb._twins` names.
     """
     phi, dphi = _BASIS[fixed_end_heading]
     lin = dtheta if fixed_end_heading else 0.0

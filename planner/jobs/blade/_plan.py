@@ -6,12 +6,12 @@ From a blade :class:`~planner.config.CellConfig`:
    the configured start and end headings;
 2. the tool path is a straight lead-in along the start heading, the contour, and a straight
    lead-out along the end heading; it is discretised into tool poses with the chord error
-   bound of :func:`planner.path.discretize` (mm), the tool heading equal to the path heading
+   bound of :func:`planner.motion.path.discretize` (mm), the tool heading equal to the path heading
    (the blade tangent to the cut);
-3. the arm's joints reach every pose by :meth:`planner.kinematics.PlanarArm.ik_path` on one
+3. the arm's joints reach every pose by :meth:`planner.motion.kinematics.PlanarArm.ik_path` on one
    continuous elbow branch inside the joint limits (otherwise an ``UnreachableError`` names
    the pose and where it lies on the path, before anything is written);
-4. :func:`planner.timing.parametrize` times the joint path with the tool's arc length as
+4. :func:`planner.motion.timing.parametrize` times the joint path with the tool's arc length as
    path parameter, the feed speed as a cap on the tool point's true speed |J(q) q̇| (the
    joint spline's tool point runs up to ~0.1 % more than one mm per mm of the parameter
    between the poses, so capping the parameter's speed would overshoot the feed), and the
@@ -43,13 +43,13 @@ from planner import cbs, kernels, validate
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Curve, FloatArray, wrap_angle
-from planner.job_output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
-from planner.kinematics import PlanarArm, UnreachableError
+from planner.jobs._output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
+from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.outputs import Staging, staged
-from planner.path import MAX_POSES, ToolPath, discretize, smallest_chord_error
+from planner.motion.path import MAX_POSES, ToolPath, discretize, smallest_chord_error
 from planner.progress import Progress
-from planner.timing import parametrize, path_spline
-from planner.trajectory import JointTrajectory
+from planner.motion.timing import parametrize, path_spline
+from planner.motion.trajectory import JointTrajectory
 
 #: Default longest step between tool poses (mm); halved while the followed path deviates too much.
 DEFAULT_MAX_STEP = 5.0
@@ -121,7 +121,7 @@ def tool_path(contour: Curve, job: BladeJob, max_step: float = DEFAULT_MAX_STEP)
 
     Arc length ``s`` runs from the start of the lead-in; positions on the leads are on the
     straight lines along the contour's end headings; headings there follow
-    :func:`lead_heading`; the contour's poses come from :func:`planner.path.discretize`."""
+    :func:`lead_heading`; the contour's poses come from :func:`planner.motion.path.discretize`."""
     on = discretize(contour, job.max_chord_error, max_step=max_step)
     h0, h1 = float(contour.heading[0]), float(contour.heading[-1])
     k0, k1 = float(contour.curvature[0]), float(contour.curvature[-1])
@@ -246,7 +246,7 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
     heading; otherwise the poses are made denser (``max_step`` halved) and the plan redone,
     up to 5 times.
     Raises ``ConfigError`` (not a blade cell, fewer than 3 joints, ``max_chord_error`` below
-    ``REFERENCE_FACTOR`` times :func:`planner.path.smallest_chord_error` of the contour), ``UnreachableError``
+    ``REFERENCE_FACTOR`` times :func:`planner.motion.path.smallest_chord_error` of the contour), ``UnreachableError``
     (an ``InfeasibleError``: a pose out of reach, beyond a joint limit or singular, named
     by index, pose and place on the path), ``InfeasibleError`` (the tolerances cannot be
     met), ``LimitError`` or ``ConvergenceError``.
@@ -272,7 +272,7 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
     if job.max_chord_error < floor:
         raise ConfigError(f"{job.max_chord_error:g} mm is too small for this contour ({contour.length:.1f} mm "
                           f"long): at least {floor:.3g} mm (the path check discretises the contour to a "
-                          f"{REFERENCE_FACTOR:g}th of it, within planner.path's limits)",
+                          f"{REFERENCE_FACTOR:g}th of it, within planner.motion.path's limits)",
                           file=config.path, key="job.max_chord_error")
 
     def heading_at(s: FloatArray) -> FloatArray:

@@ -1,5 +1,5 @@
 """GNB Newton iteration (seed eq. 18): the discrete TMM equations, their banded Jacobian, and
-the retarded Newton loop with chord steps. Nondimensional, like :mod:`planner.gnb_elements`.
+the retarded Newton loop with chord steps. Nondimensional, like :mod:`planner.gnb._elements`.
 
 Unknowns are ordered node by node (6 per node); the equations are the 3 start conditions,
 the 6 residuals of each element in turn, and the 3 end conditions, so the Jacobian has 8
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from planner import banded
 from planner.errors import ConvergenceError
-from planner.gnb_elements import NSTATE, ElementData, element_equations, jacobian
+from planner.gnb._elements import NSTATE, ElementData, element_equations, jacobian
 
 FloatArray = NDArray[np.float64]
 

@@ -1,19 +1,19 @@
-"""Files and summary of a planned wire job (:class:`planner.wire.WirePlan`).
+"""Files and summary of a planned wire job (:class:`planner.jobs.wire.WirePlan`).
 
 :func:`write_plan` writes, into one folder:
 
 * ``trajectory.csv`` / ``trajectory.json`` — the synchronised joint trajectory of both arms
-  (:class:`~planner.trajectory.JointTrajectory`: s, rad, rad/s, rad/s²);
+  (:class:`~planner.motion.trajectory.JointTrajectory`: s, rad, rad/s, rad/s²);
 * ``wire_shapes.csv`` — every quasi-static step's equilibrium: columns ``step, time_s, s_mm,
   x_mm, y_mm, heading_rad, curvature_per_mm`` (one row per sample of each shape);
 * ``grippers.csv`` — per step: the wire poses at the left and right clamps (mm, rad), the
   joint positions where the arms are (``q_*``, rad) and the servo commands that hold them
   there (``command_*``, rad), the elastic energy (N·mm), the max bending strain and GNB's
   stability margin;
-* ``shapes.png``, ``curvature.png``, ``joints.png`` (see :mod:`planner.wire_plots`);
+* ``shapes.png``, ``curvature.png``, ``joints.png`` (see :mod:`planner.jobs.wire._plots`);
 * ``summary.json`` — :func:`summary` plus the planner's report.
 
-:func:`summary` has the keys of :func:`planner.blade.summary` (``job``, ``cell``,
+:func:`summary` has the keys of :func:`planner.jobs.blade.summary` (``job``, ``cell``,
 ``duration_s``, ``samples``, ``rate_hz``, ``joints``, ``files``) and ``wire`` (the wire facts).
 """
 
@@ -27,18 +27,18 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 
 from planner.geometry import FloatArray
-from planner.job_output import arm_limits, joint_peaks, write_csv
+from planner.jobs._output import arm_limits, joint_peaks, write_csv
 from planner.outputs import Staging, staged
 
 if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
-    from planner.wire import WirePlan
+    from planner.jobs.wire._plan import WirePlan
 
 
 def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
     steps, method, max bending strain against the yield strain, smallest stability margin
     (GNB's μL²/EI, > 0 stable), largest elastic energy (N·mm) and the servo compensation
-    (:mod:`planner.wire_compensation`): on or off, the largest command correction
+    (:mod:`planner.jobs.wire._compensation`): on or off, the largest command correction
     ``servo_correction_max_deg`` and the commands' lead ``servo_lead_ms``."""
     traj = plan.trajectory
     wire = plan.config.wire
@@ -83,7 +83,7 @@ def write_plan(plan: "WirePlan", out_dir: str | Path | Staging) -> list[Path]:
     (:func:`planner.outputs.staged`: a path is staged and replaces an older report; an open
     :class:`~planner.outputs.Staging` gets the files among its own); returns their final
     paths, which ``summary.json`` lists too (see the module docstring)."""
-    from planner.wire_plots import plot_plan
+    from planner.jobs.wire._plots import plot_plan
 
     with staged(out_dir) as staging:
         out = staging.path

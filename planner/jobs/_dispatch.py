@@ -1,8 +1,8 @@
 """The job of a cell config, whatever its kind: plan it, write it, summarise it.
 
-A config's ``[job]`` is either a wire job (:mod:`planner.wire`: two grippers move a wire
-quasi-statically) or a blade job (:mod:`planner.blade`: one arm cuts a contour). This module
-dispatches on ``config.job_kind`` so the CLI and :mod:`drivers.run` treat both alike.
+A config's ``[job]`` is either a wire job (:mod:`planner.jobs.wire`: two grippers move a wire
+quasi-statically) or a blade job (:mod:`planner.jobs.blade`: one arm cuts a contour). This module
+dispatches on ``config.job_kind`` so the CLI and :mod:`planner.run` treat both alike.
 
 Units in summaries follow the module that made them: mm, rad, s (keys say which).
 """
@@ -20,13 +20,13 @@ from planner.progress import Progress, as_callback
 
 
 def job_module(config: CellConfig) -> ModuleType:
-    """The planner module of the config's job kind (``planner.wire`` or ``planner.blade``)."""
+    """The planner module of the config's job kind (``planner.jobs.wire`` or ``planner.jobs.blade``)."""
     if config.job_kind == "wire":
-        from planner import wire
+        from planner.jobs import wire
 
         return wire
     if config.job_kind == "blade":
-        from planner import blade
+        from planner.jobs import blade
 
         return blade
     raise ValueError(f"unknown job kind {config.job_kind!r} in {config.path}; expected 'wire' or 'blade'")
@@ -81,7 +81,7 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def _wire_lines(w: dict[str, Any]) -> list[str]:
-    """The wire facts of a wire-job summary (:func:`planner.wire_output.summary`) in words."""
+    """The wire facts of a wire-job summary (:func:`planner.jobs.wire._output.summary`) in words."""
     how = "straight interpolation of the gripper poses" if not w["alternative_search"] else w["method"]
     lines = [f"  wire {w['length_mm']:g} mm, {w['steps']} quasi-static steps ({how})",
              f"  max bending strain {w['max_strain']:.5f} = {100.0 * w['strain_ratio']:.0f} % of the yield strain "

@@ -61,7 +61,7 @@ from planner import validate
 from planner.errors import InputError, InputTypeError, LimitError
 from planner.geometry import FloatArray
 from planner.progress import Progress
-from planner.trajectory import JointTrajectory
+from planner.motion.trajectory import JointTrajectory
 
 __all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "ToolSpeed"]
 
@@ -266,7 +266,7 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
     ``vmax`` (rad/s) and ``amax`` (rad/s²): scalars or one per joint. ``rate_hz``: output
     sample rate. ``path_s`` (N,): path parameter of each waypoint (e.g. the tool's arc length,
     mm). ``tool_speed``: a cap on the tool's speed: on the tool speed ``tool_speed_of(q, qd)``
-    when that is given (e.g. :meth:`planner.kinematics.PlanarArm.tool_speed`, mm/s), else on
+    when that is given (e.g. :meth:`planner.motion.kinematics.PlanarArm.tool_speed`, mm/s), else on
     the path speed ṡ (then ``path_s`` must be given). ``gridpoints``: size of the uniform part
     of the TOPP grid, which also contains every waypoint (default max(1000, 4 (N - 1) + 1)).
     ``qmin``/``qmax``: position limits also checked on the samples. ``margin``: initial

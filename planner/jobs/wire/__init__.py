@@ -1,0 +1,14 @@
+"""The wire job: two arms move an elastic wire quasi-statically through stable equilibria.
+
+Public: :func:`plan_wire`, :func:`write_plan`, :func:`summary`, the plan's types
+(:class:`WirePlan`, :class:`WireStep`, :class:`StepFailure`) and the gripper-to-tool rule
+:func:`tool_poses`; the target-shape fit :func:`fit_for_cell`, :func:`fit_target`,
+:func:`write_fit`.
+"""
+
+from planner.jobs.wire._output import summary, write_plan
+from planner.jobs.wire._plan import StepFailure, WirePlan, WireStep, interpolate_poses, plan_wire, tool_poses
+from planner.jobs.wire._target import TargetFit, fit_for_cell, fit_target, write_fit
+
+__all__ = ["StepFailure", "TargetFit", "WirePlan", "WireStep", "fit_for_cell", "fit_target", "interpolate_poses",
+           "plan_wire", "summary", "tool_poses", "write_fit", "write_plan"]
