@@ -37,12 +37,12 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Protocol, Sequence, runtime_checkable
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.calibration import Calibration
 from planner.config import JointSpec
 from planner.errors import LimitError
 from planner.motion.trajectory import JointTrajectory
+from planner.types import FloatArray
 
 #: Relative tolerance on velocity and step limits (absorbs floating-point round-off of
 #: trajectories that sit exactly on a limit). Position limits get an absolute 1e-9 rad.
@@ -69,10 +69,10 @@ class Driver(Protocol):
 
     def enable(self) -> None: ...
 
-    def send(self, q: NDArray[np.float64]) -> None:
+    def send(self, q: FloatArray) -> None:
         """Command joint targets ``q`` (rad, shape (dof,))."""
 
-    def read(self) -> NDArray[np.float64]:
+    def read(self) -> FloatArray:
         """Measured joint positions (rad, shape (dof,))."""
 
     def stop(self) -> None: ...
@@ -113,10 +113,10 @@ class Limits:
     """Per-joint limits in trajectory column order: position (rad), velocity (rad/s), step (rad/cycle)."""
 
     names: tuple[str, ...]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    max_velocity: NDArray[np.float64]
-    max_step: NDArray[np.float64]
+    lower: FloatArray
+    upper: FloatArray
+    max_velocity: FloatArray
+    max_step: FloatArray
 
 
 def joint_limits(joint_names: Sequence[str], joints: Sequence[JointSpec], rate_hz: float,
@@ -191,7 +191,7 @@ def check_trajectory(trajectory: JointTrajectory, joints: Sequence[JointSpec], *
     return lim
 
 
-def check_command(q: NDArray[np.float64], previous: NDArray[np.float64] | None, lim: Limits) -> None:
+def check_command(q: FloatArray, previous: FloatArray | None, lim: Limits) -> None:
     """Check one command (rad) against position limits and the step from ``previous``."""
     if q.shape != lim.lower.shape or not np.all(np.isfinite(q)):
         raise LimitError(f"command {q!r} must be {lim.lower.shape[0]} finite joint angles (rad)")
@@ -225,10 +225,10 @@ class StreamLog:
     or ``'error: <message>'``.
     """
 
-    t: NDArray[np.float64]
-    commanded: NDArray[np.float64]
-    measured: NDArray[np.float64]
-    jitter: NDArray[np.float64]
+    t: FloatArray
+    commanded: FloatArray
+    measured: FloatArray
+    jitter: FloatArray
     cycles: int
     ended: Ended
     joint_names: tuple[str, ...]
@@ -237,7 +237,7 @@ class StreamLog:
     wall_time: float = 0.0
 
     @property
-    def tracking_error(self) -> NDArray[np.float64]:
+    def tracking_error(self) -> FloatArray:
         """commanded - measured (rad), shape (cycles, dof)."""
         return self.commanded - self.measured
 
@@ -382,7 +382,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
                 driver.enable()
                 if start_tolerance is not None:
                     _check_start(trajectory.q[0], driver.read(), names, start_tolerance)
-                previous: NDArray[np.float64] | None = None
+                previous: FloatArray | None = None
                 t0 = time.perf_counter()
                 for k in range(n):
                     if sigint.raised:
@@ -430,7 +430,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     return log
 
 
-def _check_start(q0: NDArray[np.float64], q_now: NDArray[np.float64], names: tuple[str, ...],
+def _check_start(q0: FloatArray, q_now: FloatArray, names: tuple[str, ...],
                  tolerance: float) -> None:
     gap = np.abs(np.asarray(q_now, dtype=float) - q0)
     if not np.all(gap <= tolerance):

@@ -55,6 +55,7 @@ from drivers.base import DriverBase, check_command, joint_limits
 from drivers.protocol2 import (ACCELERATION_UNIT_RPM2, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR,
                                ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PROFILE_ACCELERATION,
                                ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE, VELOCITY_UNIT_RPM)
+from planner.types import FloatArray
 
 if TYPE_CHECKING:
     from drivers.emulator import ServoEmulator
@@ -247,7 +248,7 @@ class DynamixelDriver(DriverBase):
 
     @classmethod
     def from_config(cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
-                    initial_q: NDArray[np.float64] | None = None, **options) -> "DynamixelDriver":
+                    initial_q: FloatArray | None = None, **options) -> "DynamixelDriver":
         """A (not yet opened) driver for every joint of ``config``.
 
         ``port`` defaults to ``config.bus.port``; ``"emulator"`` starts the built-in emulator
@@ -486,7 +487,7 @@ class DynamixelDriver(DriverBase):
         self._enabled = True
 
     # -- cycle
-    def send(self, q: NDArray[np.float64]) -> None:
+    def send(self, q: FloatArray) -> None:
         """Sync-write Goal Position for every servo (q in rad, joint order)."""
         q = np.asarray(q, dtype=float)
         check_command(q, None, self._limits)
@@ -506,7 +507,7 @@ class DynamixelDriver(DriverBase):
             raise DriverError(f"sync write of Goal Position (address {ADDR_GOAL_POSITION}) failed: "
                               f"{self._result_text(result)}", address=ADDR_GOAL_POSITION, result=result)
 
-    def read(self) -> NDArray[np.float64]:
+    def read(self) -> FloatArray:
         """Present positions (rad); retries failed servos within the cycle budget."""
         self._ticks = self._read_ticks_with_retries()
         self._cycles += 1

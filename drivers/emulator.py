@@ -46,7 +46,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
 from planner.calibration import Calibration, tick_range
-from planner.config import SERVO_MODELS, CellConfig, ServoModel
+from planner.config import CellConfig
+from planner.servos import SERVO_MODELS, ServoModel
 
 from drivers import protocol2 as p2
 from drivers.protocol2 import (ADDR_BAUD, ADDR_FIRMWARE, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_ID,

@@ -25,7 +25,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
 from drivers import DriverError
 from drivers.base import DriverBase
@@ -37,8 +36,8 @@ from sim import cell as sc
 from sim import wire as sw
 from sim.render import VideoRecorder
 from sim.sample import SimSample
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 
 class MujocoDriver(DriverBase):

@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterator
 
-from planner.calibration import EXTENDED_POSITION_MODE, POSITION_MODE  # Operating Mode values (address 11)
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 KL = 8
 KU = 8

@@ -28,15 +28,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import Protocol, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import LimitError
+from planner.types import FloatArray
 
-if TYPE_CHECKING:  # planner.config imports this module
-    from planner.config import JointSpec, ServoModel, ServoSpec
+from planner.servos import ServoModel, ServoSpec
+
+
+class _ServoJoint(Protocol):
+    """What a calibration reads of a joint (:class:`planner.config.JointSpec`)."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def servo(self) -> ServoSpec: ...
 
 __all__ = ["POSITION_MODE", "EXTENDED_POSITION_MODE", "MODE_NAMES", "TICK_ROUNDOFF", "tick_range",
            "Calibration", "range_problem"]
@@ -70,9 +80,9 @@ class Calibration:
     names: tuple[str, ...]
     ids: tuple[int, ...]
     models: tuple[str, ...]
-    offset: NDArray[np.float64]       # rad
-    direction: NDArray[np.float64]    # ±1
-    ticks_per_rev: NDArray[np.float64]
+    offset: FloatArray       # rad
+    direction: FloatArray    # ±1
+    ticks_per_rev: FloatArray
     min_tick: NDArray[np.int64]
     max_tick: NDArray[np.int64]
     mode: int = POSITION_MODE
@@ -93,25 +103,25 @@ class Calibration:
                    mode)
 
     @classmethod
-    def from_joints(cls, joints: Sequence[JointSpec], mode: int = POSITION_MODE) -> "Calibration":
+    def from_joints(cls, joints: Sequence[_ServoJoint], mode: int = POSITION_MODE) -> "Calibration":
         """The calibration of the servos of ``joints``, named after the joints."""
         return cls.from_servos([j.servo for j in joints], [j.name for j in joints], mode)
 
     @property
-    def rad_per_tick(self) -> NDArray[np.float64]:
+    def rad_per_tick(self) -> FloatArray:
         """The resolution of each servo (rad per tick)."""
         return 2 * math.pi / self.ticks_per_rev
 
-    def ticks_exact(self, q: ArrayLike) -> NDArray[np.float64]:
+    def ticks_exact(self, q: ArrayLike) -> FloatArray:
         """Joint angles (rad, last axis in joint order) → real-valued ticks, before rounding."""
         return self.ticks_per_rev / 2 + self.direction * (np.asarray(q, dtype=float) - self.offset) / self.rad_per_tick
 
-    def to_rad(self, ticks: ArrayLike) -> NDArray[np.float64]:
+    def to_rad(self, ticks: ArrayLike) -> FloatArray:
         """Ticks (signed, last axis in joint order) → joint angles (rad)."""
         t = np.asarray(ticks, dtype=float)
         return self.offset + self.direction * (t - self.ticks_per_rev / 2) * self.rad_per_tick
 
-    def reach(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def reach(self) -> tuple[FloatArray, FloatArray]:
         """The lowest and highest joint angle (rad) of each servo's tick range."""
         ends = self.to_rad(np.stack([self.min_tick, self.max_tick]))
         return ends.min(axis=0), ends.max(axis=0)
@@ -136,7 +146,7 @@ class Calibration:
             k, j = (int(i) for i in np.argwhere(bad)[0])
             raise LimitError(f"sample {k}: " + self._describe(j, q[k], ticks[k]) + "; nothing was sent")
 
-    def _rounded(self, q: NDArray[np.float64]) -> NDArray[np.int64]:
+    def _rounded(self, q: FloatArray) -> NDArray[np.int64]:
         exact = self.ticks_exact(q)
         if not np.all(np.isfinite(exact)):
             raise LimitError(f"joint angles {q!r} must be finite (rad); not sent")
@@ -145,7 +155,7 @@ class Calibration:
     def _outside(self, ticks: NDArray[np.int64]) -> NDArray[np.bool_]:
         return (ticks < self.min_tick) | (ticks > self.max_tick)
 
-    def _describe(self, j: int, q: NDArray[np.float64], ticks: NDArray[np.int64]) -> str:
+    def _describe(self, j: int, q: FloatArray, ticks: NDArray[np.int64]) -> str:
         return (f"joint {self.names[j]!r} at {float(q[j]):.6g} rad maps to tick {int(ticks[j])} of servo {self.ids[j]} "
                 f"({self.models[j]}, {MODE_NAMES[self.mode]}: ticks {int(self.min_tick[j])}..{int(self.max_tick[j])}; "
                 f"offset {math.degrees(float(self.offset[j])):g} deg, direction {int(self.direction[j]):+d})")

@@ -26,43 +26,10 @@ from typing import Any, Literal
 import numpy as np
 
 from planner import calibration
+from planner.validate import show
 from planner.errors import ConfigError
-from planner.geometry import Pose
-from planner.motion.path import MIN_RELATIVE_CHORD_ERROR
-
-
-@dataclass(frozen=True)
-class ServoModel:
-    """Static facts of a Dynamixel model (Protocol 2.0 control table, e-Manual)."""
-
-    name: str
-    model_number: int
-    ticks_per_revolution: int
-    max_position_tick: int
-    max_speed: float  # rad/s at nominal voltage, no load
-
-
-SERVO_MODELS: dict[str, ServoModel] = {
-    # XM430-W350: model number 1020, 0..4095 per revolution, 46 rpm no-load at 12 V.
-    "XM430-W350": ServoModel("XM430-W350", 1020, 4096, 4095, 46.0 * 2 * math.pi / 60),
-    # XL430-W250: model number 1060, 0..4095 per revolution, 57 rpm no-load at 11.1 V.
-    "XL430-W250": ServoModel("XL430-W250", 1060, 4096, 4095, 57.0 * 2 * math.pi / 60),
-}
-
-
-@dataclass(frozen=True)
-class ServoSpec:
-    """The servo driving one joint.
-
-    ``offset`` (rad) is the joint angle at which the servo reads its centre tick
-    (ticks_per_revolution / 2); ``direction`` is +1 when positive joint angles increase
-    the tick count, -1 otherwise.
-    """
-
-    id: int
-    model: ServoModel
-    offset: float
-    direction: int
+from planner.servos import SERVO_MODELS, ServoModel, ServoSpec
+from planner.geometry import MIN_RELATIVE_CHORD_ERROR, Pose
 
 
 @dataclass(frozen=True)
@@ -219,21 +186,12 @@ def is_finite_number(value: Any) -> bool:
         return False
 
 
-def _show(value: Any, limit: int = 80) -> str:
-    """``repr(value)`` for a message, cut to about ``limit`` characters."""
-    try:
-        text = repr(value)
-    except ValueError:  # an integer with more digits than Python prints
-        text = f"an integer of about {value.bit_length() * 0.30103:.0f} digits"
-    return text if len(text) <= limit else text[:limit - 1] + "…"
-
-
 class _Table:
     """A TOML table with typed, validated accessors that raise ConfigError with file and key."""
 
     def __init__(self, data: Any, file: str, key: str):
         if not isinstance(data, dict):
-            raise ConfigError(f"must be a table, got {_show(data)}", file=file, key=key or "<top>")
+            raise ConfigError(f"must be a table, got {show(data, 80)}", file=file, key=key or "<top>")
         self.data = data
         self.file = file
         self.key = key
@@ -258,41 +216,41 @@ class _Table:
                high: float | None = None, positive: bool = False) -> float:
         value = self.raw(name, default)
         if not is_finite_number(value):
-            raise self.error(name, f"must be a finite number, got {_show(value)}")
+            raise self.error(name, f"must be a finite number, got {show(value, 80)}")
         value = float(value)
         if positive and not value > 0:
-            raise self.error(name, f"must be positive, got {_show(value)}")
+            raise self.error(name, f"must be positive, got {show(value, 80)}")
         if low is not None and value < low:
-            raise self.error(name, f"must be at least {low:g}, got {_show(value)}")
+            raise self.error(name, f"must be at least {low:g}, got {show(value, 80)}")
         if high is not None and value > high:
-            raise self.error(name, f"must be at most {high:g}, got {_show(value)}")
+            raise self.error(name, f"must be at most {high:g}, got {show(value, 80)}")
         return value
 
     def integer(self, name: str, default: Any = ..., *, low: int | None = None,
                 high: int | None = None, choices: tuple[int, ...] | None = None) -> int:
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"must be an integer, got {_show(value)}")
+            raise self.error(name, f"must be an integer, got {show(value, 80)}")
         if choices is not None and value not in choices:
-            raise self.error(name, f"must be one of {', '.join(map(str, choices))}, got {_show(value)}")
+            raise self.error(name, f"must be one of {', '.join(map(str, choices))}, got {show(value, 80)}")
         if low is not None and value < low:
-            raise self.error(name, f"must be at least {low}, got {_show(value)}")
+            raise self.error(name, f"must be at least {low}, got {show(value, 80)}")
         if high is not None and value > high:
-            raise self.error(name, f"must be at most {high}, got {_show(value)}")
+            raise self.error(name, f"must be at most {high}, got {show(value, 80)}")
         return value
 
     def boolean(self, name: str, default: Any = ...) -> bool:
         value = self.raw(name, default)
         if not isinstance(value, bool):
-            raise self.error(name, f"must be true or false, got {_show(value)}")
+            raise self.error(name, f"must be true or false, got {show(value, 80)}")
         return value
 
     def string(self, name: str, default: Any = ..., *, choices: tuple[str, ...] | None = None) -> str:
         value = self.raw(name, default)
         if not isinstance(value, str) or not value:
-            raise self.error(name, f"must be a non-empty string, got {_show(value)}")
+            raise self.error(name, f"must be a non-empty string, got {show(value, 80)}")
         if choices is not None and value not in choices:
-            raise self.error(name, f"must be one of {', '.join(repr(c) for c in choices)}, got {_show(value)}")
+            raise self.error(name, f"must be one of {', '.join(repr(c) for c in choices)}, got {show(value, 80)}")
         return value
 
     def table(self, name: str) -> "_Table":
@@ -301,7 +259,7 @@ class _Table:
     def tables(self, name: str) -> list["_Table"]:
         value = self.raw(name)
         if not isinstance(value, list) or not value:
-            raise self.error(name, f"must be a non-empty array of tables ([[{name}]]), got {_show(value)}")
+            raise self.error(name, f"must be a non-empty array of tables ([[{name}]]), got {show(value, 80)}")
         return [_Table(v, self.file, f"{self._path(name)}[{i}]") for i, v in enumerate(value)]
 
     def vector(self, name: str, length: int | None = None, *, positive: bool = False,
@@ -310,9 +268,9 @@ class _Table:
         what = f"an array of {length} numbers" if length else "a non-empty array of numbers"
         if (not isinstance(value, list) or not value or (length is not None and len(value) != length)
                 or not all(is_finite_number(v) for v in value)):
-            raise self.error(name, f"must be {what}, got {_show(value)}")
+            raise self.error(name, f"must be {what}, got {show(value, 80)}")
         if positive and any(v <= 0 for v in value):
-            raise self.error(name, f"must contain only positive numbers, got {_show(value)}")
+            raise self.error(name, f"must contain only positive numbers, got {show(value, 80)}")
         return tuple(float(v) for v in value)
 
     def pose(self, name: str) -> Pose:
@@ -322,7 +280,7 @@ class _Table:
     def pose_pair(self, name: str) -> tuple[Pose, Pose]:
         value = self.raw(name)
         if not isinstance(value, list) or len(value) != 2:
-            raise self.error(name, f"must be two poses [[x, y, heading_deg], [x, y, heading_deg]], got {_show(value)}")
+            raise self.error(name, f"must be two poses [[x, y, heading_deg], [x, y, heading_deg]], got {show(value, 80)}")
         holder = _Table({"first": value[0], "second": value[1]}, self.file, self._path(name))
         return holder.pose("first"), holder.pose("second")
 
@@ -454,7 +412,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
     cell = top.table("cell")
     cell.reject_unknown({"name", "job", "description"})
     if cell.has("description") and not isinstance(cell.raw("description"), str):
-        raise cell.error("description", f"must be a string, got {_show(cell.raw('description'))}")
+        raise cell.error("description", f"must be a string, got {show(cell.raw('description'))}")
     kind = cell.string("job", choices=("wire", "blade"))
     unused = {"wire": "blade", "blade": "wire"}[kind]
     if top.has(unused):

@@ -18,8 +18,8 @@ from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 
 def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Iterator, NamedTuple, Sequence
 from xml.sax.saxutils import escape
@@ -29,7 +28,9 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from planner.errors import OutputError, WireplanError
-from planner.geometry import Curve, FloatArray
+from planner.outputs import writing
+from planner.geometry import Curve
+from planner.types import FloatArray
 
 CSV_COLUMNS = ("s", "x", "y", "heading", "curvature")
 FORMATS = ("csv", "svg", "dxf")
@@ -37,15 +38,6 @@ FORMATS = ("csv", "svg", "dxf")
 
 class MissingDependencyError(WireplanError):
     """An optional dependency needed for the requested export is not installed."""
-
-
-@contextmanager
-def writing(path: str | os.PathLike[str]) -> Iterator[None]:
-    """Turn an ``OSError`` raised while writing ``path`` into an :class:`OutputError` naming it."""
-    try:
-        yield
-    except OSError as exc:
-        raise OutputError(f"cannot write {os.fspath(path)!r}: {exc.strerror or exc}") from exc
 
 
 def _curves(curves: Curve | Iterable[Curve]) -> list[Curve]:

@@ -1,4 +1,4 @@
-"""Planar geometry shared by every curve family: :class:`Pose` and :class:`Curve`.
+"""Planar geometry shared by every curve family: :class:`Curve` (and :class:`~planner.pose.Pose`).
 
 Conventions:
 
@@ -19,63 +19,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from planner import validate
 from planner.errors import InputError
+from planner.pose import Pose, poses_to_array, wrap_angle
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 #: Most samples a curve is sampled or resampled to (:func:`curve_from_parametric`,
 #: :meth:`Curve.resample`): bounds the memory and time of every sampling.
 MAX_SAMPLES = 1_000_000
+#: Floor of a chord-error tolerance relative to the curve's size (bounding-box diagonal): below it
+#: the bound is lost in the rounding of the positions (:mod:`planner.motion.path`, the blade job).
+MIN_RELATIVE_CHORD_ERROR = 1e-9
 
 # 8-point Gauss-Legendre rule on [0, 1], used for arc-length integration.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
-
-
-def wrap_angle(angle: ArrayLike) -> Any:
-    """Wrap angles to (-pi, pi]."""
-    a = np.asarray(angle, dtype=float)
-    wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-    return float(wrapped) if wrapped.ndim == 0 else wrapped
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A planar pose: position (x, y) and heading (radians, counter-clockwise from +x)."""
-
-    x: float
-    y: float
-    heading: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "heading"):
-            object.__setattr__(self, name, validate.number(f"Pose.{name}", getattr(self, name)))
-
-    @classmethod
-    def from_degrees(cls, x: float, y: float, heading_deg: float) -> "Pose":
-        """Build a pose from a heading given in degrees (counter-clockwise from +x)."""
-        return cls(x, y, math.radians(heading_deg))
-
-    @property
-    def xy(self) -> FloatArray:
-        """Position as a length-2 array."""
-        return np.array([self.x, self.y])
-
-    @property
-    def tangent(self) -> FloatArray:
-        """Unit vector along the heading."""
-        return np.array([math.cos(self.heading), math.sin(self.heading)])
-
-    def distance_to(self, other: "Pose") -> float:
-        """Euclidean distance between the two positions."""
-        return math.hypot(other.x - self.x, other.y - self.y)
 
 
 @runtime_checkable
@@ -286,6 +251,5 @@ class Curve:
                      label=self.label, source=src, parameter=t, info=self.info)
 
 
-def poses_to_array(poses: Sequence[Pose]) -> FloatArray:
-    """Stack poses into an (N, 3) array of (x, y, heading)."""
-    return np.array([[p.x, p.y, p.heading] for p in poses], dtype=float).reshape(-1, 3)
+__all__ = ["MAX_SAMPLES", "MIN_RELATIVE_CHORD_ERROR", "Curve", "ParametricCurve", "Pose", "arc_length_parametric", "curve_from_parametric",
+           "parametric_curvature", "poses_to_array", "wrap_angle"]

@@ -54,6 +54,15 @@ def _writable_parent(target: Path) -> Path:
     return parent
 
 
+@contextmanager
+def writing(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Turn an ``OSError`` raised while writing ``path`` into an :class:`OutputError` naming it."""
+    try:
+        yield
+    except OSError as exc:
+        raise OutputError(f"cannot write {os.fspath(path)!r}: {exc.strerror or exc}") from exc
+
+
 def check_output_dir(path: str | os.PathLike[str]) -> Path:
     """Check that ``path`` can be made (or replaced) as an output folder; returns it.
 

@@ -26,7 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner.errors import OutputError
-from planner.export import writing
+from planner.outputs import writing
 from planner.geometry import Curve
 from planner.outputs import check_output_file, file_name
 

@@ -21,17 +21,13 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import TYPE_CHECKING, Any, Literal, Sequence
+from typing import Any, Literal, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.errors import InputError, InputTypeError
+from planner.types import FloatArray
 
-if TYPE_CHECKING:
-    from planner.geometry import Pose
-
-FloatArray = NDArray[np.float64]
 
 #: Largest magnitude of any number given to the API (coordinates, lengths, loads, ...).
 MAX_MAGNITUDE = 1e50
@@ -41,9 +37,13 @@ MIN_MAGNITUDE = 1e-50
 COINCIDENT = 1e-12
 
 
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+def show(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters."""
+    try:
+        text = repr(value)
+    except ValueError:  # an integer with more digits than Python prints
+        text = f"an integer of about {value.bit_length() * 0.30103:.0f} digits"
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 def number(name: str, value: Any, *, positive: bool = False, low: float | None = None,
@@ -56,7 +56,7 @@ def number(name: str, value: Any, *, positive: bool = False, low: float | None =
     if type(value) is float:                     # the common case, without the ABC check
         v = value
     elif isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise InputTypeError(f"{name} must be a {kind} (a real number), got {_show(value)}")
+        raise InputTypeError(f"{name} must be a {kind} (a real number), got {show(value)}")
     else:
         try:
             v = float(value)
@@ -78,7 +78,7 @@ def number(name: str, value: Any, *, positive: bool = False, low: float | None =
 def integer(name: str, value: Any, *, low: int | None = None, high: int | None = None) -> int:
     """``value`` as an int: an integer (Python or NumPy, not a bool) in [``low``, ``high``]."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise InputTypeError(f"{name} must be an integer, got {_show(value)}")
+        raise InputTypeError(f"{name} must be an integer, got {show(value)}")
     v = int(value)
     if low is not None and v < low:
         raise InputError(f"{name} must be at least {low}, got {v}")
@@ -100,9 +100,9 @@ def array(name: str, value: Any, *, ndim: int | None = None, shape: tuple[int | 
     try:
         raw = np.asarray(value)
     except (ValueError, TypeError):
-        raise InputTypeError(f"{name} must be an array of numbers, got {_show(value)}") from None
+        raise InputTypeError(f"{name} must be an array of numbers, got {show(value)}") from None
     if raw.dtype.kind not in "iuf":
-        raise InputTypeError(f"{name} must be an array of numbers, got {_show(value)}")
+        raise InputTypeError(f"{name} must be an array of numbers, got {show(value)}")
     arr = np.asarray(raw, dtype=float)
     if ndim is not None and arr.ndim != ndim:
         raise InputError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
@@ -148,25 +148,15 @@ def points(name: str, value: Any, *, min_points: int = 2, closed: bool = False) 
     return pts
 
 
-def pose(name: str, value: Any) -> "Pose":
-    """``value`` if it is a :class:`~planner.geometry.Pose` (whose fields are checked when it
-    is made), else :class:`~planner.errors.InputTypeError`."""
-    from planner.geometry import Pose
-
-    if not isinstance(value, Pose):
-        raise InputTypeError(f"{name} must be a Pose (planner.geometry.Pose), got {_show(value)}")
-    return value
-
-
 def flag(name: str, value: Any) -> bool:
     """``value`` if it is a bool (Python or NumPy): not a number or a string that happens to be truthy."""
     if not isinstance(value, (bool, np.bool_)):
-        raise InputTypeError(f"{name} must be True or False, got {_show(value)}")
+        raise InputTypeError(f"{name} must be True or False, got {show(value)}")
     return bool(value)
 
 
 def choice(name: str, value: Any, choices: Sequence[str]) -> str:
     """``value`` if it is one of the strings ``choices``."""
     if not isinstance(value, str) or value not in choices:
-        raise InputError(f"{name} must be one of {', '.join(map(repr, choices))}, got {_show(value)}")
+        raise InputError(f"{name} must be one of {', '.join(map(repr, choices))}, got {show(value)}")
     return value

@@ -44,8 +44,8 @@ from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
 from sim import servo as sv
 from sim import wire as wr
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 MM = wr.MM
 PLANE_HEIGHT = 0.08  # m above the table top
 TABLE_SIZE = (1.0, 0.8, 0.025)  # m, work-table top (x, y, thickness)

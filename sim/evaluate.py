@@ -24,15 +24,14 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner import gnb
 from planner.jobs.blade._plan import BladePlan, distance_to_polyline, project_to_polyline
 from planner.geometry import Curve, wrap_angle
 from planner.jobs.wire import WirePlan
 from sim.sample import SimSample
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 
 def _times(samples: Sequence[SimSample]) -> FloatArray:

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
 
 from planner.geometry import Pose
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass
 
 from planner.motion import servo_dynamics as servo_model
-from planner.config import ServoModel
+from planner.servos import ServoModel
 
 ROTOR_INERTIA = 1.0e-7  # kg·m², estimate (see module docstring)
 

@@ -43,8 +43,8 @@ from scipy.optimize import brentq
 from planner.config import WireSpec
 from planner.errors import ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 MM = 1e-3  # metres per millimetre
 DEFAULT_EDGES = 40

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 
 from planner.calibration import (EXTENDED_POSITION_MODE, POSITION_MODE, Calibration, range_problem,
                                  tick_range)
-from planner.config import SERVO_MODELS, ServoSpec, builtin_config_dir, load_config, load_config_text
+from planner.config import builtin_config_dir, load_config, load_config_text
+from planner.servos import SERVO_MODELS, ServoSpec
 from planner.errors import ConfigError, LimitError
 
 XM = SERVO_MODELS["XM430-W350"]

@@ -12,7 +12,8 @@ import pytest
 
 from drivers import DriverError, base
 from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, joint_limits, stream
-from planner.config import SERVO_MODELS, JointSpec, ServoSpec
+from planner.config import JointSpec
+from planner.servos import SERVO_MODELS, ServoSpec
 from planner.errors import LimitError
 from planner.motion.trajectory import JointTrajectory
 

@@ -344,7 +344,8 @@ class FailingClose(DriverBase):
 
 
 def test_a_fault_of_the_controlled_stop_fails_the_stream_with_its_log():
-    from planner.config import SERVO_MODELS, JointSpec, ServoSpec
+    from planner.config import JointSpec
+    from planner.servos import SERVO_MODELS, ServoSpec
 
     joints = [JointSpec(n, -1.0, 1.0, 1.5, 10.0, ServoSpec(i + 1, SERVO_MODELS["XM430-W350"], 0.0, 1))
               for i, n in enumerate("ab")]

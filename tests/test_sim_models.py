@@ -12,7 +12,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.config import SERVO_MODELS, load_config
+from planner.config import load_config
+from planner.servos import SERVO_MODELS
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
 from sim import cell as sc
@@ -114,8 +115,6 @@ def test_sim_servo_is_the_planners_servo_model_plus_armature():
         assert (sim.kp, sim.damping, sim.following_lag, sim.mass) == (planner.kp, planner.damping,
                                                                      planner.following_lag, planner.mass)
         assert sim.armature == pytest.approx(1e-7 * planner.gear_ratio**2, rel=1e-12)
-    with pytest.raises(ValueError, match="no data-sheet values"):
-        sv.servo_dynamics(SERVO_MODELS["XM430-W350"].__class__("MX-28", 29, 4096, 4095, 5.0))
 
 
 def _single_joint(blade_cell, joint: int):

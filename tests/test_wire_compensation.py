@@ -20,7 +20,8 @@ import pytest
 from planner import gnb
 from planner.jobs.wire import _plan as wire
 from planner.jobs.wire import _compensation as wc
-from planner.config import SERVO_MODELS, builtin_config_dir, load_config
+from planner.config import builtin_config_dir, load_config
+from planner.servos import SERVO_MODELS
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
@@ -57,8 +58,6 @@ def test_servo_model_from_the_datasheet():
     xl = servo_dynamics(SERVO_MODELS["XL430-W250"])
     assert xl.stall_torque == 1.4 and xl.no_load_speed == pytest.approx(57 * 2 * math.pi / 60)
     assert xl.kp == pytest.approx(1.4 * (640 / 128) * (4096 / (2 * math.pi)) / 885, rel=1e-12)
-    with pytest.raises(ValueError, match="no data-sheet values"):
-        servo_dynamics(SERVO_MODELS["XM430-W350"].__class__("MX-28", 29, 4096, 4095, 5.0))
 
 
 def _fk(spec, q):

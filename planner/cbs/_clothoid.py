@@ -43,7 +43,7 @@ import scipy.sparse.linalg
 from planner import banded
 from planner.cbs._tmm import chord_extent
 from planner.errors import ConvergenceError
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(8)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW

@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from planner.cbs._tmm import Polygon, turn, wrap
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW

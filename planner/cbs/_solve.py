@@ -49,7 +49,8 @@ from planner.cbs._tmm import (END_CONDITIONS, EndSpec, Polygon, StepResult, chor
                       vertex_normals, wrap)
 from planner import validate
 from planner.errors import ConvergenceError, InputError, InputTypeError
-from planner.geometry import Curve, FloatArray, Pose
+from planner.geometry import Curve, Pose
+from planner.types import FloatArray
 
 FINISHES = ("clothoid", "cbs")
 #: Default convergence of max |W| (relative to the longest chord). The clothoid finish only

@@ -52,7 +52,7 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 #: End conditions accepted at an open end.
 END_CONDITIONS = ("clamped", "natural", "zero_shear")

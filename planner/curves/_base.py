@@ -22,7 +22,8 @@ from numpy.typing import ArrayLike
 
 from planner import validate
 from planner.errors import InputError
-from planner.geometry import Curve, FloatArray, curve_from_parametric, parametric_curvature
+from planner.geometry import Curve, curve_from_parametric, parametric_curvature
+from planner.types import FloatArray
 
 _DOMAIN_SLACK = 1e-12
 

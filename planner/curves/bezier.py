@@ -29,7 +29,9 @@ from planner.curves._base import (
     parameter_array,
 )
 from planner.errors import InputError
-from planner.geometry import FloatArray, Pose
+from planner.geometry import Pose
+from planner.types import FloatArray
+from planner.pose import require_pose
 
 
 def de_casteljau(control: FloatArray, t: FloatArray) -> FloatArray:
@@ -136,8 +138,8 @@ def cubic_between(start: Pose, end: Pose, d1: float, d2: float) -> Bezier:
     angles -90 deg at B1 and +90 deg at B2 is ``cubic_between(Pose(0, 0, +pi/2),
     Pose(150, 0, -pi/2), 110, 110)``.)
     """
-    validate.pose("start", start)
-    validate.pose("end", end)
+    require_pose("start", start)
+    require_pose("end", end)
     d1 = validate.number("d1", d1, positive=True, kind="length")
     d2 = validate.number("d2", d2, positive=True, kind="length")
     p0, p3 = start.xy, end.xy

@@ -36,7 +36,7 @@ from planner.curves._base import (
     rational_derivatives,
 )
 from planner.errors import InputError
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 
 def open_uniform_knots(n_control: int, order: int) -> FloatArray:

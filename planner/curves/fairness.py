@@ -50,7 +50,9 @@ from scipy.interpolate import CubicSpline
 
 from planner import validate
 from planner.errors import ConvergenceError, InputError, InputTypeError
-from planner.geometry import Curve, FloatArray, ParametricCurve, Pose, wrap_angle
+from planner.geometry import Curve, ParametricCurve, Pose, wrap_angle
+from planner.types import FloatArray
+from planner.pose import require_pose
 
 RTOL = 1e-10
 _RULES = ("cubic", "linear")
@@ -261,7 +263,7 @@ def arc_reference(start: Pose, end: Pose, *, tol: float = 1e-9) -> float | None:
     Task 1, 0.02418 for Task 2). Returns ``None`` when no arc fits (within ``tol``
     radians) or it is a straight segment (energy 0, no use as a reference).
     """
-    chord = validate.pose("start", start).distance_to(validate.pose("end", end))
+    chord = require_pose("start", start).distance_to(require_pose("end", end))
     tol = validate.number("tol", tol, positive=True, kind="angle")
     if chord == 0.0:
         return None

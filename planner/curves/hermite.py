@@ -27,7 +27,9 @@ from planner.curves._base import (
     parameter_array,
 )
 from planner.errors import InputError
-from planner.geometry import FloatArray, Pose
+from planner.geometry import Pose
+from planner.types import FloatArray
+from planner.pose import require_pose
 
 
 def check_knots_increasing(name: str, knots: ArrayLike, count: int) -> FloatArray:
@@ -120,8 +122,8 @@ def between(start: Pose, end: Pose, speed1: float, speed2: float) -> HermiteSpli
     The end derivatives are ``speed1`` * t_start and ``speed2`` * t_end (finite positive).
     It equals :func:`planner.curves.bezier.cubic_between` with d = speed / 3.
     """
-    validate.pose("start", start)
-    validate.pose("end", end)
+    require_pose("start", start)
+    require_pose("end", end)
     s1 = validate.number("speed1", speed1, positive=True, kind="speed")
     s2 = validate.number("speed2", speed2, positive=True, kind="speed")
     return HermiteSpline([start.xy, end.xy], [s1 * start.tangent, s2 * end.tangent])

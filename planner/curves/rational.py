@@ -30,7 +30,7 @@ from planner.curves._base import (
 )
 from planner.curves.bezier import BezierBase, de_casteljau, hodograph
 from planner.errors import InputError
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 
 class RationalBezier(BezierBase):

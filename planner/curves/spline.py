@@ -29,7 +29,7 @@ from scipy.linalg import solve_banded
 from planner import validate
 from planner.curves.hermite import HermiteSpline, check_knots_increasing
 from planner.errors import InputError
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 
 
 def _parameters(pts: FloatArray, parameters: str | ArrayLike) -> FloatArray:

@@ -42,7 +42,8 @@ from numpy.typing import ArrayLike
 from planner import validate
 from planner.config import is_finite_number, read_toml_text
 from planner.errors import ConfigError, ConvergenceError, InputError
-from planner.geometry import MAX_SAMPLES, Curve, FloatArray, curve_from_parametric, wrap_angle
+from planner.geometry import MAX_SAMPLES, Curve, curve_from_parametric, wrap_angle
+from planner.types import FloatArray
 
 #: ∂κ/∂z counts as singular when its smallest singular value is below this fraction of
 #: ‖[∂κ/∂x ∂κ/∂y]‖·‖[V; W]‖ (the size it would have if z moved the points effectively).

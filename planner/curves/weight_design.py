@@ -46,7 +46,8 @@ from planner.curves._base import rational_derivatives
 from planner.curves.bspline import NURBS
 from planner.curves.rational import RationalBezier
 from planner.errors import ConvergenceError
-from planner.geometry import Curve, FloatArray
+from planner.geometry import Curve
+from planner.types import FloatArray
 
 CRITERIA = ("energy", "stiffness", "trapezoid_stiffness", "trapezoid_energy")
 

@@ -15,10 +15,8 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
-from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 #: Rows of :func:`sample`'s output.
 ROWS = ("s", "x", "y", "heading", "curvature", "axial_force", "shear_force", "bending_moment")

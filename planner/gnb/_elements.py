@@ -42,9 +42,8 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 NSTATE = 6
 

@@ -20,13 +20,12 @@ import math
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from planner import ties
 from planner.gnb import _twins as gnb_twins
 from planner.gnb import _jacobi as jacobi
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 MODES = 8
 _QX, _QW = np.polynomial.legendre.leggauss(48)

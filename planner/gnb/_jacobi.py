@@ -13,9 +13,8 @@ import math
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 _MAX_SWEEPS = 60
 

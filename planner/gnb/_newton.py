@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from planner import banded
 from planner.errors import ConvergenceError
 from planner.gnb._elements import NSTATE, ElementData, element_equations, jacobian
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 #: Sub- and superdiagonals of the Newton matrix (the band the compiled LU is built for).
 BAND = banded.KL

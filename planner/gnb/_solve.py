@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Literal, Sequence, Union
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from planner import validate
 from planner.gnb import _twins as gnb_twins
@@ -47,8 +47,9 @@ from planner.gnb._guess import guess_states
 from planner.gnb._newton import Ends, Factor, newton
 from planner.gnb._element_sampling import ROWS, sample
 from planner.gnb._stability import SUBDIVISIONS, stability_margin
+from planner.types import FloatArray
+from planner.pose import require_pose
 
-FloatArray = NDArray[np.float64]
 Progress = Union[bool, Callable[[int, int, "GNBResult"], None]]
 EndCondition = Literal["clamped", "pinned", "free"]
 StartCondition = Literal["clamped", "pinned"]
@@ -319,11 +320,11 @@ def solve(
                    tol=tol, max_iterations=max_iterations, label=label)
     if accuracy is not None:
         return _refined(start, end, length, EI, accuracy, elements, guess, dict(options, winding=winding))
-    validate.pose("start", start)
+    require_pose("start", start)
     L = validate.number("length", length, positive=True, kind="length")
     validate.choice("end_condition", end_condition, ("clamped", "pinned", "free"))
     if end_condition != "free":
-        validate.pose("end", end)
+        require_pose("end", end)
     if guess is not None and not isinstance(guess, Curve):
         raise InputTypeError(f"guess must be a GNBResult or a Curve, got {type(guess).__name__}")
     validate.choice("start_condition", start_condition, ("clamped", "pinned"))

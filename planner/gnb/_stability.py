@@ -58,8 +58,8 @@ from functools import lru_cache
 import numba
 import numpy as np
 from numpy.typing import NDArray
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 #: Intervals per element of the finer second-variation grid (element nodes and midpoints).
 SUBDIVISIONS = 2

@@ -35,11 +35,10 @@ from typing import Literal, Sequence
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.geometry import Pose, wrap_angle
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 Kind = Literal["half turn", "chord mirror", "bisector mirror"]
 
 #: Tolerance of the geometric keys (fractions of L² for areas, of L for lengths): far above

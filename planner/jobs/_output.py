@@ -13,8 +13,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from planner.config import ArmSpec
-from planner.export import writing
-from planner.geometry import FloatArray
+from planner.outputs import writing
+from planner.types import FloatArray
 from planner.plots import save_figure  # the job figures are saved as every figure is (re-exported)
 from planner.motion.trajectory import JointTrajectory
 

@@ -37,7 +37,9 @@ from planner import ties
 from planner.config import ArmSpec
 from planner import validate
 from planner.errors import InfeasibleError, InputError
-from planner.geometry import FloatArray, Pose, wrap_angle
+from planner.geometry import Pose, wrap_angle
+from planner.types import FloatArray
+from planner.pose import require_pose
 
 TWO_PI = 2.0 * math.pi
 #: Distances (rad, joint space) of the two elbow branches from ``q_start`` within this of
@@ -82,8 +84,8 @@ class PlanarArm:
         n = len(links)
         if n < 2:
             raise InputError(f"a planar arm needs at least 2 joints, got {n}")
-        validate.pose("base", self.base)
-        validate.pose("tool", self.tool)
+        require_pose("base", self.base)
+        require_pose("tool", self.tool)
         lower = validate.array("lower", self.lower, ndim=1)
         upper = validate.array("upper", self.upper, ndim=1)
         for label, arr in (("lower", lower), ("upper", upper), ("joint_names", self.joint_names)):
@@ -261,7 +263,7 @@ class PlanarArm:
 
     def ik(self, pose: Pose, *, branch: int | None = None, q_start: ArrayLike | None = None) -> FloatArray:
         """One configuration (n,) reaching ``pose``; see :meth:`ik_path`."""
-        validate.pose("pose", pose)
+        require_pose("pose", pose)
         return self.ik_path(np.array([[pose.x, pose.y, pose.heading]]), q_start=q_start, branch=branch)[0]
 
     def _closed_form_path(self, P: FloatArray, ref: FloatArray | None, branch: int | None, tol: float) -> FloatArray:

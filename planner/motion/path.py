@@ -52,15 +52,14 @@ import numpy as np
 
 from planner import validate
 from planner.errors import InputError
-from planner.geometry import Curve, FloatArray, Pose
+from planner.geometry import MIN_RELATIVE_CHORD_ERROR, Curve, Pose
+from planner.types import FloatArray
 
 # Largest number of input samples examined ahead of a pose at once (the search resumes
 # from the last accepted sample when a window is exhausted); the window starts at
 # _MIN_WINDOW and doubles while every sample in it is acceptable.
 _WINDOW = 4096
 _MIN_WINDOW = 64
-#: Floor of ``max_chord_error`` relative to the curve's size (bounding-box diagonal).
-MIN_RELATIVE_CHORD_ERROR = 1e-9
 #: Most poses (and samples of a resampled curve) :func:`discretize` makes.
 MAX_POSES = 100_000
 

@@ -17,17 +17,7 @@ towards its goal with a viscous back-EMF damping:
 :mod:`planner.jobs.wire._compensation` uses these to command the wire job; :mod:`sim.servo`
 builds the MuJoCo actuators from the same numbers.
 
-Data sheet values (ROBOTIS e-Manual, XM430-W350 and XL430-W250 pages; the no-load speed
-comes from the config's :class:`~planner.config.ServoModel`):
-
-============  ===========  ==============  ======  ===========  ==========
-model         stall torque  no-load speed  mass    gear ratio   P gain
-============  ===========  ==============  ======  ===========  ==========
-XM430-W350    4.1 N·m 12 V  46 rpm 12 V     82 g    353.5 : 1    800
-XL430-W250    1.4 N·m 11.1V 57 rpm 11.1 V   57.2 g  258.5 : 1    640
-============  ===========  ==============  ======  ===========  ==========
-
-The P gains are the factory defaults of the register; the drivers do not change them.
+The data-sheet values come from the servo catalogue, :mod:`planner.servos`.
 """
 
 from __future__ import annotations
@@ -35,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from planner.config import ServoModel
+from planner.servos import ServoModel
 
 __all__ = ["PWM_LIMIT", "ServoDynamics", "servo_dynamics"]
 
@@ -76,19 +66,8 @@ class ServoDynamics:
         return self.stall_torque / self.kp
 
 
-_DATASHEET = {
-    "XM430-W350": dict(stall_torque=4.1, mass=0.082, gear_ratio=353.5, position_p_gain=800),
-    "XL430-W250": dict(stall_torque=1.4, mass=0.0572, gear_ratio=258.5, position_p_gain=640),
-}
-
-
 def servo_dynamics(model: ServoModel) -> ServoDynamics:
-    """The data-sheet facts of a configured servo model (no-load speed and ticks per
-    revolution from the config's model). Raises ``ValueError`` for a model without data."""
-    try:
-        sheet = _DATASHEET[model.name]
-    except KeyError:
-        raise ValueError(f"no data-sheet values (stall torque, gear ratio, P gain) for servo model "
-                         f"{model.name!r}; known: {sorted(_DATASHEET)}") from None
-    return ServoDynamics(name=model.name, no_load_speed=model.max_speed,
-                         ticks_per_revolution=model.ticks_per_revolution, **sheet)
+    """The position loop of a catalogued servo model (:data:`planner.servos.SERVO_MODELS`)."""
+    return ServoDynamics(name=model.name, stall_torque=model.stall_torque, no_load_speed=model.max_speed,
+                         mass=model.mass, gear_ratio=model.gear_ratio, position_p_gain=model.position_p_gain,
+                         ticks_per_revolution=model.ticks_per_revolution)

@@ -59,7 +59,7 @@ from scipy.interpolate import CubicSpline
 
 from planner import validate
 from planner.errors import InputError, InputTypeError, LimitError
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
 

@@ -14,17 +14,17 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
+from planner.types import FloatArray
 
 
 @dataclass(frozen=True, eq=False)
 class JointTrajectory:
     """Joint positions, velocities and accelerations sampled at ``rate_hz`` (SI: s, rad)."""
 
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    qd: NDArray[np.float64]
-    qdd: NDArray[np.float64]
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
     joint_names: tuple[str, ...]
     rate_hz: float
     info: Mapping[str, Any] = field(default_factory=dict)

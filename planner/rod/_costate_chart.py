@@ -33,8 +33,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.geometry import Pose
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 DEFAULT_STEPS = 256
 # Below this u = s/L the sign of det J is below the integration error (det J ~ u^9 near the base).

@@ -42,7 +42,8 @@ from scipy.spatial import cKDTree
 from planner import cbs, kernels, validate
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
-from planner.geometry import Curve, FloatArray, wrap_angle
+from planner.geometry import Curve, wrap_angle
+from planner.types import FloatArray
 from planner.jobs._output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
 from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.outputs import Staging, staged

@@ -34,7 +34,6 @@ import math
 from typing import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner import gnb
 from planner.config import CellConfig, JointSpec
@@ -44,11 +43,11 @@ from planner.gnb import GNBResult
 from planner.motion.kinematics import PlanarArm
 from planner.motion.servo_dynamics import servo_dynamics
 from planner.motion.trajectory import JointTrajectory
+from planner.types import FloatArray
 
 __all__ = ["joint_stiffness", "servo_lag", "command_lead", "clamp_poses", "wire_joint_torques",
            "load_corrections", "held_equilibrium", "hold_at_end"]
 
-FloatArray = NDArray[np.float64]
 
 
 def joint_stiffness(joints: Sequence[JointSpec]) -> FloatArray:

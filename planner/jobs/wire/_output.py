@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from planner.geometry import FloatArray
+from planner.types import FloatArray
 from planner.jobs._output import arm_limits, joint_peaks, write_csv
 from planner.outputs import Staging, staged
 

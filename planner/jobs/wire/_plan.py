@@ -83,11 +83,11 @@ from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
 from planner.jobs.wire._output import summary, write_plan
 from planner.rod._costate_chart import RodShapes, costates_from_shape, integrate
+from planner.types import FloatArray
 
 __all__ = ["WirePlan", "WireStep", "plan_wire", "write_plan", "summary", "follow", "costate_search",
            "interpolate_poses", "tool_poses", "step_times", "StepFailure"]
 
-FloatArray = NDArray[np.float64]
 
 #: Largest sample displacement between consecutive steps, as a fraction of the length,
 #: before a step counts as a snap-through (a jump to another equilibrium branch).

@@ -39,7 +39,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
@@ -51,8 +50,8 @@ from planner.gnb import GNBResult
 from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.outputs import Staging, staged
 from planner.rod._costate_chart import costates_from_shape, integrate
+from planner.types import FloatArray
 
-FloatArray = NDArray[np.float64]
 
 #: Matched points along the curves in the least-squares problem.
 DEFAULT_SAMPLES = 201

@@ -1,0 +1,69 @@
+"""The servo catalogue: every Dynamixel model wireplan knows, in one data module.
+
+What each model is (ROBOTIS e-Manual, Protocol 2.0 control table and data sheet): its model
+number, ticks per revolution and highest position tick, no-load speed, stall torque, mass,
+gear ratio and the factory Position P Gain. The config loader, the calibration, the servo
+dynamics (stiffness and lag, :mod:`planner.motion.servo_dynamics`), the drivers, the emulator
+and the MuJoCo cell all read the models here. SI units (rad/s, N·m, kg).
+
+============  =====  ==========  ================  =================  ======  ==========  ======
+model         model  ticks/rev   no-load speed     stall torque       mass    gear ratio  P gain
+============  =====  ==========  ================  =================  ======  ==========  ======
+XM430-W350    1020   4096        46 rpm at 12 V    4.1 N·m at 12 V    82 g    353.5 : 1   800
+XL430-W250    1060   4096        57 rpm at 11.1 V  1.4 N·m at 11.1 V  57.2 g  258.5 : 1   640
+============  =====  ==========  ================  =================  ======  ==========  ======
+
+The P gains are the factory defaults of the register; the drivers do not change them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ServoModel:
+    """Static facts of a Dynamixel model (Protocol 2.0 control table, e-Manual data sheet)."""
+
+    name: str
+    model_number: int
+    ticks_per_revolution: int
+    max_position_tick: int
+    max_speed: float  # rad/s at nominal voltage, no load
+    stall_torque: float  # N·m at nominal voltage
+    mass: float  # kg
+    gear_ratio: float
+    position_p_gain: int  # factory value of the Position P Gain register (KPP)
+
+
+def _rpm(value: float) -> float:
+    return value * 2 * math.pi / 60
+
+
+SERVO_MODELS: dict[str, ServoModel] = {
+    "XM430-W350": ServoModel("XM430-W350", model_number=1020, ticks_per_revolution=4096, max_position_tick=4095,
+                             max_speed=_rpm(46.0), stall_torque=4.1, mass=0.082, gear_ratio=353.5,
+                             position_p_gain=800),
+    "XL430-W250": ServoModel("XL430-W250", model_number=1060, ticks_per_revolution=4096, max_position_tick=4095,
+                             max_speed=_rpm(57.0), stall_torque=1.4, mass=0.0572, gear_ratio=258.5,
+                             position_p_gain=640),
+}
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    """The servo driving one joint.
+
+    ``offset`` (rad) is the joint angle at which the servo reads its centre tick
+    (ticks_per_revolution / 2); ``direction`` is +1 when positive joint angles increase
+    the tick count, -1 otherwise.
+    """
+
+    id: int
+    model: ServoModel
+    offset: float
+    direction: int
+
+
+__all__ = ["SERVO_MODELS", "ServoModel", "ServoSpec"]
