@@ -22,6 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterator
 
+from planner.calibration import EXTENDED_POSITION_MODE as EXTENDED_POSITION_MODE  # Operating Mode values
+from planner.calibration import POSITION_MODE as POSITION_MODE  # (address 11), re-exported
+
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE

@@ -28,7 +28,7 @@ import numpy as np
 from planner import calibration
 from planner.validate import show
 from planner.errors import ConfigError
-from planner.servos import SERVO_MODELS, ServoModel, ServoSpec
+from planner.servos import SERVO_MODELS, ServoSpec
 from planner.geometry import MIN_RELATIVE_CHORD_ERROR, Pose
 
 

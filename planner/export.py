@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 from pathlib import Path
-from typing import Iterable, Iterator, NamedTuple, Sequence
+from typing import Iterable, NamedTuple, Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
 
-from planner.errors import OutputError, WireplanError
+from planner.errors import OutputError as OutputError  # raised by every writer here (re-exported)
+from planner.errors import WireplanError
 from planner.outputs import writing
 from planner.geometry import Curve
 from planner.types import FloatArray

@@ -170,12 +170,10 @@ def test_a_plan_that_fails_while_writing_leaves_the_old_report_whole(tmp_path, m
 
 
 def test_fit_writes_its_folder_whole(tmp_path, monkeypatch, capsys):
-    from planner.jobs.wire import _plots as wire_plots
-
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(wire_plots, "plot_target_fit", disk_full)
+    monkeypatch.setattr("planner.jobs.wire._target.plot_target_fit", disk_full)
     assert main([*FIT, "--out", str(tmp_path / "fit")]) == 2
     assert "No space left on device" in _one_line_error(capsys.readouterr().err, "fit")
     assert _listing(tmp_path) == []

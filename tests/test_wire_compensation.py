@@ -1,4 +1,4 @@
-"""planner.motion.servo_dynamics / planner.jobs.wire._compensation: the servo numbers from datasheet arithmetic
+"""planner.motion.servo_dynamics / planner.jobs.wire_plan._compensation: the servo numbers from datasheet arithmetic
 done here, and the wire plan's servo commands checked against an independent statics.
 
 The statics: a position servo is a spring kp towards its goal, and the wire is conservative,
@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.jobs.wire import _plan as wire
+from planner.jobs import wire
+from planner.jobs.wire import _plan as wire_plan
 from planner.jobs.wire import _compensation as wc
 from planner.config import builtin_config_dir, load_config
 from planner.servos import SERVO_MODELS

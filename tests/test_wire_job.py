@@ -22,7 +22,8 @@ from hypothesis import strategies as hst
 import rod_shooting
 import wire_reference as ref
 from planner import gnb
-from planner.jobs.wire import _plan as wire
+from planner.jobs import wire
+from planner.jobs.wire import _plan as wire_plan
 from planner.config import builtin_config_dir, load_config, load_config_text
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Pose
@@ -281,25 +282,25 @@ def test_blade_cell_is_refused():
 def test_step_check_finds_self_crossings_like_the_reference(heading, crosses):
     # one full extra turn between clamps 30 mm apart: a loop, which crosses itself when the
     # clamps point along the chord
-    c = wire._Cell.from_config(cell(edits=[THIN]))
+    c = wire_plan._Cell.from_config(cell(edits=[THIN]))
     w = gnb.solve(Pose.from_degrees(0, 0, heading), Pose.from_degrees(30, 0, heading), 240.0, winding=1,
                   radius=0.15, yield_strain=0.01)
     assert w.stable and w.elastic and w.total_turning == pytest.approx(2 * math.pi)
     assert ref.self_crosses(w.points) == crosses
     if crosses:
         with pytest.raises(wire.StepFailure, match=r"^step 7 of 120: the wire crosses itself \(near s = "):
-            wire._check_shape(c, w, None, 7)
+            wire_plan._check_shape(c, w, None, 7)
     else:
-        wire._check_shape(c, w, None, 7)
+        wire_plan._check_shape(c, w, None, 7)
 
 
 def test_step_check_names_the_link_a_wire_crosses(demo):
     plan, _ = demo
-    c = wire._Cell.from_config(plan.config)
+    c = wire_plan._Cell.from_config(plan.config)
     shapes = [st.shape for st in plan.steps[:3]]
     ql = np.array([st.q[:3] for st in plan.steps[:3]])
     qr = np.array([st.q[3:] for st in plan.steps[:3]])
-    assert wire._first_collision(c, ql, qr, shapes) is None
+    assert wire_plan._first_collision(c, ql, qr, shapes) is None
     # stretch the right arm straight at the top of the first arch: its first link cuts the wire
     top = np.argmax(shapes[0].y)
     base = plan.config.arms[1].base
@@ -310,7 +311,7 @@ def test_step_check_names_the_link_a_wire_crosses(demo):
     hits = ref.segments_cross(ref.polyline(shapes[1].points), ref.polyline(right.joint_points(qr_bad[1])))
     assert hits.any()
     link = int(np.argwhere(hits)[0][1]) + 1
-    failure = wire._first_collision(c, ql, qr_bad, shapes)
+    failure = wire_plan._first_collision(c, ql, qr_bad, shapes)
     assert failure is not None and failure.index == 1
     assert re.search(rf"crosses link {link} of the right arm", str(failure))
 

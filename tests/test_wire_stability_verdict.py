@@ -9,23 +9,24 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.jobs.wire import _plan as wire
+from planner.jobs import wire
+from planner.jobs.wire import _plan as wire_plan
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Curve, Pose
 
 
 @pytest.fixture(scope="module")
-def cell() -> wire._Cell:
-    return wire._Cell.from_config(load_config(builtin_config_dir() / "wire_cell.toml"))
+def cell() -> wire_plan._Cell:
+    return wire_plan._Cell.from_config(load_config(builtin_config_dir() / "wire_cell.toml"))
 
 
-def _solve(cell: wire._Cell, start: Pose, end: Pose, **kwargs: object) -> gnb.GNBResult:
+def _solve(cell: wire_plan._Cell, start: Pose, end: Pose, **kwargs: object) -> gnb.GNBResult:
     spec = cell.wire
     return gnb.solve(start, end, spec.length, EI=cell.EI, radius=spec.radius, yield_strain=spec.yield_strain,
                      **kwargs)   # type: ignore[arg-type]
 
 
-def test_a_loop_free_to_slide_is_refused_as_not_verified_stable(cell: wire._Cell) -> None:
+def test_a_loop_free_to_slide_is_refused_as_not_verified_stable(cell: wire_plan._Cell) -> None:
     """Grippers facing each other along the chord, the wire 10 % longer, one extra turn: the
     loop slides along the taut wire at no cost (converged margin 0, see
     tests/test_gnb_stability_convergence.py); GNB's margin is within its error of 0."""
@@ -34,10 +35,10 @@ def test_a_loop_free_to_slide_is_refused_as_not_verified_stable(cell: wire._Cell
     assert w.stability_verdict == "not verified stable"
     with pytest.raises(wire.StepFailure, match=r"^step 3 of \d+: the wire equilibrium is not verified stable "
                                                r"\(stability margin \S+ ± \S+: within its error estimate of zero"):
-        wire._check_shape(cell, w, None, 3)
+        wire_plan._check_shape(cell, w, None, 3)
 
 
-def test_an_unstable_step_is_refused_as_unstable(cell: wire._Cell) -> None:
+def test_an_unstable_step_is_refused_as_unstable(cell: wire_plan._Cell) -> None:
     """The S-shaped second buckling mode between aligned clamps (tests/test_gnb_seed.py)."""
     L = cell.wire.length
     bump = _solve(cell, Pose(0, 0, 0), Pose(L / 1.5, 0, 0))
@@ -45,7 +46,7 @@ def test_an_unstable_step_is_refused_as_unstable(cell: wire._Cell) -> None:
     assert s_mode.stability_verdict == "unstable"
     with pytest.raises(wire.StepFailure, match=r"^step 4 of \d+: the wire equilibrium is unstable \(stability "
                                                r"margin -\S+ ± \S+: a conjugate point, it would snap\)"):
-        wire._check_shape(cell, s_mode, None, 4)
+        wire_plan._check_shape(cell, s_mode, None, 4)
 
 
 def _s_curve(w: gnb.GNBResult) -> Curve:

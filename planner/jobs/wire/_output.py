@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -30,11 +30,11 @@ from planner.types import FloatArray
 from planner.jobs._output import arm_limits, joint_peaks, write_csv
 from planner.outputs import Staging, staged
 
-if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
-    from planner.jobs.wire._plan import WirePlan
+from planner.jobs.wire._plots import plot_plan
+from planner.jobs.wire._types import WirePlan
 
 
-def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
+def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
     steps, method, max bending strain against the yield strain, smallest stability margin
     (GNB's μL²/EI, > 0 stable), largest elastic energy (N·mm) and the servo compensation
@@ -58,7 +58,7 @@ def summary(plan: "WirePlan", files: Sequence[Path] = ()) -> dict[str, Any]:
             "files": [str(f) for f in files]}
 
 
-def shapes_table(plan: "WirePlan") -> FloatArray:
+def shapes_table(plan: WirePlan) -> FloatArray:
     """Rows (step, time_s, s, x, y, heading, curvature) of every step's wire shape (mm, rad, 1/mm)."""
     rows = [np.column_stack([np.full(len(st.shape.s), st.index), np.full(len(st.shape.s), st.time),
                              st.shape.s, st.shape.x, st.shape.y, st.shape.heading, st.shape.curvature])
@@ -66,7 +66,7 @@ def shapes_table(plan: "WirePlan") -> FloatArray:
     return np.vstack(rows)
 
 
-def grippers_table(plan: "WirePlan") -> tuple[list[str], FloatArray]:
+def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
     """Header and rows of ``grippers.csv`` (one row per step)."""
     names = [f"q_{n}_rad" for n in plan.trajectory.joint_names]
     commands = [f"command_{n}_rad" for n in plan.trajectory.joint_names]
@@ -78,12 +78,11 @@ def grippers_table(plan: "WirePlan") -> tuple[list[str], FloatArray]:
     return header, rows
 
 
-def write_plan(plan: "WirePlan", out_dir: str | Path | Staging) -> list[Path]:
+def write_plan(plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
     """Write the plan's files into the folder ``out_dir``, whole or not at all
     (:func:`planner.outputs.staged`: a path is staged and replaces an older report; an open
     :class:`~planner.outputs.Staging` gets the files among its own); returns their final
     paths, which ``summary.json`` lists too (see the module docstring)."""
-    from planner.jobs.wire._plots import plot_plan
 
     with staged(out_dir) as staging:
         out = staging.path

@@ -62,10 +62,9 @@ Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,14 +78,15 @@ from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
 from planner.motion.kinematics import PlanarArm, UnreachableError
+from planner.clamps import tool_poses
+from planner.jobs.wire._reach import check_reach
+from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
 from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
-from planner.jobs.wire._output import summary, write_plan
 from planner.rod._costate_chart import RodShapes, costates_from_shape, integrate
 from planner.types import FloatArray
 
-__all__ = ["WirePlan", "WireStep", "plan_wire", "write_plan", "summary", "follow", "costate_search",
-           "interpolate_poses", "tool_poses", "step_times", "StepFailure"]
+__all__ = ["costate_search", "follow", "interpolate_poses", "plan_wire", "step_times"]
 
 
 #: Largest sample displacement between consecutive steps, as a fraction of the length,
@@ -114,45 +114,6 @@ FINE = 4
 SCREEN_STEPS = 64
 
 
-@dataclass(frozen=True, eq=False)
-class WireStep:
-    """One quasi-static step: wire poses at both clamps, the equilibrium, the joints."""
-
-    index: int
-    time: float                 # s, when the arms pass this step
-    left: Pose                  # wire pose at the left clamp
-    right: Pose                 # wire pose at the right clamp
-    shape: GNBResult
-    q: FloatArray               # (6,) joint positions, rad, in config order: where the arms are
-    command: FloatArray         # (6,) servo goals (rad) that hold the arms at q against the wire
-    energy: float               # N·mm, ½∫EIκ²ds
-    max_strain: float           # max |κ|·r
-    stability_margin: float     # GNB's dimensionless criterion (> 0: stable)
-
-
-@dataclass(frozen=True, eq=False)
-class WirePlan:
-    """The planned wire job: steps (shapes, where the arms are and when) and one trajectory
-    for both arms — the servo commands to stream (see the module docstring, *Streaming*);
-    ``info["servo_compensation"]``: ``compensated``, ``lead_s``, ``max_correction_rad``."""
-
-    config: CellConfig
-    steps: tuple[WireStep, ...]
-    trajectory: JointTrajectory
-    method: str
-    attempts: tuple[str, ...] = ()
-    info: Mapping[str, Any] = field(default_factory=dict)
-
-
-class StepFailure(InfeasibleError):
-    """A step of a candidate gripper path is not admissible (index and reason)."""
-
-    def __init__(self, index: int, steps: int, reason: str):
-        super().__init__(f"step {index} of {steps}: {reason}")
-        self.index = index
-        self.reason = reason
-
-
 @dataclass(frozen=True)
 class _Cell:
     arms: tuple[PlanarArm, PlanarArm]
@@ -167,13 +128,6 @@ class _Cell:
                               file=config.path, key="cell.job")
         left, right = (PlanarArm.from_spec(a) for a in config.arms)
         return cls((left, right), config.wire, config.wire.bending_stiffness, config.job.steps)
-
-
-def tool_poses(left: Sequence[Pose], right: Sequence[Pose]) -> tuple[FloatArray, FloatArray]:
-    """Tool poses (N, 3) of the left and right arm for wire poses at the two clamps."""
-    lt = np.array([[p.x, p.y, p.heading] for p in left])
-    rt = np.array([[p.x, p.y, p.heading + math.pi] for p in right])
-    return lt, rt
 
 
 def interpolate_poses(a: Pose, b: Pose, u: FloatArray) -> list[Pose]:
@@ -508,13 +462,7 @@ def _check_end_poses(cell: _Cell, left: Pose, right: Pose, which: str) -> None:
     if d >= cell.wire.length:
         raise InfeasibleError(f"the {which} state is not admissible: the grippers are {d:.1f} mm apart but the "
                               f"wire is {cell.wire.length:g} mm long (it must be longer than the distance)")
-    lt, rt = tool_poses([left], [right])
-    for arm, pose in zip(cell.arms, (lt[0], rt[0])):
-        try:
-            arm.ik(Pose(*pose))
-        except UnreachableError as exc:
-            raise InfeasibleError(f"the {which} state is not admissible: the {arm.name} arm cannot hold its "
-                                  f"gripper there: {exc}") from exc
+    check_reach(cell.arms, left, right, f"the {which} state is not admissible: ", "its gripper there")
 
 
 def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | None, index: int, which: str,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -24,9 +24,8 @@ from matplotlib.figure import Figure
 from planner.jobs._output import arm_limits, plot_joints, save_figure
 from planner.motion.kinematics import PlanarArm
 
-if TYPE_CHECKING:  # pragma: no cover - names for the type checker only
-    from planner.jobs.wire._plan import WirePlan
-    from planner.jobs.wire._target import TargetFit
+from planner.jobs.wire._types import WirePlan
+from planner.jobs.wire._types import TargetFit
 
 SHOWN_SHAPES = 12
 
@@ -35,7 +34,7 @@ def _shown(n: int) -> list[int]:
     return sorted(set(np.linspace(0, n - 1, min(n, SHOWN_SHAPES)).round().astype(int).tolist()))
 
 
-def _draw_arms(ax: Axes, plan: "WirePlan", shown: Sequence[int]) -> None:
+def _draw_arms(ax: Axes, plan: WirePlan, shown: Sequence[int]) -> None:
     arms = [PlanarArm.from_spec(a) for a in plan.config.arms]
     picks = (shown[0], shown[len(shown) // 2], shown[-1])
     for k, i in enumerate(picks):
@@ -48,7 +47,7 @@ def _draw_arms(ax: Axes, plan: "WirePlan", shown: Sequence[int]) -> None:
                     label="arms (start, middle, goal)" if k == 0 and arm is arms[0] else None)
 
 
-def plot_plan(plan: "WirePlan", out: Path) -> list[Path]:
+def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     """``shapes.png``, ``curvature.png`` and ``joints.png`` of a wire plan in ``out``."""
 
     wire = plan.config.wire
@@ -87,7 +86,7 @@ def plot_plan(plan: "WirePlan", out: Path) -> list[Path]:
     return files
 
 
-def plot_target_fit(fit: "TargetFit", path: Path) -> Path:
+def plot_target_fit(fit: TargetFit, path: Path) -> Path:
     """The target curve and its best GNB equilibrium (top), and both curvatures along the
     normalised arc length (bottom), with the maximum deviation in the title."""
     fig = Figure(figsize=(9, 8), layout="constrained")

@@ -34,9 +34,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -46,8 +44,11 @@ from planner import gnb, validate
 from planner.config import CellConfig
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
-from planner.gnb import GNBResult
-from planner.motion.kinematics import PlanarArm, UnreachableError
+from planner.jobs._output import write_csv
+from planner.jobs.wire._plots import plot_target_fit
+from planner.jobs.wire._reach import check_reach
+from planner.jobs.wire._types import TargetFit
+from planner.motion.kinematics import PlanarArm
 from planner.outputs import Staging, staged
 from planner.rod._costate_chart import costates_from_shape, integrate
 from planner.types import FloatArray
@@ -64,30 +65,6 @@ DENSE_SAMPLES = 4001
 #: Bounds of ``samples`` (matched points) and ``max_iterations`` (residual evaluations).
 MAX_SAMPLES = 10_000
 MAX_EVALUATIONS = 100_000
-
-
-@dataclass(frozen=True, eq=False)
-class TargetFit:
-    """The best equilibrium for a target curve.
-
-    ``start``/``end``: the wire poses at the two clamps (mm, rad; the tangent points along
-    the wire from start to end, as in the wire job's ``[job]``). ``length``: the wire length
-    (given, or fitted when free). ``costates``: the dimensionless base costates
-    (m0 L/EI, nx L²/EI, ny L²/EI in the start frame). ``shape``: the GNB equilibrium between
-    the poses. ``max_deviation``: Hausdorff distance between target and shape (mm);
-    ``rms_deviation``: RMS of the matched residuals (mm). ``info``: what the solver did.
-    """
-
-    target: Curve
-    shape: GNBResult
-    start: Pose
-    end: Pose
-    length: float
-    length_free: bool
-    costates: FloatArray
-    max_deviation: float
-    rms_deviation: float
-    info: Mapping[str, Any] = field(default_factory=dict)
 
 
 def _rotation(theta: float) -> FloatArray:
@@ -234,7 +211,6 @@ def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False
     Raises :class:`~planner.errors.ConfigError` for a blade cell and
     :class:`~planner.errors.InfeasibleError` naming what fails.
     """
-    from planner.jobs.wire._plan import tool_poses
 
     spec = config.wire
     if config.job_kind != "wire" or spec is None:
@@ -248,12 +224,7 @@ def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False
     if not w.elastic:
         raise InfeasibleError(f"the best-fitting wire shape bends the wire beyond its yield strain "
                               f"({w.max_strain:.4g} > {spec.yield_strain:g})")
-    lt, rt = tool_poses([fit.start], [fit.end])
-    for arm_spec, pose in zip(config.arms, (lt[0], rt[0])):
-        try:
-            PlanarArm.from_spec(arm_spec).ik(Pose(*pose))
-        except UnreachableError as exc:
-            raise InfeasibleError(f"the {arm_spec.name} arm cannot hold the fitted gripper pose: {exc}") from exc
+    check_reach([PlanarArm.from_spec(a) for a in config.arms], fit.start, fit.end, "", "the fitted gripper pose")
     return fit
 
 
@@ -262,8 +233,6 @@ def write_fit(fit: TargetFit, out_dir: str | Path | Staging) -> list[Path]:
     (the GNB shape: s, x, y, heading, curvature) and ``target_fit.png`` into the folder
     ``out_dir``, whole or not at all (:func:`planner.outputs.staged`); returns the files'
     final paths."""
-    from planner.jobs._output import write_csv
-    from planner.jobs.wire._plots import plot_target_fit
 
     with staged(out_dir) as staging:
         out = staging.path
