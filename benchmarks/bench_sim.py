@@ -25,7 +25,7 @@ from planner.config import load_config
 from planner.geometry import Pose
 from planner.jobs.wire import plan_wire
 from sim import wire as sw
-from sim.evaluate import wire_distance
+from planner.jobs.wire._evaluate import wire_distance
 from sim.sample import SimSample
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -344,7 +344,7 @@ def _cmd_run(args: argparse.Namespace) -> None:
         from sim import prefer_offscreen_gl
 
         prefer_offscreen_gl()  # a headless OpenGL backend unless MUJOCO_GL says otherwise
-    from drivers import run as run_mod
+    from planner import run as run_mod
 
     summary = run_mod.run(config, driver=args.driver, port=args.port, realtime=args.realtime,
                           out_dir=Path(args.out), video=args.video, progress=not args.json)

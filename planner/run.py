@@ -36,8 +36,8 @@ from drivers.base import Driver, StreamLog, stream
 from planner import jobs
 from planner.config import CellConfig, JointSpec
 from planner.errors import OutputError, WireplanError
-from planner.jobs._output import save_figure
 from planner.outputs import Staging, check_output_dir, check_output_file, staged_dir
+from planner.plots import save_figure
 from planner.progress import Progress, as_callback
 from planner.motion.timing import parametrize
 from planner.motion.trajectory import JointTrajectory
@@ -101,8 +101,8 @@ def _connect(config: CellConfig, port: str | None) -> Any:
 def _sim_driver(config: CellConfig, plan: Any, realtime: bool) -> Driver:
     from drivers.mujoco import MujocoDriver
 
-    wire = plan.steps[0].shape if config.job_kind == "wire" else None
-    return MujocoDriver(config, realtime=realtime, initial_q=plan.trajectory.q[0], initial_wire=wire)
+    return MujocoDriver(config, realtime=realtime, initial_q=plan.trajectory.q[0],
+                        initial_wire=jobs.job_for(config).simulated_wire(plan))
 
 
 def _to_the_start(bus: Any, trajectory: JointTrajectory, joints: Sequence[JointSpec],
@@ -154,33 +154,14 @@ def _start_video(drv: Any, video: Path, notes: list[str]) -> None:
 
 def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], errs: dict[str, np.ndarray],
                      path: str | Path) -> Path:
-    """Simulated against planned geometry: wire shapes at a few steps (wire cell) or the tool
-    point's track on the planned cut path (blade cell), and the errors ``errs``
-    (:func:`sim.evaluate.errors`, mm) against time (s)."""
+    """Simulated against planned geometry (what the job draws: wire shapes at a few steps, or
+    the tool point's track on the planned cut path) and the errors ``errs`` (the job's
+    :meth:`~planner.jobs.Job.errors`, mm) against time (s)."""
     from matplotlib.figure import Figure
-
-    from sim import evaluate
 
     fig = Figure(figsize=(12, 5), layout="constrained")
     ax_xy, ax_e = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1]})
-    if config.job_kind == "wire":
-        steps = plan.steps
-        picked = evaluate.nearest_samples(errs["time_s"], samples)
-        for k in sorted({0, len(steps) // 2, len(steps) - 1}):
-            ax_xy.plot(steps[k].shape.x, steps[k].shape.y, "-", color="tab:blue", lw=1.5,
-                       label="planned GNB shape" if k == 0 else None)
-            ax_xy.plot(picked[k].wire[:, 0], picked[k].wire[:, 1], "o", color="tab:red", ms=2.5,
-                       label="simulated wire (MuJoCo flexcomp)" if k == 0 else None)
-        ax_e.plot(errs["time_s"], errs["wire_shape_error_mm"], color="tab:red", label="wire vs planned shape")
-        ax_e.plot(errs["time_s"], errs["wire_model_error_mm"], color="tab:gray",
-                  label="wire vs GNB between the clamps reached (the wire model)")
-        ax_xy.set_title("wire at start, middle and goal")
-    else:
-        tool = np.array([[sm.tools[0].x, sm.tools[0].y] for sm in samples])
-        ax_xy.plot(plan.poses.x, plan.poses.y, "-", color="tab:blue", lw=1.5, label="planned tool path")
-        ax_xy.plot(tool[:, 0], tool[:, 1], ".", color="tab:red", ms=1.5, label="simulated tool point")
-        ax_e.plot(errs["time_s"], errs["tool_path_error_mm"], color="tab:red", label="tool point vs planned path")
-        ax_xy.set_title("cut path")
+    jobs.job_for(config).plot_evaluation(plan, samples, errs, ax_xy, ax_e)
     ax_xy.set_aspect("equal")
     ax_xy.set_xlabel("x [mm]")
     ax_xy.set_ylabel("y [mm]")
@@ -273,10 +254,9 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: Any, driver: str,
     samples = getattr(drv, "samples", None)  # recorded by simulated drivers only
     shape: dict[str, Any] = {}
     if samples and log.ended == "completed":
-        from sim import evaluate
-
-        errs = evaluate.errors(job_plan, samples)
-        shape = evaluate.summary(job_plan, samples, errs)
+        job = jobs.job_for(config)
+        errs = job.errors(job_plan, samples)
+        shape = job.evaluation(job_plan, samples, errs)
         files.append(stage.final(plot_sim_vs_plan(config, job_plan, samples, errs, stage.path / "sim_vs_plan.png")))
     elif samples:
         notes.append(f"no comparison with the plan: the stream ended early ({log.ended})")
@@ -309,18 +289,8 @@ def format_summary(s: dict[str, Any]) -> str:
     lines.append(f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
                  f"{errs}")
     shape = s.get("shape") or {}
-    length = s["plan"].get("wire", {}).get("length_mm")
-    if "wire_shape_error_max_mm" in shape:
-        share = f" ({100.0 * shape['wire_shape_error_max_mm'] / length:.3f} % of the length)" if length else ""
-        lines.append(f"  simulated wire vs planned GNB shapes: max {shape['wire_shape_error_max_mm']:.3f} mm{share}, "
-                     f"median {shape['wire_shape_error_median_mm']:.3f} mm")
-        lines.append(f"  of which the wire model (vs GNB between the clamp poses reached): max "
-                     f"{shape['wire_model_error_max_mm']:.3f} mm; clamps off their planned positions by at most "
-                     f"{shape['clamp_position_error_max_mm']:.3f} mm")
-    if "tool_path_error_max_mm" in shape:
-        lines.append(f"  simulated tool tip vs planned cut path: max {shape['tool_path_error_max_mm']:.3f} mm, "
-                     f"median {shape['tool_path_error_median_mm']:.3f} mm; blade heading within "
-                     f"{math.degrees(shape['tool_heading_error_max_rad']):.3f} deg of the tangent")
+    if shape:
+        lines += jobs.job_of_kind(s["plan"]["job"]).format_evaluation(shape, s["plan"])
     lines += [f"  note: {n}" for n in s.get("notes", [])]
     folder = Path(s["files"][-1]).parent if s.get("files") else None
     if folder is not None:

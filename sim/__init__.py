@@ -6,8 +6,8 @@
 * :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.motion.servo_dynamics`
   (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs.wire._compensation`.
 * :mod:`sim.render` — optional offscreen video.
-* :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run.
-* :mod:`sim.evaluate` — how closely a run followed its plan (wire shape, tool path errors).
+* :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run (each job
+  compares them with its plan: ``planner.jobs.wire._evaluate``, ``planner.jobs.blade._evaluate``).
 
 This package module does not import ``mujoco`` itself, so :func:`prefer_offscreen_gl` can
 still choose the OpenGL backend.

@@ -18,7 +18,7 @@ table top (z = 0): hinge joints about z, so gravity (−z, kept on) loads only t
   angle (rad), limited to the joint range.
 * Wire cell: a gripper on each tool; in it the body ``a_clamp`` holds the wire. The clamp
   frame's x axis is the wire tangent (pointing from the first arm's gripper to the
-  second's), turned from the tool frame by :data:`CLAMP_YAW` — the left arm's last link
+  second's), turned from the tool frame by :data:`TOOL_YAW` — the left arm's last link
   continues along the wire, the right arm's points back against it, so neither link lies
   along the wire. The wire (:mod:`sim.wire`) must be straight in ``qpos0``: the arms are
   built in a *rest posture* holding the wire straight (found by inverse kinematics) and
@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from planner.config import ArmSpec, CellConfig, WireJob
 from planner.errors import InfeasibleError
+from planner.clamps import TOOL_YAW
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
 from sim import servo as sv
@@ -51,8 +52,6 @@ PLANE_HEIGHT = 0.08  # m above the table top
 TABLE_SIZE = (1.0, 0.8, 0.025)  # m, work-table top (x, y, thickness)
 TABLE_CENTRE = (0.08, -0.05)  # m, centre of the top in world x, y
 TABLE_HEIGHT = 0.75  # m, floor to table top
-#: Tool heading minus wire heading at the first and the second gripper (rad).
-CLAMP_YAW = (0.0, math.pi)
 GRIPPER_MASS = 0.05  # kg, a small two-jaw gripper (estimate)
 STEEL_DENSITY = 7850.0  # kg/m³, the blade
 WIRE_NAME = "wire"
@@ -234,7 +233,7 @@ def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
     arms = [PlanarArm.from_spec(arm) for arm in config.arms]
     for shift in sorted(np.linspace(-config.wire.length, config.wire.length, 49), key=abs):
         c = mid + shift * n
-        ends = (Pose(*(c - half * t), heading + CLAMP_YAW[0]), Pose(*(c + half * t), heading + CLAMP_YAW[1]))
+        ends = (Pose(*(c - half * t), heading + TOOL_YAW[0]), Pose(*(c + half * t), heading + TOOL_YAW[1]))
         try:
             q = np.concatenate([arm.ik(pose) for arm, pose in zip(arms, ends)])
         except InfeasibleError:
@@ -272,7 +271,7 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
         link = _add_arm(world, arm, rest_q[col:col + arm.dof])
         col += arm.dof
         if config.job_kind == "wire":
-            _add_gripper(link, arm, CLAMP_YAW[k])
+            _add_gripper(link, arm, TOOL_YAW[k])
         else:
             _add_blade(link, arm, config)
     if config.job_kind == "wire":

@@ -162,7 +162,7 @@ def test_a_plan_that_fails_while_writing_leaves_the_old_report_whole(tmp_path, m
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("planner.jobs.blade._plan.plot_joints", disk_full)
+    monkeypatch.setattr("planner.jobs.blade._plots.plot_joints", disk_full)
     assert main(["plan", "blade_cell", "--out", str(out), "--json"]) == 2
     assert "No space left on device" in _one_line_error(capsys.readouterr().err, "plan")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == old

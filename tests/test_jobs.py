@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+from planner.errors import ConfigError
+
 from planner import jobs
 from planner.cli import main
 from planner.config import load_config, builtin_config_dir
@@ -71,5 +73,5 @@ def test_progress_printer_lines_without_a_terminal():
 def test_unknown_job_kind_is_refused():
     config = load_config(builtin_config_dir() / "blade_cell.toml")
     import dataclasses
-    with pytest.raises(ValueError, match="unknown job kind"):
-        jobs.job_module(dataclasses.replace(config, job_kind="paint"))
+    with pytest.raises(ConfigError, match="unknown job kind 'paint'; expected one of 'wire', 'blade'"):
+        jobs.job_for(dataclasses.replace(config, job_kind="paint"))

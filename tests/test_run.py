@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from drivers import run as run_mod
+from planner import run as run_mod
 from planner.cli import main
 from planner.config import builtin_config_dir, load_config
 

@@ -19,7 +19,7 @@ import pytest
 
 from drivers import DriverError
 from drivers import emulator as emulator_mod
-from drivers import run as run_mod
+from planner import run as run_mod
 from drivers.base import DriverBase, stream
 from drivers.dynamixel import DynamixelDriver
 from drivers.emulator import ServoEmulator

@@ -6,7 +6,7 @@ Stiffness: EI = E·π r⁴/4 of real wires — the 0.8 mm music wire of configs/
 and a 1 mm nitinol wire (E = 75 GPa, r = 0.5 mm → EI = 3682 N·mm²); the GNB gets the same
 EI (the unloaded shape does not depend on it, the simulated dynamics do).
 
-Distance: the largest distance between points of equal arc length (sim.evaluate), which
+Distance: the largest distance between points of equal arc length (planner.jobs.wire._evaluate), which
 also sees the wire sliding along itself; tolerance 0.1 % of the length (issue 8).
 """
 
@@ -26,7 +26,7 @@ from planner.config import WireSpec, load_config
 from planner.geometry import Pose
 from sim import wire as sw
 from sim.sample import SimSample
-from sim.evaluate import wire_distance
+from planner.jobs.wire._evaluate import wire_distance
 
 pytestmark = pytest.mark.mujoco
 

@@ -19,7 +19,6 @@ import pytest
 
 from planner import gnb
 from planner.jobs import wire
-from planner.jobs.wire import _plan as wire_plan
 from planner.jobs.wire import _compensation as wc
 from planner.config import builtin_config_dir, load_config
 from planner.servos import SERVO_MODELS

@@ -6,6 +6,7 @@ Units: rad, rad/s, rad/s² in the data; degrees on the figure's axes (the labels
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -71,3 +72,13 @@ def plot_joints(traj: JointTrajectory, limits: Limits, path: Path,
     axes[0].set_title(title)
     axes[-1].set_xlabel("time [s]")
     return save_figure(fig, path)
+
+
+def joint_lines(joints: Sequence[dict[str, Any]]) -> list[str]:
+    """The joint table of a job summary: peaks against the limits (deg/s, deg/s²)."""
+    lines = [f"  {'joint':<16}{'peak vel':>10}{'limit':>8}{'peak acc':>11}{'limit':>8}   (deg/s, deg/s²)"]
+    for j in joints:
+        v, vmax = math.degrees(j["peak_velocity_rad_s"]), math.degrees(j["max_velocity_rad_s"])
+        a, amax = math.degrees(j["peak_acceleration_rad_s2"]), math.degrees(j["max_acceleration_rad_s2"])
+        lines.append(f"  {j['name']:<16}{v:10.1f}{vmax:8.1f}{a:11.1f}{amax:8.1f}")
+    return lines

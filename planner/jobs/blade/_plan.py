@@ -21,32 +21,27 @@ From a blade :class:`~planner.config.CellConfig`:
    ``max_chord_error`` and its heading must follow the contour's; otherwise the waypoints
    are made denser and the plan is redone.
 
-:func:`plan_blade` returns a :class:`BladePlan`; :func:`write_plan` writes its files and
-plots; :func:`summary` gives the numbers the CLI prints. Units: mm, s, rad (degrees only
+:func:`plan_blade` returns a :class:`~planner.jobs.blade.BladePlan`; ``_output`` writes its files and
+plots and gives the numbers the CLI prints. Units: mm, s, rad (degrees only
 in file columns and plot labels that say so).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
 import numpy as np
-from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from planner import cbs, kernels, validate
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Curve, wrap_angle
 from planner.types import FloatArray
-from planner.jobs._output import arm_limits, joint_peaks, plot_joints, save_figure, write_csv
+from planner.jobs.blade._types import SEGMENTS, BladePlan
 from planner.motion.kinematics import PlanarArm, UnreachableError
-from planner.outputs import Staging, staged
+from planner.polyline import distance_to_polyline
 from planner.motion.path import MAX_POSES, ToolPath, discretize, smallest_chord_error
 from planner.progress import Progress
 from planner.motion.timing import parametrize, path_spline
@@ -59,28 +54,6 @@ _REFINEMENTS = 5
 REFERENCE_FACTOR = 10.0
 #: A sample counts as "at feed" in the report when its tool speed is within this fraction below it.
 FEED_TOLERANCE = 1e-3
-SEGMENTS = ("lead-in", "contour", "lead-out")
-
-
-@dataclass(frozen=True, eq=False)
-class BladePlan:
-    """A planned cut.
-
-    ``contour``: the CBS cut contour (a :class:`~planner.geometry.Curve`). ``poses``: the tool
-    poses along lead-in, contour and lead-out (arc length ``s`` from the start of the
-    lead-in, mm). ``segment``: 0 / 1 / 2 per pose for lead-in / contour / lead-out.
-    ``waypoints``: joint angles (N, dof) at the poses. ``trajectory``: the timed joint
-    trajectory. ``arm``: the kinematic model. ``report``: what was done (see :func:`plan_blade`).
-    """
-
-    config: CellConfig
-    arm: PlanarArm
-    contour: Curve
-    poses: ToolPath
-    segment: FloatArray
-    waypoints: FloatArray
-    trajectory: JointTrajectory
-    report: Mapping[str, Any] = field(default_factory=dict)
 
 
 def lead_heading(sigma: FloatArray, heading: float, kappa: float, length: float) -> FloatArray:
@@ -155,37 +128,6 @@ def _reference_polyline(contour: Curve, path: ToolPath, seg: FloatArray, eps: fl
     if np.any(seg == 2):
         pieces.append(np.array([[path.x[-1], path.y[-1]]]))
     return np.vstack(pieces)
-
-
-def project_to_polyline(points: FloatArray, poly: FloatArray, k: int = 4
-                        ) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
-    """Nearest point of the polyline ``poly`` (P, 2) to each point (M, 2): its distance, the
-    segment index i and the fraction u ∈ [0, 1] along segment i → i + 1. Searches the
-    segments next to the ``k`` nearest vertices (exact when the nearest segment touches
-    one of them)."""
-    tree = cKDTree(poly)
-    _, idx = tree.query(points, k=min(k, len(poly)))
-    idx = np.atleast_2d(idx.T).T if idx.ndim == 1 else idx
-    best = np.full(len(points), np.inf)
-    segment = np.zeros(len(points), dtype=np.intp)
-    fraction = np.zeros(len(points))
-    for col in range(idx.shape[1]):
-        for off in (-1, 0):
-            a = np.clip(idx[:, col] + off, 0, len(poly) - 2)
-            p0, p1 = poly[a], poly[a + 1]
-            d = p1 - p0
-            dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-            u = np.clip(np.einsum("ij,ij->i", points - p0, d) / dd, 0.0, 1.0)
-            dist = np.hypot(*(points - p0 - u[:, None] * d).T)
-            closer = dist < best
-            best[closer], segment[closer], fraction[closer] = dist[closer], a[closer], u[closer]
-    return best, segment, fraction
-
-
-def distance_to_polyline(points: FloatArray, poly: FloatArray, k: int = 4) -> FloatArray:
-    """Distance from each point (M, 2) to the polyline ``poly`` (P, 2) (see
-    :func:`project_to_polyline`)."""
-    return project_to_polyline(points, poly, k)[0]
 
 
 def _intended_heading(contour: Curve, job: BladeJob, s: FloatArray) -> FloatArray:
@@ -348,94 +290,3 @@ def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray,
                  "max_tool_speed_mm_s": float(np.max(speed))},
         "timing_s": clock,
     }
-
-
-def summary(plan: BladePlan, files: list[Path] | tuple[Path, ...] = ()) -> dict[str, Any]:
-    """Duration, samples and per-joint peaks against the limits (rad, rad/s, rad/s²), files written."""
-    traj = plan.trajectory
-    joints = joint_peaks(traj, arm_limits(plan.config.arms))
-    return {"job": "blade", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
-            "rate_hz": traj.rate_hz, "contour_length_mm": plan.contour.length, "poses": len(plan.poses),
-            "max_deviation_mm": plan.report["followed_path"]["max_deviation_mm"],
-            "feed_speed_mm_s": plan.report["feed"]["feed_speed_mm_s"], "joints": joints,
-            "files": [str(f) for f in files]}
-
-
-def write_plan(plan: BladePlan, out_dir: str | Path | Staging) -> list[Path]:
-    """Write the plan into the folder ``out_dir``, whole or not at all
-    (:func:`planner.outputs.staged`); returns the final paths of the files written, which
-    ``summary.json`` lists too: ``trajectory.csv``/``.json``, ``contour.csv``, ``poses.csv``,
-    ``path.png``, ``curvature.png``, ``joints.png`` and ``summary.json``."""
-    with staged(out_dir) as staging:
-        out = staging.path
-        files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
-        c = plan.contour
-        files.append(write_csv(out / "contour.csv", ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
-                                np.column_stack([c.s, c.x, c.y, c.heading, c.curvature])))
-        p = plan.poses
-        names = [f"q_{n}_rad" for n in plan.arm.joint_names]
-        files.append(write_csv(out / "poses.csv", ["segment", "s_mm", "x_mm", "y_mm", "heading_rad", *names],
-                                np.column_stack([plan.segment, p.s, p.x, p.y, p.heading, plan.waypoints])))
-        files += _plots(plan, out)
-        summary_path = out / "summary.json"
-        final = [staging.final(f) for f in [*files, summary_path]]
-        summary_path.write_text(json.dumps({**summary(plan, final), "report": plan.report}, indent=2),
-                                encoding="utf-8")
-    return final
-
-
-def _plots(plan: BladePlan, out: Path) -> list[Path]:
-    """path.png (contour, leads, tool poses, arm), curvature.png, joints.png (limits dashed)."""
-    from matplotlib.figure import Figure
-
-    def save(fig: Figure, name: str) -> Path:
-        return save_figure(fig, out / name, dpi=120)
-
-    job = plan.config.job
-    assert isinstance(job, BladeJob)
-    c, p, arm = plan.contour, plan.poses, plan.arm
-    fig = Figure(figsize=(9, 7), layout="constrained")
-    ax = fig.add_subplot()
-    ax.plot(c.x, c.y, "-", color="tab:blue", lw=1.5, label="contour (CBS)")
-    for k, style in ((0, "lead-in"), (2, "lead-out")):
-        sel = plan.segment == k
-        if np.any(sel):
-            ax.plot(p.x[sel], p.y[sel], "--", color="tab:gray", lw=1.2, label=style)
-    pts = np.array(job.points)
-    ax.plot(pts[:, 0], pts[:, 1], "o", color="tab:red", ms=6, label="design points")
-    blade = 0.5 * plan.config.blade.length if plan.config.blade is not None else 10.0
-    every = max(1, len(p) // 60)
-    for i in range(0, len(p), every):
-        dx, dy = 0.5 * blade * math.cos(p.heading[i]), 0.5 * blade * math.sin(p.heading[i])
-        ax.plot([p.x[i] - dx, p.x[i] + dx], [p.y[i] - dy, p.y[i] + dy], "-", color="tab:orange", lw=0.8,
-                alpha=0.7, label="blade at tool poses" if i == 0 else None)
-    ax.plot(p.x, p.y, ".", color="k", ms=2, label=f"tool poses ({len(p)})")
-    for k, i in enumerate((0, len(p) // 2, len(p) - 1)):
-        joints = np.vstack([arm.joint_points(plan.waypoints[i]), arm.fk(plan.waypoints[i])[:2]])  # + tool point
-        ax.plot(joints[:, 0], joints[:, 1], "-o", color="tab:green", lw=2, ms=4, alpha=0.5 + 0.2 * k,
-                label="arm (start, middle, end)" if k == 0 else None)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [mm]")
-    ax.set_ylabel("y [mm]")
-    dev = plan.report["followed_path"]["max_deviation_mm"]
-    ax.set_title(f"{plan.config.name}: cut path, {c.length:.1f} mm contour; followed within {dev:.2g} mm")
-    ax.legend(loc="best", fontsize=8)
-    files = [save(fig, "path.png")]
-
-    fig = Figure(figsize=(9, 4), layout="constrained")
-    ax = fig.add_subplot()
-    ax.plot(c.s, c.curvature, "-", color="tab:blue", label="contour curvature")
-    ax.plot(p.s[plan.segment == 1] - job.lead_in, p.curvature[plan.segment == 1], ".", color="k", ms=3,
-            label="at tool poses")
-    real = getattr(c, "real_indices", None)
-    if real is not None and len(real):
-        for r in np.asarray(real, dtype=int):
-            ax.axvline(c.s[r], color="tab:red", lw=0.6, ls=":")
-    ax.set_xlabel("arc length along the contour s [mm] (dotted: design points)")
-    ax.set_ylabel("curvature [1/mm]")
-    ax.set_title("curvature profile of the cut contour")
-    ax.legend(fontsize=8)
-    files.append(save(fig, "curvature.png"))
-
-    files.append(plot_joints(plan.trajectory, arm_limits(plan.config.arms), out / "joints.png"))
-    return files

@@ -36,6 +36,7 @@ from typing import Sequence
 import numpy as np
 
 from planner import gnb
+from planner.clamps import wire_pose
 from planner.config import CellConfig, JointSpec
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
@@ -78,9 +79,8 @@ def clamp_poses(arms: Sequence[PlanarArm], q: FloatArray) -> tuple[Pose, Pose]:
     """The wire's end poses (mm, rad) held by the two grippers at joint angles ``q`` (rad):
     the left tool pose, and the right tool pose turned by π (the wire leaves both clamps
     along +x_tool, see :mod:`planner.jobs.wire`)."""
-    left, right = (arm.fk(part) for arm, part in zip(arms, _split(arms, q)))
-    return (Pose(float(left[0]), float(left[1]), float(left[2])),
-            Pose(float(right[0]), float(right[1]), float(right[2]) - math.pi))
+    left, right = (Pose(*(float(v) for v in arm.fk(part))) for arm, part in zip(arms, _split(arms, q)))
+    return wire_pose(left, 0), wire_pose(right, 1)
 
 
 def wire_joint_torques(arms: Sequence[PlanarArm], q: FloatArray, shape: GNBResult) -> FloatArray:

@@ -96,3 +96,19 @@ def write_plan(plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
         report = {"attempts": list(plan.attempts), **{k: v for k, v in plan.info.items()}}
         path.write_text(json.dumps({**summary(plan, final), "report": report}, indent=2), encoding="utf-8")
     return final
+
+
+def format_lines(s: dict[str, Any]) -> list[str]:
+    """The wire facts of a wire-job summary (:func:`summary`) in words."""
+    w = s["wire"]
+    how = "straight interpolation of the gripper poses" if not w["alternative_search"] else w["method"]
+    lines = [f"  wire {w['length_mm']:g} mm, {w['steps']} quasi-static steps ({how})",
+             f"  max bending strain {w['max_strain']:.5f} = {100.0 * w['strain_ratio']:.0f} % of the yield strain "
+             f"{w['yield_strain']:g}; every step stable (smallest margin {w['min_stability_margin']:.3g}); "
+             f"max elastic energy {w['max_elastic_energy_Nmm']:.4g} N·mm"]
+    if w.get("servo_compensation"):
+        lines.append(f"  servo-load compensation on: commands up to {w['servo_correction_max_deg']:.2f} deg off the "
+                     f"arm angles, {w['servo_lead_ms']:.0f} ms ahead")
+    else:
+        lines.append("  servo-load compensation off")
+    return lines

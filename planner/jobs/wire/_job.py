@@ -1,0 +1,58 @@
+"""The wire job as a :class:`planner.jobs.Job`: its members, from the wire job's modules."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+from matplotlib.axes import Axes
+
+from planner.config import CellConfig
+from planner.geometry import Curve
+from planner.jobs.wire import _evaluate, _output
+from planner.jobs.wire._plan import plan_wire
+from planner.jobs.wire._types import WirePlan
+from planner.outputs import Staging
+from planner.progress import Progress
+from planner.types import FloatArray
+from sim.sample import SimSample
+
+
+class WireJobType:
+    """Two arms move an elastic wire quasi-statically through stable equilibria."""
+
+    kind = "wire"
+
+    def plan(self, config: CellConfig, progress: Progress) -> WirePlan:
+        return plan_wire(config, progress=progress)
+
+    def write(self, plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
+        return _output.write_plan(plan, out_dir)
+
+    def summary(self, plan: WirePlan, files: Sequence[Path]) -> dict[str, Any]:
+        return _output.summary(plan, files)
+
+    def format_lines(self, summary: dict[str, Any]) -> list[str]:
+        return _output.format_lines(summary)
+
+    def simulated_wire(self, plan: WirePlan) -> Curve | None:
+        return plan.steps[0].shape
+
+    def errors(self, plan: WirePlan, samples: Sequence[SimSample]) -> dict[str, FloatArray]:
+        return _evaluate.errors(plan, samples)
+
+    def evaluation(self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
+        return _evaluate.evaluation(plan, samples, errs)
+
+    def plot_evaluation(self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray],
+                        geometry: Axes, errors: Axes) -> None:
+        _evaluate.plot_evaluation(plan, samples, errs, geometry, errors)
+
+    def format_evaluation(self, evaluation: dict[str, Any], summary: dict[str, Any]) -> list[str]:
+        return _evaluate.format_evaluation(evaluation, summary)
+
+
+#: The wire job.
+WIRE = WireJobType()
+
+__all__ = ["WIRE", "WireJobType"]
