@@ -36,7 +36,7 @@ import select
 import termios
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,9 +56,6 @@ from drivers.protocol2 import (ACCELERATION_UNIT_RPM2, ADDR_GOAL_POSITION, ADDR_
                                ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PROFILE_ACCELERATION,
                                ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE, VELOCITY_UNIT_RPM)
 from planner.types import FloatArray
-
-if TYPE_CHECKING:
-    from drivers.emulator import ServoEmulator
 
 BAUD_ERRORS = "check the cable, power and the baud rate"
 #: A servo resting this many ticks (or fewer) past a joint limit - e.g. having settled just
@@ -208,7 +205,8 @@ class DynamixelDriver(DriverBase):
     """
 
     def __init__(self, bus: BusSpec, joints: Sequence[JointSpec], *, port: str | None = None,
-                 rate_hz: float = 100.0, hardware_check_every: int = 10, timeout_ms: float | None = None):
+                 rate_hz: float = 100.0, hardware_check_every: int = 10, timeout_ms: float | None = None,
+                 name: str = "dynamixel"):
         if not joints:
             raise ValueError("a Dynamixel driver needs at least one joint")
         if not rate_hz > 0:
@@ -222,8 +220,7 @@ class DynamixelDriver(DriverBase):
         self.cycle_budget = 1.0 / rate_hz
         self.hardware_check_every = hardware_check_every
         self.timeout_ms = timeout_ms
-        #: The built-in emulator started by :meth:`from_config` (stopped in :meth:`close`), if any.
-        self.emulator: ServoEmulator | None = None
+        self._name = name
         self.cal = Calibration.from_joints(self.joints)
         self.ids = self.cal.ids
         self._limits = joint_limits(self.joint_names, self.joints, rate_hz)
@@ -248,38 +245,17 @@ class DynamixelDriver(DriverBase):
 
     @classmethod
     def from_config(cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
-                    initial_q: FloatArray | None = None, **options) -> "DynamixelDriver":
-        """A (not yet opened) driver for every joint of ``config``.
-
-        ``port`` defaults to ``config.bus.port``; ``"emulator"`` starts the built-in emulator
-        (:func:`drivers.emulator.emulator_for`: the config's IDs, models and baud rate, servos
-        at ``initial_q`` rad, default their centre tick), kept as :attr:`emulator`; the driver
-        stops it in :meth:`close`. ``rate_hz`` defaults to the job's rate; ``options`` go to the
-        constructor (``hardware_check_every``, ``timeout_ms``).
-        """
+                    **options: Any) -> "DynamixelDriver":
+        """A (not yet opened) driver for every joint of ``config`` on ``port`` (default
+        ``config.bus.port``); ``rate_hz`` defaults to the job's rate; ``options`` go to the
+        constructor (``hardware_check_every``, ``timeout_ms``, ``name``)."""
         rate = rate_hz if rate_hz is not None else config.job.rate_hz
-        if port != "emulator":
-            return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
-        from drivers.emulator import emulator_for  # the emulator is only needed here
-
-        emulator = emulator_for(config, initial_q).start()
-        try:
-            driver = cls(config.bus, config.joints, port=emulator.port, rate_hz=rate, **options)
-        except BaseException:
-            emulator.close()
-            raise
-        driver.emulator = emulator
-        return driver
+        return cls(config.bus, config.joints, port=port, rate_hz=rate, **options)
 
     # -- helpers
     @property
-    def emulated(self) -> bool:
-        """Whether the driver runs on the built-in emulator it started (:meth:`from_config`)."""
-        return self.emulator is not None
-
-    @property
     def name(self) -> str:
-        return "dynamixel (emulator)" if self.emulated else "dynamixel"
+        return self._name
 
     def _joint_of(self, servo_id: int) -> str:
         return self.joint_names[self.ids.index(servo_id)]
@@ -626,8 +602,8 @@ class DynamixelDriver(DriverBase):
 
     def close(self) -> None:
         """Hold the last position, torque off if ``bus.torque_off_on_close`` (and :meth:`open`
-        configured the servos: a driver that only connected writes nothing), close the port
-        (and stop the built-in emulator, if :meth:`from_config` started one). Idempotent."""
+        configured the servos: a driver that only connected writes nothing), close the port.
+        Idempotent."""
         errors: list[Exception] = []
         if self._port is not None:
             torque_off = self.bus.torque_off_on_close and self._configured
@@ -638,8 +614,6 @@ class DynamixelDriver(DriverBase):
                     errors.append(exc)
             self._enabled = False
             self._close_port()
-        if self.emulator is not None:
-            self.emulator.close()  # idempotent
         if errors:
             raise errors[0]
 
@@ -664,8 +638,5 @@ class DynamixelDriver(DriverBase):
                 pass  # the port is already gone
 
 
-#: The name ``planner.run`` calls: ``open_driver(config, port)``.
-open_driver = DynamixelDriver.from_config
-
-__all__ = ["DynamixelDriver", "open_driver", "StuffingPacketHandler", "MonotonicPortHandler",
+__all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler",
            "profile_velocity_units", "profile_acceleration_units", "port_latency_ms"]

@@ -26,6 +26,7 @@ raised.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 import math
 from pathlib import Path
 from typing import Any, Literal, Sequence
@@ -33,6 +34,8 @@ from typing import Any, Literal, Sequence
 import numpy as np
 
 from drivers.base import Driver, StreamLog, stream
+from drivers.dynamixel import DynamixelDriver
+from drivers import emulator as servo_emulator
 from planner import jobs
 from planner.config import CellConfig, JointSpec
 from planner.errors import OutputError, WireplanError
@@ -84,14 +87,41 @@ def _relative_to(path: Path, folder: Path) -> Path | None:
         return None
 
 
-def _connect(config: CellConfig, port: str | None) -> Any:
-    """The Dynamixel driver of ``config`` on ``port``, connected: the port is open and every
-    configured servo answered a ping with its model (DriverError otherwise); nothing written."""
-    from drivers.dynamixel import open_driver
+#: The ``port`` that starts the built-in servo emulator instead of opening a serial port.
+EMULATOR_PORT = "emulator"
 
-    bus = open_driver(config, port)
+
+@dataclass
+class _ServoBus:
+    """The Dynamixel driver of a run, and the built-in emulator it talks to, if any."""
+
+    driver: DynamixelDriver
+    emulator: servo_emulator.ServoEmulator | None = None
+
+    def close(self) -> None:
+        """Close the driver, then stop the emulator (both idempotent)."""
+        try:
+            self.driver.close()
+        finally:
+            if self.emulator is not None:
+                self.emulator.close()
+
+
+def _connect(config: CellConfig, port: str | None) -> _ServoBus:
+    """The Dynamixel driver of ``config`` on ``port``, connected: the port is open and every
+    configured servo answered a ping with its model (DriverError otherwise); nothing written.
+    ``port`` :data:`EMULATOR_PORT` starts the built-in emulator of the config's servos
+    (:func:`drivers.emulator.emulator_for`) and connects to it."""
+    emu = servo_emulator.emulator_for(config).start() if port == EMULATOR_PORT else None
     try:
-        bus.connect()
+        name = "dynamixel" if emu is None else "dynamixel (emulator)"
+        bus = _ServoBus(DynamixelDriver.from_config(config, port if emu is None else emu.port, name=name), emu)
+    except BaseException:
+        if emu is not None:
+            emu.close()
+        raise
+    try:
+        bus.driver.connect()
     except BaseException:
         bus.close()
         raise
@@ -105,13 +135,14 @@ def _sim_driver(config: CellConfig, plan: Any, realtime: bool) -> Driver:
                         initial_wire=jobs.job_for(config).simulated_wire(plan))
 
 
-def _to_the_start(bus: Any, trajectory: JointTrajectory, joints: Sequence[JointSpec],
+def _to_the_start(bus: _ServoBus, trajectory: JointTrajectory, joints: Sequence[JointSpec],
                   notes: list[str]) -> JointTrajectory:
     """``trajectory`` preceded by the move from where the servos are to its start."""
+    drv = bus.driver
     if bus.emulator is not None:  # the built-in emulator's servos wait at the job's start
-        for servo_id, tick in zip(bus.ids, bus.cal.to_ticks(trajectory.q[0])):
+        for servo_id, tick in zip(drv.ids, drv.cal.to_ticks(trajectory.q[0])):
             bus.emulator.set_position(servo_id, tick)
-    moved = with_approach(trajectory, bus.read(), joints)
+    moved = with_approach(trajectory, drv.read(), joints)
     if "approach_s" in moved.info:
         notes.append(f"moved to the job's start first: {moved.info['approach_s']:.2f} s at "
                      f"{APPROACH_SCALE:g} of the joint limits")
@@ -224,7 +255,7 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
     return summary
 
 
-def _stream_and_report(config: CellConfig, job_plan: Any, bus: Any, driver: str, realtime: bool,
+def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None, driver: str, realtime: bool,
                        video: Path | None, stage: Staging, report: Progress) -> tuple[dict[str, Any], Exception | None]:
     """Write the plan into ``stage``, stream, write the log, plots and ``run.json``; returns
     the summary and the stream's failure (None when it ran to its end or was interrupted)."""
@@ -232,8 +263,9 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: Any, driver: str,
     plan_summary = jobs.summary(config, job_plan, files)
     notes: list[str] = []
     trajectory = job_plan.trajectory
+    drv: Driver
     if bus is not None:
-        drv = bus
+        drv = bus.driver
         trajectory = _to_the_start(bus, trajectory, config.joints, notes)
     else:
         drv = _sim_driver(config, job_plan, realtime)

@@ -313,14 +313,16 @@ SCRIPT = """
 import json, sys
 from drivers.base import stream
 from drivers.dynamixel import DynamixelDriver
+from drivers.emulator import emulated_bus
 from planner.config import builtin_config_dir, load_config
 sys.path.insert(0, {tests!r})
 from test_emulator_stream import quintic
 cfg = load_config(builtin_config_dir() / "wire_cell.toml")
 traj = quintic(rate=50.0, duration=5.0, amplitude_fraction=0.3)
-drv = DynamixelDriver.from_config(cfg, "emulator", rate_hz=50.0, timeout_ms=20.0)
-started = lambda k, n: k == 1 and print("streaming", flush=True)
-log = stream(drv, traj, cfg.joints, realtime=True, progress=started)
+with emulated_bus(cfg) as port:
+    drv = DynamixelDriver.from_config(cfg, port, rate_hz=50.0, timeout_ms=20.0)
+    started = lambda k, n: k == 1 and print("streaming", flush=True)
+    log = stream(drv, traj, cfg.joints, realtime=True, progress=started)
 print(json.dumps(log.summary()), flush=True)
 """
 
@@ -355,14 +357,15 @@ def test_emulated_bus_and_from_config():
     assert not _pty_alive(port)  # stopped on exit
 
 
-def test_from_config_with_the_builtin_emulator_stops_it_on_close():
-    q0 = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.1])
-    drv = DynamixelDriver.from_config(CONFIG, "emulator", initial_q=q0, timeout_ms=20.0)
-    assert drv.name == "dynamixel (emulator)" and drv.port_name.startswith("/dev/")
-    with drv:
-        np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)
-    assert not _pty_alive(drv.port_name) and drv.name == "dynamixel (emulator)"
-    drv.close()  # idempotent
+def test_the_driver_knows_no_emulator():
+    """The emulator is the bus's test double: the driver has no name for it (``--port emulator``
+    is resolved where the driver is chosen, planner.run); ``"emulator"`` is just a port that
+    does not open."""
+    drv = DynamixelDriver.from_config(CONFIG, "emulator", timeout_ms=20.0)
+    assert drv.name == "dynamixel" and drv.port_name == "emulator"
+    with pytest.raises(DriverError, match="emulator"):
+        drv.connect()
+    drv.close()
 
 
 def _pty_alive(port: str) -> bool:
