@@ -87,8 +87,9 @@ def sway(config: CellConfig, rate: float, cycles: int) -> JointTrajectory:
 def driver_run(config: CellConfig, emu: EmulatorProcess, rate: float, cycles: int):
     drv = DynamixelDriver.from_config(config, emu.port, rate_hz=rate)
     marks: list[int] = []
-    log = stream(drv, sway(config, rate, cycles), config.joints,
-                 progress=lambda k, n: marks.append(emu.bytes()) if k in (1, n) else None)
+    traj = sway(config, rate, cycles)
+    log = stream(drv, traj, config.joints,  # the bus bytes after the first and the last cycle
+                 progress=lambda stage, f: marks.append(emu.bytes()) if round(f * len(traj)) in (1, len(traj)) else None)
     return log, (marks[1] - marks[0]) / (log.cycles - 1)
 
 

@@ -34,13 +34,15 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Protocol, Sequence, runtime_checkable
+from typing import Any, Iterator, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
 from planner.calibration import Calibration
 from planner.config import JointSpec
 from planner.errors import LimitError
+from planner.motion.limits import Limits, joint_limits, joint_specs
+from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
 from planner.types import FloatArray
 
@@ -52,6 +54,9 @@ POSITION_ATOL = 1e-9
 #: Below this many seconds before a deadline the loop spins instead of sleeping
 #: (``time.sleep`` overshoots by ~50-100 µs on Linux).
 SPIN_WINDOW = 0.0005
+
+#: The progress stage of :func:`stream`.
+STREAM_STAGE = "streaming"
 
 
 @runtime_checkable
@@ -105,50 +110,6 @@ class DriverBase:
         self.close()
 
 
-# --------------------------------------------------------------------------- limits
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Per-joint limits in trajectory column order: position (rad), velocity (rad/s), step (rad/cycle)."""
-
-    names: tuple[str, ...]
-    lower: FloatArray
-    upper: FloatArray
-    max_velocity: FloatArray
-    max_step: FloatArray
-
-
-def joint_limits(joint_names: Sequence[str], joints: Sequence[JointSpec], rate_hz: float,
-                 max_step: float | Sequence[float] | None = None) -> Limits:
-    """Limits for the columns ``joint_names`` from the joint specs (matched by name).
-
-    ``max_step`` (rad per cycle, scalar or one per joint) defaults to what the velocity limit
-    allows in one period, ``max_velocity / rate_hz``.
-    """
-    if not rate_hz > 0:
-        raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
-    specs = _specs(joint_names, joints)
-    vmax = np.array([j.max_velocity for j in specs], dtype=float)
-    if max_step is None:
-        step = vmax / rate_hz
-    else:
-        step = np.broadcast_to(np.asarray(max_step, dtype=float), vmax.shape).copy()
-        if not np.all(step > 0):
-            raise ValueError(f"max_step must be positive (rad per cycle), got {max_step!r}")
-    return Limits(tuple(joint_names), np.array([j.lower for j in specs]), np.array([j.upper for j in specs]),
-                  vmax, step)
-
-
-def _specs(joint_names: Sequence[str], joints: Sequence[JointSpec]) -> list[JointSpec]:
-    """The specs of the columns ``joint_names`` (matched by name); ValueError for a missing one."""
-    by_name = {j.name: j for j in joints}
-    missing = [n for n in joint_names if n not in by_name]
-    if missing:
-        raise ValueError(f"trajectory joints {missing} have no joint spec; configured joints: {sorted(by_name)}")
-    return [by_name[n] for n in joint_names]
-
-
 def _violation(kind: str, name: str, k: int, value: float, bound: str) -> LimitError:
     return LimitError(f"{kind} of joint {name!r} at sample {k} is {value:.6g}, outside the limit {bound}; "
                       "nothing was sent")
@@ -187,7 +148,7 @@ def check_trajectory(trajectory: JointTrajectory, joints: Sequence[JointSpec], *
             k, j = np.argwhere(bad)[0]
             raise _violation("step per cycle (rad)", lim.names[j], int(k) + 1, dq[k, j],
                              f"{lim.max_step[j]:.6g} rad")
-    Calibration.from_joints(_specs(trajectory.joint_names, joints)).check(q)
+    Calibration.from_joints(joint_specs(trajectory.joint_names, joints)).check(q)
     return lim
 
 
@@ -334,7 +295,7 @@ def _wait_until(deadline: float) -> None:
 def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSpec], *,
            realtime: bool = True, max_step: float | Sequence[float] | None = None,
            start_tolerance: float | None = None,
-           progress: Callable[[int, int], None] | None = None) -> StreamLog:
+           progress: Progress | None = None) -> StreamLog:
     """Stream ``trajectory`` to ``driver`` at ``trajectory.rate_hz`` and return the log.
 
     Order: check the whole trajectory (limits and calibration, :func:`check_trajectory`;
@@ -342,7 +303,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     enable → per cycle: wait for the absolute deadline, re-check and send ``q[k]``, read
     back → stop (hold) → close. ``realtime`` matters for simulated drivers only:
     ``False`` runs them as fast as possible (still advanced one period per cycle); real
-    drivers are always paced. ``progress(k, n)`` is called after each cycle. Python's cyclic
+    drivers are always paced. ``progress(STREAM_STAGE, k / n)`` (:mod:`planner.progress`) is called after cycle ``k``. Python's cyclic
     garbage collector is paused from open to the end of the loop (its full collections stall
     for tens of milliseconds).
 
@@ -404,7 +365,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
                     previous = q
                     done = k + 1
                     if progress is not None:
-                        progress(done, n)
+                        progress(STREAM_STAGE, done / n)
                 if sigint.raised and ended == "completed" and done < n:
                     ended = "interrupted"
         except KeyboardInterrupt:
@@ -457,5 +418,5 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
     return errors[0][1] if errors else None
 
 
-__all__ = ["Driver", "DriverBase", "Limits", "StreamLog", "check_command", "check_trajectory",
-           "joint_limits", "stream", "LIMIT_RTOL"]
+__all__ = ["Driver", "DriverBase", "StreamLog", "check_command", "check_trajectory", "stream", "LIMIT_RTOL",
+           "STREAM_STAGE"]

@@ -275,7 +275,7 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None,
     failure: Exception | None = None
     try:
         log = stream(drv, trajectory, config.joints, realtime=realtime,
-                     progress=lambda k, n: report("streaming", k / n))
+                     progress=report)
     except Exception as exc:
         partial = getattr(exc, "stream_log", None)
         if partial is None:  # refused before anything was sent: no report

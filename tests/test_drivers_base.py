@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from drivers import DriverError, base
-from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, joint_limits, stream
+from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, stream
+from planner.motion.limits import joint_limits
 from planner.config import JointSpec
 from planner.servos import SERVO_MODELS, ServoSpec
 from planner.errors import LimitError
@@ -273,8 +274,9 @@ def test_simulated_time_driver_is_advanced_one_period_per_cycle(clock):
 
 def test_progress_and_csv(tmp_path):
     seen = []
-    log = stream(FakeDriver(), smooth([0.1, 0.2]), JOINTS, progress=lambda k, n: seen.append((k, n)))
-    assert seen[0] == (1, log.cycles) and seen[-1] == (log.cycles, log.cycles)
+    log = stream(FakeDriver(), smooth([0.1, 0.2]), JOINTS, progress=lambda stage, f: seen.append((stage, f)))
+    assert seen[0] == ("streaming", 1 / log.cycles) and seen[-1] == ("streaming", 1.0)
+    assert [round(f * log.cycles) for _, f in seen] == list(range(1, log.cycles + 1))
     path = log.to_csv(tmp_path / "log.csv")
     rows = path.read_text().splitlines()
     assert rows[0] == "t,jitter,cmd_a,cmd_b,meas_a,meas_b"

@@ -94,7 +94,8 @@ def test_stream_puts_commanded_ticks_on_the_wire_every_cycle():
         drv = driver_for(emu, 100.0)
         mismatches = []
 
-        def check(k, n):  # after cycle k-1 the goal registers hold q[k-1]
+        def check(stage, fraction):  # after cycle k-1 the goal registers hold q[k-1]
+            k = round(fraction * len(traj))
             regs = [emu.register(i, ADDR_GOAL_POSITION) for i in IDS]
             if regs != expected_ticks(traj.q[k - 1]).tolist():
                 mismatches.append(k)
@@ -230,8 +231,8 @@ def run_with_fault(fault: str, at: int = 5, servo: int = 4, **kw):
     emu = ServoEmulator(IDS).start()
     drv = driver_for(emu, FAULT_RATE, timeout_ms=40.0)
 
-    def inject(k, n):
-        if k == at:
+    def inject(stage, fraction):
+        if round(fraction * len(traj)) == at:
             if fault == "lost_port":
                 emu.close()
             else:
@@ -293,8 +294,8 @@ def test_sigint_stops_cleanly_in_process():
     whose cycle count would depend on how fast the bus opened on this machine)."""
     traj = quintic(rate=50.0, duration=3.0, amplitude_fraction=0.3)
 
-    def interrupt(k: int, n: int) -> None:
-        if k == 20:
+    def interrupt(stage: str, fraction: float) -> None:
+        if round(fraction * len(traj)) == 20:
             os.kill(os.getpid(), signal.SIGINT)
 
     with ServoEmulator(IDS) as emu:
@@ -321,7 +322,7 @@ cfg = load_config(builtin_config_dir() / "wire_cell.toml")
 traj = quintic(rate=50.0, duration=5.0, amplitude_fraction=0.3)
 with emulated_bus(cfg) as port:
     drv = DynamixelDriver.from_config(cfg, port, rate_hz=50.0, timeout_ms=20.0)
-    started = lambda k, n: k == 1 and print("streaming", flush=True)
+    started = lambda stage, f: round(f * len(traj)) == 1 and print("streaming", flush=True)
     log = stream(drv, traj, cfg.joints, realtime=True, progress=started)
 print(json.dumps(log.summary()), flush=True)
 """

@@ -114,5 +114,6 @@ def test_the_sweep_reports_self_contact(capsys: pytest.CaptureFixture[str]) -> N
     assert main(["gnb", "--start", "0,0,0", "--end", "0,0,0", "--sweep", "100", "110", "10", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["sweep"]
     assert [r["self_contact"] for r in rows] == [True, True]
-    gnb.sweep(Pose(0.0, 0.0, 0.0), Pose(0.0, 0.0, 0.0), [100.0], progress=True)
-    assert "SELF-CONTACT" in capsys.readouterr().err
+    assert main(["gnb", "--start", "0,0,0", "--end", "0,0,0", "--sweep", "100", "110", "10"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split()[-1] == "self_contact" and [line.split()[-1] for line in table[1:3]] == ["True", "True"]

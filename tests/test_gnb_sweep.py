@@ -16,10 +16,10 @@ S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)
 
 
 def test_sweep_matches_cold_solves_and_reports_progress() -> None:
-    calls: list[tuple[int, int, float]] = []
+    calls: list[tuple[str, float]] = []
     Ls = [230.0, 240.0, 300.0, 410.0]
-    results = gnb.sweep(S, E, Ls, progress=lambda i, n, r: calls.append((i, n, r.reference_length)))
-    assert calls == [(i, 4, L) for i, L in enumerate(Ls)]
+    results = gnb.sweep(S, E, Ls, progress=lambda stage, fraction: calls.append((stage, fraction)))
+    assert calls == [("GNB sweep", (i + 1) / 4) for i in range(4)]
     for r, L in zip(results, Ls):
         cold = gnb.solve(S, E, L)
         assert r.bending_energy == pytest.approx(cold.bending_energy, rel=1e-10)
@@ -28,9 +28,8 @@ def test_sweep_matches_cold_solves_and_reports_progress() -> None:
 
 def test_sweep_prints_progress_to_stderr(capsys: pytest.CaptureFixture[str]) -> None:
     gnb.sweep(S, E, [240.0, 250.0], progress=True)
-    err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("gnb sweep 1/2: length 240") and "stable" in err[0]
-    assert err[1].startswith("gnb sweep 2/2: length 250")
+    err = capsys.readouterr().err.splitlines()  # not a terminal: a line per quarter
+    assert err == ["wireplan: GNB sweep  50.0 %", "wireplan: GNB sweep 100.0 %"]
     gnb.sweep(S, E, [240.0])
     assert capsys.readouterr().err == ""
 

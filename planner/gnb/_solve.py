@@ -30,9 +30,8 @@ import contextvars
 import dataclasses
 import functools
 import math
-import sys
 from dataclasses import dataclass, field
-from typing import Any, Callable, Literal, Sequence, Union
+from typing import Any, Literal, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -47,13 +46,15 @@ from planner.gnb._guess import guess_states
 from planner.gnb._newton import Ends, Factor, newton
 from planner.gnb._element_sampling import ROWS, sample
 from planner.gnb._stability import SUBDIVISIONS, stability_margin
+from planner.progress import Progress, as_callback
 from planner.types import FloatArray
 from planner.pose import require_pose
 
-Progress = Union[bool, Callable[[int, int, "GNBResult"], None]]
 EndCondition = Literal["clamped", "pinned", "free"]
 StartCondition = Literal["clamped", "pinned"]
 
+#: The progress stage of :func:`sweep`.
+SWEEP_STAGE = "GNB sweep"
 #: Default number of elements (fourth-order scheme: relative energy error ≤ 1e-7 on the
 #: 20 reference configurations, loops up to 2π turning included, as long as elements are
 #: short against the tightest bend; see docs/gnb.md).
@@ -586,15 +587,15 @@ def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
 
 
 def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | ArrayLike = 1.0, *,
-          progress: Progress = False, **kwargs: Any) -> list[GNBResult]:
+          progress: bool | Progress | None = False, **kwargs: Any) -> list[GNBResult]:
     """Equilibria along one branch for a sequence of wire lengths (continuation).
 
     The first length is solved cold (or from ``guess=``), each next one warm-started from
     the secant prediction through the previous two results, with automatic step halving
     between requested lengths when a step does not converge. ``kwargs`` are passed to
-    :func:`solve`. ``progress``: ``True`` prints one line per length to stderr; a callable
-    is called as ``progress(index, count, result)``. Returns the results in the order of
-    ``lengths``.
+    :func:`solve`. ``progress`` (:mod:`planner.progress`): ``True`` prints the stage
+    :data:`SWEEP_STAGE` on stderr, a callable gets ``(stage, fraction)`` after each length.
+    Returns the results in the order of ``lengths``.
     """
     Ls = [validate.number("length", float(L), positive=True, kind="length")
           for L in validate.array("lengths", lengths, ndim=1)]
@@ -602,15 +603,9 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
         raise InputError("lengths is empty: give at least one wire length")
     if len(Ls) > MAX_SWEEP_LENGTHS:
         raise InputError(f"a sweep takes at most {MAX_SWEEP_LENGTHS} lengths, got {len(Ls)}")
-    report: Callable[[int, int, GNBResult], None] | None
-    if not (isinstance(progress, bool) or callable(progress)):
+    if not (progress is None or isinstance(progress, bool) or callable(progress)):
         raise InputTypeError(f"progress must be True, False or a callable, got {progress!r}")
-    if progress is True:
-        report = _print_progress
-    elif callable(progress):
-        report = progress
-    else:
-        report = None
+    report = as_callback(progress)
     kwargs["EI"] = EI
     guess = kwargs.pop("guess", None)
     results: list[GNBResult] = []
@@ -620,12 +615,5 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
         else:
             r = _continue(results[-1], start, end, L, kwargs, results[-2] if len(results) > 1 else None)
         results.append(r)
-        if report is not None:
-            report(i, len(Ls), r)
+        report(SWEEP_STAGE, (i + 1) / len(Ls))
     return results
-
-
-def _print_progress(index: int, count: int, r: GNBResult) -> None:
-    contact = "  SELF-CONTACT" if r.self_contact else ""
-    print(f"gnb sweep {index + 1}/{count}: length {r.reference_length:g}  energy {r.bending_energy:.6g}"
-          f"  {r.iterations} iterations  {r.stability_report}{contact}", file=sys.stderr, flush=True)

@@ -13,16 +13,14 @@ from typing import Any, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from planner.config import ArmSpec
+from planner.config import CellConfig
+from planner.motion.limits import Limits, joint_limits
 from planner.outputs import writing
 from planner.types import FloatArray
 from planner.plots import save_figure  # the job figures are saved as every figure is (re-exported)
 from planner.motion.trajectory import JointTrajectory
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-
-Limits = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
-
 
 def write_csv(path: Path, header: Sequence[str], data: FloatArray) -> Path:
     """A numeric table with a one-line header, 10 significant digits; returns ``path``
@@ -32,17 +30,15 @@ def write_csv(path: Path, header: Sequence[str], data: FloatArray) -> Path:
     return path
 
 
-def arm_limits(arms: Sequence[ArmSpec]) -> Limits:
-    """Lower and upper position limits (rad), velocity (rad/s) and acceleration (rad/s²) limits
-    of all joints of ``arms``, in trajectory order."""
-    return (np.concatenate([a.lower for a in arms]), np.concatenate([a.upper for a in arms]),
-            np.concatenate([a.max_velocity for a in arms]), np.concatenate([a.max_acceleration for a in arms]))
+def trajectory_limits(traj: JointTrajectory, config: CellConfig) -> Limits:
+    """The limits of ``config``'s joints for the columns of ``traj`` (rad, rad/s, rad/s²)."""
+    return joint_limits(traj.joint_names, config.joints, traj.rate_hz)
 
 
 def joint_peaks(traj: JointTrajectory, limits: Limits) -> list[dict[str, Any]]:
     """Per joint: peak |velocity| and |acceleration| and the position range, beside the limits
     (rad, rad/s, rad/s²); the entries of the ``joints`` list of a job summary."""
-    lower, upper, vmax, amax = limits
+    lower, upper, vmax, amax = limits.lower, limits.upper, limits.max_velocity, limits.max_acceleration
     peak_v, peak_a = np.max(np.abs(traj.qd), axis=0), np.max(np.abs(traj.qdd), axis=0)
     lo, hi = np.min(traj.q, axis=0), np.max(traj.q, axis=0)
     return [{"name": name, "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(vmax[j]),
@@ -56,7 +52,8 @@ def plot_joints(traj: JointTrajectory, limits: Limits, path: Path,
                 title: str = "joint trajectory (dashed: limits)") -> Path:
     """Positions, velocities, accelerations (degrees) of every joint against time, with the
     ``limits`` = (lower, upper, max velocity, max acceleration) in rad, rad/s, rad/s² dashed."""
-    lower, upper, vmax, amax = (np.degrees(np.asarray(a, float)) for a in limits)
+    lower, upper, vmax, amax = (np.degrees(a) for a in (limits.lower, limits.upper, limits.max_velocity,
+                                                          limits.max_acceleration))
     fig = Figure(figsize=(10, 9), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     rows = ((traj.q, "position [deg]", lower, upper), (traj.qd, "velocity [deg/s]", -vmax, vmax),

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.jobs._output import arm_limits, joint_peaks, write_csv
+from planner.jobs._output import trajectory_limits, joint_peaks, write_csv
 from planner.jobs.blade._plots import plot_plan
 from planner.jobs.blade._types import BladePlan
 from planner.outputs import Staging, staged
@@ -20,7 +20,7 @@ from planner.outputs import Staging, staged
 def summary(plan: BladePlan, files: list[Path] | tuple[Path, ...] = ()) -> dict[str, Any]:
     """Duration, samples and per-joint peaks against the limits (rad, rad/s, rad/s²), files written."""
     traj = plan.trajectory
-    joints = joint_peaks(traj, arm_limits(plan.config.arms))
+    joints = joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config))
     return {"job": "blade", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
             "rate_hz": traj.rate_hz, "contour_length_mm": plan.contour.length, "poses": len(plan.poses),
             "max_deviation_mm": plan.report["followed_path"]["max_deviation_mm"],

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from planner.config import BladeJob
-from planner.jobs._output import arm_limits, plot_joints, save_figure
+from planner.jobs._output import trajectory_limits, plot_joints, save_figure
 from planner.jobs.blade._types import BladePlan
 
 
@@ -64,7 +64,7 @@ def plot_plan(plan: BladePlan, out: Path) -> list[Path]:
     ax.legend(fontsize=8)
     files.append(save(fig, "curvature.png"))
 
-    files.append(plot_joints(plan.trajectory, arm_limits(plan.config.arms), out / "joints.png"))
+    files.append(plot_joints(plan.trajectory, trajectory_limits(plan.trajectory, plan.config), out / "joints.png"))
     return files
 
 

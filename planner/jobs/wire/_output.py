@@ -27,7 +27,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from planner.types import FloatArray
-from planner.jobs._output import arm_limits, joint_peaks, write_csv
+from planner.jobs._output import trajectory_limits, joint_peaks, write_csv
 from planner.outputs import Staging, staged
 
 from planner.jobs.wire._plots import plot_plan
@@ -54,7 +54,7 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
                  servo_correction_max_deg=math.degrees(servo["max_correction_rad"]),
                  servo_lead_ms=1e3 * servo["lead_s"])
     return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
-            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, arm_limits(plan.config.arms)),
+            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config)),
             "files": [str(f) for f in files]}
 
 

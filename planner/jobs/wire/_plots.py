@@ -21,7 +21,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from planner.jobs._output import arm_limits, plot_joints, save_figure
+from planner.jobs._output import trajectory_limits, plot_joints, save_figure
 from planner.motion.kinematics import PlanarArm
 
 from planner.jobs.wire._types import WirePlan
@@ -81,7 +81,7 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     ax.set_title("curvature profiles of the wire along the motion")
     ax.legend(fontsize=8)
     files.append(save_figure(fig, out / "curvature.png"))
-    files.append(plot_joints(plan.trajectory, arm_limits(plan.config.arms), out / "joints.png",
+    files.append(plot_joints(plan.trajectory, trajectory_limits(plan.trajectory, plan.config), out / "joints.png",
                              "joint trajectory of both arms, synchronised (dashed: limits)"))
     return files
 
