@@ -238,10 +238,9 @@ def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
     files = []
     if args.plot:
         from planner.curves import fairness
-        from planner.gnb import _plots as gnb_plots
 
         reference = fairness.arc_reference(args.start, args.end)
-        files.append(gnb_plots.plot_energy_sweep(results, args.plot, reference=reference))
+        files.append(gnb.plot_energy_sweep(results, args.plot, reference=reference))
     rows = [{"length": float(L), "bending_energy": r.bending_energy, "stable": r.stable,
              "self_contact": r.self_contact} for L, r in zip(lengths, results)]
     summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end), "sweep": rows,
@@ -279,7 +278,7 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
 
         files.append(plots.plot_comparison([curve], args.plot))
     if args.csv:
-        from planner import export
+        from planner.curves import export
 
         files.append(export.write(curve, args.csv, "csv"))
     summary = {"label": curve.label, "length": curve.length, "bending_energy": fairness.bending_energy(curve),
@@ -300,12 +299,12 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
 
 def _cmd_fit(args: argparse.Namespace) -> None:
     from planner import cbs
-    from planner.jobs.wire import _target as wire_target
+    from planner.jobs import wire
 
     xy, start_heading, end_heading = _design_points(args.point)
     target = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading)
-    fit = wire_target.fit_target(target, length=args.length)
-    files = wire_target.write_fit(fit, args.out)
+    fit = wire.fit_target(target, length=args.length)
+    files = wire.write_fit(fit, args.out)
     summary = {"target_length": target.length, "length": fit.length, "length_free": fit.length_free,
                "start": _pose_dict(fit.start), "end": _pose_dict(fit.end), "max_deviation": fit.max_deviation,
                "rms_deviation": fit.rms_deviation, "stable": fit.shape.stable, "files": [str(f) for f in files]}

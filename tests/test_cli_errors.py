@@ -38,7 +38,7 @@ def _never(*args, **kwargs):
 
 @pytest.mark.parametrize("argv, patch, fragment", [
     (["plan", "blade_cell", "--out", "/proc/x"], ("planner.jobs", "plan"), "/proc/x"),
-    ([*FIT, "--out", "AFILE"], ("planner.jobs.wire._target", "fit_target"), "a file of that name exists"),
+    ([*FIT, "--out", "AFILE"], ("planner.jobs.wire", "fit_target"), "a file of that name exists"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "x.foo"], ("planner.cbs", "solve"), "figure format"),
     (["cbs", "--point", "0,0", "--point", "100,0", "--csv", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),

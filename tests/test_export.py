@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from planner import export
+from planner.curves import export
 from planner.curves.bspline import NURBS
 from planner.curves.rational import circular_arc
 from planner.geometry import Curve, curve_from_parametric

@@ -12,7 +12,7 @@ from planner.outputs import MARKER, check_output_dir, check_output_file, staged,
 
 
 def test_output_error_is_a_wireplan_error_and_kept_in_export() -> None:
-    from planner import export
+    from planner.curves import export
 
     assert issubclass(OutputError, WireplanError)
     assert export.OutputError is OutputError

@@ -17,7 +17,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from planner.cli import main
-from planner.export import read_csv
+from planner.curves.export import read_csv
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 KAPPA_16 = 1.01318871  # node curvature of the 16-point spline through the unit circle

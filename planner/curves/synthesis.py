@@ -710,12 +710,12 @@ def run(
     """Solve ``problem`` and write the requested files; returns :meth:`SynthesisResult.summary`
     plus ``"outputs"`` (format -> path) and ``"bending_energy"`` (∫κ²ds of the result).
 
-    ``csv``/``svg``/``dxf``: the result curve (:mod:`planner.export`; DXF needs the ``dxf``
+    ``csv``/``svg``/``dxf``: the result curve (:mod:`planner.curves.export`; DXF needs the ``dxf``
     extra). ``plot``: a PNG of every Newton iterate and the result, beside curvature
     against arc length (:func:`planner.plots.plot_comparison`). ``damped`` overrides
     ``problem.damped``.
     """
-    from planner import export
+    from planner.curves import export
     from planner.curves import fairness
 
     result = solve_problem(problem, damped=damped)

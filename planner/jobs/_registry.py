@@ -9,8 +9,8 @@ from __future__ import annotations
 from planner.config import CellConfig
 from planner.errors import ConfigError
 from planner.jobs._protocol import Job
-from planner.jobs.blade._job import BLADE
-from planner.jobs.wire._job import WIRE
+from planner.jobs.blade import BLADE
+from planner.jobs.wire import WIRE
 
 #: Every job, by kind.
 JOBS: dict[str, Job] = {job.kind: job for job in (WIRE, BLADE)}

@@ -4,8 +4,9 @@ Public: :func:`plan_blade`, :func:`write_plan`, :func:`summary`, :class:`BladePl
 :func:`tool_path`, :func:`lead_heading`.
 """
 
+from planner.jobs.blade._job import BLADE
 from planner.jobs.blade._output import summary, write_plan
 from planner.jobs.blade._plan import lead_heading, plan_blade, tool_path
 from planner.jobs.blade._types import SEGMENTS, BladePlan
 
-__all__ = ["SEGMENTS", "BladePlan", "lead_heading", "plan_blade", "summary", "tool_path", "write_plan"]
+__all__ = ["BLADE", "SEGMENTS", "BladePlan", "lead_heading", "plan_blade", "summary", "tool_path", "write_plan"]

@@ -83,7 +83,7 @@ from planner.jobs.wire._reach import check_reach
 from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
 from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
-from planner.rod._costate_chart import RodShapes, costates_from_shape, integrate
+from planner.rod import RodShapes, costates_from_shape, integrate
 from planner.types import FloatArray
 
 __all__ = ["costate_search", "follow", "interpolate_poses", "plan_wire", "step_times"]

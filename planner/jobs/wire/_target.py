@@ -50,7 +50,7 @@ from planner.jobs.wire._reach import check_reach
 from planner.jobs.wire._types import TargetFit
 from planner.motion.kinematics import PlanarArm
 from planner.outputs import Staging, staged
-from planner.rod._costate_chart import costates_from_shape, integrate
+from planner.rod import costates_from_shape, integrate
 from planner.types import FloatArray
 
 
