@@ -1,51 +1,17 @@
 """Time parametrisation of a joint-space path under velocity and acceleration limits.
 
 :func:`parametrize` turns waypoints q_k (N, dof) into a :class:`JointTrajectory` sampled at
-``rate_hz`` that follows the geometric path through them, starts and ends at rest and
-keeps |q̇_j| ≤ vmax_j, |q̈_j| ≤ amax_j for every joint and, optionally, a tool speed
-≤ ``tool_speed``: either the path speed ṡ itself, or, given ``tool_speed_of(q, q̇)`` (e.g.
-the tool point's speed |J(q) q̇| of an arm), the tool's true speed.
+``rate_hz`` along the not-a-knot cubic spline through them (:func:`path_spline`), starting and
+ending at rest, with |q̇_j| ≤ vmax_j and |q̈_j| ≤ amax_j for every joint and, optionally, position
+limits and a cap ``tool_speed`` on the path speed ṡ or, given ``tool_speed_of(q, q̇)`` (e.g.
+|J(q) q̇|), on the tool's true speed. The profile is that of TOPP-RA's two reachability passes
+(Pham & Pham 2018) in closed form on a grid holding every waypoint; the *sampled* output is checked
+against the true limits (:func:`check_limits`), the limits are shrunk locally where a sample exceeds
+them, and :class:`~planner.errors.LimitError` is raised after a few attempts.
 
-Method
-------
-The path is the C² cubic spline q(s) (scipy ``CubicSpline``, not-a-knot ends) through the
-waypoints at path parameters s_k (``path_s``, e.g. tool arc length in mm; by default the
-cumulative joint-space distance in rad). With x = ṡ² and u = s̈,
-
-    q̇ = q'(s) ṡ,        q̈ = q''(s) x + q'(s) u,
-
-so the limits are, at each s, linear in (x, u): x ≤ (vmax_j / |q'_j|)², x ≤ (tool_speed / ρ)²
-with ρ(s) = tool_speed_of(q(s), q'(s)) the tool's speed per unit ṡ (ρ = 1 without
-``tool_speed_of``), and
--amax_j ≤ q''_j x + q'_j u ≤ amax_j, i.e. u ∈ [-w_j - r_j x, w_j - r_j x] with
-w_j = amax_j / |q'_j|, r_j = q''_j / q'_j. On a grid s_0 < ... < s_M (uniform, plus the waypoints) with u
-constant on each interval (x_{i+1} = x_i + 2 Δ u_i), every interval must satisfy the
-acceleration limits at both of its ends (at s_i with x_i and at s_{i+1} with x_{i+1},
-toppra's "interpolation" discretisation; both are linear in (x_i, u_i)). The time-optimal
-profile is then found by the classical two passes of reachability analysis (TOPP-RA,
-Pham & Pham 2018; here in closed form, as each step is a one-dimensional problem):
-
-1. backward: K_M = 0 and K_i = the largest x ≤ MVC_i from which some admissible u_i
-   reaches [0, K_{i+1}] (the maximum velocity curve MVC combines the velocity limits,
-   the tool speed and the requirement that the u-interval be non-empty);
-2. forward: x_0 = 0 and x_{i+1} = min(x_i + 2 Δ u_max(i, x_i), K_{i+1}).
-
-Every step is then admissible at its two grid points. Between grid points the limits are
-met to O(Δ²); the joint limits are shrunk by a small ``margin`` and the *sampled* output is
-checked against the true limits (joints and tool speed). If a sample exceeds them, the
-margin of what was exceeded is increased on the grid intervals of the offending samples
-only and the profile recomputed; after a few attempts :class:`~planner.errors.LimitError`
-is raised. The path ends at rest at time T, generally between two samples; the arm then
-waits there, so the last sample (the first at or after T) is exactly at the end of the
-path, at rest.
-
-Why the tool's true speed: when s is the tool's arc length at the waypoints only, the
-tool point of the joint spline q(s) moves |dp/ds| = ρ(s) ≠ 1 mm per mm of s between
-them (for an arm with poses a few mm apart, ρ - 1 is of order 1e-3), so capping ṡ alone
-would let the tool run faster than ``tool_speed`` by that much. The cap at each grid point
-uses the largest ρ on the two grid intervals next to it (see :func:`_interval_max_rate`),
-so it holds between grid points too, not only on them (to the variation of ρ between
-the ends and the midpoint of an interval, where it is evaluated).
+Units: rad, rad/s, rad/s², s; ``path_s`` in its own unit (e.g. the tool's arc length, mm; by
+default the cumulative joint-space distance, rad), ``tool_speed`` in that unit per second (or in
+the unit of ``tool_speed_of``). Derivation and why the tool's true speed: ``docs/timing.md``.
 """
 
 from __future__ import annotations

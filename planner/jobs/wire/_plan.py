@@ -1,63 +1,18 @@
-"""The wire job: two arms move an elastic wire quasi-statically from one shape to another.
+"""The wire job's planner: two arms move an elastic wire quasi-statically from one shape to another.
 
-Conventions
------------
-*Wire poses* (``[job]`` of ``wire_cell.toml``): the clamp position and the wire's tangent
-there, pointing along the wire from the left (start) gripper to the right (end) one.
+:func:`plan_wire` checks the start and goal, then takes ``job.steps`` quasi-static steps: each is a
+GNB equilibrium (:func:`planner.gnb.solve`, warm-started by continuation) verified stable, elastic,
+free of crossings and of snap-through jumps, with both tool poses reachable on a continuous elbow
+branch. When the straight interpolation of the gripper poses fails, it searches the chart of the
+wire's base costates (:mod:`planner.rod`). The joint path (with ``compensate_servo_load``, beside it
+the servo commands of :mod:`planner.jobs.wire._compensation`) is time-parametrised as one path by
+:func:`planner.motion.timing.parametrize`.
 
-*Tool frames* (the end of each arm's last link, heading = base heading + Σ joints, see
-:mod:`planner.motion.kinematics`): the clamp point is the tool point and the tool's x-axis (the
-direction from the wrist joint to the clamp) points **into the wire** at both grippers.
-The gripper body is on the far side of the clamp, behind the wire's end. Hence
-
-* left tool pose  = (x_start, y_start, θ_start)        — the wire leaves along +x_tool;
-* right tool pose = (x_end,   y_end,   θ_end + π)      — the wire arrives along −x_tool,
-  i.e. it also leaves the right clamp along +x_tool.
-
-A MuJoCo gripper therefore puts its clamp at the tool point with its jaws along the tool's
-x-axis, holding a wire that extends along +x_tool.
-
-Planning
---------
-First the start and goal poses are checked: grippers closer than the wire's length, both
-tool poses reachable, the start equilibrium stable and elastic (the goal's too, when the
-straight interpolation fails) — so impossible requests fail before any continuation.
-Then ``job.steps`` quasi-static steps: at each one the wire is the GNB equilibrium
-(:func:`planner.gnb.solve`, warm-started from the secant prediction of the previous two
-steps — continuation) and must
-be verified stable (GNB's second-variation criterion: the margin above its error estimate;
-a margin within its error of zero is refused like a negative one), elastic (max |κ|·r below the yield strain),
-free of self-crossings, of crossings with the arms' links and of jumps (a warm start that
-lands far from the previous shape is a snap-through), with both tool poses reachable on a
-continuous elbow branch inside the joint limits. The first attempt moves both grippers
-along the straight interpolation of their poses. If a step fails, the planner searches in
-the chart of the wire's base costates (:mod:`planner.rod._costate_chart`, Bretl & McCarthy): the
-left gripper keeps its straight path, the costates go from the start shape's to the goal
-shape's along a straight line or, failing that, through one via point; the right
-gripper's poses follow by integration. Costate paths are screened for stability, strain
-and self-crossings in one vectorised integration before the GNB continuation re-checks
-everything. When nothing works, :class:`~planner.errors.InfeasibleError` names the step
-and the reason of each attempt.
-
-Streaming
----------
-The servos are springs under the wire's end loads and trail a ramp (:mod:`planner.motion.servo_dynamics`).
-With ``[job] compensate_servo_load`` (default) each step's servo goals are
-``command = q − τ_ext/kp`` (:mod:`planner.jobs.wire._compensation`), which holds the arms at the
-planned ``q``. The commands of both arms (6 joints) and the joint path the arms will follow
-are time-parametrised as one path (:func:`planner.motion.timing.parametrize`: joint velocity,
-acceleration and position limits on both, ``max_gripper_speed`` on all four grippers),
-which keeps the two arms synchronised. The commands lead the arms by the servos' lag
-``b/kp`` plus half a streaming period: a step's ``time`` (when the arms pass it) is that
-much after the command passes it, and the trajectory ends holding the last command until
-the arms arrive. Without the compensation the trajectory goes through the planned ``q``
-and the times are its own.
-``WirePlan.trajectory`` is what to stream, to the servos or the simulation alike.
-
-:func:`write_plan` and :func:`summary` (from :mod:`planner.jobs.wire._output`) write the files and
-give the numbers of a plan; :mod:`planner.jobs.wire._target` is the target-shape mode.
-
-Units: mm, rad, s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
+Conventions: a wire pose is the clamp position and the wire's tangent there, pointing from the left
+(start) gripper to the right (end) one; the tool's x-axis points into the wire at both grippers, so
+the right tool pose is the wire's end pose turned by π (:func:`~planner.jobs.wire.tool_poses`).
+Units: mm, rad (counter-clockwise from +x), s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
+Derivation: ``docs/wire_job.md``.
 """
 
 from __future__ import annotations
