@@ -10,7 +10,7 @@ the servo commands of :mod:`planner.jobs.wire._compensation`) is time-parametris
 
 Conventions: a wire pose is the clamp position and the wire's tangent there, pointing from the left
 (start) gripper to the right (end) one; the tool's x-axis points into the wire at both grippers, so
-the right tool pose is the wire's end pose turned by π (:func:`~planner.jobs.wire.tool_poses`).
+the right tool pose is the wire's end pose turned by π (the one rule: :mod:`planner.clamps`).
 Units: mm, rad (counter-clockwise from +x), s; EI in N·mm²; energies in N·mm (½∫EIκ²ds).
 Derivation: ``docs/wire_job.md``.
 """
