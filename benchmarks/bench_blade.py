@@ -20,13 +20,13 @@ import statistics
 import time
 
 import numpy as np
+from bench_timing import toppra_run  # run as a script, benchmarks/ is on sys.path
 from scipy.optimize import brentq
 
-from bench_timing import toppra_run  # run as a script, benchmarks/ is on sys.path
 from planner import cbs
-from planner.jobs import blade
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.geometry import Pose
+from planner.jobs import blade
 
 #: Target: the whole job in at most this many times toppra's parametrisation of its joint path.
 TARGET_RATIO = 20.0
@@ -49,8 +49,13 @@ def bench_config() -> CellConfig:
     base = load_config(builtin_config_dir() / "blade_cell.toml")
     amplitude = brentq(lambda a: contour_length(a) - CONTOUR_MM, 100.0, 400.0, xtol=1e-6)
     arm = dataclasses.replace(base.arms[0], base=Pose(0.0, -1100.0, math.pi / 2), links=(1000.0, 850.0, 100.0))
-    job = dataclasses.replace(base.job, points=tuple(map(tuple, design_points(amplitude).tolist())),
-                              start_heading=HEADING, end_heading=HEADING, max_chord_error=0.1)
+    job = dataclasses.replace(
+        base.job,
+        points=tuple(map(tuple, design_points(amplitude).tolist())),
+        start_heading=HEADING,
+        end_heading=HEADING,
+        max_chord_error=0.1,
+    )
     return dataclasses.replace(base, name="bench_2m_cut", arms=(arm,), job=job)
 
 
@@ -75,22 +80,28 @@ def main() -> None:
         stages.append(plan.report["timing_s"])
         peers.append(toppra_seconds(plan))
     rep = plan.report
-    print(f"contour {rep['contour']['length_mm']:.1f} mm, {rep['poses']['count']} tool poses, chord bound "
-          f"{rep['poses']['max_chord_bound_mm']:.4f} mm (allowed {rep['poses']['max_chord_error_mm']} mm), followed "
-          f"within {rep['followed_path']['max_deviation_mm']:.4f} mm; trajectory {plan.trajectory.duration:.2f} s, "
-          f"{len(plan.trajectory)} samples at {plan.trajectory.rate_hz:g} Hz, feed {rep['feed']['feed_speed_mm_s']} mm/s")
+    print(
+        f"contour {rep['contour']['length_mm']:.1f} mm, {rep['poses']['count']} tool poses, chord bound "
+        f"{rep['poses']['max_chord_bound_mm']:.4f} mm (allowed {rep['poses']['max_chord_error_mm']} mm), followed "
+        f"within {rep['followed_path']['max_deviation_mm']:.4f} mm; trajectory {plan.trajectory.duration:.2f} s, "
+        f"{len(plan.trajectory)} samples at {plan.trajectory.rate_hz:g} Hz, feed {rep['feed']['feed_speed_mm_s']} mm/s"
+    )
     print("\n| stage | median [ms] |")
     print("|---|---:|")
     for key in stages[0]:
         print(f"| {key} | {1e3 * statistics.median(s[key] for s in stages):.1f} |")
     total = statistics.median(totals)
     peer = statistics.median(peers)
-    print(f"\nplan_blade, 2 m contour at 0.1 mm: median {1e3 * total:.1f} ms over {REPEAT} runs = "
-          f"{total / peer:.2f} x toppra's {1e3 * peer:.1f} ms; target <= {TARGET_RATIO:g} x: "
-          f"{'met' if total / peer <= TARGET_RATIO else 'MISSED'}")
+    print(
+        f"\nplan_blade, 2 m contour at 0.1 mm: median {1e3 * total:.1f} ms over {REPEAT} runs = "
+        f"{total / peer:.2f} x toppra's {1e3 * peer:.1f} ms; target <= {TARGET_RATIO:g} x: "
+        f"{'met' if total / peer <= TARGET_RATIO else 'MISSED'}"
+    )
     time_stage = statistics.median(s["time_parametrisation"] for s in stages)
-    print(f"time parametrisation {1e3 * time_stage:.1f} ms (with feed cap, sampled checks) vs toppra "
-          f"{1e3 * peer:.1f} ms (joint limits only) on the same joint path: ratio {time_stage / peer:.2f}")
+    print(
+        f"time parametrisation {1e3 * time_stage:.1f} ms (with feed cap, sampled checks) vs toppra "
+        f"{1e3 * peer:.1f} ms (joint limits only) on the same joint path: ratio {time_stage / peer:.2f}"
+    )
 
 
 if __name__ == "__main__":

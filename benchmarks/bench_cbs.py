@@ -46,8 +46,12 @@ def clothoid_energy(c: Clothoid) -> float:
 
 def two_point_cases() -> list[tuple[str, tuple[float, float, float, float, float, float]]]:
     d = math.radians
-    cases = [("Task 1", (0, 0, d(90), 150, 0, d(-90))), ("Task 2", (0, 0, d(60), 150, 0, d(-60))),
-             ("Task 3", (0, 0, d(-60), 150, 150, d(-60))), ("Task 4", (0, 0, d(60), 150, -150, 0.0))]
+    cases = [
+        ("Task 1", (0, 0, d(90), 150, 0, d(-90))),
+        ("Task 2", (0, 0, d(60), 150, 0, d(-60))),
+        ("Task 3", (0, 0, d(-60), 150, 150, d(-60))),
+        ("Task 4", (0, 0, d(60), 150, -150, 0.0)),
+    ]
     rng = np.random.default_rng(7)
     for i in range(20):
         x1, y1 = rng.uniform(-200, 200, 2)
@@ -72,15 +76,21 @@ def bench_two_points(repeat: int) -> None:
         theirs.append(t_p)
         worst_l, worst_e = max(worst_l, dl), max(worst_e, de)
         if not name.startswith("random") or name == "random 0":
-            print(f"| {name} | {t_c * 1e3:.3f} | {t_p * 1e3:.4f} | {t_c / t_p:.0f} | {dl:.1e} | {de:.1e} "
-                  f"| {r.imaginary_points} | {r.iterations} |")
+            print(
+                f"| {name} | {t_c * 1e3:.3f} | {t_p * 1e3:.4f} | {t_c / t_p:.0f} | {dl:.1e} | {de:.1e} "
+                f"| {r.imaginary_points} | {r.iterations} |"
+            )
     m_c, m_p = statistics.median(ours), statistics.median(theirs)
-    print(f"| **all {len(ours)} (median)** | **{m_c * 1e3:.3f}** | {m_p * 1e3:.4f} | {m_c / m_p:.0f} "
-          f"| max {worst_l:.1e} | max {worst_e:.1e} | | |")
+    print(
+        f"| **all {len(ours)} (median)** | **{m_c * 1e3:.3f}** | {m_p * 1e3:.4f} | {m_c / m_p:.0f} "
+        f"| max {worst_l:.1e} | max {worst_e:.1e} | | |"
+    )
     ratio = m_c / m_p
-    print(f"\nslowest case {max(ours) * 1e3:.3f} ms; two-point median {m_c * 1e3:.3f} ms = {ratio:.0f} x "
-          f"pyclothoids' {m_p * 1e3:.4f} ms; target <= {TWO_POINT_RATIO:g} x: "
-          f"{'met' if ratio <= TWO_POINT_RATIO else 'MISSED'}\n")
+    print(
+        f"\nslowest case {max(ours) * 1e3:.3f} ms; two-point median {m_c * 1e3:.3f} ms = {ratio:.0f} x "
+        f"pyclothoids' {m_p * 1e3:.4f} ms; target <= {TWO_POINT_RATIO:g} x: "
+        f"{'met' if ratio <= TWO_POINT_RATIO else 'MISSED'}\n"
+    )
 
 
 def meander(n: int) -> np.ndarray:
@@ -95,14 +105,18 @@ def g1_chain(pts: np.ndarray, h0: float, h1: float) -> list[Clothoid]:
     lens = np.hypot(d[:, 0], d[:, 1])
     psi = np.angle(np.exp(1j * (ang[1:] - ang[:-1])))
     head = np.concatenate([[h0], ang[:-1] + psi * lens[:-1] / (lens[:-1] + lens[1:]), [h1]])
-    return [Clothoid.G1Hermite(pts[i, 0], pts[i, 1], head[i], pts[i + 1, 0], pts[i + 1, 1], head[i + 1])
-            for i in range(len(pts) - 1)]
+    return [
+        Clothoid.G1Hermite(pts[i, 0], pts[i, 1], head[i], pts[i + 1, 0], pts[i + 1, 1], head[i + 1])
+        for i in range(len(pts) - 1)
+    ]
 
 
 def bench_many_points(sizes: tuple[int, ...]) -> None:
     print("## 2. Through n real points (meander, clamped ends)\n")
-    print("| n | CBS ms | CBS us/point | growth x (per 10x n) | imaginary pts | output samples "
-          "| G1 chain ms (pyclothoids) | ratio | E CBS (G2) / E G1 chain |")
+    print(
+        "| n | CBS ms | CBS us/point | growth x (per 10x n) | imaginary pts | output samples "
+        "| G1 chain ms (pyclothoids) | ratio | E CBS (G2) / E G1 chain |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     prev = None
     ratio_1000 = None
@@ -117,11 +131,15 @@ def bench_many_points(sizes: tuple[int, ...]) -> None:
         prev = t_c
         if n == 1000:
             ratio_1000 = t_c / t_p
-        print(f"| {n} | {t_c * 1e3:.2f} | {t_c / n * 1e6:.1f} | {growth} | {r.imaginary_points} | {len(r.s)} "
-              f"| {t_p * 1e3:.2f} | {t_c / t_p:.2f} | {r.bending_energy / e_chain:.3f} |")
+        print(
+            f"| {n} | {t_c * 1e3:.2f} | {t_c / n * 1e6:.1f} | {growth} | {r.imaginary_points} | {len(r.s)} "
+            f"| {t_p * 1e3:.2f} | {t_c / t_p:.2f} | {r.bending_energy / e_chain:.3f} |"
+        )
     if ratio_1000 is not None:
-        print(f"\n1000 points: {ratio_1000:.2f} x the G1 chain; target <= {THOUSAND_POINT_RATIO:g} x: "
-              f"{'met' if ratio_1000 <= THOUSAND_POINT_RATIO else 'MISSED'}\n")
+        print(
+            f"\n1000 points: {ratio_1000:.2f} x the G1 chain; target <= {THOUSAND_POINT_RATIO:g} x: "
+            f"{'met' if ratio_1000 <= THOUSAND_POINT_RATIO else 'MISSED'}\n"
+        )
 
 
 def bench_seed_scheme(Ns: tuple[int, ...]) -> None:
@@ -144,38 +162,61 @@ def bench_seed_scheme(Ns: tuple[int, ...]) -> None:
         graph = 0.5 * (M / (1 + step.theta_in**2) ** 1.5 + M / (1 + step.theta_out**2) ** 1.5)
         p0, p1, p2 = xy[:-2], xy[1:-1], xy[2:]
         cross = (p1 - p0)[:, 0] * (p2 - p0)[:, 1] - (p1 - p0)[:, 1] * (p2 - p0)[:, 0]
-        circle = np.concatenate([[r.curvature[0]], 2 * cross / (np.hypot(*(p1 - p0).T) * np.hypot(*(p2 - p1).T)
-                                                                * np.hypot(*(p2 - p0).T)), [r.curvature[-1]]])
+        circle = np.concatenate(
+            [
+                [r.curvature[0]],
+                2 * cross / (np.hypot(*(p1 - p0).T) * np.hypot(*(p2 - p1).T) * np.hypot(*(p2 - p0).T)),
+                [r.curvature[-1]],
+            ]
+        )
 
         def energy(k: np.ndarray) -> float:
             return float(np.sum(np.diff(r.s) * (k[:-1] ** 2 + k[:-1] * k[1:] + k[1:] ** 2)) / 3)
 
-        rows.append((N, r.length / L_ref - 1, r.bending_energy / E_ref - 1,
-                     np.max(np.abs(r.curvature - k_exact)) / kmax,
-                     {"raw M": energy(M) / E_ref - 1, "graph W''/(1+W'^2)^1.5": energy(graph) / E_ref - 1,
-                      "M l/l_arc (used)": energy(r.curvature) / E_ref - 1,
-                      "3-point circle": energy(circle) / E_ref - 1},
-                     {"raw M": np.max(np.abs(M - k_exact)) / kmax,
-                      "graph W''/(1+W'^2)^1.5": np.max(np.abs(graph - k_exact)) / kmax,
-                      "M l/l_arc (used)": np.max(np.abs(r.curvature - k_exact)) / kmax,
-                      "3-point circle": np.max(np.abs(circle - k_exact)[1:-1]) / kmax}))
+        rows.append(
+            (
+                N,
+                r.length / L_ref - 1,
+                r.bending_energy / E_ref - 1,
+                np.max(np.abs(r.curvature - k_exact)) / kmax,
+                {
+                    "raw M": energy(M) / E_ref - 1,
+                    "graph W''/(1+W'^2)^1.5": energy(graph) / E_ref - 1,
+                    "M l/l_arc (used)": energy(r.curvature) / E_ref - 1,
+                    "3-point circle": energy(circle) / E_ref - 1,
+                },
+                {
+                    "raw M": np.max(np.abs(M - k_exact)) / kmax,
+                    "graph W''/(1+W'^2)^1.5": np.max(np.abs(graph - k_exact)) / kmax,
+                    "M l/l_arc (used)": np.max(np.abs(r.curvature - k_exact)) / kmax,
+                    "3-point circle": np.max(np.abs(circle - k_exact)[1:-1]) / kmax,
+                },
+            )
+        )
     print("| N | dL/L | order | dE/E | order | max dkappa / max kappa | order |")
     print("|---|---|---|---|---|---|---|")
     for i, (N, dl, de, dk, _, _) in enumerate(rows):
-        o = ["", "", ""] if i == 0 else [f"{math.log2(abs(rows[i - 1][j] / v)):.2f}"
-                                         for j, v in ((1, dl), (2, de), (3, dk))]
+        o = (
+            ["", "", ""]
+            if i == 0
+            else [f"{math.log2(abs(rows[i - 1][j] / v)):.2f}" for j, v in ((1, dl), (2, de), (3, dk))]
+        )
         print(f"| {N} | {dl:+.2e} | {o[0]} | {de:+.2e} | {o[1]} | {dk:.2e} | {o[2]} |")
     names = list(rows[0][4])
-    print("\nCurvature formula on the same converged polygons: bending-energy error dE/E "
-          "(pointwise max dkappa / max kappa in brackets)\n")
+    print(
+        "\nCurvature formula on the same converged polygons: bending-energy error dE/E "
+        "(pointwise max dkappa / max kappa in brackets)\n"
+    )
     print("| N | " + " | ".join(names) + " |")
     print("|---|" + "---|" * len(names))
     for N, *_, es, ks in rows:
         print(f"| {N} | " + " | ".join(f"{es[k]:+.2e} ({ks[k]:.1e})" for k in names) + " |")
     r = cbs.solve([Pose(0, 0, a), Pose(150, 150, a)], finish="cbs")
-    print(f"\nSeed settings (theta_max = pi/30, insertion on): {r.imaginary_points} imaginary points, "
-          f"dL/L = {r.length / L_ref - 1:+.2e}, dE/E = {r.bending_energy / E_ref - 1:+.2e} "
-          f"(the seed's own Table 3 CBS energy 0.1286 is {0.1286 / E_ref - 1:+.2%} off).\n")
+    print(
+        f"\nSeed settings (theta_max = pi/30, insertion on): {r.imaginary_points} imaginary points, "
+        f"dL/L = {r.length / L_ref - 1:+.2e}, dE/E = {r.bending_energy / E_ref - 1:+.2e} "
+        f"(the seed's own Table 3 CBS energy 0.1286 is {0.1286 / E_ref - 1:+.2%} off).\n"
+    )
 
 
 def main() -> None:

@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 import scipy.interpolate as si
+from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import quad
 
-from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from planner.curves import fairness
 from planner.curves.bezier import Bezier, cubic_between
 from planner.curves.bspline import BSpline
@@ -31,8 +31,15 @@ def main() -> None:
     b = Bezier(pts)
     ref = si.BSpline(np.repeat([0.0, 1.0], 4), pts, 3)
     diff = np.abs(b.evaluate(u) - ref(u)).max()
-    rows.append(("cubic Bézier, 10k points", median_time(lambda: b.evaluate(u)), "scipy BSpline",
-                 median_time(lambda: ref(u)), diff))
+    rows.append(
+        (
+            "cubic Bézier, 10k points",
+            median_time(lambda: b.evaluate(u)),
+            "scipy BSpline",
+            median_time(lambda: ref(u)),
+            diff,
+        )
+    )
 
     # 2. cubic B-spline, 50 control points, 10k points, value + 2nd derivative
     cp = rng.normal(size=(50, 2))
@@ -40,9 +47,15 @@ def main() -> None:
     refs = si.BSpline(s.knots, cp, 3)
     uu = np.linspace(*s.domain, 10_000)
     diff = max(np.abs(s.derivative(uu, k) - refs(uu, nu=k)).max() for k in (0, 2))
-    rows.append(("B-spline k=4, 50 ctrl, 10k pts, x and x''",
-                 median_time(lambda: (s.evaluate(uu), s.derivative(uu, 2))), "scipy BSpline",
-                 median_time(lambda: (refs(uu), refs(uu, nu=2))), diff))
+    rows.append(
+        (
+            "B-spline k=4, 50 ctrl, 10k pts, x and x''",
+            median_time(lambda: (s.evaluate(uu), s.derivative(uu, 2))),
+            "scipy BSpline",
+            median_time(lambda: (refs(uu), refs(uu, nu=2))),
+            diff,
+        )
+    )
 
     # 3. natural cubic spline through 1000 points (build + evaluate 10k)
     data = np.cumsum(rng.uniform(0.1, 1.0, (1000, 2)), axis=0)
@@ -55,8 +68,15 @@ def main() -> None:
     def theirs() -> np.ndarray:
         return si.CubicSpline(t, data, bc_type="natural")(tq)
 
-    rows.append(("natural spline, 1000 pts, build + 10k evals", median_time(ours), "scipy CubicSpline",
-                 median_time(theirs), np.abs(ours() - theirs()).max()))
+    rows.append(
+        (
+            "natural spline, 1000 pts, build + 10k evals",
+            median_time(ours),
+            "scipy CubicSpline",
+            median_time(theirs),
+            np.abs(ours() - theirs()).max(),
+        )
+    )
 
     # 4. bending energy of the seed's BZ 110 to 1e-10 vs scipy quad on the closed form
     bz = cubic_between(Pose(0, 0, math.pi / 2), Pose(150, 0, -math.pi / 2), 110, 110)
@@ -70,8 +90,15 @@ def main() -> None:
     def quad_energy() -> float:
         return quad(integrand, 0, 1, epsabs=0, epsrel=1e-10)[0]
 
-    rows.append(("bending energy of BZ 110 (rtol 1e-10)", median_time(lambda: fairness.bending_energy(bz), 50),
-                 "scipy quad", median_time(quad_energy, 50), abs(fairness.bending_energy(bz) - quad_energy())))
+    rows.append(
+        (
+            "bending energy of BZ 110 (rtol 1e-10)",
+            median_time(lambda: fairness.bending_energy(bz), 50),
+            "scipy quad",
+            median_time(quad_energy, 50),
+            abs(fairness.bending_energy(bz) - quad_energy()),
+        )
+    )
 
     print_side_by_side(rows, "case")
 

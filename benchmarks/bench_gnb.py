@@ -19,13 +19,13 @@ import math
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import solve_bvp
 
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import gnb
 from planner.geometry import Pose
 
@@ -66,8 +66,7 @@ def _interleaved_medians(fns: list[Callable[[], object]], repeat: int) -> list[f
 def _rhs(_s: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Nondimensional rod (length 1, EI 1): x, y, θ, m, n_x, n_y."""
     x, y, th, m, nx, ny = z
-    return np.vstack([np.cos(th), np.sin(th), m, nx * np.sin(th) - ny * np.cos(th),
-                      np.zeros_like(x), np.zeros_like(x)])
+    return np.vstack([np.cos(th), np.sin(th), m, nx * np.sin(th) - ny * np.cos(th), np.zeros_like(x), np.zeros_like(x)])
 
 
 def _bvp(s: Pose, e: Pose, L: float, th_end: float, mesh: np.ndarray, z0: np.ndarray, tol: float = TOL):
@@ -76,6 +75,7 @@ def _bvp(s: Pose, e: Pose, L: float, th_end: float, mesh: np.ndarray, z0: np.nda
 
     def bc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.array([a[0], a[1], a[2] - s.heading, b[0] - dx, b[1] - dy, b[2] - th_end])
+
     sol = solve_bvp(_rhs, bc, mesh, z0, tol=tol, bc_tol=tol, max_nodes=100_000)
     if sol.status != 0:
         raise RuntimeError(f"solve_bvp failed: {sol.message}")
@@ -112,26 +112,38 @@ def main() -> None:
         rs.RTOL = rs.ATOL = 1e-10
         neighbour = gnb.solve(s, e, L - 1.0, tol=TOL)
 
-        t_cold, t_warm, t_cold_ns, t_warm_ns = _interleaved_medians([
-            lambda: gnb.solve(s, e, L, tol=TOL),
-            lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour),
-            lambda: gnb.solve(s, e, L, tol=TOL, stability=False),
-            lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False)], GNB_REPEAT)
+        t_cold, t_warm, t_cold_ns, t_warm_ns = _interleaved_medians(
+            [
+                lambda: gnb.solve(s, e, L, tol=TOL),
+                lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour),
+                lambda: gnb.solve(s, e, L, tol=TOL, stability=False),
+                lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour, stability=False),
+            ],
+            GNB_REPEAT,
+        )
         err_gnb = abs(w.bending_energy - ref.quality) / ref.quality
 
         mesh, z0 = _arc_guess(s, th_end)
         try:
             bvp = _bvp(s, e, L, th_end, mesh, z0)
             t_bvp = median_time(lambda: _bvp(s, e, L, th_end, mesh, z0), 5)
-        except RuntimeError:                 # the arc (straight for zero turning) is too far off
+        except RuntimeError:  # the arc (straight for zero turning) is too far off
             t_bvp = float("nan")
         # warm: from the neighbour's solution (itself reached from the GNB shape if the arc fails)
         sg = (w.s - w.s[0]) / L
-        seed = np.vstack([(w.x - s.x) / L, (w.y - s.y) / L, w.heading, w.curvature * L,
-                          np.full_like(sg, -w.force[0] * L**2), np.full_like(sg, -w.force[1] * L**2)])
+        seed = np.vstack(
+            [
+                (w.x - s.x) / L,
+                (w.y - s.y) / L,
+                w.heading,
+                w.curvature * L,
+                np.full_like(sg, -w.force[0] * L**2),
+                np.full_like(sg, -w.force[1] * L**2),
+            ]
+        )
         bvp_prev = _bvp(s, e, L - 1.0, th_end, sg, seed)
         warm_z = bvp_prev.y.copy()
-        warm_z[:2] *= (L - 1.0) / L          # positions / L: rescale to the new length
+        warm_z[:2] *= (L - 1.0) / L  # positions / L: rescale to the new length
         warm_z[3:] *= np.array([[L / (L - 1.0)], [(L / (L - 1.0)) ** 2], [(L / (L - 1.0)) ** 2]])
         bvp = _bvp(s, e, L, th_end, bvp_prev.x, warm_z)
         t_bvp_w = median_time(lambda: _bvp(s, e, L, th_end, bvp_prev.x, warm_z), 5)
@@ -148,31 +160,55 @@ def main() -> None:
         prev = rs.solve_clamped(start, end, L - 1.0, end_theta=th_end)
         costates = (prev.m[0], prev.nx[0], prev.ny[0])
         t_sh = median_time(lambda: rs.solve_clamped(start, end, L, end_theta=th_end, samples=2), 3)
-        t_sh_w = median_time(lambda: rs.solve_clamped(start, end, L, end_theta=th_end, guess=costates,
-                                                      samples=2), 5)
+        t_sh_w = median_time(lambda: rs.solve_clamped(start, end, L, end_theta=th_end, guess=costates, samples=2), 5)
         sh = rs.solve_clamped(start, end, L, end_theta=th_end)
         err_sh = abs(sh.quality - ref.quality) / ref.quality
-        rows.append((label, t_cold, t_warm, t_cold_ns, t_warm_ns, err_gnb, t_bvp, t_bvp_w, err_bvp,
-                     len(bvp.x), t_sh, t_sh_w, err_sh, t_loose, err_loose))
+        rows.append(
+            (
+                label,
+                t_cold,
+                t_warm,
+                t_cold_ns,
+                t_warm_ns,
+                err_gnb,
+                t_bvp,
+                t_bvp_w,
+                err_bvp,
+                len(bvp.x),
+                t_sh,
+                t_sh_w,
+                err_sh,
+                t_loose,
+                err_loose,
+            )
+        )
 
-    print("| problem | GNB cold ms | GNB warm ms | (no stability: cold / warm) | GNB energy err "
-          "| solve_bvp cold ms | warm ms | nodes | energy err | shooting cold ms | warm ms | energy err "
-          "| bvp/GNB cold | bvp/GNB warm | solve_bvp tol 1e-6 warm ms (err) | ratio |")
+    print(
+        "| problem | GNB cold ms | GNB warm ms | (no stability: cold / warm) | GNB energy err "
+        "| solve_bvp cold ms | warm ms | nodes | energy err | shooting cold ms | warm ms | energy err "
+        "| bvp/GNB cold | bvp/GNB warm | solve_bvp tol 1e-6 warm ms (err) | ratio |"
+    )
     print("|" + "---|" * 16)
-    for (label, tc, tw, tcn, twn, eg, tb, tbw, eb, nb, ts, tsw, es, tl, el) in rows:
+    for label, tc, tw, tcn, twn, eg, tb, tbw, eb, nb, ts, tsw, es, tl, el in rows:
         bvp_cold = "fail" if math.isnan(tb) else f"{tb * 1e3:.1f}"
-        print(f"| {label} | {tc*1e3:.2f} | {tw*1e3:.2f} | {tcn*1e3:.2f} / {twn*1e3:.2f} | {eg:.1e} "
-              f"| {bvp_cold} | {tbw*1e3:.1f} | {nb} | {eb:.1e} | {ts*1e3:.0f} | {tsw*1e3:.0f} | {es:.1e} "
-              f"| {'-' if math.isnan(tb) else f'{tb/tc:.0f}x'} | {tbw/tw:.0f}x | {tl*1e3:.1f} ({el:.0e}) "
-              f"| {tl/tw:.1f}x |")
+        print(
+            f"| {label} | {tc * 1e3:.2f} | {tw * 1e3:.2f} | {tcn * 1e3:.2f} / {twn * 1e3:.2f} | {eg:.1e} "
+            f"| {bvp_cold} | {tbw * 1e3:.1f} | {nb} | {eb:.1e} | {ts * 1e3:.0f} | {tsw * 1e3:.0f} | {es:.1e} "
+            f"| {'-' if math.isnan(tb) else f'{tb / tc:.0f}x'} | {tbw / tw:.0f}x | {tl * 1e3:.1f} ({el:.0e}) "
+            f"| {tl / tw:.1f}x |"
+        )
     med = np.median(np.array([r[1:5] for r in rows]), axis=0) * 1e3
-    print(f"\nmedian over problems: GNB cold {med[0]:.2f} ms, warm {med[1]:.2f} ms "
-          f"(without the stability check: {med[2]:.2f} / {med[3]:.2f} ms); elements {gnb.DEFAULT_ELEMENTS}")
+    print(
+        f"\nmedian over problems: GNB cold {med[0]:.2f} ms, warm {med[1]:.2f} ms "
+        f"(without the stability check: {med[2]:.2f} / {med[3]:.2f} ms); elements {gnb.DEFAULT_ELEMENTS}"
+    )
     cold = [r[6] / r[1] for r in rows if not math.isnan(r[6])]
     warm = [r[7] / r[2] for r in rows]
     least = min(cold + warm)
-    print(f"smallest solve_bvp / GNB ratio: cold {min(cold, default=math.nan):.0f} x ({len(cold)} of {len(rows)} "
-          f"converged), warm {min(warm):.0f} x; target >= {BVP_RATIO:g} x: {'met' if least >= BVP_RATIO else 'MISSED'}")
+    print(
+        f"smallest solve_bvp / GNB ratio: cold {min(cold, default=math.nan):.0f} x ({len(cold)} of {len(rows)} "
+        f"converged), warm {min(warm):.0f} x; target >= {BVP_RATIO:g} x: {'met' if least >= BVP_RATIO else 'MISSED'}"
+    )
 
 
 if __name__ == "__main__":

@@ -17,15 +17,16 @@ import time
 from pathlib import Path
 
 from benchtools import median_time
+
 from drivers.base import stream
 from drivers.mujoco import MujocoDriver
 from planner import gnb
-from planner.jobs.blade import plan_blade
 from planner.config import load_config
 from planner.geometry import Pose
+from planner.jobs.blade import plan_blade
 from planner.jobs.wire import plan_wire
-from sim import wire as sw
 from planner.jobs.wire._evaluate import wire_distance
+from sim import wire as sw
 from sim.sample import SimSample
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,8 +36,10 @@ def main() -> None:
     config = load_config(ROOT / "configs" / "wire_cell.toml")
     wire = config.wire
     d = math.radians
-    cases = {"seed Task 1, L = 240": (Pose(0, 0, d(90)), Pose(150, 0, d(-90))),
-             "demo goal, L = 240": (Pose(20, 30, d(60)), Pose(160, 60, d(-60)))}
+    cases = {
+        "seed Task 1, L = 240": (Pose(0, 0, d(90)), Pose(150, 0, d(-90))),
+        "demo goal, L = 240": (Pose(20, 30, d(60)), Pose(160, 60, d(-60))),
+    }
     print("| equilibrium (240 mm music wire) | MuJoCo settle (ms) | steps | GNB solve (ms) | ratio | distance (mm) |")
     print("|---|---|---|---|---|---|")
     for name, (a, b) in cases.items():
@@ -55,14 +58,18 @@ def main() -> None:
         print(f"| {name} | {1e3 * t_mj:.1f} | {steps[0]} | {1e3 * t_gnb:.2f} | {t_mj / t_gnb:.0f}x | {dist:.4f} |")
 
     print()
-    print("| stream to MujocoDriver (realtime=False) | open: build + settle (s) | stream wall (s) | simulated (s) "
-          "| real-time factor of the stream |")
+    print(
+        "| stream to MujocoDriver (realtime=False) | open: build + settle (s) | stream wall (s) | simulated (s) "
+        "| real-time factor of the stream |"
+    )
     print("|---|---|---|---|---|")
     wplan = plan_wire(config)
     bconfig = load_config(ROOT / "configs" / "blade_cell.toml")
     bplan = plan_blade(bconfig)
-    jobs = {"wire job (6 joints + 40-edge wire)": (config, wplan.trajectory, dict(initial_wire=wplan.steps[0].shape)),
-            "blade job (3 joints)": (bconfig, bplan.trajectory, {})}
+    jobs = {
+        "wire job (6 joints + 40-edge wire)": (config, wplan.trajectory, dict(initial_wire=wplan.steps[0].shape)),
+        "blade job (3 joints)": (bconfig, bplan.trajectory, {}),
+    }
     for name, (cfg, traj, extra) in jobs.items():
         opens, walls = [], []
         for _ in range(3):

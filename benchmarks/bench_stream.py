@@ -35,9 +35,9 @@ import numpy as np
 from dynamixel_sdk import GroupSyncRead, GroupSyncWrite, PortHandler, Protocol2PacketHandler
 from dynamixel_sdk.robotis_def import COMM_SUCCESS
 
+from drivers import protocol2 as p2
 from drivers.base import stream
 from drivers.dynamixel import DynamixelDriver
-from drivers import protocol2 as p2
 from drivers.protocol2 import ADDR_GOAL_POSITION, ADDR_PRESENT_POSITION, u32
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.motion.trajectory import JointTrajectory
@@ -57,8 +57,12 @@ class EmulatorProcess:
     """The servo emulator in a child process; :meth:`bytes` asks it for its byte counters."""
 
     def __init__(self, ids: list[int], baud: int):
-        self.proc = subprocess.Popen([sys.executable, "-c", EMULATOR.format(ids=ids, baud=baud)],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", EMULATOR.format(ids=ids, baud=baud)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
         self.port = self.proc.stdout.readline().strip()
 
     def bytes(self) -> int:
@@ -88,8 +92,12 @@ def driver_run(config: CellConfig, emu: EmulatorProcess, rate: float, cycles: in
     drv = DynamixelDriver.from_config(config, emu.port, rate_hz=rate)
     marks: list[int] = []
     traj = sway(config, rate, cycles)
-    log = stream(drv, traj, config.joints,  # the bus bytes after the first and the last cycle
-                 progress=lambda stage, f: marks.append(emu.bytes()) if round(f * len(traj)) in (1, len(traj)) else None)
+    log = stream(
+        drv,
+        traj,
+        config.joints,  # the bus bytes after the first and the last cycle
+        progress=lambda stage, f: marks.append(emu.bytes()) if round(f * len(traj)) in (1, len(traj)) else None,
+    )
     return log, (marks[1] - marks[0]) / (log.cycles - 1)
 
 
@@ -119,8 +127,11 @@ def stock_sdk_rate(config: CellConfig, emu: EmulatorProcess, cycles: int) -> tup
 def codec_bytes_per_cycle(n_servos: int, hardware_check_every: int = 10) -> float:
     """The same cycle from the independent codec (no stuffing needed for these values)."""
     ids = bytes(range(1, n_servos + 1))
-    write = p2.packet(p2.BROADCAST_ID, p2.INST_SYNC_WRITE,
-                      bytes([ADDR_GOAL_POSITION, 0, 4, 0]) + b"".join(bytes([i]) + u32(2048) for i in ids))
+    write = p2.packet(
+        p2.BROADCAST_ID,
+        p2.INST_SYNC_WRITE,
+        bytes([ADDR_GOAL_POSITION, 0, 4, 0]) + b"".join(bytes([i]) + u32(2048) for i in ids),
+    )
     read = len(p2.packet(p2.BROADCAST_ID, p2.INST_SYNC_READ, bytes([ADDR_PRESENT_POSITION, 0, 4, 0]) + ids))
     position = read + n_servos * len(p2.status_packet(1, 0, u32(2048)))
     hardware = read + n_servos * len(p2.status_packet(1, 0, b"\x00"))
@@ -162,22 +173,32 @@ def main() -> None:
     bytes_per_cycle = med(per_cycle)
     delay_s = len(ids) * config.bus.return_delay_us * 1e-6
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    print(f"# streaming {len(ids)} servos on the emulator (median of {args.repeat} runs; "
-          f"return delay {config.bus.return_delay_us} us; load average {load} on {os.cpu_count()} CPUs)\n")
-    print(f"bytes per cycle on the wire: {bytes_per_cycle:.1f} counted by the emulator, "
-          f"{codec_bytes_per_cycle(len(ids)):.1f} from the packet sizes of drivers.protocol2\n")
+    print(
+        f"# streaming {len(ids)} servos on the emulator (median of {args.repeat} runs; "
+        f"return delay {config.bus.return_delay_us} us; load average {load} on {os.cpu_count()} CPUs)\n"
+    )
+    print(
+        f"bytes per cycle on the wire: {bytes_per_cycle:.1f} counted by the emulator, "
+        f"{codec_bytes_per_cycle(len(ids)):.1f} from the packet sizes of drivers.protocol2\n"
+    )
     print("| loop | cycles/s | p50 jitter (ms) | p99 jitter (ms) | vs driver |")
     print("|---|---|---|---|---|")
     driver_rate = med(fast)
-    print(f"| driver, as fast as possible (cycle time p50 {med(cycle_p50):.3f} ms, p99 {med(cycle_p99):.3f} ms) "
-          f"| {driver_rate:.0f} | - | - | 1.00 |")
+    print(
+        f"| driver, as fast as possible (cycle time p50 {med(cycle_p50):.3f} ms, p99 {med(cycle_p99):.3f} ms) "
+        f"| {driver_rate:.0f} | - | - | 1.00 |"
+    )
     print(f"| driver, 500 Hz real time | {med(rt_rate):.1f} | {med(p50):.3f} | {med(p99):.3f} | - |")
-    print(f"| stock SDK sync write + sync read ({stock_failed} failed cycles) | {med(stock):.0f} | - | - | "
-          f"{med(stock) / driver_rate:.2f} |")
+    print(
+        f"| stock SDK sync write + sync read ({stock_failed} failed cycles) | {med(stock):.0f} | - | - | "
+        f"{med(stock) / driver_rate:.2f} |"
+    )
     for baud in (1_000_000, 4_000_000):
         limit = 1.0 / (bytes_per_cycle * 10 / baud + delay_s)
-        print(f"| bus limit {baud / 1e6:.0f} Mbps ({bytes_per_cycle:.1f} bytes/cycle) | {limit:.0f} | - | - | "
-              f"{limit / driver_rate:.2f} |")
+        print(
+            f"| bus limit {baud / 1e6:.0f} Mbps ({bytes_per_cycle:.1f} bytes/cycle) | {limit:.0f} | - | - | "
+            f"{limit / driver_rate:.2f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -16,11 +16,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize, root
 
-from benchtools import median_time, print_side_by_side  # run as a script, benchmarks/ is on sys.path
 from planner.curves import synthesis as S
 from planner.curves import weight_design as W
 from planner.curves.rational import RationalBezier
@@ -57,9 +57,15 @@ def main() -> None:
         _, kx, ky = S.curvature_sensitivity(x, y)
         fx, fy = scipy_jacobian(x, y)
         diff = max(np.abs(kx - fx).max(), np.abs(ky - fy).max()) / max(np.abs(fx).max(), np.abs(fy).max())
-        rows.append((f"∂κ/∂x, ∂κ/∂y, n = {n} (exact, eq. 27-42)", median_time(lambda: S.curvature_sensitivity(x, y)),
-                     "scipy periodic spline + central FD", median_time(lambda: scipy_jacobian(x, y), 3),
-                     f"{diff:.1e} rel"))
+        rows.append(
+            (
+                f"∂κ/∂x, ∂κ/∂y, n = {n} (exact, eq. 27-42)",
+                median_time(lambda: S.curvature_sensitivity(x, y)),
+                "scipy periodic spline + central FD",
+                median_time(lambda: scipy_jacobian(x, y), 3),
+                f"{diff:.1e} rel",
+            )
+        )
 
     angles = np.radians([0.0, 22.5, 45.0, 67.5, 90.0])
     param = S.polar_parametrisation(angles, "xy")
@@ -70,11 +76,15 @@ def main() -> None:
         return scipy_kappa(*param.points(z))[list(param.rows)] - 1.0
 
     peer = root(residual, z0, method="hybr", options={"xtol": 1e-10})
-    rows.append((f"seed Example 2 synthesis ({ours.iterations} Newton its)",
-                 median_time(lambda: S.synthesize(param, 1.0, z0)),
-                 f"scipy root hybr ({peer.nfev} κ evaluations)",
-                 median_time(lambda: root(residual, z0, method="hybr", options={"xtol": 1e-10})),
-                 f"{np.abs(ours.z - peer.x).max():.1e}"))
+    rows.append(
+        (
+            f"seed Example 2 synthesis ({ours.iterations} Newton its)",
+            median_time(lambda: S.synthesize(param, 1.0, z0)),
+            f"scipy root hybr ({peer.nfev} κ evaluations)",
+            median_time(lambda: root(residual, z0, method="hybr", options={"xtol": 1e-10})),
+            f"{np.abs(ours.z - peer.x).max():.1e}",
+        )
+    )
 
     hook = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 2.0], [2.0, 1.0]])
 
@@ -89,10 +99,20 @@ def main() -> None:
 
     design = W.optimise_weights(hook, "energy")
     nm = minimize(quad_energy, [0.0, 0.0], method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-14})
-    rows.append(("weight design, bending energy (seed 003)", median_time(lambda: W.optimise_weights(hook, "energy"), 5),
-                 "Nelder-Mead on scipy quad", median_time(lambda: minimize(
-                     quad_energy, [0.0, 0.0], method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-14}), 3),
-                 f"{np.abs(design.weights[1:3] - np.exp(nm.x)).max():.1e}"))
+    rows.append(
+        (
+            "weight design, bending energy (seed 003)",
+            median_time(lambda: W.optimise_weights(hook, "energy"), 5),
+            "Nelder-Mead on scipy quad",
+            median_time(
+                lambda: minimize(
+                    quad_energy, [0.0, 0.0], method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-14}
+                ),
+                3,
+            ),
+            f"{np.abs(design.weights[1:3] - np.exp(nm.x)).max():.1e}",
+        )
+    )
 
     print_side_by_side(rows, "task")
 

@@ -16,13 +16,13 @@ import statistics
 import time
 
 import numpy as np
+from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import solve_bvp
 
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
 from planner import gnb
-from planner.jobs import wire
 from planner.config import builtin_config_dir, load_config_text
 from planner.geometry import Pose
+from planner.jobs import wire
 
 STEPS = 200
 #: Target: the whole job in at most this fraction of solve_bvp's continuation of the same steps.
@@ -46,8 +46,9 @@ def gnb_continuation(config, left, right) -> list:
     spec = config.wire
     out, w = [], None
     for a, b in zip(left, right):
-        w = gnb.solve(a, b, spec.length, EI=spec.bending_stiffness, guess=w, radius=spec.radius,
-                      yield_strain=spec.yield_strain)
+        w = gnb.solve(
+            a, b, spec.length, EI=spec.bending_stiffness, guess=w, radius=spec.radius, yield_strain=spec.yield_strain
+        )
         out.append(w)
     return out
 
@@ -58,8 +59,16 @@ def bvp_continuation(config, left, right, first) -> list:
     s = np.linspace(0.0, L, 65)
 
     def rhs(_s, y):
-        return np.vstack([np.cos(y[2]), np.sin(y[2]), y[3], y[4] * np.sin(y[2]) - y[5] * np.cos(y[2]),
-                          np.zeros_like(y[0]), np.zeros_like(y[0])])
+        return np.vstack(
+            [
+                np.cos(y[2]),
+                np.sin(y[2]),
+                y[3],
+                y[4] * np.sin(y[2]) - y[5] * np.cos(y[2]),
+                np.zeros_like(y[0]),
+                np.zeros_like(y[0]),
+            ]
+        )
 
     x, yy, th, _ = first.at(s)
     mu = np.interp(s, first.s, first.curvature)
@@ -92,9 +101,11 @@ def main() -> None:
         stages.append(plan.info["timing_s"])
     total = statistics.median(totals)
     facts = wire.summary(plan)["wire"]
-    print(f"wire job: {STEPS} steps, {plan.method}; trajectory {plan.trajectory.duration:.2f} s, "
-          f"{len(plan.trajectory)} samples; max strain {facts['max_strain']:.4g} (yield {facts['yield_strain']:g}), "
-          f"min stability margin {facts['min_stability_margin']:.3g}")
+    print(
+        f"wire job: {STEPS} steps, {plan.method}; trajectory {plan.trajectory.duration:.2f} s, "
+        f"{len(plan.trajectory)} samples; max strain {facts['max_strain']:.4g} (yield {facts['yield_strain']:g}), "
+        f"min stability margin {facts['min_stability_margin']:.3g}"
+    )
     print("\n| stage | median [ms] |")
     print("|---|---:|")
     for key in stages[0]:
@@ -115,11 +126,15 @@ def main() -> None:
     print("|---|---:|---:|")
     print(f"| GNB (warm start, stability + strain) | {1e3 * ours:.1f} | {1e3 * ours / n:.2f} |")
     print(f"| scipy solve_bvp (warm start, tol 1e-8) | {1e3 * theirs:.1f} | {1e3 * theirs / n:.2f} |")
-    print(f"\nratio scipy / GNB: {theirs / ours:.1f}; largest shape difference {gap:.2e} mm; "
-          f"one cold GNB solve {1e3 * cold:.2f} ms")
+    print(
+        f"\nratio scipy / GNB: {theirs / ours:.1f}; largest shape difference {gap:.2e} mm; "
+        f"one cold GNB solve {1e3 * cold:.2f} ms"
+    )
     ratio = total / theirs
-    print(f"\nplan_wire, {STEPS} equilibrium steps: median {1e3 * total:.1f} ms over {REPEAT} runs = {ratio:.3f} x "
-          f"solve_bvp's continuation; target <= {TARGET_RATIO:g} x: {'met' if ratio <= TARGET_RATIO else 'MISSED'}")
+    print(
+        f"\nplan_wire, {STEPS} equilibrium steps: median {1e3 * total:.1f} ms over {REPEAT} runs = {ratio:.3f} x "
+        f"solve_bvp's continuation; target <= {TARGET_RATIO:g} x: {'met' if ratio <= TARGET_RATIO else 'MISSED'}"
+    )
 
 
 if __name__ == "__main__":

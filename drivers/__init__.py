@@ -9,8 +9,9 @@ class DriverError(WireplanError):
     ``servo_id``, ``address`` and ``result`` (the SDK's result code or text) are set where known.
     """
 
-    def __init__(self, message: str, *, servo_id: int | None = None, address: int | None = None,
-                 result: object | None = None):
+    def __init__(
+        self, message: str, *, servo_id: int | None = None, address: int | None = None, result: object | None = None
+    ):
         super().__init__(message)
         self.servo_id = servo_id
         self.address = address

@@ -31,10 +31,11 @@ import gc
 import signal
 import threading
 import time
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -42,8 +43,8 @@ from planner.calibration import Calibration
 from planner.config import JointSpec
 from planner.errors import LimitError
 from planner.motion.limits import Limits, joint_limits, joint_specs
-from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
+from planner.progress import Progress
 from planner.types import FloatArray
 
 #: Relative tolerance on velocity and step limits (absorbs floating-point round-off of
@@ -65,7 +66,8 @@ class Driver(Protocol):
 
     ``open`` and ``close`` are idempotent. ``enable`` powers the joints (torque on) so that
     they follow ``send``. ``stop`` holds the current position; ``stop`` and ``close`` are safe
-    to call at any time, also when ``open`` failed or was never called (then no-ops). A driver with ``simulated_time = True`` also provides ``advance(dt)``.
+    to call at any time, also when ``open`` failed or was never called (then no-ops). A driver
+    with ``simulated_time = True`` also provides ``advance(dt)``.
     """
 
     joint_names: tuple[str, ...]
@@ -111,12 +113,14 @@ class DriverBase:
 
 
 def _violation(kind: str, name: str, k: int, value: float, bound: str) -> LimitError:
-    return LimitError(f"{kind} of joint {name!r} at sample {k} is {value:.6g}, outside the limit {bound}; "
-                      "nothing was sent")
+    return LimitError(
+        f"{kind} of joint {name!r} at sample {k} is {value:.6g}, outside the limit {bound}; nothing was sent"
+    )
 
 
-def check_trajectory(trajectory: JointTrajectory, joints: Sequence[JointSpec], *,
-                     max_step: float | Sequence[float] | None = None) -> Limits:
+def check_trajectory(
+    trajectory: JointTrajectory, joints: Sequence[JointSpec], *, max_step: float | Sequence[float] | None = None
+) -> Limits:
     """Check every sample of ``trajectory`` against the joints' limits and map it through
     their servos' calibration (position mode); return the limits.
 
@@ -128,8 +132,9 @@ def check_trajectory(trajectory: JointTrajectory, joints: Sequence[JointSpec], *
     bad = (q < lo) | (q > hi)
     if bad.any():
         k, j = np.argwhere(bad)[0]
-        raise _violation("position (rad)", lim.names[j], int(k), q[k, j],
-                         f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] rad")
+        raise _violation(
+            "position (rad)", lim.names[j], int(k), q[k, j], f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] rad"
+        )
     vlim = lim.max_velocity * (1 + LIMIT_RTOL)
     bad = np.abs(qd) > vlim
     if bad.any():
@@ -141,13 +146,17 @@ def check_trajectory(trajectory: JointTrajectory, joints: Sequence[JointSpec], *
         bad = fd > vlim
         if bad.any():
             k, j = np.argwhere(bad)[0]
-            raise _violation("finite-difference velocity (rad/s)", lim.names[j], int(k) + 1, fd[k, j],
-                             f"±{lim.max_velocity[j]:.6g} rad/s")
+            raise _violation(
+                "finite-difference velocity (rad/s)",
+                lim.names[j],
+                int(k) + 1,
+                fd[k, j],
+                f"±{lim.max_velocity[j]:.6g} rad/s",
+            )
         bad = dq > lim.max_step * (1 + LIMIT_RTOL)
         if bad.any():
             k, j = np.argwhere(bad)[0]
-            raise _violation("step per cycle (rad)", lim.names[j], int(k) + 1, dq[k, j],
-                             f"{lim.max_step[j]:.6g} rad")
+            raise _violation("step per cycle (rad)", lim.names[j], int(k) + 1, dq[k, j], f"{lim.max_step[j]:.6g} rad")
     Calibration.from_joints(joint_specs(trajectory.joint_names, joints)).check(q)
     return lim
 
@@ -159,15 +168,19 @@ def check_command(q: FloatArray, previous: FloatArray | None, lim: Limits) -> No
     bad = (q < lim.lower - POSITION_ATOL) | (q > lim.upper + POSITION_ATOL)
     if bad.any():
         j = int(np.argmax(bad))
-        raise LimitError(f"command for joint {lim.names[j]!r} is {q[j]:.6g} rad, outside "
-                         f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] rad; not sent")
+        raise LimitError(
+            f"command for joint {lim.names[j]!r} is {q[j]:.6g} rad, outside "
+            f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] rad; not sent"
+        )
     if previous is not None:
         step = np.abs(q - previous)
         bad = step > lim.max_step * (1 + LIMIT_RTOL)
         if bad.any():
             j = int(np.argmax(bad))
-            raise LimitError(f"command step of joint {lim.names[j]!r} is {step[j]:.6g} rad, more than "
-                             f"{lim.max_step[j]:.6g} rad per cycle; not sent")
+            raise LimitError(
+                f"command step of joint {lim.names[j]!r} is {step[j]:.6g} rad, more than "
+                f"{lim.max_step[j]:.6g} rad per cycle; not sent"
+            )
 
 
 # --------------------------------------------------------------------------- log
@@ -182,7 +195,8 @@ class StreamLog:
 
     ``t[k]`` is when cycle k started (s since the first cycle; simulated time for simulated
     drivers), ``commanded``/``measured`` (rad, shape (cycles, dof)), ``jitter[k]`` the start
-    of cycle k minus its deadline (s; 0 for simulated time run as fast as possible). ``ended`` is ``'completed'``, ``'interrupted'``
+    of cycle k minus its deadline (s; 0 for simulated time run as fast as possible). ``ended`` is
+    ``'completed'``, ``'interrupted'``
     or ``'error: <message>'``.
     """
 
@@ -226,16 +240,16 @@ class StreamLog:
             "jitter_p50_ms": ms(p50),
             "jitter_p99_ms": ms(p99),
             "jitter_max_ms": ms(jmax),
-            "max_tracking_error_rad": {n: float(err[:, j].max()) if self.cycles else 0.0
-                                       for j, n in enumerate(self.joint_names)},
+            "max_tracking_error_rad": {
+                n: float(err[:, j].max()) if self.cycles else 0.0 for j, n in enumerate(self.joint_names)
+            },
             "ended": self.ended,
         }
 
     def to_csv(self, path: str | Path) -> Path:
         """Columns: t, jitter, cmd_<joint>..., meas_<joint>... (s, s, rad, rad)."""
         path = Path(path)
-        header = (["t", "jitter"] + [f"cmd_{n}" for n in self.joint_names]
-                  + [f"meas_{n}" for n in self.joint_names])
+        header = ["t", "jitter"] + [f"cmd_{n}" for n in self.joint_names] + [f"meas_{n}" for n in self.joint_names]
         data = np.column_stack([self.t, self.jitter, self.commanded, self.measured])
         np.savetxt(path, data, fmt="%.17g", delimiter=",", header=",".join(header), comments="", encoding="utf-8")
         return path
@@ -253,7 +267,7 @@ class _SigintFlag:
         self._previous: Any = None
         self._installed = False
 
-    def __enter__(self) -> "_SigintFlag":
+    def __enter__(self) -> _SigintFlag:
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
             self._installed = True
@@ -292,10 +306,16 @@ def _wait_until(deadline: float) -> None:
             time.sleep(remaining - SPIN_WINDOW)
 
 
-def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSpec], *,
-           realtime: bool = True, max_step: float | Sequence[float] | None = None,
-           start_tolerance: float | None = None,
-           progress: Progress | None = None) -> StreamLog:
+def stream(
+    driver: Driver,
+    trajectory: JointTrajectory,
+    joints: Sequence[JointSpec],
+    *,
+    realtime: bool = True,
+    max_step: float | Sequence[float] | None = None,
+    start_tolerance: float | None = None,
+    progress: Progress | None = None,
+) -> StreamLog:
     """Stream ``trajectory`` to ``driver`` at ``trajectory.rate_hz`` and return the log.
 
     Order: check the whole trajectory (limits and calibration, :func:`check_trajectory`;
@@ -303,7 +323,8 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     enable → per cycle: wait for the absolute deadline, re-check and send ``q[k]``, read
     back → stop (hold) → close. ``realtime`` matters for simulated drivers only:
     ``False`` runs them as fast as possible (still advanced one period per cycle); real
-    drivers are always paced. ``progress(STREAM_STAGE, k / n)`` (:mod:`planner.progress`) is called after cycle ``k``. Python's cyclic
+    drivers are always paced. ``progress(STREAM_STAGE, k / n)`` (:mod:`planner.progress`) is
+    called after cycle ``k``. Python's cyclic
     garbage collector is paused from open to the end of the loop (its full collections stall
     for tens of milliseconds).
 
@@ -319,8 +340,7 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     """
     names = tuple(driver.joint_names)
     if names != tuple(trajectory.joint_names):
-        raise ValueError(f"driver joints {list(names)} differ from trajectory joints "
-                         f"{list(trajectory.joint_names)}")
+        raise ValueError(f"driver joints {list(names)} differ from trajectory joints {list(trajectory.joint_names)}")
     lim = check_trajectory(trajectory, joints, max_step=max_step)
 
     n, dof = trajectory.q.shape
@@ -378,10 +398,18 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     if failure is not None:
         ended = f"error: {failure}"
 
-    log = StreamLog(t=t_log[:done], commanded=commanded[:done], measured=measured[:done],
-                    jitter=jitter[:done], cycles=done, ended=ended, joint_names=names,
-                    rate_hz=trajectory.rate_hz, driver=getattr(driver, "name", type(driver).__name__),
-                    wall_time=time.perf_counter() - wall0)
+    log = StreamLog(
+        t=t_log[:done],
+        commanded=commanded[:done],
+        measured=measured[:done],
+        jitter=jitter[:done],
+        cycles=done,
+        ended=ended,
+        joint_names=names,
+        rate_hz=trajectory.rate_hz,
+        driver=getattr(driver, "name", type(driver).__name__),
+        wall_time=time.perf_counter() - wall0,
+    )
     if failure is not None:
         try:
             failure.stream_log = log  # type: ignore[attr-defined]
@@ -391,14 +419,15 @@ def stream(driver: Driver, trajectory: JointTrajectory, joints: Sequence[JointSp
     return log
 
 
-def _check_start(q0: FloatArray, q_now: FloatArray, names: tuple[str, ...],
-                 tolerance: float) -> None:
+def _check_start(q0: FloatArray, q_now: FloatArray, names: tuple[str, ...], tolerance: float) -> None:
     gap = np.abs(np.asarray(q_now, dtype=float) - q0)
     if not np.all(gap <= tolerance):
         j = int(np.argmax(np.where(np.isfinite(gap), gap, np.inf)))
-        raise LimitError(f"joint {names[j]!r} is at {float(q_now[j]):.6g} rad but the trajectory starts at "
-                         f"{float(q0[j]):.6g} rad (more than {tolerance:.6g} rad away); move it to the start "
-                         "first. Nothing was sent")
+        raise LimitError(
+            f"joint {names[j]!r} is at {float(q_now[j]):.6g} rad but the trajectory starts at "
+            f"{float(q0[j]):.6g} rad (more than {tolerance:.6g} rad away); move it to the start "
+            "first. Nothing was sent"
+        )
 
 
 def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception | None:
@@ -418,5 +447,13 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
     return errors[0][1] if errors else None
 
 
-__all__ = ["Driver", "DriverBase", "StreamLog", "check_command", "check_trajectory", "stream", "LIMIT_RTOL",
-           "STREAM_STAGE"]
+__all__ = [
+    "Driver",
+    "DriverBase",
+    "StreamLog",
+    "check_command",
+    "check_trajectory",
+    "stream",
+    "LIMIT_RTOL",
+    "STREAM_STAGE",
+]

@@ -35,26 +35,34 @@ import os
 import select
 import termios
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
-from dynamixel_sdk import (COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PortHandler,
-                           Protocol2PacketHandler)
+from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PortHandler, Protocol2PacketHandler
 from dynamixel_sdk import protocol2_packet_handler as _p2h
 from dynamixel_sdk.robotis_def import COMM_PORT_BUSY, COMM_TX_ERROR, COMM_TX_FAIL, DXL_HIBYTE, DXL_LOBYTE, DXL_MAKEWORD
-
-from planner.calibration import Calibration
-from planner.config import BusSpec, CellConfig, JointSpec
-from planner.errors import LimitError
+from numpy.typing import NDArray
 
 from drivers import DriverError
 from drivers import protocol2 as p2
 from drivers.base import DriverBase, check_command, joint_limits
-from drivers.protocol2 import (ACCELERATION_UNIT_RPM2, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR,
-                               ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PROFILE_ACCELERATION,
-                               ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE, VELOCITY_UNIT_RPM)
+from drivers.protocol2 import (
+    ACCELERATION_UNIT_RPM2,
+    ADDR_GOAL_POSITION,
+    ADDR_HARDWARE_ERROR,
+    ADDR_OPERATING_MODE,
+    ADDR_PRESENT_POSITION,
+    ADDR_PROFILE_ACCELERATION,
+    ADDR_PROFILE_VELOCITY,
+    ADDR_RETURN_DELAY,
+    ADDR_TORQUE_ENABLE,
+    VELOCITY_UNIT_RPM,
+)
+from planner.calibration import Calibration
+from planner.config import BusSpec, CellConfig, JointSpec
+from planner.errors import LimitError
 from planner.types import FloatArray
 
 BAUD_ERRORS = "check the cable, power and the baud rate"
@@ -108,7 +116,7 @@ class StuffingPacketHandler(Protocol2PacketHandler):
                 continue
             error = rxpacket[_p2h.PKT_ERROR]
             if DXL_MAKEWORD(rxpacket[_p2h.PKT_LENGTH_L], rxpacket[_p2h.PKT_LENGTH_H]) == length + 4:
-                return list(rxpacket[_p2h.PKT_PARAMETER0 + 1:_p2h.PKT_PARAMETER0 + 1 + length]), result, error
+                return list(rxpacket[_p2h.PKT_PARAMETER0 + 1 : _p2h.PKT_PARAMETER0 + 1 + length]), result, error
             if error:
                 return [], result, error
 
@@ -204,9 +212,17 @@ class DynamixelDriver(DriverBase):
     reply can wait that long, and neither 100 Hz streaming nor a retry within a cycle fits.
     """
 
-    def __init__(self, bus: BusSpec, joints: Sequence[JointSpec], *, port: str | None = None,
-                 rate_hz: float = 100.0, hardware_check_every: int = 10, timeout_ms: float | None = None,
-                 name: str = "dynamixel"):
+    def __init__(
+        self,
+        bus: BusSpec,
+        joints: Sequence[JointSpec],
+        *,
+        port: str | None = None,
+        rate_hz: float = 100.0,
+        hardware_check_every: int = 10,
+        timeout_ms: float | None = None,
+        name: str = "dynamixel",
+    ):
         if not joints:
             raise ValueError("a Dynamixel driver needs at least one joint")
         if not rate_hz > 0:
@@ -233,19 +249,20 @@ class DynamixelDriver(DriverBase):
         self._sync_write: GroupSyncWrite | None = None
         self._sync_read: GroupSyncRead | None = None
         self._hw_read: GroupSyncRead | None = None
-        self._ticks = np.zeros(len(self.ids), dtype=np.int64)   # last good present position
+        self._ticks = np.zeros(len(self.ids), dtype=np.int64)  # last good present position
         self._failures = dict.fromkeys(self.ids, 0)
         self._cycles = 0
         self._cycle_start = 0.0
         self._configured = False
         self._enabled = False
         self._held = False
-        self.stale_reads = 0    # servo readings that fell back to the previous value
+        self.stale_reads = 0  # servo readings that fell back to the previous value
         self.retries_used = 0
 
     @classmethod
-    def from_config(cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None,
-                    **options: Any) -> "DynamixelDriver":
+    def from_config(
+        cls, config: CellConfig, port: str | None = None, *, rate_hz: float | None = None, **options: Any
+    ) -> DynamixelDriver:
         """A (not yet opened) driver for every joint of ``config`` on ``port`` (default
         ``config.bus.port``); ``rate_hz`` defaults to the job's rate; ``options`` go to the
         constructor (``hardware_check_every``, ``timeout_ms``, ``name``)."""
@@ -290,16 +307,27 @@ class DynamixelDriver(DriverBase):
                 raw, result, error = self._transact_read(servo_id, address, size)
                 data = int.from_bytes(bytes(raw), "little")
             else:
-                result, error = self._io(f"write of address {address}", writes[size], port, servo_id, address,
-                                         value & ((1 << (8 * size)) - 1))
+                result, error = self._io(
+                    f"write of address {address}",
+                    writes[size],
+                    port,
+                    servo_id,
+                    address,
+                    value & ((1 << (8 * size)) - 1),
+                )
                 data = value
             if error & p2.ERR_ALERT:
                 self._raise_hardware_error(servo_id)
             if result == COMM_SUCCESS and not error:
                 return p2.to_signed(data, size) if value is None else value
         action = "reading" if value is None else f"writing {value} to"
-        raise DriverError(f"servo {servo_id} ({self._joint_of(servo_id)}) failed {action} address {address}: "
-                          f"{self._result_text(result, error)}", servo_id=servo_id, address=address, result=result)
+        raise DriverError(
+            f"servo {servo_id} ({self._joint_of(servo_id)}) failed {action} address {address}: "
+            f"{self._result_text(result, error)}",
+            servo_id=servo_id,
+            address=address,
+            result=result,
+        )
 
     def _transact_read(self, servo_id: int, address: int, size: int) -> tuple[list[int], int, int]:
         """One READ instruction and its length-checked reply: (data bytes, result, error byte)."""
@@ -323,14 +351,19 @@ class DynamixelDriver(DriverBase):
         except DriverError:
             bits = None
         what = describe_hardware_error(bits) if bits else "alert bit set in its status packet"
-        raise DriverError(f"hardware error on servo {servo_id} ({self._joint_of(servo_id)}): {what}",
-                          servo_id=servo_id, address=ADDR_HARDWARE_ERROR, result=bits)
+        raise DriverError(
+            f"hardware error on servo {servo_id} ({self._joint_of(servo_id)}): {what}",
+            servo_id=servo_id,
+            address=ADDR_HARDWARE_ERROR,
+            result=bits,
+        )
 
     def _register_raw_read(self, servo_id: int, address: int) -> int:
         data, result, _ = self._transact_read(servo_id, address, 1)
         if result != COMM_SUCCESS or not data:
-            raise DriverError(f"servo {servo_id}: {self._result_text(result)}", servo_id=servo_id,
-                              address=address, result=result)
+            raise DriverError(
+                f"servo {servo_id}: {self._result_text(result)}", servo_id=servo_id, address=address, result=result
+            )
         return int(data[0])
 
     # -- connect
@@ -395,18 +428,33 @@ class DynamixelDriver(DriverBase):
                     break
             expected = joint.servo.model
             if result != COMM_SUCCESS:
-                problems.append((servo_id, f"servo {servo_id} ({joint.name}) did not answer a ping "
-                                 f"({self._result_text(result)})", result))
+                problems.append(
+                    (
+                        servo_id,
+                        f"servo {servo_id} ({joint.name}) did not answer a ping ({self._result_text(result)})",
+                        result,
+                    )
+                )
             elif model != expected.model_number:
-                problems.append((servo_id, f"servo {servo_id} ({joint.name}) is model number {model}, "
-                                 f"expected {expected.name} ({expected.model_number})", result))
+                problems.append(
+                    (
+                        servo_id,
+                        f"servo {servo_id} ({joint.name}) is model number {model}, "
+                        f"expected {expected.name} ({expected.model_number})",
+                        result,
+                    )
+                )
         if problems:
             found = self.scan()
             listing = ", ".join(f"id {i}: model {m}" for i, m in sorted(found.items())) or "nothing"
             first_id, _, result = problems[0]
-            raise DriverError("; ".join(p[1] for p in problems) + f". Found on the bus at {self.bus.baudrate} baud: "
-                              f"{listing} (configured ids: {', '.join(map(str, self.ids))}); {BAUD_ERRORS}",
-                              servo_id=first_id, address=0, result=result)
+            raise DriverError(
+                "; ".join(p[1] for p in problems) + f". Found on the bus at {self.bus.baudrate} baud: "
+                f"{listing} (configured ids: {', '.join(map(str, self.ids))}); {BAUD_ERRORS}",
+                servo_id=first_id,
+                address=0,
+                result=result,
+            )
 
     def scan(self) -> dict[int, int]:
         """Broadcast ping: {id: model number} of every servo that answers (takes ~1 s)."""
@@ -449,14 +497,17 @@ class DynamixelDriver(DriverBase):
         torque on. A joint more than :data:`ENABLE_SLACK_TICKS` outside its limits is a
         :class:`~planner.errors.LimitError` and nothing is written: holding it would mean a
         jump to the limit as soon as the torque comes on."""
-        outside = ((self._ticks < self._hold_lo - ENABLE_SLACK_TICKS)
-                   | (self._ticks > self._hold_hi + ENABLE_SLACK_TICKS))
+        outside = (self._ticks < self._hold_lo - ENABLE_SLACK_TICKS) | (
+            self._ticks > self._hold_hi + ENABLE_SLACK_TICKS
+        )
         if outside.any():
             j = int(np.argmax(outside))
             lim = self._limits
-            raise LimitError(f"joint {self.joint_names[j]!r} (servo {self.ids[j]}) is at "
-                             f"{float(self.cal.to_rad(self._ticks)[j]):.6g} rad, outside [{lim.lower[j]:.6g}, "
-                             f"{lim.upper[j]:.6g}] rad; move it inside by hand. Torque stays off")
+            raise LimitError(
+                f"joint {self.joint_names[j]!r} (servo {self.ids[j]}) is at "
+                f"{float(self.cal.to_rad(self._ticks)[j]):.6g} rad, outside [{lim.lower[j]:.6g}, "
+                f"{lim.upper[j]:.6g}] rad; move it inside by hand. Torque stays off"
+            )
         self._write_goal(self._hold_ticks())
         for servo_id in self.ids:
             self._register(servo_id, ADDR_TORQUE_ENABLE, 1, 1)
@@ -480,8 +531,11 @@ class DynamixelDriver(DriverBase):
             sw.changeParam(servo_id, list(p2.u32(int(tick))))
         result = self._io("sync write of Goal Position", sw.txPacket)
         if result != COMM_SUCCESS:
-            raise DriverError(f"sync write of Goal Position (address {ADDR_GOAL_POSITION}) failed: "
-                              f"{self._result_text(result)}", address=ADDR_GOAL_POSITION, result=result)
+            raise DriverError(
+                f"sync write of Goal Position (address {ADDR_GOAL_POSITION}) failed: {self._result_text(result)}",
+                address=ADDR_GOAL_POSITION,
+                result=result,
+            )
 
     def read(self) -> FloatArray:
         """Present positions (rad); retries failed servos within the cycle budget."""
@@ -564,16 +618,23 @@ class DynamixelDriver(DriverBase):
             raise DriverError(
                 f"servo {worst} ({self._joint_of(worst)}) failed {count} consecutive reads of Present Position "
                 f"(address {ADDR_PRESENT_POSITION}): {self._result_text(result, error) if result is not None else ''}",
-                servo_id=worst, address=ADDR_PRESENT_POSITION, result=result)
+                servo_id=worst,
+                address=ADDR_PRESENT_POSITION,
+                result=result,
+            )
 
     def _check_hardware_errors(self) -> None:
         assert self._hw_read is not None
         values, _ = self._sync_read_once(self._hw_read, 1)  # comms health is judged on the position reads
         for servo_id, bits in values.items():
             if bits & 0xFF:
-                raise DriverError(f"hardware error on servo {servo_id} ({self._joint_of(servo_id)}): "
-                                  f"{describe_hardware_error(bits & 0xFF)}", servo_id=servo_id,
-                                  address=ADDR_HARDWARE_ERROR, result=bits & 0xFF)
+                raise DriverError(
+                    f"hardware error on servo {servo_id} ({self._joint_of(servo_id)}): "
+                    f"{describe_hardware_error(bits & 0xFF)}",
+                    servo_id=servo_id,
+                    address=ADDR_HARDWARE_ERROR,
+                    result=bits & 0xFF,
+                )
 
     def _hold_ticks(self) -> NDArray[np.int64]:
         """The last measured position, moved inside the joint limits."""
@@ -607,7 +668,7 @@ class DynamixelDriver(DriverBase):
         errors: list[Exception] = []
         if self._port is not None:
             torque_off = self.bus.torque_off_on_close and self._configured
-            for step in ([self.stop] + ([self._torque_off] if torque_off else [])):
+            for step in [self.stop] + ([self._torque_off] if torque_off else []):
                 try:
                     step()
                 except (DriverError, OSError, termios.error) as exc:
@@ -638,5 +699,11 @@ class DynamixelDriver(DriverBase):
                 pass  # the port is already gone
 
 
-__all__ = ["DynamixelDriver", "StuffingPacketHandler", "MonotonicPortHandler",
-           "profile_velocity_units", "profile_acceleration_units", "port_latency_ms"]
+__all__ = [
+    "DynamixelDriver",
+    "StuffingPacketHandler",
+    "MonotonicPortHandler",
+    "profile_velocity_units",
+    "profile_acceleration_units",
+    "port_latency_ms",
+]

@@ -22,7 +22,8 @@ status. While torque is on, the present position moves toward the goal at the pr
 velocity (0.229 rpm units; 0 = the model's no-load speed); profile acceleration is stored
 but not modelled. A hardware error turns torque off and sets the alert bit (0x80) of every
 status packet until REBOOT, which restores the RAM (addresses >= 64) and keeps the EEPROM.
-A WRITE of the ID register moves the servo to the new ID after its reply. Receiving follows :class:`drivers.protocol2.PacketReader`: an
+A WRITE of the ID register moves the servo to the new ID after its reply. Receiving follows
+:class:`drivers.protocol2.PacketReader`: an
 unstuffed ``FF FF FD`` inside a packet restarts reception (the packet is lost).
 
 Fault injection (:meth:`ServoEmulator.inject`): ``drop`` (no reply), ``corrupt_crc`` (reply
@@ -41,21 +42,36 @@ import sys
 import threading
 import time
 import tty
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
+from drivers import protocol2 as p2
+from drivers.protocol2 import (
+    ADDR_BAUD,
+    ADDR_FIRMWARE,
+    ADDR_GOAL_POSITION,
+    ADDR_HARDWARE_ERROR,
+    ADDR_ID,
+    ADDR_MAX_POSITION,
+    ADDR_MIN_POSITION,
+    ADDR_MODEL_NUMBER,
+    ADDR_MOVING,
+    ADDR_OPERATING_MODE,
+    ADDR_PRESENT_POSITION,
+    ADDR_PRESENT_TEMPERATURE,
+    ADDR_PRESENT_VELOCITY,
+    ADDR_PROFILE_VELOCITY,
+    ADDR_RETURN_DELAY,
+    ADDR_TORQUE_ENABLE,
+    BAUD_REGISTER,
+    EXTENDED_POSITION_MODE,
+    POSITION_MODE,
+    VELOCITY_UNIT_RPM,
+)
 from planner.calibration import Calibration, tick_range
 from planner.config import CellConfig
 from planner.servos import SERVO_MODELS, ServoModel
-
-from drivers import protocol2 as p2
-from drivers.protocol2 import (ADDR_BAUD, ADDR_FIRMWARE, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_ID,
-                               ADDR_MAX_POSITION, ADDR_MIN_POSITION, ADDR_MODEL_NUMBER, ADDR_MOVING,
-                               ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION, ADDR_PRESENT_TEMPERATURE,
-                               ADDR_PRESENT_VELOCITY, ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY,
-                               ADDR_TORQUE_ENABLE, BAUD_REGISTER, EXTENDED_POSITION_MODE, POSITION_MODE,
-                               VELOCITY_UNIT_RPM)
 
 TABLE_SIZE = 256
 EEPROM_END = 64
@@ -111,7 +127,7 @@ class EmulatedServo:
         position limits 0..max tick) and RAM (see :meth:`reset_ram`)."""
         t = self.table
         t[:] = bytes(TABLE_SIZE)
-        t[ADDR_MODEL_NUMBER:ADDR_MODEL_NUMBER + 2] = self.model.model_number.to_bytes(2, "little")
+        t[ADDR_MODEL_NUMBER : ADDR_MODEL_NUMBER + 2] = self.model.model_number.to_bytes(2, "little")
         t[ADDR_FIRMWARE] = FIRMWARE_VERSION
         t[ADDR_ID] = self.id
         t[ADDR_BAUD] = 1
@@ -131,10 +147,10 @@ class EmulatedServo:
 
     # -- registers
     def u32(self, address: int) -> int:
-        return p2.to_signed(int.from_bytes(self.table[address:address + 4], "little"), 4)
+        return p2.to_signed(int.from_bytes(self.table[address : address + 4], "little"), 4)
 
     def set_u32(self, address: int, value: int) -> None:
-        self.table[address:address + 4] = p2.u32(value)
+        self.table[address : address + 4] = p2.u32(value)
 
     @property
     def torque(self) -> bool:
@@ -181,7 +197,7 @@ class EmulatedServo:
     def read(self, address: int, length: int) -> tuple[int, bytes]:
         if length < 1 or address + length > TABLE_SIZE:
             return p2.ERR_ACCESS, b""
-        return 0, bytes(self.table[address:address + length])
+        return 0, bytes(self.table[address : address + length])
 
     def write(self, address: int, data: bytes) -> int:
         """Apply a write; return the status error number (0 = done)."""
@@ -195,8 +211,11 @@ class EmulatedServo:
                 return p2.ERR_DATA_LENGTH
             goal = p2.to_signed(int.from_bytes(data, "little"), 4)
             mode = self.table[ADDR_OPERATING_MODE]
-            lo, hi = ((self.u32(ADDR_MIN_POSITION), self.u32(ADDR_MAX_POSITION)) if mode == POSITION_MODE
-                      else tick_range(self.model, EXTENDED_POSITION_MODE))
+            lo, hi = (
+                (self.u32(ADDR_MIN_POSITION), self.u32(ADDR_MAX_POSITION))
+                if mode == POSITION_MODE
+                else tick_range(self.model, EXTENDED_POSITION_MODE)
+            )
             if not lo <= goal <= hi:
                 return p2.ERR_DATA_LIMIT
         if address <= ADDR_TORQUE_ENABLE < end and data[ADDR_TORQUE_ENABLE - address] and self.hardware_error:
@@ -226,8 +245,13 @@ class ServoEmulator:
     :attr:`bytes_out` count the bytes received from and sent to the port.
     """
 
-    def __init__(self, ids: Iterable[int], models: str | ServoModel | Mapping[int, str | ServoModel] = "XM430-W350",
-                 initial: Mapping[int, float] | None = None, baudrate: int = 57600):
+    def __init__(
+        self,
+        ids: Iterable[int],
+        models: str | ServoModel | Mapping[int, str | ServoModel] = "XM430-W350",
+        initial: Mapping[int, float] | None = None,
+        baudrate: int = 57600,
+    ):
         ids = list(ids)
         if not ids or len(set(ids)) != len(ids) or not all(0 <= i <= p2.MAX_ID for i in ids):
             raise ValueError(f"servo ids must be distinct integers 0..252, got {ids}")
@@ -242,8 +266,10 @@ class ServoEmulator:
 
         baud_value = {bps: value for value, bps in BAUD_REGISTER.items()}.get(baudrate)
         if baud_value is None:
-            raise ValueError(f"baudrate {baudrate} is not an X-series rate; choose one of "
-                             f"{', '.join(map(str, BAUD_REGISTER.values()))}")
+            raise ValueError(
+                f"baudrate {baudrate} is not an X-series rate; choose one of "
+                f"{', '.join(map(str, BAUD_REGISTER.values()))}"
+            )
         initial = dict(initial or {})
         self.servos: dict[int, EmulatedServo] = {}
         for i in sorted(ids):
@@ -264,7 +290,7 @@ class ServoEmulator:
         self.port = ""
 
     # -- lifecycle
-    def start(self) -> "ServoEmulator":
+    def start(self) -> ServoEmulator:
         """Open the pty and serve it from a daemon thread; returns self."""
         if self._running:
             return self
@@ -290,7 +316,7 @@ class ServoEmulator:
             os.close(fd)
         self._master = self._slave = self._wake_r = self._wake_w = -1
 
-    def __enter__(self) -> "ServoEmulator":
+    def __enter__(self) -> ServoEmulator:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:
@@ -353,7 +379,7 @@ class ServoEmulator:
         with self.lock:
             servo = self.servos[servo_id]
             servo.update(time.perf_counter())
-            return p2.to_signed(int.from_bytes(servo.table[address:address + size], "little"), size)
+            return p2.to_signed(int.from_bytes(servo.table[address : address + size], "little"), size)
 
     # -- serving
     def _serve(self) -> None:
@@ -410,8 +436,7 @@ class ServoEmulator:
     def _handle(self, pkt: p2.Packet) -> None:
         now = time.perf_counter()
         broadcast = pkt.id == p2.BROADCAST_ID
-        targets = list(self.servos.values()) if broadcast else (
-            [self.servos[pkt.id]] if pkt.id in self.servos else [])
+        targets = list(self.servos.values()) if broadcast else ([self.servos[pkt.id]] if pkt.id in self.servos else [])
         targets = [s for s in targets if not s.faults.silent]
         for servo in targets:
             servo.update(now)
@@ -450,7 +475,7 @@ class ServoEmulator:
 
     def _read(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:
         if broadcast or len(pkt.params) != 4:
-            for servo in ([] if broadcast else targets):
+            for servo in [] if broadcast else targets:
                 self._send(servo, error=p2.ERR_DATA_LENGTH)
             return
         address, length = _u16(pkt.params, 0), _u16(pkt.params, 2)
@@ -460,7 +485,7 @@ class ServoEmulator:
 
     def _write(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:
         if len(pkt.params) < 3:
-            for servo in ([] if broadcast else targets):
+            for servo in [] if broadcast else targets:
                 self._send(servo, error=p2.ERR_DATA_LENGTH)
             return
         address = _u16(pkt.params, 0)
@@ -491,7 +516,7 @@ class ServoEmulator:
         for k in range(0, len(body), length + 1):
             servo = self.servos.get(body[k])
             if servo is not None and not servo.faults.silent:
-                self._record(now, pkt.instruction, servo, address, body[k + 1:k + 1 + length])
+                self._record(now, pkt.instruction, servo, address, body[k + 1 : k + 1 + length])
 
     def _bulk_read(self, pkt: p2.Packet, targets: list[EmulatedServo], broadcast: bool, now: float) -> None:
         if not broadcast or len(pkt.params) % 5:
@@ -533,8 +558,13 @@ def _sleep_precise(seconds: float) -> None:
         pass
 
 
-def run_emulator(ids: Iterable[int], *, baudrate: int = 1_000_000, models: str | Mapping[int, str] = "XM430-W350",
-                 announce: Callable[[str], None] = print) -> None:
+def run_emulator(
+    ids: Iterable[int],
+    *,
+    baudrate: int = 1_000_000,
+    models: str | Mapping[int, str] = "XM430-W350",
+    announce: Callable[[str], None] = print,
+) -> None:
     """Run an emulated bus with servos ``ids`` until Ctrl-C (``wireplan emulate``).
 
     ``announce`` receives the port path first (the CLI prints it: connect to that path at
@@ -558,8 +588,9 @@ def emulator_for(config: CellConfig, initial_q: Sequence[float] | None = None) -
     joints = config.joints
     cal = Calibration.from_joints(joints)
     initial = {} if initial_q is None else dict(zip(cal.ids, cal.to_ticks(initial_q).tolist()))
-    return ServoEmulator(cal.ids, {j.servo.id: j.servo.model for j in joints}, initial=initial,
-                         baudrate=config.bus.baudrate)
+    return ServoEmulator(
+        cal.ids, {j.servo.id: j.servo.model for j in joints}, initial=initial, baudrate=config.bus.baudrate
+    )
 
 
 @contextmanager

@@ -32,12 +32,11 @@ from planner.calibration import Calibration
 from planner.config import CellConfig
 from planner.errors import LimitError
 from planner.geometry import Curve
+from planner.types import FloatArray
 from sim import cell as sc
 from sim import wire as sw
 from sim.render import VideoRecorder
 from sim.sample import SimSample
-from planner.types import FloatArray
-
 
 
 class MujocoDriver(DriverBase):
@@ -49,8 +48,16 @@ class MujocoDriver(DriverBase):
 
     simulated_time = True
 
-    def __init__(self, config: CellConfig, *, realtime: bool = False, options: sc.SimOptions = sc.SimOptions(),
-                 initial_q: FloatArray | None = None, initial_wire: Curve | None = None, record: bool = True):
+    def __init__(
+        self,
+        config: CellConfig,
+        *,
+        realtime: bool = False,
+        options: sc.SimOptions = sc.SimOptions(),
+        initial_q: FloatArray | None = None,
+        initial_wire: Curve | None = None,
+        record: bool = True,
+    ):
         self.config = config
         self.joint_names = tuple(j.name for j in config.joints)
         self.calibration = Calibration.from_joints(config.joints)
@@ -81,15 +88,21 @@ class MujocoDriver(DriverBase):
         lower = np.array([j.lower for j in self.config.joints])
         upper = np.array([j.upper for j in self.config.joints])
         if q0.shape != lower.shape or np.any(q0 < lower) or np.any(q0 > upper):
-            raise LimitError(f"initial joint angles {np.round(q0, 6).tolist()} rad are not "
-                             f"{len(lower)} angles inside the joint limits")
+            raise LimitError(
+                f"initial joint angles {np.round(q0, 6).tolist()} rad are not "
+                f"{len(lower)} angles inside the joint limits"
+            )
         sc.set_joint_positions(model, data, handles, q0)
         if handles.wire is not None:
             if self.initial_wire is not None:
                 shape = sw.sample_curve(self.initial_wire, handles.wire.mesh)
             else:
-                shape = sw.hermite_shape(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1),
-                                         handles.wire.mesh.length, handles.wire.mesh.s)
+                shape = sw.hermite_shape(
+                    sc.clamp_pose(data, handles, 0),
+                    sc.clamp_pose(data, handles, 1),
+                    handles.wire.mesh.length,
+                    handles.wire.mesh.s,
+                )
             sw.set_wire_shape(model, data, handles.wire, shape)
             self.settle_steps = sw.settle(model, data)
         data.time = 0.0
@@ -164,9 +177,14 @@ class MujocoDriver(DriverBase):
         tools = tuple(sc.tool_pose(data, handles, k) for k in range(len(handles.arms)))
         if handles.wire is None:
             return SimSample(t=float(data.time), q=self.read(), tools=tools)
-        return SimSample(t=float(data.time), q=self.read(), tools=tools,
-                         wire=sw.wire_centreline(data, handles.wire).copy(), wire_s=handles.wire.mesh.s,
-                         clamps=(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1)))
+        return SimSample(
+            t=float(data.time),
+            q=self.read(),
+            tools=tools,
+            wire=sw.wire_centreline(data, handles.wire).copy(),
+            wire_s=handles.wire.mesh.s,
+            clamps=(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1)),
+        )
 
     def _require_open(self, what: str) -> None:
         if self.model is None or self._closed:
@@ -178,8 +196,9 @@ class MujocoDriver(DriverBase):
         self._warnings = counts
         if new.size:
             kind = mujoco.mjtWarning(int(new[0])).name
-            raise DriverError(f"MuJoCo warned {kind} at t = {self.data.time:.4f} s: the simulation is not trustworthy",
-                              result=kind)
+            raise DriverError(
+                f"MuJoCo warned {kind} at t = {self.data.time:.4f} s: the simulation is not trustworthy", result=kind
+            )
 
 
 __all__ = ["MujocoDriver", "SimSample"]

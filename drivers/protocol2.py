@@ -19,12 +19,11 @@ the SDK's table) so tests can use it as a reference for the SDK and for the emul
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 from planner.calibration import EXTENDED_POSITION_MODE as EXTENDED_POSITION_MODE  # Operating Mode values
 from planner.calibration import POSITION_MODE as POSITION_MODE  # (address 11), re-exported
-
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE
@@ -61,29 +60,28 @@ HARDWARE_ERROR_BITS = {
 
 
 #: X-series (XM430-W350 / XL430-W250) control-table addresses, Protocol 2.0 (e-Manual).
-ADDR_MODEL_NUMBER = 0          # 2 bytes, read-only
-ADDR_FIRMWARE = 6              # read-only
+ADDR_MODEL_NUMBER = 0  # 2 bytes, read-only
+ADDR_FIRMWARE = 6  # read-only
 ADDR_ID = 7
-ADDR_BAUD = 8                  # register value, see BAUD_REGISTER
-ADDR_RETURN_DELAY = 9          # 2 µs units
-ADDR_OPERATING_MODE = 11       # 3 = position, 4 = extended position
-ADDR_MAX_POSITION = 48         # 4 bytes, ticks
-ADDR_MIN_POSITION = 52         # 4 bytes, ticks
-ADDR_TORQUE_ENABLE = 64        # first RAM address; EEPROM (< 64) is writable only with torque off
+ADDR_BAUD = 8  # register value, see BAUD_REGISTER
+ADDR_RETURN_DELAY = 9  # 2 µs units
+ADDR_OPERATING_MODE = 11  # 3 = position, 4 = extended position
+ADDR_MAX_POSITION = 48  # 4 bytes, ticks
+ADDR_MIN_POSITION = 52  # 4 bytes, ticks
+ADDR_TORQUE_ENABLE = 64  # first RAM address; EEPROM (< 64) is writable only with torque off
 ADDR_LED = 65
-ADDR_HARDWARE_ERROR = 70       # read-only, bits in HARDWARE_ERROR_BITS
+ADDR_HARDWARE_ERROR = 70  # read-only, bits in HARDWARE_ERROR_BITS
 ADDR_PROFILE_ACCELERATION = 108  # 4 bytes, 214.577 rev/min² units
-ADDR_PROFILE_VELOCITY = 112    # 4 bytes, 0.229 rpm units
-ADDR_GOAL_POSITION = 116       # 4 bytes, ticks (signed)
-ADDR_MOVING = 122              # read-only
-ADDR_PRESENT_VELOCITY = 128    # 4 bytes, 0.229 rpm units (signed), read-only
-ADDR_PRESENT_POSITION = 132    # 4 bytes, ticks (signed), read-only
+ADDR_PROFILE_VELOCITY = 112  # 4 bytes, 0.229 rpm units
+ADDR_GOAL_POSITION = 116  # 4 bytes, ticks (signed)
+ADDR_MOVING = 122  # read-only
+ADDR_PRESENT_VELOCITY = 128  # 4 bytes, 0.229 rpm units (signed), read-only
+ADDR_PRESENT_POSITION = 132  # 4 bytes, ticks (signed), read-only
 ADDR_PRESENT_TEMPERATURE = 146  # °C, read-only
 VELOCITY_UNIT_RPM = 0.229
 ACCELERATION_UNIT_RPM2 = 214.577
 #: Baud Rate register (address 8) value → bits per second.
-BAUD_REGISTER = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000,
-                 7: 4_500_000}
+BAUD_REGISTER = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
 
 
 def crc16(data: bytes | bytearray, crc: int = 0) -> int:
@@ -118,8 +116,14 @@ def unstuff(body: bytes | bytearray) -> bytes:
     n = len(body)
     while i < n:
         out.append(body[i])
-        if (body[i] == 0xFD and len(out) >= 3 and out[-2] == 0xFF and out[-3] == 0xFF
-                and i + 1 < n and body[i + 1] == 0xFD):
+        if (
+            body[i] == 0xFD
+            and len(out) >= 3
+            and out[-2] == 0xFF
+            and out[-3] == 0xFF
+            and i + 1 < n
+            and body[i + 1] == 0xFD
+        ):
             i += 1  # skip the stuffed FD
         i += 1
     return bytes(out)
@@ -193,7 +197,7 @@ class PacketReader:
             if start < 0:
                 keep = 3 if len(buf) >= 3 else len(buf)  # a header may straddle the next feed
                 self.discarded += len(buf) - keep
-                del buf[:len(buf) - keep]
+                del buf[: len(buf) - keep]
                 return None
             if start:
                 self.discarded += start
@@ -248,5 +252,15 @@ def to_signed(value: int, size: int) -> int:
     return value - (1 << bits) if value >= 1 << (bits - 1) else value
 
 
-__all__ = ["crc16", "stuff", "unstuff", "packet", "status_packet", "Packet", "PacketReader", "u32",
-           "to_signed", "HARDWARE_ERROR_BITS"]
+__all__ = [
+    "crc16",
+    "stuff",
+    "unstuff",
+    "packet",
+    "status_packet",
+    "Packet",
+    "PacketReader",
+    "u32",
+    "to_signed",
+    "HARDWARE_ERROR_BITS",
+]

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 KL = 8
 KU = 8
@@ -47,7 +47,7 @@ def factor(rows: FloatArray, pivots: NDArray[np.int64]) -> int:
         pivots[k] = p
         if big == 0.0:
             return k + 1
-        span = min(REACH, n - 1 - k)                 # columns k + 1 … k + span of U
+        span = min(REACH, n - 1 - k)  # columns k + 1 … k + span of U
         if p != k:
             for c in range(span + 1):
                 a = rows[k, c + KL]
@@ -61,8 +61,8 @@ def factor(rows: FloatArray, pivots: NDArray[np.int64]) -> int:
                 continue
             lr *= inv
             rows[k + r, KL - r] = lr
-            target = rows[k + r, KL - r:]
-            if span == REACH:                       # the fixed-length loop the compiler unrolls
+            target = rows[k + r, KL - r :]
+            if span == REACH:  # the fixed-length loop the compiler unrolls
                 for c in range(1, REACH + 1):
                     target[c] -= lr * pivot_row[c]
             else:
@@ -75,7 +75,7 @@ def factor(rows: FloatArray, pivots: NDArray[np.int64]) -> int:
 def solve(rows: FloatArray, pivots: NDArray[np.int64], b: FloatArray) -> None:
     """Overwrite ``b`` with the solution of A x = b, from :func:`factor`'s factors."""
     n = rows.shape[0]
-    for k in range(n):                               # L y = P b
+    for k in range(n):  # L y = P b
         p = pivots[k]
         if p != k:
             b[k], b[p] = b[p], b[k]
@@ -86,7 +86,7 @@ def solve(rows: FloatArray, pivots: NDArray[np.int64], b: FloatArray) -> None:
         else:
             for r in range(1, n - k):
                 b[k + r] -= rows[k + r, KL - r] * bk
-    for k in range(n - 1, -1, -1):                   # U x = y, four partial sums per row
+    for k in range(n - 1, -1, -1):  # U x = y, four partial sums per row
         row = rows[k]
         if k + REACH < n:
             a0, a1, a2, a3 = b[k], 0.0, 0.0, 0.0

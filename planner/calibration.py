@@ -27,16 +27,16 @@ of a trajectory before the first byte is sent.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import LimitError
-from planner.types import FloatArray
-
 from planner.servos import ServoModel, ServoSpec
+from planner.types import FloatArray
 
 
 class _ServoJoint(Protocol):
@@ -48,8 +48,16 @@ class _ServoJoint(Protocol):
     @property
     def servo(self) -> ServoSpec: ...
 
-__all__ = ["POSITION_MODE", "EXTENDED_POSITION_MODE", "MODE_NAMES", "TICK_ROUNDOFF", "tick_range",
-           "Calibration", "range_problem"]
+
+__all__ = [
+    "POSITION_MODE",
+    "EXTENDED_POSITION_MODE",
+    "MODE_NAMES",
+    "TICK_ROUNDOFF",
+    "tick_range",
+    "Calibration",
+    "range_problem",
+]
 
 #: Operating Mode register (address 11) values of the position modes.
 POSITION_MODE = 3
@@ -68,8 +76,10 @@ def tick_range(model: ServoModel, mode: int = POSITION_MODE) -> tuple[int, int]:
         return 0, int(model.max_position_tick)
     if mode == EXTENDED_POSITION_MODE:
         return -EXTENDED_POSITION_LIMIT, EXTENDED_POSITION_LIMIT
-    raise ValueError(f"operating mode {mode!r} is not a position mode; expected {POSITION_MODE} (position) "
-                     f"or {EXTENDED_POSITION_MODE} (extended position)")
+    raise ValueError(
+        f"operating mode {mode!r} is not a position mode; expected {POSITION_MODE} (position) "
+        f"or {EXTENDED_POSITION_MODE} (extended position)"
+    )
 
 
 @dataclass(frozen=True)
@@ -80,30 +90,36 @@ class Calibration:
     names: tuple[str, ...]
     ids: tuple[int, ...]
     models: tuple[str, ...]
-    offset: FloatArray       # rad
-    direction: FloatArray    # ±1
+    offset: FloatArray  # rad
+    direction: FloatArray  # ±1
     ticks_per_rev: FloatArray
     min_tick: NDArray[np.int64]
     max_tick: NDArray[np.int64]
     mode: int = POSITION_MODE
 
     @classmethod
-    def from_servos(cls, servos: Sequence[ServoSpec], names: Sequence[str] | None = None,
-                    mode: int = POSITION_MODE) -> "Calibration":
+    def from_servos(
+        cls, servos: Sequence[ServoSpec], names: Sequence[str] | None = None, mode: int = POSITION_MODE
+    ) -> Calibration:
         """The calibration of ``servos`` (named ``names``, default ``servo <id>``) in ``mode``."""
         ranges = [tick_range(s.model, mode) for s in servos]
         labels = tuple(names) if names is not None else tuple(f"servo {s.id}" for s in servos)
         if len(labels) != len(servos):
             raise ValueError(f"{len(labels)} names for {len(servos)} servos")
-        return cls(labels, tuple(s.id for s in servos), tuple(s.model.name for s in servos),
-                   np.array([s.offset for s in servos], dtype=float),
-                   np.array([s.direction for s in servos], dtype=float),
-                   np.array([s.model.ticks_per_revolution for s in servos], dtype=float),
-                   np.array([r[0] for r in ranges], dtype=np.int64), np.array([r[1] for r in ranges], dtype=np.int64),
-                   mode)
+        return cls(
+            labels,
+            tuple(s.id for s in servos),
+            tuple(s.model.name for s in servos),
+            np.array([s.offset for s in servos], dtype=float),
+            np.array([s.direction for s in servos], dtype=float),
+            np.array([s.model.ticks_per_revolution for s in servos], dtype=float),
+            np.array([r[0] for r in ranges], dtype=np.int64),
+            np.array([r[1] for r in ranges], dtype=np.int64),
+            mode,
+        )
 
     @classmethod
-    def from_joints(cls, joints: Sequence[_ServoJoint], mode: int = POSITION_MODE) -> "Calibration":
+    def from_joints(cls, joints: Sequence[_ServoJoint], mode: int = POSITION_MODE) -> Calibration:
         """The calibration of the servos of ``joints``, named after the joints."""
         return cls.from_servos([j.servo for j in joints], [j.name for j in joints], mode)
 
@@ -156,9 +172,11 @@ class Calibration:
         return (ticks < self.min_tick) | (ticks > self.max_tick)
 
     def _describe(self, j: int, q: FloatArray, ticks: NDArray[np.int64]) -> str:
-        return (f"joint {self.names[j]!r} at {float(q[j]):.6g} rad maps to tick {int(ticks[j])} of servo {self.ids[j]} "
-                f"({self.models[j]}, {MODE_NAMES[self.mode]}: ticks {int(self.min_tick[j])}..{int(self.max_tick[j])}; "
-                f"offset {math.degrees(float(self.offset[j])):g} deg, direction {int(self.direction[j]):+d})")
+        return (
+            f"joint {self.names[j]!r} at {float(q[j]):.6g} rad maps to tick {int(ticks[j])} of servo {self.ids[j]} "
+            f"({self.models[j]}, {MODE_NAMES[self.mode]}: ticks {int(self.min_tick[j])}..{int(self.max_tick[j])}; "
+            f"offset {math.degrees(float(self.offset[j])):g} deg, direction {int(self.direction[j]):+d})"
+        )
 
 
 def range_problem(servo: ServoSpec, lower: float, upper: float, mode: int = POSITION_MODE) -> str | None:
@@ -176,9 +194,14 @@ def range_problem(servo: ServoSpec, lower: float, upper: float, mode: int = POSI
     # the offsets o with every angle of [lower, upper] inside [lo, hi] shifted by o - offset
     first, last = upper - (hi - servo.offset), lower - (lo - servo.offset)
     deg = math.degrees
-    what = (f"offsets from {deg(first):.4g} to {deg(last):.4g} deg cover it" if last >= first else
-            f"no offset covers it: the range is wider than the {deg(hi - lo):.4g} deg the servo reaches")
-    return (f"offset {deg(servo.offset):g} deg: the {servo.model.name} in {MODE_NAMES[mode]} (ticks "
-            f"{int(cal.min_tick[0])}..{int(cal.max_tick[0])}, direction {servo.direction:+d}) reaches joint angles "
-            f"[{deg(lo):.4g}, {deg(hi):.4g}] deg, not the whole joint range [{deg(lower):.4g}, {deg(upper):.4g}] deg; "
-            f"{what}")
+    what = (
+        f"offsets from {deg(first):.4g} to {deg(last):.4g} deg cover it"
+        if last >= first
+        else f"no offset covers it: the range is wider than the {deg(hi - lo):.4g} deg the servo reaches"
+    )
+    return (
+        f"offset {deg(servo.offset):g} deg: the {servo.model.name} in {MODE_NAMES[mode]} (ticks "
+        f"{int(cal.min_tick[0])}..{int(cal.max_tick[0])}, direction {servo.direction:+d}) reaches joint angles "
+        f"[{deg(lo):.4g}, {deg(hi):.4g}] deg, not the whole joint range [{deg(lower):.4g}, {deg(upper):.4g}] deg; "
+        f"{what}"
+    )

@@ -10,7 +10,8 @@ heading + π at the second: :data:`TOOL_YAW`. Angles in radians, counter-clockwi
 from __future__ import annotations
 
 import math
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -35,8 +36,10 @@ def wire_pose(tool: Pose, clamp: Clamp) -> Pose:
 
 def tool_poses(left: Sequence[Pose], right: Sequence[Pose]) -> tuple[FloatArray, FloatArray]:
     """Tool poses (N, 3) of the first and second arm for wire poses at the two clamps."""
-    return tuple(np.array([[p.x, p.y, p.heading + TOOL_YAW[k]] for p in poses]).reshape(-1, 3)  # type: ignore[return-value]
-                 for k, poses in enumerate((left, right)))
+    return tuple(
+        np.array([[p.x, p.y, p.heading + TOOL_YAW[k]] for p in poses]).reshape(-1, 3)  # type: ignore[return-value]
+        for k, poses in enumerate((left, right))
+    )
 
 
 __all__ = ["TOOL_YAW", "Clamp", "tool_pose", "tool_poses", "wire_pose"]

@@ -29,8 +29,9 @@ import math
 import os
 import re
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, NoReturn, Sequence
+from typing import Any, NoReturn
 
 from planner.config import BAUD_RATES
 from planner.errors import InputError, WireplanError
@@ -154,8 +155,7 @@ def _json_default(value: Any) -> Any:
 
 # --------------------------------------------------------------------------- fairness
 def _cmd_fairness(args: argparse.Namespace) -> None:
-    from planner.curves import fairness
-    from planner.curves import bezier
+    from planner.curves import bezier, fairness
 
     curves = [bezier.cubic_between(args.start, args.end, d, d).to_curve(label=f"BZ {d:g}") for d in args.bezier]
     if args.cbs:
@@ -175,8 +175,13 @@ def _cmd_fairness(args: argparse.Namespace) -> None:
         from planner import plots
 
         files.append(plots.plot_comparison(curves, args.plot))
-    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end), "reference_energy": reference,
-               "curves": [row.as_dict() for row in rows], "files": [str(f) for f in files]}
+    summary = {
+        "start": _pose_dict(args.start),
+        "end": _pose_dict(args.end),
+        "reference_energy": reference,
+        "curves": [row.as_dict() for row in rows],
+        "files": [str(f) for f in files],
+    }
     _emit(args, summary, lambda: print(fairness.format_table(rows)))
 
 
@@ -185,8 +190,9 @@ def _pose_dict(p: Pose) -> dict[str, float]:
 
 
 # --------------------------------------------------------------------------- cbs / gnb
-def _design_points(points: list[tuple[float, float, float | None]]
-                   ) -> tuple[list[tuple[float, float]], float | None, float | None]:
+def _design_points(
+    points: list[tuple[float, float, float | None]],
+) -> tuple[list[tuple[float, float]], float | None, float | None]:
     """``--point X,Y[,DEG]`` values → (x, y) pairs and the end headings (rad or None)."""
     if len(points) < 2:
         raise _Fail(f"give at least two --point X,Y[,DEG] (got {len(points)})")
@@ -214,8 +220,15 @@ def _cmd_gnb(args: argparse.Namespace) -> None:
     if args.sweep is not None:
         _gnb_sweep(args, gnb)
         return
-    result = gnb.solve(args.start, args.end, length=args.length, EI=args.ei, radius=args.radius,
-                       yield_strain=args.yield_strain, accuracy=args.accuracy)
+    result = gnb.solve(
+        args.start,
+        args.end,
+        length=args.length,
+        EI=args.ei,
+        radius=args.radius,
+        yield_strain=args.yield_strain,
+        accuracy=args.accuracy,
+    )
     _finish_curve(args, result, fairness, extra=_gnb_facts(result))
 
 
@@ -223,14 +236,18 @@ def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
     """Energy against length along one branch (the seed's figure 5 for Task 1)."""
     from planner import validate
 
-    first, last, step = (validate.number(f"--sweep {name}", v, positive=True, kind="length")
-                         for name, v in zip(("FROM", "TO", "STEP"), args.sweep))
+    first, last, step = (
+        validate.number(f"--sweep {name}", v, positive=True, kind="length")
+        for name, v in zip(("FROM", "TO", "STEP"), args.sweep)
+    )
     if not last > first:
         raise _Fail(f"--sweep FROM TO STEP needs FROM < TO, got {first:g} {last:g} {step:g}")
     count = math.ceil((last - first) / step) + 1
     if count > gnb.MAX_SWEEP_LENGTHS:
-        raise _Fail(f"--sweep {first:g} {last:g} {step:g} asks for {count:g} lengths; at most "
-                    f"{gnb.MAX_SWEEP_LENGTHS}: use a larger STEP")
+        raise _Fail(
+            f"--sweep {first:g} {last:g} {step:g} asks for {count:g} lengths; at most "
+            f"{gnb.MAX_SWEEP_LENGTHS}: use a larger STEP"
+        )
     import numpy as np
 
     lengths = np.append(np.arange(first, last, step), last)
@@ -241,15 +258,23 @@ def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
 
         reference = fairness.arc_reference(args.start, args.end)
         files.append(gnb.plot_energy_sweep(results, args.plot, reference=reference))
-    rows = [{"length": float(L), "bending_energy": r.bending_energy, "stable": r.stable,
-             "self_contact": r.self_contact} for L, r in zip(lengths, results)]
-    summary = {"start": _pose_dict(args.start), "end": _pose_dict(args.end), "sweep": rows,
-               "files": [str(f) for f in files]}
+    rows = [
+        {"length": float(L), "bending_energy": r.bending_energy, "stable": r.stable, "self_contact": r.self_contact}
+        for L, r in zip(lengths, results)
+    ]
+    summary = {
+        "start": _pose_dict(args.start),
+        "end": _pose_dict(args.end),
+        "sweep": rows,
+        "files": [str(f) for f in files],
+    }
 
     def human() -> None:
         print(f"{'length':>10}  {'energy':>12}  stable  self_contact")
         for row in rows:
-            print(f"{row['length']:10.3f}  {row['bending_energy']:12.7f}  {str(row['stable']):6}  {row['self_contact']}")
+            print(
+                f"{row['length']:10.3f}  {row['bending_energy']:12.7f}  {str(row['stable']):6}  {row['self_contact']}"
+            )
         for f in files:
             print(f"wrote {f}")
 
@@ -258,12 +283,20 @@ def _gnb_sweep(args: argparse.Namespace, gnb: Any) -> None:
 
 def _gnb_facts(w: Any) -> dict[str, Any]:
     """What the grippers hold and whether the wire is safe, from a ``GNBResult``."""
-    facts = {"start_force": [float(v) for v in w.force], "start_moment": float(w.moment),
-             "end_force": [float(v) for v in w.end_force], "end_moment": float(w.end_moment),
-             "elastic_energy": float(w.elastic_energy), "stable": w.stable,
-             "stability_margin": float(w.stability_margin), "stability_margin_error": float(w.stability_error),
-             "stability": w.stability_verdict, "self_contact": w.self_contact, "contact_at": w.contact_at,
-             "elements": int(w.elements)}
+    facts = {
+        "start_force": [float(v) for v in w.force],
+        "start_moment": float(w.moment),
+        "end_force": [float(v) for v in w.end_force],
+        "end_moment": float(w.end_moment),
+        "elastic_energy": float(w.elastic_energy),
+        "stable": w.stable,
+        "stability_margin": float(w.stability_margin),
+        "stability_margin_error": float(w.stability_error),
+        "stability": w.stability_verdict,
+        "self_contact": w.self_contact,
+        "contact_at": w.contact_at,
+        "elements": int(w.elements),
+    }
     if "error_estimate" in w.info:
         facts["error_estimate"] = float(w.info["error_estimate"])
     if w.max_strain is not None:
@@ -281,10 +314,17 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
         from planner.curves import export
 
         files.append(export.write(curve, args.csv, "csv"))
-    summary = {"label": curve.label, "length": curve.length, "bending_energy": fairness.bending_energy(curve),
-               "curvature_variation": fairness.curvature_variation(curve),
-               "start": _pose_dict(curve.start), "end": _pose_dict(curve.end),
-               "report": dict(curve.info), **(extra or {}), "files": [str(f) for f in files]}
+    summary = {
+        "label": curve.label,
+        "length": curve.length,
+        "bending_energy": fairness.bending_energy(curve),
+        "curvature_variation": fairness.curvature_variation(curve),
+        "start": _pose_dict(curve.start),
+        "end": _pose_dict(curve.end),
+        "report": dict(curve.info),
+        **(extra or {}),
+        "files": [str(f) for f in files],
+    }
 
     def human() -> None:
         for key in ("label", "length", "bending_energy", "curvature_variation"):
@@ -305,17 +345,29 @@ def _cmd_fit(args: argparse.Namespace) -> None:
     target = cbs.solve(xy, start_heading=start_heading, end_heading=end_heading)
     fit = wire.fit_target(target, length=args.length)
     files = wire.write_fit(fit, args.out)
-    summary = {"target_length": target.length, "length": fit.length, "length_free": fit.length_free,
-               "start": _pose_dict(fit.start), "end": _pose_dict(fit.end), "max_deviation": fit.max_deviation,
-               "rms_deviation": fit.rms_deviation, "stable": fit.shape.stable, "files": [str(f) for f in files]}
+    summary = {
+        "target_length": target.length,
+        "length": fit.length,
+        "length_free": fit.length_free,
+        "start": _pose_dict(fit.start),
+        "end": _pose_dict(fit.end),
+        "max_deviation": fit.max_deviation,
+        "rms_deviation": fit.rms_deviation,
+        "stable": fit.shape.stable,
+        "files": [str(f) for f in files],
+    }
 
     def human() -> None:
         s, e = fit.start, fit.end
         print(f"target: CBS through {len(xy)} points, length {target.length:.4f}")
-        print(f"grippers: start ({s.x:.4f}, {s.y:.4f}, {math.degrees(s.heading):.3f} deg), "
-              f"end ({e.x:.4f}, {e.y:.4f}, {math.degrees(e.heading):.3f} deg)")
-        print(f"wire length {fit.length:.4f} ({'fitted' if fit.length_free else 'given'}); deviation from the "
-              f"target: max {fit.max_deviation:.4g}, rms {fit.rms_deviation:.4g}; stable: {fit.shape.stable}")
+        print(
+            f"grippers: start ({s.x:.4f}, {s.y:.4f}, {math.degrees(s.heading):.3f} deg), "
+            f"end ({e.x:.4f}, {e.y:.4f}, {math.degrees(e.heading):.3f} deg)"
+        )
+        print(
+            f"wire length {fit.length:.4f} ({'fitted' if fit.length_free else 'given'}); deviation from the "
+            f"target: max {fit.max_deviation:.4g}, rms {fit.rms_deviation:.4g}; stable: {fit.shape.stable}"
+        )
         for f in files:
             print(f"wrote {f}")
 
@@ -345,8 +397,15 @@ def _cmd_run(args: argparse.Namespace) -> None:
         prefer_offscreen_gl()  # a headless OpenGL backend unless MUJOCO_GL says otherwise
     from planner import run as run_mod
 
-    summary = run_mod.run(config, driver=args.driver, port=args.port, realtime=args.realtime,
-                          out_dir=Path(args.out), video=args.video, progress=not args.json)
+    summary = run_mod.run(
+        config,
+        driver=args.driver,
+        port=args.port,
+        realtime=args.realtime,
+        out_dir=Path(args.out),
+        video=args.video,
+        progress=not args.json,
+    )
     _emit(args, summary, lambda: print(run_mod.format_summary(summary)))
     if summary["stream"]["ended"] == "interrupted":
         raise KeyboardInterrupt  # status 130 like any interrupted command; the report is written
@@ -366,8 +425,10 @@ def _cmd_emulate(args: argparse.Namespace) -> None:
 
         given = [flag for flag, value in (("--ids", args.ids), ("--baudrate", args.baudrate)) if value is not None]
         if given:
-            raise InputError(f"{' and '.join(given)} cannot be given with --config: the config names the servos "
-                             f"and the bus's baud rate")
+            raise InputError(
+                f"{' and '.join(given)} cannot be given with --config: the config names the servos "
+                f"and the bus's baud rate"
+            )
 
         config = load_config(_config_path(args.config))
         ids = [j.servo.id for j in config.joints]
@@ -401,8 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="wireplan",
         description="Plan motions for robot cells handling elastic strips: wire shapes (GNB), fair blade "
-                    "paths (CBS), joint trajectories, and streaming to Dynamixel servos or MuJoCo. "
-                    "Angles are in degrees, counter-clockwise from +x.")
+        "paths (CBS), joint trajectories, and streaming to Dynamixel servos or MuJoCo. "
+        "Angles are in degrees, counter-clockwise from +x.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, handler: Callable[[argparse.Namespace], None], help_text: str) -> argparse.ArgumentParser:
@@ -413,9 +475,13 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     def outputs(p: argparse.ArgumentParser, csv: bool = True) -> None:
-        _output(p, "--plot", "figure", metavar="FILE",
-                help="write a plot (curve and curvature profile); PNG unless the suffix names another "
-                     "figure format")
+        _output(
+            p,
+            "--plot",
+            "figure",
+            metavar="FILE",
+            help="write a plot (curve and curvature profile); PNG unless the suffix names another figure format",
+        )
         if csv:
             _output(p, "--csv", "file", metavar="FILE", help="write the sampled curve (s, x, y, heading, curvature)")
         p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
@@ -423,16 +489,29 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("fairness", _cmd_fairness, "Compare the fairness (bending energy) of curves between two poses.")
     p.add_argument("--start", type=pose_arg, required=True, metavar="X,Y,DEG", help="start pose (heading in degrees)")
     p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end pose (heading in degrees)")
-    p.add_argument("--bezier", type=float, nargs="+", default=[], metavar="D",
-                   help="cubic Bezier curves with inner control points at distance D along the end tangents")
+    p.add_argument(
+        "--bezier",
+        type=float,
+        nargs="+",
+        default=[],
+        metavar="D",
+        help="cubic Bezier curves with inner control points at distance D along the end tangents",
+    )
     p.add_argument("--cbs", action="store_true", help="add the corotational beam spline")
-    p.add_argument("--gnb", type=float, nargs="+", default=[], metavar="L",
-                   help="add the wire equilibrium (GNB) of each length L")
+    p.add_argument(
+        "--gnb", type=float, nargs="+", default=[], metavar="L", help="add the wire equilibrium (GNB) of each length L"
+    )
     outputs(p, csv=False)
 
     p = add("cbs", _cmd_cbs, "Fair path through points by the corotational beam spline.")
-    p.add_argument("--point", type=point_arg, action="append", default=[], metavar="X,Y[,DEG]",
-                   help="a design point; DEG (degrees) at the first/last point clamps the end heading")
+    p.add_argument(
+        "--point",
+        type=point_arg,
+        action="append",
+        default=[],
+        metavar="X,Y[,DEG]",
+        help="a design point; DEG (degrees) at the first/last point clamps the end heading",
+    )
     p.add_argument("--closed", action="store_true", help="closed contour through the points")
     outputs(p)
 
@@ -441,21 +520,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end gripper pose (degrees)")
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--length", type=float, metavar="L", help="wire length")
-    what.add_argument("--sweep", type=float, nargs=3, metavar=("FROM", "TO", "STEP"),
-                      help="follow one equilibrium branch over wire lengths FROM..TO (energy against length; "
-                           "with --plot, the seed's figure 5)")
+    what.add_argument(
+        "--sweep",
+        type=float,
+        nargs=3,
+        metavar=("FROM", "TO", "STEP"),
+        help="follow one equilibrium branch over wire lengths FROM..TO (energy against length; "
+        "with --plot, the seed's figure 5)",
+    )
     p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
     p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
-    p.add_argument("--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic")
-    p.add_argument("--accuracy", type=float, metavar="A",
-                   help="refine the elements until the estimated discretisation error of the energy and the "
-                        "shape is at most A (relative; e.g. 1e-9)")
+    p.add_argument(
+        "--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic"
+    )
+    p.add_argument(
+        "--accuracy",
+        type=float,
+        metavar="A",
+        help="refine the elements until the estimated discretisation error of the energy and the "
+        "shape is at most A (relative; e.g. 1e-9)",
+    )
     outputs(p)
 
-    p = add("fit", _cmd_fit, "Gripper poses (and wire length) whose equilibrium best fits the CBS through "
-                             "design points: bending a wire to a wanted shape.")
-    p.add_argument("--point", type=point_arg, action="append", default=[], required=True, metavar="X,Y[,DEG]",
-                   help="design point of the target shape; headings (degrees) only at the ends; repeat")
+    p = add(
+        "fit",
+        _cmd_fit,
+        "Gripper poses (and wire length) whose equilibrium best fits the CBS through "
+        "design points: bending a wire to a wanted shape.",
+    )
+    p.add_argument(
+        "--point",
+        type=point_arg,
+        action="append",
+        default=[],
+        required=True,
+        metavar="X,Y[,DEG]",
+        help="design point of the target shape; headings (degrees) only at the ends; repeat",
+    )
     p.add_argument("--length", type=float, metavar="L", help="wire length (default: fitted too)")
     _output(p, "--out", "folder", default="wireplan-fit", metavar="DIR", help="output folder (default wireplan-fit)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
@@ -468,28 +569,51 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("run", _cmd_run, "Plan a cell's job and stream it to the simulated cell or the servos.")
     p.add_argument("config", help="cell config (TOML; mm, degrees), or a built-in cell name: wire_cell, blade_cell")
     p.add_argument("--driver", choices=("sim", "dynamixel"), default="sim", help="where to stream (default sim)")
-    p.add_argument("--port", metavar="PORT",
-                   help="serial port, --driver dynamixel only (default from the config); 'emulator' starts "
-                        "the built-in servo emulator")
-    p.add_argument("--realtime", action="store_true",
-                   help="--driver sim only: run the simulation in real time (default: as fast as possible; "
-                        "servos always run in real time)")
+    p.add_argument(
+        "--port",
+        metavar="PORT",
+        help="serial port, --driver dynamixel only (default from the config); 'emulator' starts "
+        "the built-in servo emulator",
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="--driver sim only: run the simulation in real time (default: as fast as possible; "
+        "servos always run in real time)",
+    )
     p.add_argument("--out", default="wireplan-run", metavar="DIR", help="report folder (default wireplan-run)")
-    p.add_argument("--video", metavar="FILE",
-                   help="--driver sim only: render the simulated run to a .gif or .mp4 (needs offscreen OpenGL)")
+    p.add_argument(
+        "--video",
+        metavar="FILE",
+        help="--driver sim only: render the simulated run to a .gif or .mp4 (needs offscreen OpenGL)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
     p = add("emulate", _cmd_emulate, "Run a Dynamixel Protocol 2.0 servo bus emulator on a pseudo-terminal.")
     p.add_argument("--ids", type=_ids_arg, metavar="1,2,3", help="servo IDs (default 1,2,3; not with --config)")
-    p.add_argument("--baudrate", type=int, choices=BAUD_RATES, metavar="BAUD",
-                   help=f"nominal baud rate, one of {', '.join(map(str, BAUD_RATES))} (default 1000000; not with --config)")
-    p.add_argument("--config", metavar="CONFIG",
-                   help="emulate the servos of this cell config (IDs, models, baud rate), e.g. wire_cell")
+    p.add_argument(
+        "--baudrate",
+        type=int,
+        choices=BAUD_RATES,
+        metavar="BAUD",
+        help=f"nominal baud rate, one of {', '.join(map(str, BAUD_RATES))} (default 1000000; not with --config)",
+    )
+    p.add_argument(
+        "--config",
+        metavar="CONFIG",
+        help="emulate the servos of this cell config (IDs, models, baud rate), e.g. wire_cell",
+    )
 
     p = add("synthesize", _cmd_synthesize, "Newton synthesis of a closed curve with prescribed curvature (seed 001).")
     p.add_argument("problem", help="synthesis problem (TOML)")
-    _output(p, "--out", "folder", default="wireplan-synthesis", metavar="DIR",
-            help="output folder (default wireplan-synthesis)")
+    _output(
+        p,
+        "--out",
+        "folder",
+        default="wireplan-synthesis",
+        metavar="DIR",
+        help="output folder (default wireplan-synthesis)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     return parser
 

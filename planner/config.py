@@ -26,10 +26,10 @@ from typing import Any, Literal
 import numpy as np
 
 from planner import calibration
-from planner.validate import show
 from planner.errors import ConfigError
-from planner.servos import SERVO_MODELS, ServoSpec
 from planner.geometry import MIN_RELATIVE_CHORD_ERROR, Pose
+from planner.servos import SERVO_MODELS, ServoSpec
+from planner.validate import show
 
 
 @dataclass(frozen=True)
@@ -212,8 +212,15 @@ class _Table:
             return default
         return self.data[name]
 
-    def number(self, name: str, default: Any = ..., *, low: float | None = None,
-               high: float | None = None, positive: bool = False) -> float:
+    def number(
+        self,
+        name: str,
+        default: Any = ...,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        positive: bool = False,
+    ) -> float:
         value = self.raw(name, default)
         if not is_finite_number(value):
             raise self.error(name, f"must be a finite number, got {show(value, 80)}")
@@ -226,8 +233,15 @@ class _Table:
             raise self.error(name, f"must be at most {high:g}, got {show(value, 80)}")
         return value
 
-    def integer(self, name: str, default: Any = ..., *, low: int | None = None,
-                high: int | None = None, choices: tuple[int, ...] | None = None) -> int:
+    def integer(
+        self,
+        name: str,
+        default: Any = ...,
+        *,
+        low: int | None = None,
+        high: int | None = None,
+        choices: tuple[int, ...] | None = None,
+    ) -> int:
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, f"must be an integer, got {show(value, 80)}")
@@ -253,21 +267,26 @@ class _Table:
             raise self.error(name, f"must be one of {', '.join(repr(c) for c in choices)}, got {show(value, 80)}")
         return value
 
-    def table(self, name: str) -> "_Table":
+    def table(self, name: str) -> _Table:
         return _Table(self.raw(name), self.file, self._path(name))
 
-    def tables(self, name: str) -> list["_Table"]:
+    def tables(self, name: str) -> list[_Table]:
         value = self.raw(name)
         if not isinstance(value, list) or not value:
             raise self.error(name, f"must be a non-empty array of tables ([[{name}]]), got {show(value, 80)}")
         return [_Table(v, self.file, f"{self._path(name)}[{i}]") for i, v in enumerate(value)]
 
-    def vector(self, name: str, length: int | None = None, *, positive: bool = False,
-               default: Any = ...) -> tuple[float, ...]:
+    def vector(
+        self, name: str, length: int | None = None, *, positive: bool = False, default: Any = ...
+    ) -> tuple[float, ...]:
         value = self.raw(name, default)
         what = f"an array of {length} numbers" if length else "a non-empty array of numbers"
-        if (not isinstance(value, list) or not value or (length is not None and len(value) != length)
-                or not all(is_finite_number(v) for v in value)):
+        if (
+            not isinstance(value, list)
+            or not value
+            or (length is not None and len(value) != length)
+            or not all(is_finite_number(v) for v in value)
+        ):
             raise self.error(name, f"must be {what}, got {show(value, 80)}")
         if positive and any(v <= 0 for v in value):
             raise self.error(name, f"must contain only positive numbers, got {show(value, 80)}")
@@ -280,7 +299,9 @@ class _Table:
     def pose_pair(self, name: str) -> tuple[Pose, Pose]:
         value = self.raw(name)
         if not isinstance(value, list) or len(value) != 2:
-            raise self.error(name, f"must be two poses [[x, y, heading_deg], [x, y, heading_deg]], got {show(value, 80)}")
+            raise self.error(
+                name, f"must be two poses [[x, y, heading_deg], [x, y, heading_deg]], got {show(value, 80)}"
+            )
         holder = _Table({"first": value[0], "second": value[1]}, self.file, self._path(name))
         return holder.pose("first"), holder.pose("second")
 
@@ -301,21 +322,27 @@ def _servo(t: _Table) -> ServoSpec:
 
 
 def _joint(t: _Table) -> JointSpec:
-    t.reject_unknown({"name", "servo_id", "model", "min", "max", "max_velocity",
-                      "max_acceleration", "offset", "direction"})
+    t.reject_unknown(
+        {"name", "servo_id", "model", "min", "max", "max_velocity", "max_acceleration", "offset", "direction"}
+    )
     lower = t.number("min", low=-360.0, high=360.0)
     upper = t.number("max", low=-360.0, high=360.0)
     if not upper > lower:
         raise t.error("max", f"must be greater than min ({lower:g} deg), got {upper:g} deg")
     servo = _servo(t)
     if upper - lower >= 360.0 + 1e-9:
-        raise t.error("max", f"joint range {upper - lower:g} deg (min {lower:g} to max {upper:g}) exceeds one "
-                             "servo revolution (360 deg)")
+        raise t.error(
+            "max",
+            f"joint range {upper - lower:g} deg (min {lower:g} to max {upper:g}) exceeds one "
+            "servo revolution (360 deg)",
+        )
     vmax = math.radians(t.number("max_velocity", positive=True))
     if vmax > servo.model.max_speed:
-        raise t.error("max_velocity",
-                      f"{math.degrees(vmax):g} deg/s exceeds the {servo.model.name} no-load speed "
-                      f"{math.degrees(servo.model.max_speed):.0f} deg/s")
+        raise t.error(
+            "max_velocity",
+            f"{math.degrees(vmax):g} deg/s exceeds the {servo.model.name} no-load speed "
+            f"{math.degrees(servo.model.max_speed):.0f} deg/s",
+        )
     problem = calibration.range_problem(servo, math.radians(lower), math.radians(upper))
     if problem is not None:
         raise t.error("offset", f"joint {t.string('name')!r}: {problem}")
@@ -340,8 +367,17 @@ def _arm(t: _Table) -> ArmSpec:
 
 
 def _bus(t: _Table) -> BusSpec:
-    t.reject_unknown({"port", "baudrate", "protocol", "return_delay_us", "torque_off_on_close",
-                      "retries", "max_consecutive_failures"})
+    t.reject_unknown(
+        {
+            "port",
+            "baudrate",
+            "protocol",
+            "return_delay_us",
+            "torque_off_on_close",
+            "retries",
+            "max_consecutive_failures",
+        }
+    )
     if t.has("protocol") and t.number("protocol") != 2.0:
         raise t.error("protocol", f"only Dynamixel Protocol 2.0 is supported, got {t.raw('protocol')!r}")
     return BusSpec(
@@ -367,22 +403,30 @@ def _wire(t: _Table) -> WireSpec:
 
 def _blade(t: _Table) -> BladeSpec:
     t.reject_unknown({"length", "width", "thickness"})
-    return BladeSpec(length=t.number("length", positive=True), width=t.number("width", positive=True),
-                     thickness=t.number("thickness", positive=True))
+    return BladeSpec(
+        length=t.number("length", positive=True),
+        width=t.number("width", positive=True),
+        thickness=t.number("thickness", positive=True),
+    )
 
 
 def _wire_job(t: _Table) -> WireJob:
     t.reject_unknown({"start", "goal", "steps", "rate_hz", "max_gripper_speed", "compensate_servo_load"})
     speed = t.number("max_gripper_speed", positive=True) if t.has("max_gripper_speed") else None
-    return WireJob(start=t.pose_pair("start"), goal=t.pose_pair("goal"),
-                   steps=t.integer("steps", 100, low=1, high=100000),
-                   rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0), max_gripper_speed=speed,
-                   compensate_servo_load=t.boolean("compensate_servo_load", True))
+    return WireJob(
+        start=t.pose_pair("start"),
+        goal=t.pose_pair("goal"),
+        steps=t.integer("steps", 100, low=1, high=100000),
+        rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0),
+        max_gripper_speed=speed,
+        compensate_servo_load=t.boolean("compensate_servo_load", True),
+    )
 
 
 def _blade_job(t: _Table) -> BladeJob:
-    t.reject_unknown({"points", "start_heading", "end_heading", "feed_speed", "lead_in", "lead_out",
-                      "max_chord_error", "rate_hz"})
+    t.reject_unknown(
+        {"points", "start_heading", "end_heading", "feed_speed", "lead_in", "lead_out", "max_chord_error", "rate_hz"}
+    )
     raw = t.raw("points")
     if not isinstance(raw, list) or len(raw) < 2:
         raise t.error("points", f"must be at least two [x, y] points, got {raw!r}")
@@ -390,7 +434,9 @@ def _blade_job(t: _Table) -> BladeJob:
     points = tuple(holder.vector(str(i), 2) for i in range(len(raw)))
     for i in range(1, len(points)):
         if points[i] == points[i - 1]:
-            raise t.error("points", f"points {i - 1} and {i} coincide at {list(points[i])}; consecutive points must differ")
+            raise t.error(
+                "points", f"points {i - 1} and {i} coincide at {list(points[i])}; consecutive points must differ"
+            )
     return BladeJob(
         points=points,
         start_heading=math.radians(t.number("start_heading")),
@@ -399,8 +445,12 @@ def _blade_job(t: _Table) -> BladeJob:
         lead_in=t.number("lead_in", 0.0, low=0.0),
         lead_out=t.number("lead_out", 0.0, low=0.0),
         # floor: planner.motion.path's, relative to the design points' extent (the contour's is checked when planning)
-        max_chord_error=t.number("max_chord_error", 0.1, positive=True,
-                                 low=MIN_RELATIVE_CHORD_ERROR * math.hypot(*np.ptp(np.array(points), axis=0))),
+        max_chord_error=t.number(
+            "max_chord_error",
+            0.1,
+            positive=True,
+            low=MIN_RELATIVE_CHORD_ERROR * math.hypot(*np.ptp(np.array(points), axis=0)),
+        ),
         rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0),
     )
 
@@ -416,8 +466,11 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
     kind = cell.string("job", choices=("wire", "blade"))
     unused = {"wire": "blade", "blade": "wire"}[kind]
     if top.has(unused):
-        raise top.error(unused, f"is not used by a {kind} job (cell.job = {kind!r}); remove the [{unused}] table, "
-                                f"or set cell.job = {unused!r}")
+        raise top.error(
+            unused,
+            f"is not used by a {kind} job (cell.job = {kind!r}); remove the [{unused}] table, "
+            f"or set cell.job = {unused!r}",
+        )
     arms = tuple(_arm(a) for a in top.tables("arm"))
     names = [a.name for a in arms]
     if len(set(names)) != len(names):
@@ -432,12 +485,26 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
     if kind == "wire":
         if len(arms) != 2:
             raise top.error("arm", f"a wire cell needs exactly two arms (one per gripper), got {len(arms)}")
-        return CellConfig(name=cell.string("name"), path=source, job_kind=kind, bus=_bus(top.table("bus")),
-                          arms=arms, job=_wire_job(job_table), wire=_wire(top.table("wire")))
+        return CellConfig(
+            name=cell.string("name"),
+            path=source,
+            job_kind=kind,
+            bus=_bus(top.table("bus")),
+            arms=arms,
+            job=_wire_job(job_table),
+            wire=_wire(top.table("wire")),
+        )
     if len(arms) != 1:
         raise top.error("arm", f"a blade cell needs exactly one arm, got {len(arms)}")
-    return CellConfig(name=cell.string("name"), path=source, job_kind=kind, bus=_bus(top.table("bus")),
-                      arms=arms, job=_blade_job(job_table), blade=_blade(top.table("blade")))
+    return CellConfig(
+        name=cell.string("name"),
+        path=source,
+        job_kind=kind,
+        bus=_bus(top.table("bus")),
+        arms=arms,
+        job=_blade_job(job_table),
+        blade=_blade(top.table("blade")),
+    )
 
 
 def read_toml_text(path: str | Path, what: str = "a cell config") -> str:
@@ -456,8 +523,11 @@ def read_toml_text(path: str | Path, what: str = "a cell config") -> str:
     except OSError as exc:
         raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from exc
     except UnicodeDecodeError as exc:  # (a ValueError, so caught before the next clause)
-        raise ConfigError(f"is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
-                          f"{what} must be a UTF-8 TOML file", file=str(path)) from exc
+        raise ConfigError(
+            f"is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+            f"{what} must be a UTF-8 TOML file",
+            file=str(path),
+        ) from exc
     except ValueError as exc:  # a NUL character in the name
         raise ConfigError(f"cannot read the file: {exc}", file=repr(str(path))) from exc
 

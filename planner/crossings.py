@@ -14,12 +14,12 @@ clamp by construction; every other pair is tested.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 
 def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -61,8 +61,7 @@ def polyline_segments(points: FloatArray) -> FloatArray:
     return np.stack([pts[:-1], pts[1:]], axis=1)
 
 
-def self_crossing(points: FloatArray, heading: FloatArray | None = None, *,
-                  gap: float = 0.0) -> tuple[int, int] | None:
+def self_crossing(points: FloatArray, heading: FloatArray | None = None, *, gap: float = 0.0) -> tuple[int, int] | None:
     """First pair (i, j), i < j − 1, of non-adjacent wire segments that cross or (``gap`` > 0)
     come closer than ``gap`` to each other, or None.
 
@@ -79,7 +78,7 @@ def self_crossing(points: FloatArray, heading: FloatArray | None = None, *,
     seg = polyline_segments(points)
     hits = crossing_pairs(seg, seg)
     if gap > 0.0:
-        to_seg = _point_segment_distances(np.asarray(points, dtype=float), seg)   # vertex a to segment j
+        to_seg = _point_segment_distances(np.asarray(points, dtype=float), seg)  # vertex a to segment j
         near = np.minimum(np.minimum(to_seg[:-1], to_seg[1:]), np.minimum(to_seg[:-1].T, to_seg[1:].T))
         hits |= near < gap
     hits = np.triu(hits, k=2)

@@ -18,8 +18,9 @@ samples it and keeps a reference to it in ``Curve.source`` so that
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,7 +29,6 @@ from planner import validate
 from planner.errors import InputError
 from planner.pose import Pose, poses_to_array, wrap_angle
 from planner.types import FloatArray
-
 
 #: Most samples a curve is sampled or resampled to (:func:`curve_from_parametric`,
 #: :meth:`Curve.resample`): bounds the memory and time of every sampling.
@@ -94,7 +94,7 @@ def curve_from_parametric(
     *,
     label: str = "",
     closed: bool = False,
-) -> "Curve":
+) -> Curve:
     """Sample a parametric curve into a :class:`Curve`.
 
     Samples are uniform in the parameter within each smooth piece (so breakpoints are
@@ -112,8 +112,17 @@ def curve_from_parametric(
     s = arc_length_parametric(curve, t)
     heading = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
     kappa = parametric_curvature(d1, d2)
-    return Curve(s=s, x=pts[:, 0], y=pts[:, 1], heading=heading, curvature=kappa,
-                 closed=closed, label=label, source=curve, parameter=t)
+    return Curve(
+        s=s,
+        x=pts[:, 0],
+        y=pts[:, 1],
+        heading=heading,
+        curvature=kappa,
+        closed=closed,
+        label=label,
+        source=curve,
+        parameter=t,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,7 +197,9 @@ class Curve:
         accurate in the spacing); heading and curvature are interpolated linearly.
         """
         q = np.atleast_1d(validate.array("s", s))
-        if np.any(q < self.s[0] - 1e-9 * max(1.0, self.length)) or np.any(q > self.s[-1] + 1e-9 * max(1.0, self.length)):
+        if np.any(q < self.s[0] - 1e-9 * max(1.0, self.length)) or np.any(
+            q > self.s[-1] + 1e-9 * max(1.0, self.length)
+        ):
             raise InputError(f"arc length outside [{self.s[0]:g}, {self.s[-1]:g}]")
         q = np.clip(q, self.s[0], self.s[-1])
         i = np.clip(np.searchsorted(self.s, q, side="right") - 1, 0, len(self.s) - 2)
@@ -206,7 +217,7 @@ class Curve:
         kappa = self.curvature[i] + u * (self.curvature[i + 1] - self.curvature[i])
         return x, y, heading, kappa
 
-    def resample(self, samples: int | None = None, *, step: float | None = None) -> "Curve":
+    def resample(self, samples: int | None = None, *, step: float | None = None) -> Curve:
         """Resample uniformly in arc length, by sample count or by (maximum) step.
 
         With an exact ``source`` the new samples are evaluated on it exactly (the
@@ -218,18 +229,21 @@ class Curve:
         if step is not None:
             step = validate.number("step", step, positive=True, kind="length")
             if self.length / step >= MAX_SAMPLES:
-                raise InputError(f"step {step:g} would resample the curve (length {self.length:g}) to more than "
-                                 f"{MAX_SAMPLES} samples")
+                raise InputError(
+                    f"step {step:g} would resample the curve (length {self.length:g}) to more than "
+                    f"{MAX_SAMPLES} samples"
+                )
             samples = max(2, int(math.ceil(self.length / step)) + 1)
         samples = validate.integer("samples", samples, low=2, high=MAX_SAMPLES)
         s_new = np.linspace(self.s[0], self.s[-1], samples)
         if self.source is not None and self.parameter is not None:
             return self._resample_exact(s_new)
         x, y, heading, kappa = self.at(s_new)
-        return Curve(s=s_new, x=x, y=y, heading=heading, curvature=kappa,
-                     closed=self.closed, label=self.label, info=self.info)
+        return Curve(
+            s=s_new, x=x, y=y, heading=heading, curvature=kappa, closed=self.closed, label=self.label, info=self.info
+        )
 
-    def _resample_exact(self, s_new: FloatArray) -> "Curve":
+    def _resample_exact(self, s_new: FloatArray) -> Curve:
         src = self.source
         assert src is not None and self.parameter is not None
         t = np.interp(s_new, self.s, self.parameter)
@@ -246,10 +260,29 @@ class Curve:
         d2 = src.derivative(t, 2)
         heading = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
         heading += self.heading[0] - heading[0]
-        return Curve(s=s_new, x=pts[:, 0], y=pts[:, 1], heading=heading,
-                     curvature=parametric_curvature(d1, d2), closed=self.closed,
-                     label=self.label, source=src, parameter=t, info=self.info)
+        return Curve(
+            s=s_new,
+            x=pts[:, 0],
+            y=pts[:, 1],
+            heading=heading,
+            curvature=parametric_curvature(d1, d2),
+            closed=self.closed,
+            label=self.label,
+            source=src,
+            parameter=t,
+            info=self.info,
+        )
 
 
-__all__ = ["MAX_SAMPLES", "MIN_RELATIVE_CHORD_ERROR", "Curve", "ParametricCurve", "Pose", "arc_length_parametric", "curve_from_parametric",
-           "parametric_curvature", "poses_to_array", "wrap_angle"]
+__all__ = [
+    "MAX_SAMPLES",
+    "MIN_RELATIVE_CHORD_ERROR",
+    "Curve",
+    "ParametricCurve",
+    "Pose",
+    "arc_length_parametric",
+    "curve_from_parametric",
+    "parametric_curvature",
+    "poses_to_array",
+    "wrap_angle",
+]

@@ -12,8 +12,8 @@ process loads the cache (the CBS kernels, :data:`CBS_MODULES`, compile in about 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from typing import Iterator, Sequence
 
 from numba.core.caching import FunctionCache
 from numba.core.registry import CPUDispatcher
@@ -22,10 +22,23 @@ from planner.progress import Progress
 
 #: The modules whose kernels every GNB solve (:func:`planner.gnb.solve`) runs
 #: (``planner.gnb._twins``' kernel runs on symmetric configurations only).
-GNB_MODULES = ("planner.banded", "planner.gnb._jacobi", "planner.gnb._elements", "planner.gnb._guess",
-               "planner.gnb._newton", "planner.gnb._element_sampling", "planner.gnb._stability")
+GNB_MODULES = (
+    "planner.banded",
+    "planner.gnb._jacobi",
+    "planner.gnb._elements",
+    "planner.gnb._guess",
+    "planner.gnb._newton",
+    "planner.gnb._element_sampling",
+    "planner.gnb._stability",
+)
 #: The modules whose kernels a CBS solve (:func:`planner.cbs.solve`) runs.
-CBS_MODULES = ("planner.banded", "planner.cbs._solve", "planner.cbs._clothoid", "planner.cbs._initial_placement", "planner.cbs._tmm")
+CBS_MODULES = (
+    "planner.banded",
+    "planner.cbs._solve",
+    "planner.cbs._clothoid",
+    "planner.cbs._initial_placement",
+    "planner.cbs._tmm",
+)
 #: The progress stage reported while kernels compile.
 STAGE = "compiling kernels, once per install"
 
@@ -45,7 +58,7 @@ def will_compile(kernel: CPUDispatcher) -> bool:
     if not isinstance(cache, FunctionCache):
         return False
     codegen = kernel.targetctx.codegen()
-    index = cache._cache_file._load_index()          # {} when missing, stale or of another numba
+    index = cache._cache_file._load_index()  # {} when missing, stale or of another numba
     return not any(key == cache._index_key(key[0], codegen) for key in index)
 
 
@@ -63,8 +76,11 @@ def cold(modules: Sequence[str]) -> bool:
     long first-use pause this reports.
     """
     for name in modules:
-        kernels = [value for value in vars(importlib.import_module(name)).values()
-                   if isinstance(value, CPUDispatcher) and value.__module__ == name]
+        kernels = [
+            value
+            for value in vars(importlib.import_module(name)).values()
+            if isinstance(value, CPUDispatcher) and value.__module__ == name
+        ]
         if kernels and not any(_built(kernel) for kernel in kernels):
             return True
     return False

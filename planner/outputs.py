@@ -25,10 +25,10 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 from planner.errors import OutputError
 
@@ -48,8 +48,10 @@ def _writable_parent(target: Path) -> Path:
     try:
         scratch = tempfile.mkdtemp(prefix=".wireplan-check-", dir=parent)
     except OSError as exc:
-        raise OutputError(f"cannot write {str(target)!r}: the folder {str(parent)!r} does not accept new entries "
-                          f"({exc.strerror or exc})") from exc
+        raise OutputError(
+            f"cannot write {str(target)!r}: the folder {str(parent)!r} does not accept new entries "
+            f"({exc.strerror or exc})"
+        ) from exc
     os.rmdir(scratch)
     return parent
 
@@ -102,15 +104,19 @@ def _replaceable(folder: Path) -> None:
     here = Path.cwd().resolve()
     resolved = folder.resolve()
     if resolved == here or resolved in here.parents:
-        raise OutputError(f"cannot write {str(folder)!r}: it is the current folder or one of its parents "
-                          "(it would be replaced whole); give a new folder")
+        raise OutputError(
+            f"cannot write {str(folder)!r}: it is the current folder or one of its parents "
+            "(it would be replaced whole); give a new folder"
+        )
     try:
         foreign = not (folder / MARKER).is_file() and any(folder.iterdir())
     except OSError as exc:
         raise OutputError(f"cannot write {str(folder)!r}: {exc.strerror or exc}") from exc
     if foreign:
-        raise OutputError(f"cannot write {str(folder)!r}: the folder exists and holds files wireplan did "
-                          "not write (it would be replaced whole); give a new or empty folder")
+        raise OutputError(
+            f"cannot write {str(folder)!r}: the folder exists and holds files wireplan did "
+            "not write (it would be replaced whole); give a new or empty folder"
+        )
 
 
 def check_output_file(path: str | os.PathLike[str]) -> Path:
@@ -157,8 +163,9 @@ def staged_dir(path: str | os.PathLike[str]) -> Iterator[Staging]:
         raise OutputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from exc
     try:
         try:
-            (scratch / MARKER).write_text("Written by wireplan; writing this folder again replaces it whole.\n",
-                                          encoding="utf-8")
+            (scratch / MARKER).write_text(
+                "Written by wireplan; writing this folder again replaces it whole.\n", encoding="utf-8"
+            )
             yield Staging(scratch, target)
         except OSError as exc:
             raise OutputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from exc

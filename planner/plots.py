@@ -18,17 +18,16 @@ interactive backend is involved.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner.errors import OutputError
-from planner.outputs import writing
 from planner.geometry import Curve
-from planner.outputs import check_output_file, file_name
+from planner.outputs import check_output_file, file_name, writing
 
 #: File formats a figure can be written in (by its suffix); PNG when the name has none.
 FIGURE_FORMATS = ("png", "pdf", "svg", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
@@ -42,8 +41,10 @@ def figure_path(path: str | os.PathLike[str]) -> Path:
     if not target.suffix:
         target = target.with_name(target.name + ".png")
     if target.suffix[1:].lower() not in FIGURE_FORMATS:
-        raise OutputError(f"cannot write {str(target)!r}: {target.suffix!r} is not a figure format; "
-                          f"use one of {', '.join('.' + f for f in FIGURE_FORMATS)}")
+        raise OutputError(
+            f"cannot write {str(target)!r}: {target.suffix!r} is not a figure format; "
+            f"use one of {', '.join('.' + f for f in FIGURE_FORMATS)}"
+        )
     return target
 
 

@@ -8,8 +8,7 @@ from scipy.spatial import cKDTree
 from planner.types import FloatArray, IndexArray
 
 
-def project_to_polyline(points: FloatArray, poly: FloatArray, k: int = 4
-                        ) -> tuple[FloatArray, IndexArray, FloatArray]:
+def project_to_polyline(points: FloatArray, poly: FloatArray, k: int = 4) -> tuple[FloatArray, IndexArray, FloatArray]:
     """Nearest point of the polyline ``poly`` (P, 2) to each point (M, 2): its distance, the
     segment index i and the fraction u ∈ [0, 1] along segment i → i + 1. Searches the
     segments next to the ``k`` nearest vertices (exact when the nearest segment touches

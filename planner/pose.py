@@ -7,8 +7,9 @@ exactly at ±π is +π (the half-open interval decides, not rounding).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,7 +39,7 @@ class Pose:
             object.__setattr__(self, name, validate.number(f"Pose.{name}", getattr(self, name)))
 
     @classmethod
-    def from_degrees(cls, x: float, y: float, heading_deg: float) -> "Pose":
+    def from_degrees(cls, x: float, y: float, heading_deg: float) -> Pose:
         """Build a pose from a heading given in degrees (counter-clockwise from +x)."""
         return cls(x, y, math.radians(heading_deg))
 
@@ -52,7 +53,7 @@ class Pose:
         """Unit vector along the heading."""
         return np.array([math.cos(self.heading), math.sin(self.heading)])
 
-    def distance_to(self, other: "Pose") -> float:
+    def distance_to(self, other: Pose) -> float:
         """Euclidean distance between the two positions."""
         return math.hypot(other.x - self.x, other.y - self.y)
 

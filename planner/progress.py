@@ -9,7 +9,8 @@ redraws one line per stage; otherwise (logs, CI) it prints a line per stage at e
 from __future__ import annotations
 
 import sys
-from typing import Callable, TextIO
+from collections.abc import Callable
+from typing import TextIO
 
 Progress = Callable[[str, float], None]
 

@@ -26,24 +26,25 @@ raised.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 
+from drivers import emulator as servo_emulator
 from drivers.base import Driver, StreamLog, stream
 from drivers.dynamixel import DynamixelDriver
-from drivers import emulator as servo_emulator
 from planner import jobs
 from planner.config import CellConfig, JointSpec
 from planner.errors import OutputError, WireplanError
+from planner.motion.timing import parametrize
+from planner.motion.trajectory import JointTrajectory
 from planner.outputs import Staging, check_output_dir, check_output_file, staged_dir
 from planner.plots import save_figure
 from planner.progress import Progress, as_callback
-from planner.motion.timing import parametrize
-from planner.motion.trajectory import JointTrajectory
 
 DriverName = Literal["sim", "dynamixel"]
 DRIVERS = ("sim", "dynamixel")
@@ -53,8 +54,9 @@ class OptionError(WireplanError, ValueError):
     """An unknown driver, or an option that does not apply to the chosen driver."""
 
 
-def check_options(driver: str, port: str | None = None, realtime: bool = False,
-                  video: str | Path | None = None) -> None:
+def check_options(
+    driver: str, port: str | None = None, realtime: bool = False, video: str | Path | None = None
+) -> None:
     """Refuse an unknown ``driver`` and the options it does not use: ``port`` (the simulated
     cell has no bus), ``realtime`` and ``video`` (servos always run in real time and are not
     rendered). Raises :class:`OptionError`."""
@@ -74,8 +76,7 @@ def _check_video(video: Path, out: Path) -> Path:
     from sim.render import VIDEO_SUFFIXES
 
     if video.suffix.lower() not in VIDEO_SUFFIXES:
-        raise OutputError(f"cannot write the video {str(video)!r}: its name must end in "
-                          f"{' or '.join(VIDEO_SUFFIXES)}")
+        raise OutputError(f"cannot write the video {str(video)!r}: its name must end in {' or '.join(VIDEO_SUFFIXES)}")
     return video if _relative_to(video, out) is not None else check_output_file(video)
 
 
@@ -131,12 +132,17 @@ def _connect(config: CellConfig, port: str | None) -> _ServoBus:
 def _sim_driver(config: CellConfig, plan: Any, realtime: bool) -> Driver:
     from drivers.mujoco import MujocoDriver
 
-    return MujocoDriver(config, realtime=realtime, initial_q=plan.trajectory.q[0],
-                        initial_wire=jobs.job_for(config).simulated_wire(plan))
+    return MujocoDriver(
+        config,
+        realtime=realtime,
+        initial_q=plan.trajectory.q[0],
+        initial_wire=jobs.job_for(config).simulated_wire(plan),
+    )
 
 
-def _to_the_start(bus: _ServoBus, trajectory: JointTrajectory, joints: Sequence[JointSpec],
-                  notes: list[str]) -> JointTrajectory:
+def _to_the_start(
+    bus: _ServoBus, trajectory: JointTrajectory, joints: Sequence[JointSpec], notes: list[str]
+) -> JointTrajectory:
     """``trajectory`` preceded by the move from where the servos are to its start."""
     drv = bus.driver
     if bus.emulator is not None:  # the built-in emulator's servos wait at the job's start
@@ -144,8 +150,10 @@ def _to_the_start(bus: _ServoBus, trajectory: JointTrajectory, joints: Sequence[
             bus.emulator.set_position(servo_id, tick)
     moved = with_approach(trajectory, drv.read(), joints)
     if "approach_s" in moved.info:
-        notes.append(f"moved to the job's start first: {moved.info['approach_s']:.2f} s at "
-                     f"{APPROACH_SCALE:g} of the joint limits")
+        notes.append(
+            f"moved to the job's start first: {moved.info['approach_s']:.2f} s at "
+            f"{APPROACH_SCALE:g} of the joint limits"
+        )
     return moved
 
 
@@ -163,14 +171,20 @@ def with_approach(trajectory: JointTrajectory, q_now: np.ndarray, joints: Sequen
         return trajectory
     vmax = APPROACH_SCALE * np.array([j.max_velocity for j in joints])
     amax = APPROACH_SCALE * np.array([j.max_acceleration for j in joints])
-    move = parametrize(np.vstack([q_now, trajectory.q[0]]), vmax, amax, rate_hz=trajectory.rate_hz,
-                       joint_names=trajectory.joint_names)
+    move = parametrize(
+        np.vstack([q_now, trajectory.q[0]]), vmax, amax, rate_hz=trajectory.rate_hz, joint_names=trajectory.joint_names
+    )
     n = len(move)
     join = lambda a, b: np.vstack([a, b[1:]])  # noqa: E731 - the move ends at rest on the job's first sample
-    return JointTrajectory(t=np.arange(n + len(trajectory) - 1) / trajectory.rate_hz, q=join(move.q, trajectory.q),
-                           qd=join(move.qd, trajectory.qd), qdd=join(move.qdd, trajectory.qdd),
-                           joint_names=trajectory.joint_names, rate_hz=trajectory.rate_hz,
-                           info={**trajectory.info, "approach_samples": n - 1, "approach_s": (n - 1) / trajectory.rate_hz})
+    return JointTrajectory(
+        t=np.arange(n + len(trajectory) - 1) / trajectory.rate_hz,
+        q=join(move.q, trajectory.q),
+        qd=join(move.qd, trajectory.qd),
+        qdd=join(move.qdd, trajectory.qdd),
+        joint_names=trajectory.joint_names,
+        rate_hz=trajectory.rate_hz,
+        info={**trajectory.info, "approach_samples": n - 1, "approach_s": (n - 1) / trajectory.rate_hz},
+    )
 
 
 def _start_video(drv: Any, video: Path, notes: list[str]) -> None:
@@ -183,8 +197,9 @@ def _start_video(drv: Any, video: Path, notes: list[str]) -> None:
         notes.append(f"no video: {exc}")
 
 
-def plot_sim_vs_plan(config: CellConfig, plan: Any, samples: Sequence[Any], errs: dict[str, np.ndarray],
-                     path: str | Path) -> Path:
+def plot_sim_vs_plan(
+    config: CellConfig, plan: Any, samples: Sequence[Any], errs: dict[str, np.ndarray], path: str | Path
+) -> Path:
     """Simulated against planned geometry (what the job draws: wire shapes at a few steps, or
     the tool point's track on the planned cut path) and the errors ``errs`` (the job's
     :meth:`~planner.jobs.Job.errors`, mm) against time (s)."""
@@ -212,7 +227,7 @@ def plot_tracking(log: StreamLog, path: str | Path) -> Path:
     fig = Figure(figsize=(9, 6.5), layout="constrained")
     ax_q, ax_e = fig.subplots(2, 1, sharex=True)
     for j, name in enumerate(log.joint_names):
-        line, = ax_q.plot(log.t, np.degrees(log.commanded[:, j]), lw=1.2, label=f"{name} commanded")
+        (line,) = ax_q.plot(log.t, np.degrees(log.commanded[:, j]), lw=1.2, label=f"{name} commanded")
         ax_q.plot(log.t, np.degrees(log.measured[:, j]), lw=0.8, ls="--", color=line.get_color())
         ax_e.plot(log.t, np.degrees(log.tracking_error[:, j]), lw=1.0, color=line.get_color(), label=name)
     ax_q.set_ylabel("joint angle (deg); dashed: measured")
@@ -224,9 +239,15 @@ def plot_tracking(log: StreamLog, path: str | Path) -> Path:
     return save_figure(fig, Path(path))
 
 
-def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None, realtime: bool = False,
-        out_dir: str | Path = "wireplan-run", video: str | Path | None = None,
-        progress: bool | Progress = True) -> dict[str, Any]:
+def run(
+    config: CellConfig,
+    driver: DriverName = "sim",
+    port: str | None = None,
+    realtime: bool = False,
+    out_dir: str | Path = "wireplan-run",
+    video: str | Path | None = None,
+    progress: bool | Progress = True,
+) -> dict[str, Any]:
     """Plan ``config``'s job, stream it with ``driver``, write the report folder ``out_dir``
     (in the order of the module docstring).
 
@@ -255,8 +276,16 @@ def run(config: CellConfig, driver: DriverName = "sim", port: str | None = None,
     return summary
 
 
-def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None, driver: str, realtime: bool,
-                       video: Path | None, stage: Staging, report: Progress) -> tuple[dict[str, Any], Exception | None]:
+def _stream_and_report(
+    config: CellConfig,
+    job_plan: Any,
+    bus: _ServoBus | None,
+    driver: str,
+    realtime: bool,
+    video: Path | None,
+    stage: Staging,
+    report: Progress,
+) -> tuple[dict[str, Any], Exception | None]:
     """Write the plan into ``stage``, stream, write the log, plots and ``run.json``; returns
     the summary and the stream's failure (None when it ran to its end or was interrupted)."""
     files = jobs.write_plan(config, job_plan, stage)  # joins the stage: final paths, also in summary.json
@@ -274,15 +303,16 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None,
             _start_video(drv, video if inside is None else stage.path / inside, notes)
     failure: Exception | None = None
     try:
-        log = stream(drv, trajectory, config.joints, realtime=realtime,
-                     progress=report)
+        log = stream(drv, trajectory, config.joints, realtime=realtime, progress=report)
     except Exception as exc:
         partial = getattr(exc, "stream_log", None)
         if partial is None:  # refused before anything was sent: no report
             raise
         log, failure = partial, exc
-    files += [stage.final(log.to_csv(stage.path / "log.csv")),
-              stage.final(plot_tracking(log, stage.path / "tracking.png"))]
+    files += [
+        stage.final(log.to_csv(stage.path / "log.csv")),
+        stage.final(plot_tracking(log, stage.path / "tracking.png")),
+    ]
     samples = getattr(drv, "samples", None)  # recorded by simulated drivers only
     shape: dict[str, Any] = {}
     if samples and log.ended == "completed":
@@ -296,8 +326,15 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None,
     if video_path is not None:
         inside = _relative_to(Path(video_path), stage.path)
         files.append(Path(video_path) if inside is None else stage.target / inside)
-    summary: dict[str, Any] = {"plan": plan_summary, "driver": driver, "realtime": realtime, "stream": log.summary(),
-                               "shape": shape, "notes": notes, "files": [str(f) for f in files]}
+    summary: dict[str, Any] = {
+        "plan": plan_summary,
+        "driver": driver,
+        "realtime": realtime,
+        "stream": log.summary(),
+        "shape": shape,
+        "notes": notes,
+        "files": [str(f) for f in files],
+    }
     if failure is not None:
         summary["error"] = str(failure)
     summary_path = stage.path / "run.json"
@@ -309,17 +346,28 @@ def _stream_and_report(config: CellConfig, job_plan: Any, bus: _ServoBus | None,
 def format_summary(s: dict[str, Any]) -> str:
     """The human summary of :func:`run`: what was planned, how the stream went, the errors."""
     st = s["stream"]
-    lines = [jobs.format_summary({**s["plan"], "files": []}), "",
-             f"streamed to {st['driver']}: {st['cycles']} cycles, {st['duration_s']:.2f} s "
-             f"({'simulated' if s.get('driver') == 'sim' else 'wall'} time), "
-             f"{st['wall_time_s']:.2f} s wall, ended: {st['ended']}"]
-    if st.get("jitter_p99_ms") is not None and st.get("achieved_rate_hz") and (s.get("realtime") or s.get("driver") != "sim"):
-        lines.append(f"  achieved rate {st['achieved_rate_hz']:.1f} Hz, loop jitter p50 {st['jitter_p50_ms']:.3f} ms, "
-                     f"p99 {st['jitter_p99_ms']:.3f} ms")
+    lines = [
+        jobs.format_summary({**s["plan"], "files": []}),
+        "",
+        f"streamed to {st['driver']}: {st['cycles']} cycles, {st['duration_s']:.2f} s "
+        f"({'simulated' if s.get('driver') == 'sim' else 'wall'} time), "
+        f"{st['wall_time_s']:.2f} s wall, ended: {st['ended']}",
+    ]
+    if (
+        st.get("jitter_p99_ms") is not None
+        and st.get("achieved_rate_hz")
+        and (s.get("realtime") or s.get("driver") != "sim")
+    ):
+        lines.append(
+            f"  achieved rate {st['achieved_rate_hz']:.1f} Hz, loop jitter p50 {st['jitter_p50_ms']:.3f} ms, "
+            f"p99 {st['jitter_p99_ms']:.3f} ms"
+        )
     errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
     compensated = s["plan"].get("wire", {}).get("servo_compensation")
-    lines.append(f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
-                 f"{errs}")
+    lines.append(
+        f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
+        f"{errs}"
+    )
     shape = s.get("shape") or {}
     if shape:
         lines += jobs.job_of_kind(s["plan"]["job"]).format_evaluation(shape, s["plan"])

@@ -42,12 +42,28 @@ def _rpm(value: float) -> float:
 
 
 SERVO_MODELS: dict[str, ServoModel] = {
-    "XM430-W350": ServoModel("XM430-W350", model_number=1020, ticks_per_revolution=4096, max_position_tick=4095,
-                             max_speed=_rpm(46.0), stall_torque=4.1, mass=0.082, gear_ratio=353.5,
-                             position_p_gain=800),
-    "XL430-W250": ServoModel("XL430-W250", model_number=1060, ticks_per_revolution=4096, max_position_tick=4095,
-                             max_speed=_rpm(57.0), stall_torque=1.4, mass=0.0572, gear_ratio=258.5,
-                             position_p_gain=640),
+    "XM430-W350": ServoModel(
+        "XM430-W350",
+        model_number=1020,
+        ticks_per_revolution=4096,
+        max_position_tick=4095,
+        max_speed=_rpm(46.0),
+        stall_torque=4.1,
+        mass=0.082,
+        gear_ratio=353.5,
+        position_p_gain=800,
+    ),
+    "XL430-W250": ServoModel(
+        "XL430-W250",
+        model_number=1060,
+        ticks_per_revolution=4096,
+        max_position_tick=4095,
+        max_speed=_rpm(57.0),
+        stall_torque=1.4,
+        mass=0.0572,
+        gear_ratio=258.5,
+        position_p_gain=640,
+    ),
 }
 
 

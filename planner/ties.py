@@ -15,7 +15,7 @@ tolerance.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 
 def rank(costs: Sequence[float], tol: float) -> list[int]:

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Literal, Sequence
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 
 from planner.errors import InputError, InputTypeError
 from planner.types import FloatArray
-
 
 #: Largest magnitude of any number given to the API (coordinates, lengths, loads, ...).
 MAX_MAGNITUDE = 1e50
@@ -43,17 +43,25 @@ def show(value: Any, limit: int = 60) -> str:
         text = repr(value)
     except ValueError:  # an integer with more digits than Python prints
         text = f"an integer of about {value.bit_length() * 0.30103:.0f} digits"
-    return text if len(text) <= limit else text[:limit - 1] + "…"
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
-def number(name: str, value: Any, *, positive: bool = False, low: float | None = None,
-           high: float | None = None, magnitude: float = MAX_MAGNITUDE, kind: str = "number") -> float:
+def number(
+    name: str,
+    value: Any,
+    *,
+    positive: bool = False,
+    low: float | None = None,
+    high: float | None = None,
+    magnitude: float = MAX_MAGNITUDE,
+    kind: str = "number",
+) -> float:
     """``value`` as a float: a finite real number (not a bool) with |value| ≤ ``magnitude``.
 
     ``positive``: also at least :data:`MIN_MAGNITUDE`. ``low``/``high``: inclusive bounds.
     ``kind`` names what the number is in the messages ("length", "tolerance", ...).
     """
-    if type(value) is float:                     # the common case, without the ABC check
+    if type(value) is float:  # the common case, without the ABC check
         v = value
     elif isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise InputTypeError(f"{name} must be a {kind} (a real number), got {show(value)}")
@@ -87,9 +95,16 @@ def integer(name: str, value: Any, *, low: int | None = None, high: int | None =
     return v
 
 
-def array(name: str, value: Any, *, ndim: int | None = None, shape: tuple[int | None, ...] | None = None,
-          positive: bool = False, allow: Literal["finite", "+inf", "any"] = "finite",
-          magnitude: float = MAX_MAGNITUDE) -> FloatArray:
+def array(
+    name: str,
+    value: Any,
+    *,
+    ndim: int | None = None,
+    shape: tuple[int | None, ...] | None = None,
+    positive: bool = False,
+    allow: Literal["finite", "+inf", "any"] = "finite",
+    magnitude: float = MAX_MAGNITUDE,
+) -> FloatArray:
     """``value`` as a float array of real numbers (not bools, strings or objects), finite
     (``allow="+inf"``: +inf allowed too; ``"any"``: NaN and ±inf too) and of magnitude at
     most ``magnitude`` (its finite entries).
@@ -106,18 +121,21 @@ def array(name: str, value: Any, *, ndim: int | None = None, shape: tuple[int | 
     arr = np.asarray(raw, dtype=float)
     if ndim is not None and arr.ndim != ndim:
         raise InputError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
-    if shape is not None and (arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape))):
+    if shape is not None and (
+        arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape))
+    ):
         want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise InputError(f"{name} must have shape {want}, got {arr.shape}")
     if not arr.size:
         return arr
     peak, low = float(np.abs(arr).max()), float(arr.min())
-    if peak <= magnitude and (low >= MIN_MAGNITUDE or not positive):   # finite and in range (NaN fails)
+    if peak <= magnitude and (low >= MIN_MAGNITUDE or not positive):  # finite and in range (NaN fails)
         return arr
     bad = np.isnan(arr) | (np.isneginf(arr) if allow == "+inf" else np.isinf(arr))
     if allow != "any" and bad.any():
-        raise InputError(f"{name} must be finite, got {float(arr[bad].ravel()[0])!r} in "
-                         f"{np.array2string(arr, threshold=8)}")
+        raise InputError(
+            f"{name} must be finite, got {float(arr[bad].ravel()[0])!r} in {np.array2string(arr, threshold=8)}"
+        )
     finite = arr[np.isfinite(arr)]
     if finite.size and float(np.max(np.abs(finite))) > magnitude:
         big = float(finite[np.argmax(np.abs(finite))])
@@ -140,11 +158,15 @@ def points(name: str, value: Any, *, min_points: int = 2, closed: bool = False) 
     bad = np.flatnonzero(gaps <= tiny)
     if bad.size:
         i = int(bad[0])
-        raise InputError(f"{name}: points {i} and {i + 1} coincide at ({pts[i, 0]:g}, {pts[i, 1]:g}); "
-                         "consecutive points must be distinct")
+        raise InputError(
+            f"{name}: points {i} and {i + 1} coincide at ({pts[i, 0]:g}, {pts[i, 1]:g}); "
+            "consecutive points must be distinct"
+        )
     if closed and len(pts) > 2 and math.hypot(*(pts[0] - pts[-1])) <= tiny:
-        raise InputError(f"{name}: the last point repeats the first at ({pts[0, 0]:g}, {pts[0, 1]:g}); "
-                         "for a closed curve give each point once")
+        raise InputError(
+            f"{name}: the last point repeats the first at ({pts[0, 0]:g}, {pts[0, 1]:g}); "
+            "for a closed curve give each point once"
+        )
     return pts
 
 

@@ -38,14 +38,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.clamps import TOOL_YAW
 from planner.config import ArmSpec, CellConfig, WireJob
 from planner.errors import InfeasibleError
-from planner.clamps import TOOL_YAW
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
+from planner.types import FloatArray
 from sim import servo as sv
 from sim import wire as wr
-from planner.types import FloatArray
 
 MM = wr.MM
 PLANE_HEIGHT = 0.08  # m above the table top
@@ -59,7 +59,8 @@ WIRE_NAME = "wire"
 
 @dataclass(frozen=True)
 class SimOptions:
-    """How the cell is simulated: ``timestep`` (s, see :data:`sim.wire.DEFAULT_TIMESTEP`), wire discretisation (``wire_edges``,
+    """How the cell is simulated: ``timestep`` (s, see :data:`sim.wire.DEFAULT_TIMESTEP`), wire
+    discretisation (``wire_edges``,
     ``wire_end_fraction``, see :class:`sim.wire.WireMesh`) and ``wire_damping`` (s)."""
 
     timestep: float = wr.DEFAULT_TIMESTEP
@@ -118,10 +119,14 @@ def _add_defaults(root: ET.Element, config: CellConfig) -> None:
     for name, model in models:
         dyn = sv.servo_dynamics(model)
         cls = ET.SubElement(default, "default", {"class": name})
-        ET.SubElement(cls, "joint", {"type": "hinge", "axis": "0 0 1", "damping": _f(dyn.damping),
-                                     "armature": _f(dyn.armature)})
-        ET.SubElement(cls, "position", {"kp": _f(dyn.kp), "forcerange": _f(-dyn.stall_torque, dyn.stall_torque),
-                                        "inheritrange": "1"})
+        ET.SubElement(
+            cls, "joint", {"type": "hinge", "axis": "0 0 1", "damping": _f(dyn.damping), "armature": _f(dyn.armature)}
+        )
+        ET.SubElement(
+            cls,
+            "position",
+            {"kp": _f(dyn.kp), "forcerange": _f(-dyn.stall_torque, dyn.stall_torque), "inheritrange": "1"},
+        )
     for cls_name, attrs in {
         "tube": {"type": "capsule", "size": _f(sv.TUBE_OUTER_RADIUS), "material": "aluminium"},
         "servo": {"type": "box", "size": _f(*(0.5 * np.array(sv.SERVO_SIZE))), "material": "servo"},
@@ -132,36 +137,79 @@ def _add_defaults(root: ET.Element, config: CellConfig) -> None:
 
 def _add_assets(root: ET.Element) -> None:
     asset = ET.SubElement(root, "asset")
-    ET.SubElement(asset, "texture", {"name": "grid", "type": "2d", "builtin": "checker", "width": "512",
-                                     "height": "512", "rgb1": "0.82 0.8 0.76", "rgb2": "0.74 0.72 0.68"})
+    ET.SubElement(
+        asset,
+        "texture",
+        {
+            "name": "grid",
+            "type": "2d",
+            "builtin": "checker",
+            "width": "512",
+            "height": "512",
+            "rgb1": "0.82 0.8 0.76",
+            "rgb2": "0.74 0.72 0.68",
+        },
+    )
     ET.SubElement(asset, "material", {"name": "table", "texture": "grid", "texrepeat": "8 8"})
     ET.SubElement(asset, "material", {"name": "floor", "rgba": "0.35 0.36 0.38 1"})
-    for name, rgba in {"aluminium": "0.7 0.72 0.75 1", "servo": "0.12 0.12 0.14 1", "gripper": "0.9 0.45 0.1 1",
-                       "blade": "0.85 0.2 0.15 1"}.items():
+    for name, rgba in {
+        "aluminium": "0.7 0.72 0.75 1",
+        "servo": "0.12 0.12 0.14 1",
+        "gripper": "0.9 0.45 0.1 1",
+        "blade": "0.85 0.2 0.15 1",
+    }.items():
         ET.SubElement(asset, "material", {"name": name, "rgba": rgba})
 
 
 def _add_arm(world: ET.Element, arm: ArmSpec, q_rest: FloatArray) -> ET.Element:
     """The arm's bodies posed at ``q_rest`` (joint ``ref``); returns the last link's body."""
-    base = ET.SubElement(world, "body", {"name": f"{arm.name}_base", "childclass": "cell",
-                                         "pos": _f(arm.base.x * MM, arm.base.y * MM, PLANE_HEIGHT),
-                                         "quat": _quat_z(arm.base.heading)})
+    base = ET.SubElement(
+        world,
+        "body",
+        {
+            "name": f"{arm.name}_base",
+            "childclass": "cell",
+            "pos": _f(arm.base.x * MM, arm.base.y * MM, PLANE_HEIGHT),
+            "quat": _quat_z(arm.base.heading),
+        },
+    )
     ET.SubElement(base, "geom", {"class": "servo", "mass": _f(sv.servo_dynamics(arm.joints[0].servo.model).mass)})
-    ET.SubElement(base, "geom", {"type": "cylinder", "size": _f(0.03, PLANE_HEIGHT / 2), "material": "servo",
-                                 "pos": _f(0, 0, -PLANE_HEIGHT / 2 - 0.017)})
+    ET.SubElement(
+        base,
+        "geom",
+        {
+            "type": "cylinder",
+            "size": _f(0.03, PLANE_HEIGHT / 2),
+            "material": "servo",
+            "pos": _f(0, 0, -PLANE_HEIGHT / 2 - 0.017),
+        },
+    )
     parent, offset = base, 0.0
     for i, (length_mm, joint) in enumerate(zip(arm.links, arm.joints)):
         length = length_mm * MM
-        body = ET.SubElement(parent, "body", {"name": f"{arm.name}_link{i + 1}", "pos": _f(offset, 0, 0),
-                                              "quat": _quat_z(float(q_rest[i]))})
-        ET.SubElement(body, "joint", {"name": joint.name, "class": joint.servo.model.name,
-                                      "range": _f(joint.lower, joint.upper), "ref": _f(float(q_rest[i]))})
-        ET.SubElement(body, "geom", {"class": "tube", "fromto": _f(0, 0, 0, length, 0, 0),
-                                     "mass": _f(sv.tube_mass(length))})
+        body = ET.SubElement(
+            parent,
+            "body",
+            {"name": f"{arm.name}_link{i + 1}", "pos": _f(offset, 0, 0), "quat": _quat_z(float(q_rest[i]))},
+        )
+        ET.SubElement(
+            body,
+            "joint",
+            {
+                "name": joint.name,
+                "class": joint.servo.model.name,
+                "range": _f(joint.lower, joint.upper),
+                "ref": _f(float(q_rest[i])),
+            },
+        )
+        ET.SubElement(
+            body, "geom", {"class": "tube", "fromto": _f(0, 0, 0, length, 0, 0), "mass": _f(sv.tube_mass(length))}
+        )
         if i + 1 < arm.dof:
             nxt = arm.joints[i + 1].servo.model
-            ET.SubElement(body, "geom", {"class": "servo", "pos": _f(length, 0, 0),
-                                         "mass": _f(sv.servo_dynamics(nxt).mass)})
+            ET.SubElement(
+                body, "geom", {"class": "servo", "pos": _f(length, 0, 0), "mass": _f(sv.servo_dynamics(nxt).mass)}
+            )
         parent, offset = body, length
     ET.SubElement(parent, "site", {"name": f"{arm.name}_tool", **_tool_frame(arm)})
     return parent
@@ -170,18 +218,28 @@ def _add_arm(world: ET.Element, arm: ArmSpec, q_rest: FloatArray) -> ET.Element:
 def _tool_frame(arm: ArmSpec) -> dict[str, str]:
     """Position and orientation, in the last link's body, of the tool frame: the end of the
     link plus the config's tool offset (x, y in mm, heading in rad)."""
-    return {"pos": _f(arm.links[-1] * MM + arm.tool.x * MM, arm.tool.y * MM, 0),
-            "quat": _quat_z(arm.tool.heading)}
+    return {"pos": _f(arm.links[-1] * MM + arm.tool.x * MM, arm.tool.y * MM, 0), "quat": _quat_z(arm.tool.heading)}
 
 
 def _add_gripper(link: ET.Element, arm: ArmSpec, clamp_yaw: float) -> str:
     """A two-jaw gripper at the tool; returns the name of its clamp body."""
     grip = ET.SubElement(link, "body", {"name": f"{arm.name}_gripper", **_tool_frame(arm)})
-    ET.SubElement(grip, "geom", {"class": "gripper", "size": _f(0.012, 0.016, 0.012), "pos": _f(-0.012, 0, 0),
-                                 "mass": _f(GRIPPER_MASS * 0.6)})
+    ET.SubElement(
+        grip,
+        "geom",
+        {"class": "gripper", "size": _f(0.012, 0.016, 0.012), "pos": _f(-0.012, 0, 0), "mass": _f(GRIPPER_MASS * 0.6)},
+    )
     for side in (-1, 1):
-        ET.SubElement(grip, "geom", {"class": "gripper", "size": _f(0.006, 0.003, 0.01),
-                                     "pos": _f(0.004, side * 0.0035, 0), "mass": _f(GRIPPER_MASS * 0.2)})
+        ET.SubElement(
+            grip,
+            "geom",
+            {
+                "class": "gripper",
+                "size": _f(0.006, 0.003, 0.01),
+                "pos": _f(0.004, side * 0.0035, 0),
+                "mass": _f(GRIPPER_MASS * 0.2),
+            },
+        )
     clamp = f"{arm.name}_clamp"
     ET.SubElement(grip, "body", {"name": clamp, "quat": _quat_z(-clamp_yaw)})
     return clamp
@@ -193,9 +251,17 @@ def _add_blade(link: ET.Element, arm: ArmSpec, config: CellConfig) -> None:
     body = ET.SubElement(link, "body", {"name": f"{arm.name}_blade", **_tool_frame(arm)})
     ET.SubElement(body, "geom", {"class": "gripper", "size": _f(0.01, 0.006, 0.012), "mass": "0.03"})
     half = 0.5 * MM * np.array([blade.width, blade.thickness, blade.length])
-    ET.SubElement(body, "geom", {"type": "box", "material": "blade", "size": _f(*half),
-                                 "pos": _f(0, 0, -0.012 - half[2]),
-                                 "mass": _f(STEEL_DENSITY * 8 * float(np.prod(half)))})
+    ET.SubElement(
+        body,
+        "geom",
+        {
+            "type": "box",
+            "material": "blade",
+            "size": _f(*half),
+            "pos": _f(0, 0, -0.012 - half[2]),
+            "mass": _f(STEEL_DENSITY * 8 * float(np.prod(half))),
+        },
+    )
 
 
 def _add_table(world: ET.Element) -> None:
@@ -203,15 +269,47 @@ def _add_table(world: ET.Element) -> None:
     plane), centred on ``TABLE_CENTRE``, on four legs, standing on a floor."""
     hx, hy, hz = 0.5 * np.array(TABLE_SIZE)
     cx, cy = TABLE_CENTRE
-    ET.SubElement(world, "geom", {"name": "floor", "type": "plane", "size": "2 2 0.1", "material": "floor",
-                                  "pos": _f(0, 0, -TABLE_HEIGHT), "contype": "0", "conaffinity": "0"})
-    ET.SubElement(world, "geom", {"name": "table", "type": "box", "size": _f(hx, hy, hz), "pos": _f(cx, cy, -hz),
-                                  "material": "table", "contype": "0", "conaffinity": "0"})
+    ET.SubElement(
+        world,
+        "geom",
+        {
+            "name": "floor",
+            "type": "plane",
+            "size": "2 2 0.1",
+            "material": "floor",
+            "pos": _f(0, 0, -TABLE_HEIGHT),
+            "contype": "0",
+            "conaffinity": "0",
+        },
+    )
+    ET.SubElement(
+        world,
+        "geom",
+        {
+            "name": "table",
+            "type": "box",
+            "size": _f(hx, hy, hz),
+            "pos": _f(cx, cy, -hz),
+            "material": "table",
+            "contype": "0",
+            "conaffinity": "0",
+        },
+    )
     leg = 0.5 * (TABLE_HEIGHT - 2 * hz)
     for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (1, 1), (-1, 1))):
-        ET.SubElement(world, "geom", {"name": f"table_leg{i + 1}", "type": "box", "size": _f(0.02, 0.02, leg),
-                                      "pos": _f(cx + sx * (hx - 0.03), cy + sy * (hy - 0.03), -2 * hz - leg),
-                                      "material": "aluminium", "contype": "0", "conaffinity": "0"})
+        ET.SubElement(
+            world,
+            "geom",
+            {
+                "name": f"table_leg{i + 1}",
+                "type": "box",
+                "size": _f(0.02, 0.02, leg),
+                "pos": _f(cx + sx * (hx - 0.03), cy + sy * (hy - 0.03), -2 * hz - leg),
+                "material": "aluminium",
+                "contype": "0",
+                "conaffinity": "0",
+            },
+        )
 
 
 def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
@@ -239,8 +337,10 @@ def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
         except InfeasibleError:
             continue
         return Pose(*(c - half * t), heading), q
-    raise InfeasibleError(f"no straight layout of the {config.wire.length:g} mm wire near the start clamps "
-                          f"{a} and {b} is reachable by both arms; the wire must be straight in the model's rest state")
+    raise InfeasibleError(
+        f"no straight layout of the {config.wire.length:g} mm wire near the start clamps "
+        f"{a} and {b} is reachable by both arms; the wire must be straight in the model's rest state"
+    )
 
 
 def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[str, FloatArray, Pose | None]:
@@ -248,17 +348,34 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
     joint angles (rad) and the wire's straight rest pose (None in a blade cell)."""
     root = ET.Element("mujoco", {"model": config.name})
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
-    ET.SubElement(root, "option", {"timestep": _f(options.timestep), "integrator": "discrete",
-                                   "solver": "Newton", "iterations": str(wr.SOLVER_ITERATIONS),
-                                   "gravity": "0 0 -9.81"})
+    ET.SubElement(
+        root,
+        "option",
+        {
+            "timestep": _f(options.timestep),
+            "integrator": "discrete",
+            "solver": "Newton",
+            "iterations": str(wr.SOLVER_ITERATIONS),
+            "gravity": "0 0 -9.81",
+        },
+    )
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", {"offwidth": "1280", "offheight": "720"})
     ET.SubElement(visual, "headlight", {"ambient": "0.35 0.35 0.35", "diffuse": "0.3 0.3 0.3", "specular": "0 0 0"})
     _add_defaults(root, config)
     _add_assets(root)
     world = ET.SubElement(root, "worldbody")
-    ET.SubElement(world, "light", {"pos": "0.3 -0.6 1.5", "dir": "-0.2 0.4 -1", "directional": "true",
-                                   "diffuse": "0.55 0.55 0.55", "specular": "0.1 0.1 0.1"})
+    ET.SubElement(
+        world,
+        "light",
+        {
+            "pos": "0.3 -0.6 1.5",
+            "dir": "-0.2 0.4 -1",
+            "directional": "true",
+            "diffuse": "0.55 0.55 0.55",
+            "specular": "0.1 0.1 0.1",
+        },
+    )
     _add_table(world)
     ET.SubElement(world, "camera", {"name": "top", "pos": _f(0.05, -0.05, 1.1), "quat": "1 0 0 0", "fovy": "55"})
     rest_pose: Pose | None = None
@@ -268,7 +385,7 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
         rest_q = np.zeros(len(config.joints))
     col = 0
     for k, arm in enumerate(config.arms):
-        link = _add_arm(world, arm, rest_q[col:col + arm.dof])
+        link = _add_arm(world, arm, rest_q[col : col + arm.dof])
         col += arm.dof
         if config.job_kind == "wire":
             _add_gripper(link, arm, TOOL_YAW[k])
@@ -280,8 +397,7 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
         wr.add_flexcomp(world, WIRE_NAME, config.wire, mesh, rest_pose, PLANE_HEIGHT, options.wire_damping)
     actuator = ET.SubElement(root, "actuator")
     for joint in config.joints:
-        ET.SubElement(actuator, "position", {"name": joint.name, "joint": joint.name,
-                                             "class": joint.servo.model.name})
+        ET.SubElement(actuator, "position", {"name": joint.name, "joint": joint.name, "class": joint.servo.model.name})
     return ET.tostring(root, encoding="unicode"), rest_q, rest_pose
 
 
@@ -296,8 +412,9 @@ def build_spec(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
     return spec, rest_q
 
 
-def build_model(config: CellConfig, options: SimOptions = SimOptions()
-                ) -> tuple[mujoco.MjModel, mujoco.MjData, CellHandles]:
+def build_model(
+    config: CellConfig, options: SimOptions = SimOptions()
+) -> tuple[mujoco.MjModel, mujoco.MjData, CellHandles]:
     """Compile the cell of ``config``; return the model, fresh data (at ``qpos0``: the rest
     posture, actuator targets there) and the handles."""
     spec, rest_q = build_spec(config, options)
@@ -307,22 +424,30 @@ def build_model(config: CellConfig, options: SimOptions = SimOptions()
     for arm in config.arms:
         names = tuple(j.name for j in arm.joints)
         jids = [model.joint(n).id for n in names]
-        arms.append(ArmHandles(name=arm.name, joint_names=names,
-                               qpos_adr=np.array([model.jnt_qposadr[j] for j in jids]),
-                               dof_adr=np.array([model.jnt_dofadr[j] for j in jids]),
-                               actuator_ids=np.array([model.actuator(n).id for n in names]),
-                               tool_site=model.site(f"{arm.name}_tool").id))
+        arms.append(
+            ArmHandles(
+                name=arm.name,
+                joint_names=names,
+                qpos_adr=np.array([model.jnt_qposadr[j] for j in jids]),
+                dof_adr=np.array([model.jnt_dofadr[j] for j in jids]),
+                actuator_ids=np.array([model.actuator(n).id for n in names]),
+                tool_site=model.site(f"{arm.name}_tool").id,
+            )
+        )
     wire = None
     if config.job_kind == "wire":
         assert config.wire is not None
         mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
-        wire = wr.wire_handles(model, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp",
-                               f"{config.arms[1].name}_clamp")
-    handles = CellHandles(joint_names=tuple(n for a in arms for n in a.joint_names),
-                          qpos_adr=np.concatenate([a.qpos_adr for a in arms]),
-                          dof_adr=np.concatenate([a.dof_adr for a in arms]),
-                          actuator_ids=np.concatenate([a.actuator_ids for a in arms]),
-                          arms=tuple(arms), rest_q=rest_q, wire=wire)
+        wire = wr.wire_handles(model, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp", f"{config.arms[1].name}_clamp")
+    handles = CellHandles(
+        joint_names=tuple(n for a in arms for n in a.joint_names),
+        qpos_adr=np.concatenate([a.qpos_adr for a in arms]),
+        dof_adr=np.concatenate([a.dof_adr for a in arms]),
+        actuator_ids=np.concatenate([a.actuator_ids for a in arms]),
+        arms=tuple(arms),
+        rest_q=rest_q,
+        wire=wire,
+    )
     data.ctrl[handles.actuator_ids] = rest_q
     mujoco.mj_forward(model, data)
     return model, data, handles

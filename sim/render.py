@@ -23,7 +23,6 @@ import numpy as np
 
 from planner.errors import WireplanError
 
-
 #: The video formats :class:`VideoRecorder` writes (file name suffixes).
 VIDEO_SUFFIXES = (".gif", ".mp4")
 
@@ -39,8 +38,16 @@ class VideoRecorder:
     due), then :meth:`close` to encode the file.
     """
 
-    def __init__(self, model: mujoco.MjModel, path: str | Path, *, fps: float = 30.0, width: int = 960,
-                 height: int = 540, camera: str = "top"):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        path: str | Path,
+        *,
+        fps: float = 30.0,
+        width: int = 960,
+        height: int = 540,
+        camera: str = "top",
+    ):
         self.path = Path(path)
         suffix = self.path.suffix.lower()
         if suffix not in VIDEO_SUFFIXES:
@@ -53,8 +60,9 @@ class VideoRecorder:
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # noqa: BLE001 - every GL failure means the same thing to the caller
-            raise RenderUnavailable(f"no offscreen OpenGL context (MUJOCO_GL={backend}): {exc}; "
-                                    "set MUJOCO_GL=egl or MUJOCO_GL=osmesa") from exc
+            raise RenderUnavailable(
+                f"no offscreen OpenGL context (MUJOCO_GL={backend}): {exc}; set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
+            ) from exc
         self.fps = float(fps)
         self.camera = camera
         self.frames: list[np.ndarray] = []
@@ -78,12 +86,30 @@ class VideoRecorder:
             from PIL import Image
 
             images = [Image.fromarray(f) for f in self.frames]
-            images[0].save(self.path, save_all=True, append_images=images[1:], loop=0,
-                           duration=max(20, round(1000 / self.fps)))
+            images[0].save(
+                self.path, save_all=True, append_images=images[1:], loop=0, duration=max(20, round(1000 / self.fps))
+            )
         else:
             h, w, _ = self.frames[0].shape
-            cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
-                   "-r", f"{self.fps:g}", "-i", "-", "-pix_fmt", "yuv420p", str(self.path)]
+            cmd = [
+                "ffmpeg",
+                "-y",
+                "-loglevel",
+                "error",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+                "-s",
+                f"{w}x{h}",
+                "-r",
+                f"{self.fps:g}",
+                "-i",
+                "-",
+                "-pix_fmt",
+                "yuv420p",
+                str(self.path),
+            ]
             proc = subprocess.run(cmd, input=b"".join(f.tobytes() for f in self.frames), capture_output=True)
             if proc.returncode != 0:
                 raise RenderUnavailable(f"ffmpeg failed ({proc.returncode}): {proc.stderr.decode(errors='replace')}")

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-
 from planner.geometry import Pose
 from planner.types import FloatArray
-
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,6 @@ from planner.errors import ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose
 from planner.types import FloatArray
 
-
 MM = 1e-3  # metres per millimetre
 DEFAULT_EDGES = 40
 DEFAULT_END_FRACTION = 0.05
@@ -121,8 +120,15 @@ class WireHandles:
     mesh: WireMesh
 
 
-def add_flexcomp(parent: ET.Element, name: str, wire: WireSpec, mesh: WireMesh, rest: Pose, height: float,
-                 damping: float = DEFAULT_WIRE_DAMPING) -> ET.Element:
+def add_flexcomp(
+    parent: ET.Element,
+    name: str,
+    wire: WireSpec,
+    mesh: WireMesh,
+    rest: Pose,
+    height: float,
+    damping: float = DEFAULT_WIRE_DAMPING,
+) -> ET.Element:
     """Append the wire's ``flexcomp`` to the MJCF body element ``parent`` (the world body).
 
     The wire is laid straight from ``rest`` (mm, rad) along its heading at ``height`` (m);
@@ -133,15 +139,27 @@ def add_flexcomp(parent: ET.Element, name: str, wire: WireSpec, mesh: WireMesh, 
     pts = np.column_stack([rest.x * MM + c * s, rest.y * MM + sn * s, np.full_like(s, height)])
     n = mesh.edges
     mass = wire.density * math.pi * (wire.radius * MM) ** 2 * wire.length * MM
-    fc = ET.SubElement(parent, "flexcomp", {
-        "name": name, "type": "direct", "dim": "1", "dof": "2d",
-        "point": " ".join(f"{v:.12g}" for v in pts.ravel()),
-        "element": " ".join(f"{i} {i + 1}" for i in range(n)),
-        "radius": f"{wire.radius * MM:.12g}", "mass": f"{mass:.12g}", "rgba": "0.75 0.75 0.8 1",
-    })
+    fc = ET.SubElement(
+        parent,
+        "flexcomp",
+        {
+            "name": name,
+            "type": "direct",
+            "dim": "1",
+            "dof": "2d",
+            "point": " ".join(f"{v:.12g}" for v in pts.ravel()),
+            "element": " ".join(f"{i} {i + 1}" for i in range(n)),
+            "radius": f"{wire.radius * MM:.12g}",
+            "mass": f"{mass:.12g}",
+            "rgba": "0.75 0.75 0.8 1",
+        },
+    )
     ET.SubElement(fc, "edge", {"equality": "true", "solref": f"{EDGE_SOLREF[0]:g} {EDGE_SOLREF[1]:g}"})
-    ET.SubElement(fc, "elasticity", {"young": f"{wire.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}",
-                                     "damping": f"{damping:g}"})
+    ET.SubElement(
+        fc,
+        "elasticity",
+        {"young": f"{wire.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}", "damping": f"{damping:g}"},
+    )
     ET.SubElement(fc, "pin", {"id": f"0 1 {n - 1} {n}"})
     ET.SubElement(fc, "contact", {"contype": "0", "conaffinity": "0", "selfcollide": "none"})
     return fc
@@ -183,10 +201,17 @@ def wire_handles(model: mujoco.MjModel, name: str, mesh: WireMesh, clamp_a: str,
         qadr.append(model.jnt_qposadr[j])
         dadr.append(model.jnt_dofadr[j])
         rest.append(model.body_pos[body.id][:2].copy())
-    return WireHandles(name=name, flex_id=fid, vert_adr=int(model.flex_vertadr[fid]),
-                       nvert=int(model.flex_vertnum[fid]), qpos_adr=np.array(qadr), dof_adr=np.array(dadr),
-                       rest_xy=np.array(rest), clamp_bodies=(model.body(clamp_a).id, model.body(clamp_b).id),
-                       mesh=mesh)
+    return WireHandles(
+        name=name,
+        flex_id=fid,
+        vert_adr=int(model.flex_vertadr[fid]),
+        nvert=int(model.flex_vertnum[fid]),
+        qpos_adr=np.array(qadr),
+        dof_adr=np.array(dadr),
+        rest_xy=np.array(rest),
+        clamp_bodies=(model.body(clamp_a).id, model.body(clamp_b).id),
+        mesh=mesh,
+    )
 
 
 def wire_centreline(data: mujoco.MjData, wire: WireHandles) -> FloatArray:
@@ -194,7 +219,7 @@ def wire_centreline(data: mujoco.MjData, wire: WireHandles) -> FloatArray:
 
     Valid after ``mj_forward``/``mj_step`` (reads ``flexvert_xpos``).
     """
-    xyz = data.flexvert_xpos[wire.vert_adr:wire.vert_adr + wire.nvert]
+    xyz = data.flexvert_xpos[wire.vert_adr : wire.vert_adr + wire.nvert]
     return xyz[:, :2] / MM
 
 
@@ -243,8 +268,9 @@ def hermite_shape(start: Pose, end: Pose, length: float, s: FloatArray) -> Float
     return np.column_stack([np.interp(s, sc, pts[:, 0]), np.interp(s, sc, pts[:, 1])])
 
 
-def settle(model: mujoco.MjModel, data: mujoco.MjData, *, tol: float = 1e-8, min_steps: int = 5,
-           max_steps: int = 20000) -> int:
+def settle(
+    model: mujoco.MjModel, data: mujoco.MjData, *, tol: float = 1e-8, min_steps: int = 5, max_steps: int = 20000
+) -> int:
     """Step until every generalized velocity is below ``tol`` (m/s or rad/s); return the
     number of steps. Raises ``ConvergenceError`` after ``max_steps``."""
     for k in range(1, max_steps + 1):
@@ -252,8 +278,11 @@ def settle(model: mujoco.MjModel, data: mujoco.MjData, *, tol: float = 1e-8, min
         vmax = float(np.max(np.abs(data.qvel))) if model.nv else 0.0
         if k >= min_steps and vmax < tol:
             return k
-    raise ConvergenceError(f"the simulation did not settle in {max_steps} steps: max |qvel| = {vmax:.3g} > {tol:g}",
-                           iterations=max_steps, residual=vmax)
+    raise ConvergenceError(
+        f"the simulation did not settle in {max_steps} steps: max |qvel| = {vmax:.3g} > {tol:g}",
+        iterations=max_steps,
+        residual=vmax,
+    )
 
 
 def max_deviation(points: FloatArray, curve: Curve) -> float:
@@ -264,10 +293,10 @@ def max_deviation(points: FloatArray, curve: Curve) -> float:
     ab = b - a
     best = np.full(len(pts), np.inf)
     for start in range(0, len(pts), 256):  # chunks keep the (points × segments) arrays small
-        p = pts[start:start + 256, None, :]
+        p = pts[start : start + 256, None, :]
         t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
         d = np.hypot(*(p - (a + t[..., None] * ab)).transpose(2, 0, 1))
-        best[start:start + 256] = d.min(axis=1)
+        best[start : start + 256] = d.min(axis=1)
     return float(best.max())
 
 
@@ -275,9 +304,15 @@ def _pose_quat(heading: float) -> FloatArray:
     return np.array([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)])
 
 
-def build_clamped_wire(wire: WireSpec, start: Pose, end: Pose, *, edges: int = DEFAULT_EDGES,
-                       end_fraction: float = DEFAULT_END_FRACTION, timestep: float = DEFAULT_TIMESTEP
-                       ) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
+def build_clamped_wire(
+    wire: WireSpec,
+    start: Pose,
+    end: Pose,
+    *,
+    edges: int = DEFAULT_EDGES,
+    end_fraction: float = DEFAULT_END_FRACTION,
+    timestep: float = DEFAULT_TIMESTEP,
+) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
     """A wire between two fixed clamps at ``start`` and ``end`` (mm, rad), for checking the
     simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
     straight and the clamps are then moved to their poses. The returned data has the
@@ -287,8 +322,16 @@ def build_clamped_wire(wire: WireSpec, start: Pose, end: Pose, *, edges: int = D
     """
     mesh = WireMesh(wire.length, edges, end_fraction)
     root = ET.Element("mujoco", {"model": "clamped_wire"})
-    ET.SubElement(root, "option", {"timestep": f"{timestep:g}", "integrator": "discrete", "solver": "Newton",
-                                   "iterations": str(SOLVER_ITERATIONS)})
+    ET.SubElement(
+        root,
+        "option",
+        {
+            "timestep": f"{timestep:g}",
+            "integrator": "discrete",
+            "solver": "Newton",
+            "iterations": str(SOLVER_ITERATIONS),
+        },
+    )
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "body", {"name": "clamp_a", "mocap": "true"})
     ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{wire.length * MM:.12g} 0 0"})

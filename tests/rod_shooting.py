@@ -47,8 +47,8 @@ class RodSolution:
     m: np.ndarray
     nx: np.ndarray
     ny: np.ndarray
-    quality: float           # ∫ κ² ds
-    det_j: np.ndarray        # conjugate-point determinant along s (clamped-clamped)
+    quality: float  # ∫ κ² ds
+    det_j: np.ndarray  # conjugate-point determinant along s (clamped-clamped)
     residual: float
 
     @property
@@ -84,12 +84,13 @@ def _rhs(EI: float, f: np.ndarray, P: float):
         dV[5] = -P * sn * dth
         out[7:] = dV.ravel()
         return out
+
     return rhs
 
 
 @dataclass(frozen=True)
 class _Path:
-    y: np.ndarray            # states (25, samples): at dense_s, or at the end only
+    y: np.ndarray  # states (25, samples): at dense_s, or at the end only
 
 
 def integrate(start, costates, length, EI=1.0, f=(0.0, 0.0), P=0.0, dense_s=None, pinned_start=False):
@@ -109,8 +110,9 @@ def integrate(start, costates, length, EI=1.0, f=(0.0, 0.0), P=0.0, dense_s=None
     f = np.asarray(f, float)
     EIs = np.atleast_1d(np.asarray(EI, float))
     if len(EIs) == 1:
-        return solve_ivp(_rhs(float(EIs[0]), f, P), (0.0, length), z0, method="DOP853",
-                         rtol=RTOL, atol=ATOL, t_eval=dense_s)
+        return solve_ivp(
+            _rhs(float(EIs[0]), f, P), (0.0, length), z0, method="DOP853", rtol=RTOL, atol=ATOL, t_eval=dense_s
+        )
     # piecewise constant: one integration per run of equal EI, restarted at each step
     knots = np.linspace(0.0, length, len(EIs) + 1)
     change = np.flatnonzero(np.diff(EIs)) + 1
@@ -118,8 +120,15 @@ def integrate(start, costates, length, EI=1.0, f=(0.0, 0.0), P=0.0, dense_s=None
     parts = []
     for first, stop in runs:
         a, b = knots[first], knots[stop]
-        sol = solve_ivp(_rhs(float(EIs[first]), f, P), (a, b), z0, method="DOP853", rtol=RTOL, atol=ATOL,
-                        dense_output=dense_s is not None)
+        sol = solve_ivp(
+            _rhs(float(EIs[first]), f, P),
+            (a, b),
+            z0,
+            method="DOP853",
+            rtol=RTOL,
+            atol=ATOL,
+            dense_output=dense_s is not None,
+        )
         if dense_s is not None:
             inside = dense_s[(dense_s >= a) & ((dense_s < b) | (stop == len(EIs)))]
             parts.append(sol.sol(inside) if len(inside) else np.zeros((len(z0), 0)))
@@ -147,7 +156,7 @@ def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=25):
 
     def energy_grad(v):
         d_th = np.diff(full(v))
-        return (2.0 / h * (d_th[:-1] - d_th[1:]))
+        return 2.0 / h * (d_th[:-1] - d_th[1:])
 
     def closure(v):
         th = full(v)
@@ -165,9 +174,14 @@ def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=25):
     modes = [(a, 1) for a in (0.0, 1.0, -1.0, 2.0, -2.0)] + [(a, 2) for a in (1.0, -1.0)]
     for bulge, k in modes:
         v_start = v0 + bulge * np.sin(k * np.pi * sig[interior])
-        res = minimize(energy, v_start, jac=energy_grad,
-                       constraints=[{"type": "eq", "fun": closure, "jac": closure_jac}],
-                       method="SLSQP", options={"maxiter": 500, "ftol": 1e-12})
+        res = minimize(
+            energy,
+            v_start,
+            jac=energy_grad,
+            constraints=[{"type": "eq", "fun": closure, "jac": closure_jac}],
+            method="SLSQP",
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
         if res.success and np.max(np.abs(closure(res.x))) < 1e-8 * length:
             if best is None or res.fun < best.fun:
                 best = res
@@ -185,8 +199,19 @@ def _discrete_guess(start, end_xy, end_theta, length, EI, nodes=25):
     return np.array([m0, n[0], n[1]]), float(best.fun)
 
 
-def solve_clamped(start, end, length, EI=1.0, f=(0.0, 0.0), P=0.0, end_theta=None,
-                  guess=None, samples=2001, pinned=False, pinned_start=False):
+def solve_clamped(
+    start,
+    end,
+    length,
+    EI=1.0,
+    f=(0.0, 0.0),
+    P=0.0,
+    end_theta=None,
+    guess=None,
+    samples=2001,
+    pinned=False,
+    pinned_start=False,
+):
     """Clamped–clamped rod between poses ``start`` and ``end`` = (x, y, heading).
 
     ``end_theta`` is the unwrapped end heading (the branch); default: end[2] as given.
@@ -229,8 +254,7 @@ def _shoot(start, length, EI, f, P, rows, target, wscale, guess, samples, pinned
         V = z[7:].reshape(6, 3)
         return (z[rows] - target) / wscale, V[rows] * scale[None, :] / wscale[:, None]
 
-    res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr",
-               options={"xtol": 1e-14})
+    res = root(fun, np.asarray(guess, float) / scale, jac=True, method="hybr", options={"xtol": 1e-14})
     r, _ = fun(res.x)
     resid = float(np.max(np.abs(r)))
     if resid > 1e-10:
@@ -244,5 +268,6 @@ def _dense(start, costates, length, EI, f, P, samples, resid, pinned_start=False
     z = sol.y
     V = z[7:].reshape(6, 3, -1)
     det = np.linalg.det(np.moveaxis(V[:3], -1, 0))
-    return RodSolution(s=s, x=z[0], y=z[1], theta=z[2], m=z[3], nx=z[4], ny=z[5],
-                       quality=float(z[6, -1]), det_j=det, residual=resid)
+    return RodSolution(
+        s=s, x=z[0], y=z[1], theta=z[2], m=z[3], nx=z[4], ny=z[5], quality=float(z[6, -1]), det_j=det, residual=resid
+    )

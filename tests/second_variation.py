@@ -29,8 +29,15 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import eigsh
 
 
-def _smallest(s: np.ndarray, theta: np.ndarray, N: np.ndarray, EI: np.ndarray, clamped_start: bool,
-              clamped_end: bool, held_end: bool) -> float:
+def _smallest(
+    s: np.ndarray,
+    theta: np.ndarray,
+    N: np.ndarray,
+    EI: np.ndarray,
+    clamped_start: bool,
+    clamped_end: bool,
+    held_end: bool,
+) -> float:
     """Smallest constrained eigenvalue on the grid ``s`` (EI per interval)."""
     h = np.diff(s)
     m = len(s)
@@ -40,15 +47,17 @@ def _smallest(s: np.ndarray, theta: np.ndarray, N: np.ndarray, EI: np.ndarray, c
     cols = np.concatenate([i, i + 1, i + 1, i])
     Na, Nb = N[:-1], N[1:]
     K = sp.coo_matrix((np.concatenate([k, k, -k, -k]), (rows, cols)), shape=(m, m))
-    G = sp.coo_matrix((np.concatenate([h * (3 * Na + Nb), h * (Na + 3 * Nb), h * (Na + Nb), h * (Na + Nb)]) / 12,
-                       (rows, cols)), shape=(m, m))
+    G = sp.coo_matrix(
+        (np.concatenate([h * (3 * Na + Nb), h * (Na + 3 * Nb), h * (Na + Nb), h * (Na + Nb)]) / 12, (rows, cols)),
+        shape=(m, m),
+    )
     mass = sp.coo_matrix((np.concatenate([2 * h, 2 * h, h, h]) / 6, (rows, cols)), shape=(m, m)).tocsr()
     free = np.arange(1 if clamped_start else 0, m - 1 if clamped_end else m)
     A, M = (K + G).tocsr()[free][:, free], mass[free][:, free]
     if held_end:
         columns: list[np.ndarray] = []
         for nu in (-np.sin(theta), np.cos(theta)):
-            c = (mass @ nu)[free]                    # ∫ ν φ_i ds, ν linear per interval
+            c = (mass @ nu)[free]  # ∫ ν φ_i ds, ν linear per interval
             for q in columns:
                 c = c - (q @ c) * q
             if np.linalg.norm(c) > 1e-9 * np.sqrt(s[-1] - s[0]):
@@ -63,8 +72,15 @@ def _smallest(s: np.ndarray, theta: np.ndarray, N: np.ndarray, EI: np.ndarray, c
     return float(values[0])
 
 
-def margin(s: np.ndarray, theta: np.ndarray, nx: np.ndarray, ny: np.ndarray, EI: float | np.ndarray,
-           clamped_start: bool = True, end: str = "clamped") -> tuple[float, float]:
+def margin(
+    s: np.ndarray,
+    theta: np.ndarray,
+    nx: np.ndarray,
+    ny: np.ndarray,
+    EI: float | np.ndarray,
+    clamped_start: bool = True,
+    end: str = "clamped",
+) -> tuple[float, float]:
     """Grid-converged margin μ L²/EI_mean of the constrained second variation and the
     estimate of its own discretisation error, from samples of a solution at the (uniform)
     arc lengths ``s`` (an even number of intervals; ``EI`` a number or one value per equal

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from scipy.linalg.lapack import dgbtrf
 
 from planner import banded
@@ -17,7 +16,7 @@ def _band_matrix(rng: np.random.Generator, n: int, kl: int, ku: int, zero_diagon
     i, j = np.indices((n, n))
     A[(j - i > ku) | (i - j > kl)] = 0.0
     if zero_diagonal:
-        A[np.diag_indices(n)] = 0.0                 # forces row interchanges at every step
+        A[np.diag_indices(n)] = 0.0  # forces row interchanges at every step
     return A
 
 
@@ -42,19 +41,24 @@ def _differ_only_by_a_tie(A: np.ndarray, ours: np.ndarray, theirs: np.ndarray) -
             return abs(a - b) <= 1e-12 * max(a, b)
         U[[k, theirs[k]]] = U[[theirs[k], k]]
         if U[k, k] != 0.0:
-            U[k + 1:, k:] -= np.outer(U[k + 1:, k] / U[k, k], U[k, k:])
+            U[k + 1 :, k:] -= np.outer(U[k + 1 :, k] / U[k, k], U[k, k:])
     return True
 
 
 @settings(max_examples=60, deadline=None)
-@given(n=st.integers(1, 60), kl=st.integers(0, banded.KL), ku=st.integers(0, banded.KU), zero_diagonal=st.booleans(),
-       seed=st.integers(0, 2**32 - 1))
+@given(
+    n=st.integers(1, 60),
+    kl=st.integers(0, banded.KL),
+    ku=st.integers(0, banded.KU),
+    zero_diagonal=st.booleans(),
+    seed=st.integers(0, 2**32 - 1),
+)
 def test_solution_equals_a_dense_solve(n: int, kl: int, ku: int, zero_diagonal: bool, seed: int) -> None:
     rng = np.random.default_rng(seed)
     A = _band_matrix(rng, n, kl, ku, zero_diagonal and kl > 0 and ku > 0 and n > 1)
     b = rng.normal(size=n)
     if abs(np.linalg.det(A)) < 1e-8 or np.linalg.cond(A) > 1e10:
-        return                                      # (nearly) singular draw: nothing to compare
+        return  # (nearly) singular draw: nothing to compare
     rows = _compact(A)
     pivots = np.zeros(n, dtype=np.int64)
     assert banded.factor(rows, pivots) == 0
@@ -79,7 +83,7 @@ def test_pivots_like_lapack_on_a_matrix_needing_interchanges() -> None:
     rows = _compact(A)
     pivots = np.zeros(3, dtype=np.int64)
     assert banded.factor(rows, pivots) == 0
-    assert pivots.tolist() == [1, 2, 2]             # dgbtrf's choices (0-based)
+    assert pivots.tolist() == [1, 2, 2]  # dgbtrf's choices (0-based)
     x = np.array([2.0, 5.0, 5.0])
     banded.solve(rows, pivots, x)
     assert np.allclose(x, [1.0, 1.0, 1.0])

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from planner.jobs import blade
 from planner.config import builtin_config_dir, load_config, load_config_text
 from planner.errors import ConfigError, InfeasibleError
+from planner.jobs import blade
 from planner.motion.kinematics import UnreachableError
 from planner.motion.trajectory import JointTrajectory
 
@@ -128,8 +128,16 @@ def test_chord_bound_and_report(plan):
 def test_write_plan(plan, tmp_path):
     files = blade.write_plan(plan, tmp_path / "out")
     names = {f.name for f in files}
-    assert names == {"trajectory.csv", "trajectory.json", "contour.csv", "poses.csv", "path.png", "curvature.png",
-                     "joints.png", "summary.json"}
+    assert names == {
+        "trajectory.csv",
+        "trajectory.json",
+        "contour.csv",
+        "poses.csv",
+        "path.png",
+        "curvature.png",
+        "joints.png",
+        "summary.json",
+    }
     assert all(f.exists() and f.stat().st_size > 0 for f in files)
     back = JointTrajectory.from_json(tmp_path / "out" / "trajectory.json")
     np.testing.assert_array_equal(back.q, plan.trajectory.q)
@@ -158,8 +166,10 @@ def test_unreachable_contour_fails_before_anything_is_written(tmp_path):
 
 
 def test_joint_limit_is_named():
-    cfg = edited('name = "wrist"\n  servo_id = 3\n  model = "XM430-W350"\n  min = -160.0\n  max = 160.0',
-                 'name = "wrist"\n  servo_id = 3\n  model = "XM430-W350"\n  min = -60.0\n  max = 160.0')
+    cfg = edited(
+        'name = "wrist"\n  servo_id = 3\n  model = "XM430-W350"\n  min = -160.0\n  max = 160.0',
+        'name = "wrist"\n  servo_id = 3\n  model = "XM430-W350"\n  min = -60.0\n  max = 160.0',
+    )
     with pytest.raises(UnreachableError) as exc:
         blade.plan_blade(cfg)
     assert exc.value.reason == "joint limit" and "wrist" in str(exc.value)
@@ -173,7 +183,7 @@ def test_wrong_cell_kinds():
 
 def test_two_joint_arm_cannot_hold_the_blade_tangent():
     text = CONFIG.read_text(encoding="utf-8")
-    start = text.index("  [[arm.joint]]\n  name = \"wrist\"")
+    start = text.index('  [[arm.joint]]\n  name = "wrist"')
     end = text.index("[blade]")
     text = text[:start] + text[end:]
     text = text.replace("links = [180.0, 150.0, 50.0]", "links = [180.0, 200.0]")

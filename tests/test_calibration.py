@@ -11,11 +11,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from planner.calibration import (EXTENDED_POSITION_MODE, POSITION_MODE, Calibration, range_problem,
-                                 tick_range)
+from planner.calibration import EXTENDED_POSITION_MODE, POSITION_MODE, Calibration, range_problem, tick_range
 from planner.config import builtin_config_dir, load_config, load_config_text
-from planner.servos import SERVO_MODELS, ServoSpec
 from planner.errors import ConfigError, LimitError
+from planner.servos import SERVO_MODELS, ServoSpec
 
 XM = SERVO_MODELS["XM430-W350"]
 TICK = 2 * math.pi / 4096
@@ -45,9 +44,9 @@ def test_rounding_at_the_ends_of_the_range():
     q_of = lambda tick: (tick - 2048) * TICK  # noqa: E731 - closed form of the mapping
     assert c.to_ticks(np.array([q_of(0)]))[0] == 0
     assert c.to_ticks(np.array([q_of(4095)]))[0] == 4095
-    assert c.to_ticks(np.array([q_of(-0.49)]))[0] == 0        # rounds up to tick 0
-    assert c.to_ticks(np.array([q_of(4095.49)]))[0] == 4095   # rounds down to 4095
-    assert c.to_ticks(np.array([q_of(0.5)]))[0] == 1          # half rounds up
+    assert c.to_ticks(np.array([q_of(-0.49)]))[0] == 0  # rounds up to tick 0
+    assert c.to_ticks(np.array([q_of(4095.49)]))[0] == 4095  # rounds down to 4095
+    assert c.to_ticks(np.array([q_of(0.5)]))[0] == 1  # half rounds up
     with pytest.raises(LimitError, match="tick -1"):
         c.to_ticks(np.array([q_of(-0.51)]))
     with pytest.raises(LimitError, match="tick 4096"):
@@ -89,8 +88,11 @@ def test_check_names_the_sample_joint_and_tick():
     q = np.zeros((5, 2))
     q[:, 1] = np.linspace(-0.5, -0.0001, 5)
     c.check(q[:-1])  # -0.5 .. -0.125 rad: inside the reach of b, [-2π, -2π/4096]
-    with pytest.raises(LimitError, match=r"sample 4: joint 'b' at -0.0001 rad maps to tick 4096 of servo 7 "
-                                         r".*nothing was sent"):
+    with pytest.raises(
+        LimitError,
+        match=r"sample 4: joint 'b' at -0.0001 rad maps to tick 4096 of servo 7 "
+        r".*nothing was sent",
+    ):
         c.check(q)
 
 
@@ -112,11 +114,14 @@ def test_range_problem_of_the_issue_offset():
 def test_the_offsets_offered_are_exactly_the_ones_that_work(direction):
     lower, upper = math.radians(-150.0), math.radians(120.0)
     problem = range_problem(ServoSpec(1, XM, 1.0, direction), lower, upper)
-    first, last = (math.radians(float(v)) for v in
-                   re.search(r"offsets from (\S+) to (\S+) deg cover it", problem).groups())
+    first, last = (
+        math.radians(float(v)) for v in re.search(r"offsets from (\S+) to (\S+) deg cover it", problem).groups()
+    )
     # closed form: the reach with offset o is [o - π, o + π - TICK] (direction +1) or
     # [o - π + TICK, o + π] (direction -1)
-    expected = (upper - math.pi + TICK, lower + math.pi) if direction == 1 else (upper - math.pi, lower + math.pi - TICK)
+    expected = (
+        (upper - math.pi + TICK, lower + math.pi) if direction == 1 else (upper - math.pi, lower + math.pi - TICK)
+    )
     assert (first, last) == pytest.approx(expected, abs=math.radians(0.01))  # 4 digits in the message
     inside = 0.5 * math.radians(0.001)
     for ok in (expected[0] + inside, expected[1] - inside):
@@ -130,8 +135,9 @@ def test_a_range_wider_than_the_reach_has_no_offset():
     assert "no offset covers it" in problem
 
 
-@given(st.floats(-math.pi, math.pi), st.floats(0.01, 2 * math.pi - 0.01), st.floats(-4.0, 4.0),
-       st.sampled_from([1, -1]))
+@given(
+    st.floats(-math.pi, math.pi), st.floats(0.01, 2 * math.pi - 0.01), st.floats(-4.0, 4.0), st.sampled_from([1, -1])
+)
 def test_an_accepted_calibration_maps_every_angle_of_the_range(lower, span, offset, direction):
     """The load-time check and the stream-time check agree: when the range is accepted, no
     command within the joint limits (up to their 1e-9 rad tolerance) falls off the tick range;
@@ -153,8 +159,11 @@ def _wire_cell_with(offset: str, direction: str = "1") -> str:
     text = (builtin_config_dir() / "wire_cell.toml").read_text(encoding="utf-8")
     start = text.index('name = "left_shoulder"')
     end = text.index("direction = 1", start) + len("direction = 1")
-    block = text[start:end].replace("offset = 0.0", f"offset = {offset}").replace("direction = 1",
-                                                                                  f"direction = {direction}")
+    block = (
+        text[start:end]
+        .replace("offset = 0.0", f"offset = {offset}")
+        .replace("direction = 1", f"direction = {direction}")
+    )
     return text[:start] + block + text[end:]
 
 
@@ -169,10 +178,20 @@ def test_config_with_an_offset_that_cannot_represent_the_joint_range_is_refused(
     assert "\n" not in msg
 
 
-@pytest.mark.parametrize("offset, direction, accepted", [
-    ("9.9", "1", True), ("10.0", "1", True), ("-9.9", "1", True), ("10.1", "1", False), ("-10.0", "1", False),
-    ("-10.0", "-1", True), ("9.9", "-1", True), ("10.0", "-1", False), ("-10.1", "-1", False),
-])
+@pytest.mark.parametrize(
+    "offset, direction, accepted",
+    [
+        ("9.9", "1", True),
+        ("10.0", "1", True),
+        ("-9.9", "1", True),
+        ("10.1", "1", False),
+        ("-10.0", "1", False),
+        ("-10.0", "-1", True),
+        ("9.9", "-1", True),
+        ("10.0", "-1", False),
+        ("-10.1", "-1", False),
+    ],
+)
 def test_offsets_at_the_edge_of_the_reach(offset, direction, accepted):
     # left_shoulder: [-170, 170] deg; the reach is 360 - 360/4096 deg wide, so the offset has
     # 10 - 0.088 deg of room on the side of the missing tick and 10 deg on the other

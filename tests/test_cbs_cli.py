@@ -44,18 +44,21 @@ def test_closed_circle_points(capsys):
     t = np.linspace(0, 2 * np.pi, 7)[:-1]
     argv = ["cbs", "--closed"]
     for a in t:
-        argv.append(f"--point={40 * math.cos(a):.15g},{40 * math.sin(a):.15g}")   # '=': x may be negative
+        argv.append(f"--point={40 * math.cos(a):.15g},{40 * math.sin(a):.15g}")  # '=': x may be negative
     out = run_json(argv, capsys)
     assert out["length"] == pytest.approx(2 * math.pi * 40, rel=1e-9)
     assert out["bending_energy"] == pytest.approx(2 * math.pi / 40, rel=1e-9)
     assert out["report"]["start_condition"] == "periodic"
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["cbs", "--point", "0,0,90"], "at least two"),
-    (["cbs", "--point", "0,0", "--point", "0,0"], "coincide"),
-    (["cbs", "--point", "0,0,90", "--point", "50,50", "--point", "100,0", "--closed"], "closed"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["cbs", "--point", "0,0,90"], "at least two"),
+        (["cbs", "--point", "0,0", "--point", "0,0"], "coincide"),
+        (["cbs", "--point", "0,0,90", "--point", "50,50", "--point", "100,0", "--closed"], "closed"),
+    ],
+)
 def test_user_errors_are_one_line(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err

@@ -62,8 +62,11 @@ def test_scaling_covariance(problem, scale):
     b = cbs.solve(pts * scale, start_heading=h0, end_heading=h1)
     assert math.isclose(b.length, scale * a.length, rel_tol=1e-9)
     assert math.isclose(b.bending_energy, a.bending_energy / scale, rel_tol=1e-7, abs_tol=1e-14)
-    assert np.allclose(b.curvature[b.real_indices] * scale, a.curvature[a.real_indices],
-                       atol=1e-9 * max(1.0, np.max(np.abs(a.curvature))))
+    assert np.allclose(
+        b.curvature[b.real_indices] * scale,
+        a.curvature[a.real_indices],
+        atol=1e-9 * max(1.0, np.max(np.abs(a.curvature))),
+    )
 
 
 @settings(max_examples=25, deadline=None)

@@ -32,7 +32,9 @@ def g2_reference(pts, h_start=None, h_end=None, closed=False, guess=None):
     def chain(heads):
         return [Clothoid.G1Hermite(*pts[i], heads[i], *pts[j], heads[j]) for i, j in spans]
 
-    free = [i for i in range(n) if closed or not ((i == 0 and h_start is not None) or (i == n - 1 and h_end is not None))]
+    free = [
+        i for i in range(n) if closed or not ((i == 0 and h_start is not None) or (i == n - 1 and h_end is not None))
+    ]
 
     def heads_of(u):
         h = np.array(guess, float)
@@ -80,7 +82,7 @@ def test_open_spline_matches_g2_clothoid_chain(h0, h1):
     heads, kap, L, E = g2_reference(PTS, h0, h1, guess=guess)
     r = cbs.solve(PTS, start_heading=h0, end_heading=h1)
     ri = r.real_indices
-    assert np.array_equal(r.points[ri], PTS)                       # exact interpolation
+    assert np.array_equal(r.points[ri], PTS)  # exact interpolation
     assert np.allclose(np.cos(r.heading[ri] - heads), 1, atol=1e-12)
     assert np.allclose(r.curvature[ri], kap, atol=1e-9)
     assert r.length == pytest.approx(L, rel=1e-9)
@@ -95,7 +97,7 @@ def test_continuity_and_piecewise_linear_curvature():
     slope = np.diff(r.curvature) / ds
     for a, b in zip(ri[:-1], ri[1:]):
         seg = slope[a:b]
-        assert np.ptp(seg) < 1e-9 * max(1.0, np.max(np.abs(seg)))      # linear within a span
+        assert np.ptp(seg) < 1e-9 * max(1.0, np.max(np.abs(seg)))  # linear within a span
     # heading and curvature continuous at interior real points: one-sided extrapolations agree
     for i in ri[1:-1]:
         left = r.curvature[i - 1] + slope[i - 2] * ds[i - 1]
@@ -196,8 +198,8 @@ def test_zero_shear_end_condition():
     r = cbs.solve(pts, start_heading=0.2, end_condition="zero_shear")
     ri = r.real_indices
     assert r.end_condition == "zero_shear"
-    slope = np.diff(r.curvature[ri[-2]:]) / np.diff(r.s[ri[-2]:])
-    assert np.allclose(slope, 0.0, atol=1e-12)                    # constant curvature last span
+    slope = np.diff(r.curvature[ri[-2] :]) / np.diff(r.s[ri[-2] :])
+    assert np.allclose(slope, 0.0, atol=1e-12)  # constant curvature last span
     assert abs(r.curvature[-1]) > 1e-4
 
 
@@ -258,7 +260,7 @@ def spring_reference(measured, k, closed, guess, h0=None):
             else:
                 res.append(left.KappaStart + left.dk * left.length)
             jump = (right.dk if right else 0.0) - (left.dk if left else 0.0)
-            res.append(1e4 * (jump + u[i] * k[i]) if np.isfinite(k[i]) else u[i])   # rows ~ O(1)
+            res.append(1e4 * (jump + u[i] * k[i]) if np.isfinite(k[i]) else u[i])  # rows ~ O(1)
         return res
 
     z, _, ier, msg = fsolve(residual, np.concatenate([guess, np.zeros(n)]), full_output=True, xtol=1e-13)
@@ -281,13 +283,13 @@ def test_springs_match_independent_limit(closed, h0):
         measured = np.column_stack([x, 0.002 * (x - 50) ** 2 + rng.normal(0, 0.5, 9)])
         guess = np.arctan(0.004 * (x - 50))
     k = np.full(len(measured), 0.001 if closed else 0.005)
-    k[3] = np.inf                                            # one point held exactly
+    k[3] = np.inf  # one point held exactly
     p, L, E = spring_reference(measured, k, closed, guess, h0)
     r = cbs.solve(measured, closed=closed, stiffness=k, start_heading=h0)
     assert np.allclose(r.fitted_points, p, atol=1e-9)
     # held: its offset is the rounding of the banded LAPACK solve (~1e-23 mm here), not 0
     np.testing.assert_allclose(r.fitted_points[3], measured[3], rtol=0, atol=1e-12 * np.abs(measured).max())
-    assert np.max(np.abs(p - measured)) > 0.1                # the springs did give way
+    assert np.max(np.abs(p - measured)) > 0.1  # the springs did give way
     assert np.allclose(r.points[r.real_indices], p, atol=1e-9)
     assert r.length == pytest.approx(L, rel=1e-10)
     assert r.bending_energy == pytest.approx(E, rel=1e-8)
@@ -312,21 +314,23 @@ def test_pose_input_and_heading_override():
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [(dict(points=[[0, 0]]), "at least 2"),
-     (dict(points=[[0, 0], [0, 0], [1, 1]]), "coincide"),
-     (dict(points=[[0, 0], [np.nan, 1]]), "finite"),
-     (dict(points=[[0, 0], [1, 0], [0, 1]], closed=True, start_heading=0.0), "closed"),
-     (dict(points=[Pose(0, 0), Pose(1, 0), Pose(0, 1)], closed=True), "closed"),
-     (dict(points=[[0, 0], [1, 0]], start_condition="clamped"), "heading"),
-     (dict(points=[[0, 0], [1, 0]], start_condition="free"), "start_condition"),
-     (dict(points=[[0, 0], [1, 0]], start_condition="zero_shear", end_condition="zero_shear"), "zero_shear"),
-     (dict(points=[[0, 0], [1, 0]], stiffness=-1.0), "stiffness"),
-     (dict(points=[[0, 0], [1, 0]], stiffness=[1.0, 2.0, 3.0]), "stiffness"),
-     (dict(points=[[0, 0], [1, 0]], start_heading=math.inf), "finite"),
-     (dict(points=[[0, 0], [1, 0]], finish="bezier"), "finish"),
-     (dict(points=[Pose(0, 0, 0.0), (1.0, 2.0)]), "mixture"),
-     (dict(points=[[0, 0], [1, 0]], max_iter=-1), "max_iter"),
-     (dict(points=[[0, 0], [1, 0]], max_turn=2.0), "max_turn")],
+    [
+        (dict(points=[[0, 0]]), "at least 2"),
+        (dict(points=[[0, 0], [0, 0], [1, 1]]), "coincide"),
+        (dict(points=[[0, 0], [np.nan, 1]]), "finite"),
+        (dict(points=[[0, 0], [1, 0], [0, 1]], closed=True, start_heading=0.0), "closed"),
+        (dict(points=[Pose(0, 0), Pose(1, 0), Pose(0, 1)], closed=True), "closed"),
+        (dict(points=[[0, 0], [1, 0]], start_condition="clamped"), "heading"),
+        (dict(points=[[0, 0], [1, 0]], start_condition="free"), "start_condition"),
+        (dict(points=[[0, 0], [1, 0]], start_condition="zero_shear", end_condition="zero_shear"), "zero_shear"),
+        (dict(points=[[0, 0], [1, 0]], stiffness=-1.0), "stiffness"),
+        (dict(points=[[0, 0], [1, 0]], stiffness=[1.0, 2.0, 3.0]), "stiffness"),
+        (dict(points=[[0, 0], [1, 0]], start_heading=math.inf), "finite"),
+        (dict(points=[[0, 0], [1, 0]], finish="bezier"), "finish"),
+        (dict(points=[Pose(0, 0, 0.0), (1.0, 2.0)]), "mixture"),
+        (dict(points=[[0, 0], [1, 0]], max_iter=-1), "max_iter"),
+        (dict(points=[[0, 0], [1, 0]], max_turn=2.0), "max_turn"),
+    ],
 )
 def test_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -360,10 +364,10 @@ def test_hard_zigzags_solve_correctly_or_raise():
         assert np.allclose(r.points[ri], pts, atol=1e-9)
         ds = np.diff(r.s)
         slope = np.diff(r.curvature) / ds
-        for i in ri[1:-1]:        # curvature continuous: one-sided linear extrapolations agree
+        for i in ri[1:-1]:  # curvature continuous: one-sided linear extrapolations agree
             left = r.curvature[i - 1] + slope[i - 2] * ds[i - 1]
             right = r.curvature[i + 1] - slope[i + 1] * ds[i]
             assert left == pytest.approx(right, abs=1e-8 * max(1.0, np.abs(r.curvature).max()))
-        mid = 0.5 * (r.heading[:-1] + r.heading[1:])   # positions follow the headings
+        mid = 0.5 * (r.heading[:-1] + r.heading[1:])  # positions follow the headings
         assert np.allclose(np.diff(r.x), np.cos(mid) * ds, atol=1e-3 * ds.max())
     assert solved > 25 and failed >= 1

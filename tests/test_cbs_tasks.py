@@ -44,7 +44,7 @@ def test_task1_semicircle():
     assert r.length == pytest.approx(75 * math.pi, rel=1e-9)
     assert r.bending_energy == pytest.approx(math.pi / 75, rel=1e-9)
     assert math.pi / 75 == pytest.approx(0.0418879, abs=1e-7)
-    assert np.allclose(r.curvature, -1 / 75, rtol=1e-8)   # clockwise: negative curvature
+    assert np.allclose(r.curvature, -1 / 75, rtol=1e-8)  # clockwise: negative curvature
     assert np.allclose(np.hypot(r.x - 75, r.y), 75, atol=1e-8)
     assert piecewise_linear_energy(r.s, r.curvature) == pytest.approx(math.pi / 75, rel=1e-9)
     assert r.start_condition == "clamped" and r.end_condition == "clamped"
@@ -63,8 +63,10 @@ def test_task2_arc():
 
 @pytest.mark.parametrize(
     "heading0, end, heading1, seed_length, seed_energy",
-    [(-60, (150, 150), -60, 294, 0.1286),     # Task 3 (seed: 60deg clockwise at both ends)
-     (60, (150, -150), 0, 260, 0.0781)],      # Task 4 (seed: -60deg clockwise, 0deg)
+    [
+        (-60, (150, 150), -60, 294, 0.1286),  # Task 3 (seed: 60deg clockwise at both ends)
+        (60, (150, -150), 0, 260, 0.0781),
+    ],  # Task 4 (seed: -60deg clockwise, 0deg)
 )
 def test_tasks_3_4_match_clothoid_and_beat_seed(heading0, end, heading1, seed_length, seed_energy):
     a0, a1 = math.radians(heading0), math.radians(heading1)
@@ -107,8 +109,12 @@ def test_two_points_default_accuracy_against_pyclothoids(x1, y1, a0, a1):
 
 def _seed_cbs(N: int) -> cbs.CBSResult:
     """The seed's CBS (finish='cbs') with exactly N imaginary points, no insertion."""
-    return cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs",
-                     imaginary_per_span=N, theta_max=math.pi / 2)
+    return cbs.solve(
+        [Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)],
+        finish="cbs",
+        imaginary_per_span=N,
+        theta_max=math.pi / 2,
+    )
 
 
 def test_seed_cbs_converges_at_second_order():
@@ -131,7 +137,7 @@ def test_seed_cbs_at_paper_settings_is_close_but_not_exact():
     r = cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs")
     assert 1e-7 < abs(r.bending_energy / E - 1) < 2e-3
     assert abs(r.length / L - 1) < 1e-3
-    fit = np.polyfit(r.s, r.curvature, 1)   # nearly linear curvature (Cornu spiral)
+    fit = np.polyfit(r.s, r.curvature, 1)  # nearly linear curvature (Cornu spiral)
     assert np.max(np.abs(np.polyval(fit, r.s) - r.curvature)) < 2e-3 * np.max(np.abs(r.curvature))
 
 
@@ -160,18 +166,20 @@ def test_insertion_threshold_bounds_section_angles(theta_max):
     theta_in = np.angle(np.exp(1j * (r.heading[1:] - chord)))
     worst = max(np.abs(theta_out).max(), np.abs(theta_in).max())
     assert worst <= theta_max * (1 + 1e-9)
-    assert worst > 0.5 * theta_max                        # points were not inserted needlessly
+    assert worst > 0.5 * theta_max  # points were not inserted needlessly
     assert r.imaginary_points == len(r.s) - 2
 
 
 def test_insertion_threshold_controls_accuracy():
     L, E = clothoid_reference(0, 0, -math.pi / 3, 150, 150, -math.pi / 3)
-    runs = [cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs", theta_max=t)
-            for t in (math.pi / 15, math.pi / 30, math.pi / 60)]
+    runs = [
+        cbs.solve([Pose(0, 0, -math.pi / 3), Pose(150, 150, -math.pi / 3)], finish="cbs", theta_max=t)
+        for t in (math.pi / 15, math.pi / 30, math.pi / 60)
+    ]
     counts = [r.imaginary_points for r in runs]
     errs = [abs(r.bending_energy / E - 1) for r in runs]
     assert counts[0] < counts[1] < counts[2]
-    assert 2.5 < errs[0] / errs[1] < 6 and 2.5 < errs[1] / errs[2] < 6      # ~ theta_max^2
+    assert 2.5 < errs[0] / errs[1] < 6 and 2.5 < errs[1] / errs[2] < 6  # ~ theta_max^2
 
 
 def test_fairness_module_integrates_cbs_exactly():

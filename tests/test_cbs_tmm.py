@@ -62,23 +62,23 @@ def dense_reference(xy, real, closed, ends=None, stiffness=None, offset=None):
         psi = float(np.angle(t[nxt] / t[prev]))
         z1 = end_of(prev)
         neg = lambda entries: [(c, -x) for c, x in entries]  # noqa: E731
-        row([(4 * nxt + 0, 1.0)] + neg(z1[0]), 0.0)              # (8) W continuous
-        row([(4 * nxt + 1, 1.0)] + neg(z1[1]), -psi)             # (9) theta jumps by -psi
-        row([(4 * nxt + 2, 1.0)] + neg(z1[2]), 0.0)              # (10) M continuous
+        row([(4 * nxt + 0, 1.0)] + neg(z1[0]), 0.0)  # (8) W continuous
+        row([(4 * nxt + 1, 1.0)] + neg(z1[1]), -psi)  # (9) theta jumps by -psi
+        row([(4 * nxt + 2, 1.0)] + neg(z1[2]), 0.0)  # (10) M continuous
         if not real[v]:
-            row([(4 * nxt + 3, 1.0)] + neg(z1[3]), 0.0)          # Q continuous
+            row([(4 * nxt + 3, 1.0)] + neg(z1[3]), 0.0)  # Q continuous
         elif np.isinf(k_at[v]):
-            row([(4 * nxt + 0, 1.0)], 0.0)                       # (12) W = 0
-        else:                                                    # (11), P = -k (W + d)
+            row([(4 * nxt + 0, 1.0)], 0.0)  # (12) W = 0
+        else:  # (11), P = -k (W + d)
             row([(4 * nxt + 3, 1.0), (4 * nxt + 0, k_at[v])] + neg(z1[3]), -k_at[v] * d_at[v])
     if not closed:
         zl = end_of(nsec - 1)
         for side, cond, heading in (("start", ends.start, ends.start_heading), ("end", ends.end, ends.end_heading)):
             z = [[(i, 1.0)] for i in range(4)] if side == "start" else zl
             v = 0 if side == "start" else P - 1
-            sign = 1.0 if side == "start" else -1.0              # Q outside the beam is 0
+            sign = 1.0 if side == "start" else -1.0  # Q outside the beam is 0
             if np.isinf(k_at[v]):
-                row(z[0], 0.0)                                   # W = 0
+                row(z[0], 0.0)  # W = 0
             else:
                 # support force -k (W + d) = jump of Q into / out of the beam
                 row([(c, sign * x) for c, x in z[3]] + [(c, k_at[v] * x) for c, x in z[0]], -k_at[v] * d_at[v])
@@ -103,7 +103,7 @@ def random_polygon(rng, n_real, per_span, closed, turn=0.35):
     steps = rng.uniform(2.0, 9.0, P)[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
     xy = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])[:P]
     real = np.zeros(P, bool)
-    real[np.concatenate(([0], np.cumsum(counts + 1)))[: n_real]] = True
+    real[np.concatenate(([0], np.cumsum(counts + 1)))[:n_real]] = True
     if not closed:
         real[-1] = True
     return xy, real
@@ -167,14 +167,14 @@ def test_springs_match_full_system(closed):
         ends = EndSpec("clamped", "natural", start_heading=0.4, end_heading=None)
     n = int(real.sum())
     k = rng.uniform(0.01, 2.0, n)
-    k[1] = np.inf                                   # a mix of fixed and elastic supports
+    k[1] = np.inf  # a mix of fixed and elastic supports
     d = rng.normal(0, 0.2, n)
     d[1] = 0.0
     sol, last = dense_reference(xy, real, closed, ends, k, d)
     step = linear_step(Polygon(xy, real, closed), ends, k, d)
     compare(step, sol, last, closed=closed)
     assert abs(step.W[np.flatnonzero(real)[1]]) < 1e-12
-    assert np.max(np.abs(step.W[real])) > 1e-3      # the elastic supports do move
+    assert np.max(np.abs(step.W[real])) > 1e-3  # the elastic supports do move
 
 
 def test_stiff_springs_tend_to_interpolation():
@@ -188,4 +188,4 @@ def test_stiff_springs_tend_to_interpolation():
         soft = linear_step(Polygon(xy, real, False), ends, np.full(n, k), np.zeros(n))
         errs.append(np.max(np.abs(soft.W - fixed.W)))
     assert errs[0] > 0 and errs[2] < 1e-5 * max(1.0, np.max(np.abs(fixed.W)))
-    assert errs[1] < 0.02 * errs[0] and errs[2] < 0.02 * errs[1]   # ~1/k
+    assert errs[1] < 0.02 * errs[0] and errs[2] < 0.02 * errs[1]  # ~1/k

@@ -68,8 +68,25 @@ def test_gnb_sweep_follows_the_branch_and_plots(tmp_path, capsys):
     from planner import gnb
 
     plot = tmp_path / "fig5.png"
-    assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--sweep", "230", "240", "5",
-                 "--plot", str(plot), "--json"]) == 0
+    assert (
+        main(
+            [
+                "gnb",
+                "--start",
+                "0,0,90",
+                "--end",
+                "150,0,-90",
+                "--sweep",
+                "230",
+                "240",
+                "5",
+                "--plot",
+                str(plot),
+                "--json",
+            ]
+        )
+        == 0
+    )
     rows = json.loads(capsys.readouterr().out)["sweep"]
     assert [r["length"] for r in rows] == [230.0, 235.0, 240.0]
     # each row equals an independent cold solve at that length (seed Table 1: 0.043024, 0.041181)
@@ -85,15 +102,20 @@ def test_fit_finds_gripper_poses_for_a_target_shape(tmp_path, capsys):
 
     from planner import gnb
 
-    assert main(["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70",
-                 "--out", str(tmp_path), "--json"]) == 0
+    assert (
+        main(["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70", "--out", str(tmp_path), "--json"])
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["length_free"] and out["max_deviation"] < 0.01 * out["target_length"]
     assert all(Path(f).stat().st_size > 0 for f in out["files"])
     # the reported poses and length hold a wire whose equilibrium is that close (independent re-solve)
     s, e = out["start"], out["end"]
-    w = gnb.solve(pose_arg(f"{s['x']},{s['y']},{s['heading_deg']}"), pose_arg(f"{e['x']},{e['y']},{e['heading_deg']}"),
-                  length=out["length"])
+    w = gnb.solve(
+        pose_arg(f"{s['x']},{s['y']},{s['heading_deg']}"),
+        pose_arg(f"{e['x']},{e['y']},{e['heading_deg']}"),
+        length=out["length"],
+    )
     from scipy.spatial import cKDTree
 
     from planner import cbs
@@ -102,6 +124,23 @@ def test_fit_finds_gripper_poses_for_a_target_shape(tmp_path, capsys):
     dense_w, dense_t = w.resample(samples=4001), target.resample(samples=4001)
     far = cKDTree(np.column_stack([dense_t.x, dense_t.y])).query(np.column_stack([dense_w.x, dense_w.y]))[0].max()
     assert w.stable and far <= out["max_deviation"] * (1 + 1e-3) + 1e-6
-    assert main(["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70", "--length", "200",
-                 "--out", str(tmp_path / "fixed"), "--json"]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                "--point",
+                "0,0,60",
+                "--point",
+                "60,40",
+                "--point",
+                "150,0,-70",
+                "--length",
+                "200",
+                "--out",
+                str(tmp_path / "fixed"),
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["length"] == 200.0

@@ -36,20 +36,32 @@ def _never(*args, **kwargs):
     raise AssertionError("the work started before the output path was checked")
 
 
-@pytest.mark.parametrize("argv, patch, fragment", [
-    (["plan", "blade_cell", "--out", "/proc/x"], ("planner.jobs", "plan"), "/proc/x"),
-    ([*FIT, "--out", "AFILE"], ("planner.jobs.wire", "fit_target"), "a file of that name exists"),
-    (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
-    (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "x.foo"], ("planner.cbs", "solve"), "figure format"),
-    (["cbs", "--point", "0,0", "--point", "100,0", "--csv", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
-    (["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "240", "--plot", "nope/fig.png"],
-     ("planner.gnb", "solve"), "does not exist"),
-    (["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--cbs", "--plot", "/proc/x.png"],
-     ("planner.cbs", "solve"), "/proc/x.png"),
-    (["synthesize", str(ROOT / "examples" / "synthesis_circle.toml"), "--out", "AFILE"],
-     ("planner.curves.synthesis", "solve_problem"), "a file of that name exists"),
-    (["plan", "blade_cell", "--out", "mine"], ("planner.jobs", "plan"), "files wireplan did not write"),
-])
+@pytest.mark.parametrize(
+    "argv, patch, fragment",
+    [
+        (["plan", "blade_cell", "--out", "/proc/x"], ("planner.jobs", "plan"), "/proc/x"),
+        ([*FIT, "--out", "AFILE"], ("planner.jobs.wire", "fit_target"), "a file of that name exists"),
+        (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
+        (["cbs", "--point", "0,0", "--point", "100,0", "--plot", "x.foo"], ("planner.cbs", "solve"), "figure format"),
+        (["cbs", "--point", "0,0", "--point", "100,0", "--csv", "ADIR"], ("planner.cbs", "solve"), "it is a folder"),
+        (
+            ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "240", "--plot", "nope/fig.png"],
+            ("planner.gnb", "solve"),
+            "does not exist",
+        ),
+        (
+            ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--cbs", "--plot", "/proc/x.png"],
+            ("planner.cbs", "solve"),
+            "/proc/x.png",
+        ),
+        (
+            ["synthesize", str(ROOT / "examples" / "synthesis_circle.toml"), "--out", "AFILE"],
+            ("planner.curves.synthesis", "solve_problem"),
+            "a file of that name exists",
+        ),
+        (["plan", "blade_cell", "--out", "mine"], ("planner.jobs", "plan"), "files wireplan did not write"),
+    ],
+)
 def test_output_paths_are_checked_before_the_work(argv, patch, fragment, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "AFILE").write_text("x")
@@ -109,8 +121,13 @@ def test_parser_rejections_end_with_the_error_line_naming_the_command():
         (["emulate", "--baudrate", "5"], "invalid choice: 5"),
         (["plan"], "the following arguments are required: config"),
     ]:
-        out = subprocess.run([sys.executable, "-m", "planner.cli", *argv], capture_output=True, text=True,
-                             cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        out = subprocess.run(
+            [sys.executable, "-m", "planner.cli", *argv],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+        )
         assert out.returncode == 2 and out.stdout == ""
         assert needle in _one_line_error(out.stderr, argv[0])
         assert out.stderr.startswith(f"usage: wireplan {argv[0]} ")
@@ -142,8 +159,9 @@ def test_a_bug_is_not_disguised_as_a_user_error(monkeypatch):
 
 def test_a_failed_synthesis_leaves_no_folder(tmp_path, capsys):
     problem = tmp_path / "flat.toml"  # curvature 0 is out of reach of four points on an ellipse
-    problem.write_text('[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 0.0\n'
-                       "initial_radii = 1.0\n")
+    problem.write_text(
+        '[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 0.0\ninitial_radii = 1.0\n'
+    )
     assert main(["synthesize", str(problem), "--out", str(tmp_path / "o")]) == 2
     assert "residual" in _one_line_error(capsys.readouterr().err, "synthesize")
     assert _listing(tmp_path) == ["flat.toml"]

@@ -31,8 +31,8 @@ import re
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 from unittest import mock
 
 import pytest
@@ -47,6 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 WIRE = (builtin_config_dir() / "wire_cell.toml").read_text(encoding="utf-8")
 BLADE = (builtin_config_dir() / "blade_cell.toml").read_text(encoding="utf-8")
 PROBLEM = (ROOT / "examples" / "synthesis_circle.toml").read_text(encoding="utf-8")
+
 
 def _fuzz(examples: int) -> settings:
     return settings(max_examples=examples, derandomize=True, deadline=None)
@@ -84,8 +85,11 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
     def no_emulator(*args, **kwargs):
         raise AssertionError("the emulator was started by a bad value")
 
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            mock.patch("drivers.emulator.run_emulator", no_emulator):
+    with (
+        contextlib.redirect_stdout(out),
+        contextlib.redirect_stderr(err),
+        mock.patch("drivers.emulator.run_emulator", no_emulator),
+    ):
         try:
             code = main(argv)
         except SystemExit as exc:  # the parser's rejections (and --help)
@@ -139,12 +143,19 @@ def number_value(draw, extreme: bool = True) -> tuple[str, bool]:
 def tuple_value(draw, counts: tuple[int, ...], extreme: bool = True) -> tuple[str, bool]:
     """(text, must_fail) for ``X,Y[,DEG]``: a wrong count, a token that is no number, or extremes."""
     n = draw(st.sampled_from(counts + (1, 4) if draw(st.booleans()) else counts))
-    kinds = draw(st.lists(st.sampled_from(("bad", "extreme", "ordinary") if extreme else ("bad", "ordinary")),
-                          min_size=n, max_size=n))
+    kinds = draw(
+        st.lists(
+            st.sampled_from(("bad", "extreme", "ordinary") if extreme else ("bad", "ordinary")), min_size=n, max_size=n
+        )
+    )
     if "bad" not in kinds and n in counts and "extreme" not in kinds:
         kinds[draw(st.integers(0, n - 1))] = "bad"
-    tokens = [draw(st.sampled_from(NOT_NUMBERS[:7])) if k == "bad" else
-              draw(st.sampled_from(EXTREME if k == "extreme" else ORDINARY)) for k in kinds]
+    tokens = [
+        draw(st.sampled_from(NOT_NUMBERS[:7]))
+        if k == "bad"
+        else draw(st.sampled_from(EXTREME if k == "extreme" else ORDINARY))
+        for k in kinds
+    ]
     return ",".join(tokens), n not in counts or "bad" in kinds
 
 
@@ -155,8 +166,13 @@ BAD_PATHS = {
     "config": ["", "nope.toml", "ADIR", "AFILE", "BINARY", "LATIN1", "/dev/null", "/proc", "ADIR/"],
     "problem": ["", "nope.toml", "ADIR", "AFILE", "BINARY", "LATIN1", "/dev/null", "/proc"],
 }
-PREFIXES = {"figure": ("/proc/", "AFILE/", "nope/"), "file": ("/proc/", "AFILE/", "nope/"),
-            "folder": ("/proc/", "AFILE/"), "config": ("nope/", "AFILE/"), "problem": ("nope/", "AFILE/")}
+PREFIXES = {
+    "figure": ("/proc/", "AFILE/", "nope/"),
+    "file": ("/proc/", "AFILE/", "nope/"),
+    "folder": ("/proc/", "AFILE/"),
+    "config": ("nope/", "AFILE/"),
+    "problem": ("nope/", "AFILE/"),
+}
 name = st.text(st.characters(whitelist_categories=("L", "N"), whitelist_characters="._-"), min_size=1, max_size=8)
 
 
@@ -172,19 +188,36 @@ BAUD = ["", "nan", "5", "1e6", "9601", "-1000000", "1000000.0"]
 
 # command -> (argv with valid values, {option: kind}); one option gets a bad value
 COMMANDS = {
-    "fairness": (["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110"],
-                 {"--start": "pose", "--end": "pose", "--bezier": "number", "--gnb": "number", "--plot": "figure"}),
+    "fairness": (
+        ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110"],
+        {"--start": "pose", "--end": "pose", "--bezier": "number", "--gnb": "number", "--plot": "figure"},
+    ),
     "cbs": (["cbs", "--point", "0,0", "--point", "100,20"], {"--point": "point", "--plot": "figure", "--csv": "file"}),
-    "gnb": (["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "240"],
-            {"--start": "pose", "--end": "pose", "--length": "number", "--ei": "number", "--radius": "number",
-             "--yield-strain": "number", "--accuracy": "slow-number", "--sweep": "sweep", "--plot": "figure",
-             "--csv": "file"}),
+    "gnb": (
+        ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "240"],
+        {
+            "--start": "pose",
+            "--end": "pose",
+            "--length": "number",
+            "--ei": "number",
+            "--radius": "number",
+            "--yield-strain": "number",
+            "--accuracy": "slow-number",
+            "--sweep": "sweep",
+            "--plot": "figure",
+            "--csv": "file",
+        },
+    ),
     # a fit runs for seconds: only values that can never be valid
-    "fit": (["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70"],
-            {"--point": "slow-point", "--length": "slow-number", "--out": "folder"}),
+    "fit": (
+        ["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70"],
+        {"--point": "slow-point", "--length": "slow-number", "--out": "folder"},
+    ),
     "plan": (["plan", "blade_cell"], {"config": "config", "--out": "folder"}),
-    "synthesize": (["synthesize", str(ROOT / "examples" / "synthesis_circle.toml")],
-                   {"problem": "problem", "--out": "folder"}),
+    "synthesize": (
+        ["synthesize", str(ROOT / "examples" / "synthesis_circle.toml")],
+        {"problem": "problem", "--out": "folder"},
+    ),
     "emulate": (["emulate"], {"--ids": "ids", "--baudrate": "baud", "--config": "config"}),
 }
 
@@ -219,10 +252,10 @@ def bad_command(draw) -> tuple[list[str], bool]:
     if option == "--point":
         positions = [i for i, a in enumerate(argv) if a == "--point"]
         i = draw(st.sampled_from(positions))
-        return argv[:i] + [f"--point={value}"] + argv[i + 2:], must_fail
+        return argv[:i] + [f"--point={value}"] + argv[i + 2 :], must_fail
     if option in argv:
         i = argv.index(option)
-        argv = argv[:i] + argv[i + 2:]
+        argv = argv[:i] + argv[i + 2 :]
     joined = draw(st.booleans())
     return argv + ([f"{option}={value}"] if joined else [option, value]), must_fail
 
@@ -240,8 +273,21 @@ ASSIGNMENT = re.compile(r"^(\s*)([A-Za-z_]+)\s*=\s*(.*?)\s*(#.*)?$")
 #: TOML values no key of a cell config accepts
 NEVER_VALID = ["nan", "inf", "-inf", "{}", "{ a = 1 }", "[]", "1979-05-27", "1" + "0" * 5000]
 #: values some keys accept and others refuse
-SOMETIMES = ['"text"', '""', "true", "[1, 2]", "[[1, 2], [3]]", "-1", "0", "1e308", "-1e308",
-             "1" + "0" * 30, "2.5", "100000", '"∞"']
+SOMETIMES = [
+    '"text"',
+    '""',
+    "true",
+    "[1, 2]",
+    "[[1, 2], [3]]",
+    "-1",
+    "0",
+    "1e308",
+    "-1e308",
+    "1" + "0" * 30,
+    "2.5",
+    "100000",
+    '"∞"',
+]
 
 
 def _assignments(text: str) -> list[int]:
@@ -261,21 +307,26 @@ def mutated_config(draw) -> tuple[bytes, bool]:
         if draw(st.booleans()):
             value = draw(st.sampled_from(NEVER_VALID))
         else:
-            value, must_fail = draw(st.one_of(st.sampled_from(SOMETIMES),
-                                              st.integers().map(str), st.floats().map(_toml_float))), False
+            value, must_fail = (
+                draw(st.one_of(st.sampled_from(SOMETIMES), st.integers().map(str), st.floats().map(_toml_float))),
+                False,
+            )
         lines[i] = f"{indent}{key} = {value}"
     elif what == "rename":  # an unknown key (a typo)
-        lines[i] = f"{indent}x_{draw(name.filter(str.isidentifier))}{lines[i][len(indent) + len(key):]}"
+        lines[i] = f"{indent}x_{draw(name.filter(str.isidentifier))}{lines[i][len(indent) + len(key) :]}"
     elif what == "delete":  # a missing key: refused, or its default is used
         del lines[i]
         must_fail = False
     elif what == "table":
         unused = "blade" if kind == "wire" else "wire"
-        extra = draw(st.sampled_from((f"[{unused}]\nlength = 60.0", "[extra]\na = 1", "[cell.more]\na = 1",
-                                      '[[arm]]\nname = "third"')))
+        extra = draw(
+            st.sampled_from(
+                (f"[{unused}]\nlength = 60.0", "[extra]\na = 1", "[cell.more]\na = 1", '[[arm]]\nname = "third"')
+            )
+        )
         lines.append(extra)
     if what == "latin-1":
-        lines[i] = f"{indent}{key} = \"{draw(st.sampled_from(('für', 'Größe', 'café')))}\""
+        lines[i] = f'{indent}{key} = "{draw(st.sampled_from(("für", "Größe", "café")))}"'
         return "\n".join(lines).encode("latin-1"), True
     content = "\n".join(lines).encode("utf-8")
     if what == "bytes":
@@ -309,15 +360,23 @@ def test_a_mutated_config_is_refused_in_one_line_or_loads(case):
 
 
 # --------------------------------------------------------------------------- the real exit status
-@pytest.mark.parametrize("argv", [
-    ["plan", "blade_cell", "--out", "/proc/x"],  # tracebacks (status 1) once
-    ["synthesize", "ADIR"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "blade_cell", "--out", "/proc/x"],  # tracebacks (status 1) once
+        ["synthesize", "ADIR"],
+    ],
+)
 def test_the_process_exits_with_status_2_and_one_line(argv):
     with _workdir() as folder:
         before = _listing(folder)
-        out = subprocess.run([sys.executable, "-m", "planner.cli", *argv], capture_output=True, text=True,
-                             env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+        out = subprocess.run(
+            [sys.executable, "-m", "planner.cli", *argv],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            timeout=120,
+        )
         assert out.returncode == 2 and "Traceback" not in out.stderr
         _assert_one_error_line(out.stderr, argv[0])
         assert _listing(folder) == before

@@ -22,10 +22,13 @@ def _replace(text: str, old: str, new: str, count: int = 1) -> str:
     return text.replace(old, new, count)
 
 
-@pytest.mark.parametrize("content", [
-    BLADE_TEXT.replace('"blade_cell"', '"Schneidzelle für Schaum"').encode("latin-1"),  # ü as byte 0xfc
-    b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe",
-])
+@pytest.mark.parametrize(
+    "content",
+    [
+        BLADE_TEXT.replace('"blade_cell"', '"Schneidzelle für Schaum"').encode("latin-1"),  # ü as byte 0xfc
+        b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe",
+    ],
+)
 def test_a_file_that_is_not_utf8_is_named_and_said_so(tmp_path: Path, content: bytes) -> None:
     path = tmp_path / "cell.toml"
     path.write_bytes(content)
@@ -50,10 +53,13 @@ def test_joint_range_is_reported_in_degrees() -> None:
     assert "[arm[0].joint[0].max]" in message and "joint range 400 deg" in message and "360 deg" in message
 
 
-@pytest.mark.parametrize("text, table, kind", [
-    (WIRE_TEXT + "\n[blade]\nlenght = 60.0\n", "blade", "wire"),
-    (_replace(BLADE_TEXT, "[job]", "[wire]\nlength = 240.0\n\n[job]"), "wire", "blade"),
-])
+@pytest.mark.parametrize(
+    "text, table, kind",
+    [
+        (WIRE_TEXT + "\n[blade]\nlenght = 60.0\n", "blade", "wire"),
+        (_replace(BLADE_TEXT, "[job]", "[wire]\nlength = 240.0\n\n[job]"), "wire", "blade"),
+    ],
+)
 def test_a_table_the_job_does_not_use_is_refused(text: str, table: str, kind: str) -> None:
     with pytest.raises(ConfigError) as info:
         load_config_text(text, "cell.toml")
@@ -61,11 +67,14 @@ def test_a_table_the_job_does_not_use_is_refused(text: str, table: str, kind: st
     assert f"not used by a {kind} job" in str(info.value)
 
 
-@pytest.mark.parametrize("old, new, fragment", [
-    ("length = 60.0", "length = 1" + "0" * 400, "finite number"),
-    ("base = [0.0, -250.0, 90.0]", "base = [0.0, -250.0, 9" + "9" * 400 + "]", "3 numbers"),
-    ("length = 60.0", "length = 1" + "0" * 5000, "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "old, new, fragment",
+    [
+        ("length = 60.0", "length = 1" + "0" * 400, "finite number"),
+        ("base = [0.0, -250.0, 90.0]", "base = [0.0, -250.0, 9" + "9" * 400 + "]", "3 numbers"),
+        ("length = 60.0", "length = 1" + "0" * 5000, "not valid TOML"),
+    ],
+)
 def test_numbers_beyond_a_double_are_config_errors(old: str, new: str, fragment: str) -> None:
     with pytest.raises(ConfigError) as info:
         load_config_text(_replace(BLADE_TEXT, old, new), "cell.toml")

@@ -13,15 +13,17 @@ from planner.geometry import Pose
 SEED_P = [(2, 2), (2, 3), (3, 3), (3, 2)]
 
 coord = st.floats(-100, 100, allow_nan=False)
-polygon = st.integers(1, 7).flatmap(
-    lambda n: st.lists(st.tuples(coord, coord), min_size=n + 1, max_size=n + 1)
-).filter(lambda p: p[0] != p[1] and p[-1] != p[-2])
+polygon = (
+    st.integers(1, 7)
+    .flatmap(lambda n: st.lists(st.tuples(coord, coord), min_size=n + 1, max_size=n + 1))
+    .filter(lambda p: p[0] != p[1] and p[-1] != p[-2])
+)
 
 
 def bernstein_cubic(p, u):
     """Closed-form cubic Bernstein sum (seed 002: P0(1-u)^3 + 3P1u(1-u)^2 + 3P2u^2(1-u) + P3u^3)."""
     p = np.asarray(p, float)
-    return ((1 - u) ** 3 * p[0] + 3 * u * (1 - u) ** 2 * p[1] + 3 * u**2 * (1 - u) * p[2] + u**3 * p[3])
+    return (1 - u) ** 3 * p[0] + 3 * u * (1 - u) ** 2 * p[1] + 3 * u**2 * (1 - u) * p[2] + u**3 * p[3]
 
 
 def test_seed_002_worked_example():
@@ -85,8 +87,9 @@ def test_cubic_between_control_points_and_tangents():
     start, end = Pose(0, 0, math.radians(60)), Pose(150, 0, math.radians(-60))
     b = cubic_between(start, end, 67, 80)
     c, s = math.cos(math.radians(60)), math.sin(math.radians(60))
-    np.testing.assert_allclose(b.control_points, [[0, 0], [67 * c, 67 * s], [150 - 80 * c, 80 * s], [150, 0]],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        b.control_points, [[0, 0], [67 * c, 67 * s], [150 - 80 * c, 80 * s], [150, 0]], atol=1e-12
+    )
     curve = b.to_curve(101, label="BZ")
     assert curve.label == "BZ" and curve.source is b
     assert curve.heading[0] == pytest.approx(math.radians(60), abs=1e-12)
@@ -101,21 +104,25 @@ def test_curvature_of_parabola():
     np.testing.assert_allclose(b.curvature(t), 1 / (1 + x**2) ** 1.5, rtol=1e-13)
 
 
-@pytest.mark.parametrize("pts, match", [
-    ([(0, 0), (np.nan, 1), (2, 0)], "finite"),
-    ([(0, 0), (np.inf, 1), (2, 0)], "finite"),
-    ([(0, 0)], "at least 2"),
-    ([(0, 0), (0, 0), (1, 1)], "coincide"),
-    ([(0, 0), (1, 1), (1, 1)], "coincide"),
-    ([[0, 0, 0], [1, 1, 1]], "shape"),
-])
+@pytest.mark.parametrize(
+    "pts, match",
+    [
+        ([(0, 0), (np.nan, 1), (2, 0)], "finite"),
+        ([(0, 0), (np.inf, 1), (2, 0)], "finite"),
+        ([(0, 0)], "at least 2"),
+        ([(0, 0), (0, 0), (1, 1)], "coincide"),
+        ([(0, 0), (1, 1), (1, 1)], "coincide"),
+        ([[0, 0, 0], [1, 1, 1]], "shape"),
+    ],
+)
 def test_bad_control_points(pts, match):
     with pytest.raises(ValueError, match=match):
         Bezier(pts)
 
 
-@pytest.mark.parametrize("d1, d2, bad", [(0.0, 1.0, "d1"), (1.0, -2.0, "d2"), (float("nan"), 1.0, "d1"),
-                                         (1.0, float("inf"), "d2")])
+@pytest.mark.parametrize(
+    "d1, d2, bad", [(0.0, 1.0, "d1"), (1.0, -2.0, "d2"), (float("nan"), 1.0, "d1"), (1.0, float("inf"), "d2")]
+)
 def test_bad_distances(d1, d2, bad):
     with pytest.raises(ValueError, match=f"{bad} must be a finite positive length"):
         cubic_between(Pose(0, 0, 0), Pose(1, 0, 0), d1, d2)

@@ -25,13 +25,15 @@ def test_seed_002_knot_rule_and_bspline_equals_bezier():
     uu = u[:, None]
     bern = (1 - uu) ** 3 * p[0] + 3 * uu * (1 - uu) ** 2 * p[1] + 3 * uu**2 * (1 - uu) * p[2] + uu**3 * p[3]
     np.testing.assert_allclose(s.evaluate(u), bern, atol=1e-14)
-    np.testing.assert_allclose(s.evaluate([0.25, 0.5, 0.75]), [[138 / 64, 164 / 64], [2.5, 2.75], [182 / 64, 164 / 64]],
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        s.evaluate([0.25, 0.5, 0.75]), [[138 / 64, 164 / 64], [2.5, 2.75], [182 / 64, 164 / 64]], atol=1e-14
+    )
     for k in range(5):
         np.testing.assert_allclose(s.derivative(u, k), Bezier(SEED_P).derivative(u, k), atol=1e-12)
     # the basis is the Bernstein basis
-    np.testing.assert_allclose(s.basis(u), np.column_stack([(1 - u) ** 3, 3 * u * (1 - u) ** 2,
-                                                            3 * u**2 * (1 - u), u**3]), atol=1e-15)
+    np.testing.assert_allclose(
+        s.basis(u), np.column_stack([(1 - u) ** 3, 3 * u * (1 - u) ** 2, 3 * u**2 * (1 - u), u**3]), atol=1e-15
+    )
 
 
 def test_open_uniform_rule_general():
@@ -51,8 +53,9 @@ def test_nurbs_with_unit_weights_equals_bspline():
     u = np.linspace(*b.domain, 41)
     for k in range(4):
         np.testing.assert_allclose(n.derivative(u, k), b.derivative(u, k), atol=1e-12)
-    np.testing.assert_allclose(NURBS(SEED_P, [1, 1, 1, 1]).evaluate(u / 3.2), Bezier(SEED_P).evaluate(u / 3.2),
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        NURBS(SEED_P, [1, 1, 1, 1]).evaluate(u / 3.2), Bezier(SEED_P).evaluate(u / 3.2), atol=1e-14
+    )
 
 
 def test_nurbs_full_circle_is_exact():
@@ -108,27 +111,33 @@ def test_nurbs_derivatives_against_finite_differences():
         np.testing.assert_allclose(c.derivative(u, nu), fd, rtol=1e-5, atol=1e-5)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(order=1), r"order k = 1 is out of range"),
-    (dict(order=6), r"order k = 6 is out of range"),
-    (dict(order=2.5), "order must be an integer"),
-    (dict(order=3, knots=[0, 0, 0, 2, 1, 3, 3, 3]), r"non-decreasing, got knots\[3\] = 2"),
-    (dict(order=3, knots=[0, 0, 0, 1, 1, 1]), "n \\+ k \\+ 1 = 8"),
-    (dict(order=3, knots=[0, 0, 0, np.nan, 2, 3, 3, 3]), "finite"),
-    (dict(order=3, knots=[0, 0, 0, 1, 1, 1, 1, 1]), "repeats"),
-    (dict(order=3, knots=[0, 0, 0, 0, 0, 1, 1, 1]), "repeats"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(order=1), r"order k = 1 is out of range"),
+        (dict(order=6), r"order k = 6 is out of range"),
+        (dict(order=2.5), "order must be an integer"),
+        (dict(order=3, knots=[0, 0, 0, 2, 1, 3, 3, 3]), r"non-decreasing, got knots\[3\] = 2"),
+        (dict(order=3, knots=[0, 0, 0, 1, 1, 1]), "n \\+ k \\+ 1 = 8"),
+        (dict(order=3, knots=[0, 0, 0, np.nan, 2, 3, 3, 3]), "finite"),
+        (dict(order=3, knots=[0, 0, 0, 1, 1, 1, 1, 1]), "repeats"),
+        (dict(order=3, knots=[0, 0, 0, 0, 0, 1, 1, 1]), "repeats"),
+    ],
+)
 def test_bad_order_and_knots(kwargs, match):
     with pytest.raises(ValueError, match=match):
         BSpline(np.arange(10.0).reshape(5, 2), **kwargs)
 
 
-@pytest.mark.parametrize("weights, match", [
-    ([1, 0, 1, 1], r"weights\[1\] = 0"),
-    ([1, 1, -2, 1], r"weights\[2\] = -2"),
-    ([1, 1, 1], r"shape \(4,\)"),
-    ([1, np.inf, 1, 1], "finite"),
-])
+@pytest.mark.parametrize(
+    "weights, match",
+    [
+        ([1, 0, 1, 1], r"weights\[1\] = 0"),
+        ([1, 1, -2, 1], r"weights\[2\] = -2"),
+        ([1, 1, 1], r"shape \(4,\)"),
+        ([1, np.inf, 1, 1], "finite"),
+    ],
+)
 def test_bad_nurbs_weights(weights, match):
     with pytest.raises(ValueError, match=match):
         NURBS(SEED_P, weights)

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.curves import fairness
-from planner.curves import spline
+from planner.curves import fairness, spline
 from planner.curves.bezier import Bezier
 from planner.curves.bspline import NURBS, BSpline
 from planner.curves.hermite import HermiteSpline

@@ -19,9 +19,14 @@ def test_quadratic_rational_arc_is_an_exact_circle(sweep):
     pts = arc.evaluate(t)
     np.testing.assert_allclose(np.hypot(pts[:, 0] - 1.0, pts[:, 1] + 2.0), r, rtol=1e-14)
     np.testing.assert_allclose(arc.curvature(t), math.copysign(1 / r, sweep), rtol=1e-12)
-    np.testing.assert_allclose(pts[[0, -1]], [[1 + r * math.cos(0.4), -2 + r * math.sin(0.4)],
-                                              [1 + r * math.cos(0.4 + sweep), -2 + r * math.sin(0.4 + sweep)]],
-                               atol=1e-13)
+    np.testing.assert_allclose(
+        pts[[0, -1]],
+        [
+            [1 + r * math.cos(0.4), -2 + r * math.sin(0.4)],
+            [1 + r * math.cos(0.4 + sweep), -2 + r * math.sin(0.4 + sweep)],
+        ],
+        atol=1e-13,
+    )
 
 
 def test_circle_derivatives_satisfy_circle_identities():
@@ -83,12 +88,15 @@ def test_derivatives_against_finite_differences():
         np.testing.assert_allclose(rb.derivative(t, k), fd, rtol=1e-5, atol=1e-4)
 
 
-@pytest.mark.parametrize("weights, match", [
-    ([1, 0, 1], r"weights\[1\] = 0"),
-    ([1, -0.5, 1], r"weights\[1\] = -0.5"),
-    ([1, np.nan, 1], "finite"),
-    ([1, 1], r"shape \(3,\)"),
-])
+@pytest.mark.parametrize(
+    "weights, match",
+    [
+        ([1, 0, 1], r"weights\[1\] = 0"),
+        ([1, -0.5, 1], r"weights\[1\] = -0.5"),
+        ([1, np.nan, 1], "finite"),
+        ([1, 1], r"shape \(3,\)"),
+    ],
+)
 def test_bad_weights(weights, match):
     with pytest.raises(ValueError, match=match):
         RationalBezier([(0, 0), (1, 1), (2, 0)], weights)

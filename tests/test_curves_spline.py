@@ -119,19 +119,22 @@ def test_through_with_headings():
     np.testing.assert_allclose(s.derivative(tk - 1e-9, 2), s.derivative(tk, 2), atol=1e-6)
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: spline.cubic_spline([(0, 0), (1, 1), (1, 1), (2, 0)]), "points 1 and 2 coincide"),
-    (lambda: spline.cubic_spline([(0, 0), (np.nan, 1)]), "finite"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], parameters=[0, 2, 1]), "strictly increasing"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], parameters="centripetal"), "'chord', 'uniform'"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], closed=True, start_derivative=[1, 0]), "closed"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1)], closed=True), "at least 3"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1), (0, 0)], closed=True), "repeats the first"),
-    (lambda: spline.cubic_spline([(0, 0), (1, 1)], start_derivative=[1, np.inf]), "finite"),
-    (lambda: spline.through([(0, 0), (1, 1)], start_heading=float("nan")), "finite"),
-    (lambda: hermite.between(Pose(0, 0), Pose(1, 0), 0.0, 1.0), "speed1"),
-    (lambda: HermiteSpline([(0, 0), (1, 0)], [(1, 0)]), "shape"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: spline.cubic_spline([(0, 0), (1, 1), (1, 1), (2, 0)]), "points 1 and 2 coincide"),
+        (lambda: spline.cubic_spline([(0, 0), (np.nan, 1)]), "finite"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], parameters=[0, 2, 1]), "strictly increasing"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], parameters="centripetal"), "'chord', 'uniform'"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1), (2, 0)], closed=True, start_derivative=[1, 0]), "closed"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1)], closed=True), "at least 3"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1), (0, 0)], closed=True), "repeats the first"),
+        (lambda: spline.cubic_spline([(0, 0), (1, 1)], start_derivative=[1, np.inf]), "finite"),
+        (lambda: spline.through([(0, 0), (1, 1)], start_heading=float("nan")), "finite"),
+        (lambda: hermite.between(Pose(0, 0), Pose(1, 0), 0.0, 1.0), "speed1"),
+        (lambda: HermiteSpline([(0, 0), (1, 0)], [(1, 0)]), "shape"),
+    ],
+)
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()

@@ -12,11 +12,11 @@ import pytest
 
 from drivers import DriverError, base
 from drivers.base import Driver, DriverBase, StreamLog, check_command, check_trajectory, stream
-from planner.motion.limits import joint_limits
 from planner.config import JointSpec
-from planner.servos import SERVO_MODELS, ServoSpec
 from planner.errors import LimitError
+from planner.motion.limits import joint_limits
 from planner.motion.trajectory import JointTrajectory
+from planner.servos import SERVO_MODELS, ServoSpec
 
 XM = SERVO_MODELS["XM430-W350"]
 
@@ -43,8 +43,7 @@ def smooth(amplitudes, duration=0.5, rate=200.0, names=("a", "b")) -> JointTraje
 class FakeDriver(DriverBase):
     """Records every call; the measured position lags the command by one cycle."""
 
-    def __init__(self, names=("a", "b"), fail_at: int | None = None, exc: BaseException | None = None,
-                 on_send=None):
+    def __init__(self, names=("a", "b"), fail_at: int | None = None, exc: BaseException | None = None, on_send=None):
         self.joint_names = tuple(names)
         self.calls: list[str] = []
         self.sent: list[np.ndarray] = []
@@ -144,20 +143,23 @@ def test_stream_completes_and_logs_commanded_and_measured(clock):
     assert log.wall_time >= traj.duration and s["achieved_rate_hz"] == pytest.approx(traj.rate_hz, rel=1e-4)
 
 
-@pytest.mark.parametrize("bad, match", [
-    ("position", "position .* joint 'b'"),
-    ("velocity", "velocity .* joint 'a'"),
-    ("fd_velocity", "finite-difference velocity"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ("position", "position .* joint 'b'"),
+        ("velocity", "velocity .* joint 'a'"),
+        ("fd_velocity", "finite-difference velocity"),
+    ],
+)
 def test_limit_violation_refused_before_driver_is_touched(bad, match):
     traj = smooth([0.3, -0.2])
     q, qd = traj.q.copy(), traj.qd.copy()
     if bad == "position":
-        q[40, 1] = 1.2      # b is limited to ±1 rad
+        q[40, 1] = 1.2  # b is limited to ±1 rad
     elif bad == "velocity":
-        qd[10, 0] = 1.6     # a is limited to 1.5 rad/s
+        qd[10, 0] = 1.6  # a is limited to 1.5 rad/s
     else:
-        q[50:, 0] += 0.05   # a jump of 0.05 rad in 5 ms = 10 rad/s
+        q[50:, 0] += 0.05  # a jump of 0.05 rad in 5 ms = 10 rad/s
     bad_traj = JointTrajectory(traj.t, q, qd, traj.qdd, traj.joint_names, traj.rate_hz)
     drv = FakeDriver()
     with pytest.raises(LimitError, match=match):
@@ -257,7 +259,7 @@ def test_realtime_schedule_has_no_drift(clock):
     assert log.ended == "completed"
     ideal = np.arange(log.cycles) / traj.rate_hz
     late = log.t - ideal
-    assert np.all(np.abs(late) < 1e-5)                   # every cycle on its deadline, none drifts
+    assert np.all(np.abs(late) < 1e-5)  # every cycle on its deadline, none drifts
     np.testing.assert_allclose(log.jitter, late, atol=1e-5)
     assert log.summary()["achieved_rate_hz"] == pytest.approx(200.0, rel=1e-4)
 
@@ -311,6 +313,6 @@ def test_garbage_collector_is_paused_while_streaming_and_restored(enabled_before
         drv = FakeDriver(fail_at=3, exc=DriverError("bus gone"))
         with pytest.raises(DriverError):
             stream(drv, smooth([0.3, -0.2], duration=1.0, rate=100.0), JOINTS, realtime=False)
-        assert gc.isenabled() is enabled_before        # restored on errors too
+        assert gc.isenabled() is enabled_before  # restored on errors too
     finally:
         gc.enable()

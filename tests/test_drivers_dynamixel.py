@@ -11,8 +11,14 @@ from dynamixel_sdk import PortHandler, Protocol2PacketHandler
 from dynamixel_sdk.robotis_def import COMM_SUCCESS
 
 from drivers import protocol2 as p2
-from drivers.dynamixel import (PTY_LATENCY_MS, MonotonicPortHandler, StuffingPacketHandler, port_latency_ms,
-                               profile_acceleration_units, profile_velocity_units)
+from drivers.dynamixel import (
+    PTY_LATENCY_MS,
+    MonotonicPortHandler,
+    StuffingPacketHandler,
+    port_latency_ms,
+    profile_acceleration_units,
+    profile_velocity_units,
+)
 
 
 def test_profile_units():
@@ -86,7 +92,7 @@ def test_packet_timeout_is_short_and_monotonic():
     fixed.setPacketTimeout(15)
     assert fixed.packet_timeout == pytest.approx(2.15)
     before = time.perf_counter() * 1e3
-    now = fixed.getCurrentTime()                      # ms on perf_counter: between two reads of it
+    now = fixed.getCurrentTime()  # ms on perf_counter: between two reads of it
     assert before <= now <= time.perf_counter() * 1e3
 
 

@@ -16,14 +16,20 @@ EMANUAL = [
     # READ Present Position (132), 4 bytes, ID 1
     (bytes.fromhex("FF FF FD 00 01 07 00 02 84 00 04 00 1D 15"), (1, p2.INST_READ, bytes([0x84, 0, 4, 0]))),
     # WRITE Goal Position (116) = 512, ID 1
-    (bytes.fromhex("FF FF FD 00 01 09 00 03 74 00 00 02 00 00 CA 89"),
-     (1, p2.INST_WRITE, bytes([0x74, 0, 0, 2, 0, 0]))),
+    (
+        bytes.fromhex("FF FF FD 00 01 09 00 03 74 00 00 02 00 00 CA 89"),
+        (1, p2.INST_WRITE, bytes([0x74, 0, 0, 2, 0, 0])),
+    ),
     # SYNC WRITE Goal Position: ID 1 = 150, ID 2 = 170
-    (bytes.fromhex("FF FF FD 00 FE 11 00 83 74 00 04 00 01 96 00 00 00 02 AA 00 00 00 82 87"),
-     (0xFE, p2.INST_SYNC_WRITE, bytes([0x74, 0, 4, 0, 1, 0x96, 0, 0, 0, 2, 0xAA, 0, 0, 0]))),
+    (
+        bytes.fromhex("FF FF FD 00 FE 11 00 83 74 00 04 00 01 96 00 00 00 02 AA 00 00 00 82 87"),
+        (0xFE, p2.INST_SYNC_WRITE, bytes([0x74, 0, 4, 0, 1, 0x96, 0, 0, 0, 2, 0xAA, 0, 0, 0])),
+    ),
     # SYNC READ Present Position of IDs 1, 2
-    (bytes.fromhex("FF FF FD 00 FE 09 00 82 84 00 04 00 01 02 CE FA"),
-     (0xFE, p2.INST_SYNC_READ, bytes([0x84, 0, 4, 0, 1, 2]))),
+    (
+        bytes.fromhex("FF FF FD 00 FE 09 00 82 84 00 04 00 01 02 CE FA"),
+        (0xFE, p2.INST_SYNC_READ, bytes([0x84, 0, 4, 0, 1, 2])),
+    ),
 ]
 EMANUAL_STATUS = [
     # status of the PING: model 1030 (0x0406), firmware 0x26
@@ -64,21 +70,22 @@ def test_stuffing_round_trip_and_no_header_left(body):
     # after stuffing, every FF FF FD is followed by the inserted FD
     i = stuffed.find(b"\xff\xff\xfd")
     while i >= 0:
-        assert stuffed[i + 3:i + 4] == b"\xfd"
+        assert stuffed[i + 3 : i + 4] == b"\xfd"
         i = stuffed.find(b"\xff\xff\xfd", i + 4)
 
 
-@given(st.lists(st.sampled_from([0x00, 0xFD, 0xFF, 0x12]), max_size=40).map(bytes),
-       st.integers(1, 7))
+@given(st.lists(st.sampled_from([0x00, 0xFD, 0xFF, 0x12]), max_size=40).map(bytes), st.integers(1, 7))
 def test_reader_decodes_stuffed_packets_fed_in_pieces(params, chunk):
     raw = b"\x00\x13" + p2.packet(3, p2.INST_WRITE, params) + p2.packet(4, p2.INST_PING)
     reader = p2.PacketReader()
     got = []
     for k in range(0, len(raw), chunk):
-        reader.feed(raw[k:k + chunk])
+        reader.feed(raw[k : k + chunk])
         got.extend(reader.packets())
     assert [(g.id, g.instruction, g.params, g.crc_ok) for g in got] == [
-        (3, p2.INST_WRITE, params, True), (4, p2.INST_PING, b"", True)]
+        (3, p2.INST_WRITE, params, True),
+        (4, p2.INST_PING, b"", True),
+    ]
 
 
 def test_reader_abandons_packet_with_unstuffed_header_inside():

@@ -15,8 +15,16 @@ from dynamixel_sdk.robotis_def import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUC
 from drivers import protocol2 as p2
 from drivers.dynamixel import MonotonicPortHandler, StuffingPacketHandler
 from drivers.emulator import ServoEmulator, run_emulator
-from drivers.protocol2 import (ADDR_BAUD, ADDR_GOAL_POSITION, ADDR_HARDWARE_ERROR, ADDR_OPERATING_MODE, ADDR_PRESENT_POSITION,
-                               ADDR_PROFILE_VELOCITY, ADDR_RETURN_DELAY, ADDR_TORQUE_ENABLE)
+from drivers.protocol2 import (
+    ADDR_BAUD,
+    ADDR_GOAL_POSITION,
+    ADDR_HARDWARE_ERROR,
+    ADDR_OPERATING_MODE,
+    ADDR_PRESENT_POSITION,
+    ADDR_PROFILE_VELOCITY,
+    ADDR_RETURN_DELAY,
+    ADDR_TORQUE_ENABLE,
+)
 
 pytestmark = pytest.mark.emulator
 
@@ -74,7 +82,7 @@ def test_motion_toward_goal_at_profile_velocity(bus):
     with emu.lock:
         t_goal = [w.t for w in emu.writes if w.servo_id == 1 and w.address == ADDR_GOAL_POSITION][-1]
         t_read = emu.servos[1].last_update
-    assert t_read - t_goal >= 0.2                   # the reply to the write came before the sleep
+    assert t_read - t_goal >= 0.2  # the reply to the write came before the sleep
     assert abs(pos - min(2048 + speed * (t_read - t_goal), 3048)) <= 0.5 + 1e-9
     moving = ph.read1ByteTxRx(port, 1, 122)[0]
     with emu.lock:
@@ -84,13 +92,13 @@ def test_motion_toward_goal_at_profile_velocity(bus):
 
 def test_control_table_registers(bus):
     emu, port, ph = bus
-    assert ph.read2ByteTxRx(port, 1, 0) == (1020, COMM_SUCCESS, 0)                 # model number XM430-W350
-    assert ph.read1ByteTxRx(port, 2, 7) == (2, COMM_SUCCESS, 0)                    # ID
+    assert ph.read2ByteTxRx(port, 1, 0) == (1020, COMM_SUCCESS, 0)  # model number XM430-W350
+    assert ph.read1ByteTxRx(port, 2, 7) == (2, COMM_SUCCESS, 0)  # ID
     assert ph.read1ByteTxRx(port, 1, ADDR_OPERATING_MODE) == (3, COMM_SUCCESS, 0)  # position mode
-    assert ph.read1ByteTxRx(port, 1, 146) == (35, COMM_SUCCESS, 0)                 # present temperature, °C
-    assert ph.write1ByteTxRx(port, 1, 65, 1) == (COMM_SUCCESS, 0)                  # LED on
+    assert ph.read1ByteTxRx(port, 1, 146) == (35, COMM_SUCCESS, 0)  # present temperature, °C
+    assert ph.write1ByteTxRx(port, 1, 65, 1) == (COMM_SUCCESS, 0)  # LED on
     assert ph.read1ByteTxRx(port, 1, 65) == (1, COMM_SUCCESS, 0)
-    assert ph.write4ByteTxRx(port, 1, 108, 17) == (COMM_SUCCESS, 0)                # profile acceleration
+    assert ph.write4ByteTxRx(port, 1, 108, 17) == (COMM_SUCCESS, 0)  # profile acceleration
     assert ph.read4ByteTxRx(port, 1, 108) == (17, COMM_SUCCESS, 0)
     # moving toward a lower goal at profile velocity 50 (0.229 rpm units): present velocity -50
     ph.write4ByteTxRx(port, 1, ADDR_PROFILE_VELOCITY, 50)
@@ -99,7 +107,7 @@ def test_control_table_registers(bus):
     time.sleep(0.02)
     velocity, result, _ = ph.read4ByteTxRx(port, 1, 128)
     assert result == COMM_SUCCESS and p2.to_signed(velocity, 4) == -50
-    assert ph.read1ByteTxRx(port, 1, 122)[0] == 1                                 # moving
+    assert ph.read1ByteTxRx(port, 1, 122)[0] == 1  # moving
 
 
 def test_id_change_and_reboot_keeps_eeprom(bus):
@@ -109,8 +117,8 @@ def test_id_change_and_reboot_keeps_eeprom(bus):
     assert ph.write1ByteTxRx(port, 9, ADDR_RETURN_DELAY, 0) == (COMM_SUCCESS, 0)
     assert ph.write1ByteTxRx(port, 9, ADDR_TORQUE_ENABLE, 1) == (COMM_SUCCESS, 0)
     assert ph.reboot(port, 9) == (COMM_SUCCESS, 0)
-    assert ph.read1ByteTxRx(port, 9, ADDR_TORQUE_ENABLE)[0] == 0     # RAM back to power-on values
-    assert ph.read1ByteTxRx(port, 9, ADDR_RETURN_DELAY)[0] == 0      # EEPROM kept
+    assert ph.read1ByteTxRx(port, 9, ADDR_TORQUE_ENABLE)[0] == 0  # RAM back to power-on values
+    assert ph.read1ByteTxRx(port, 9, ADDR_RETURN_DELAY)[0] == 0  # EEPROM kept
     assert ph.read1ByteTxRx(port, 9, 7)[0] == 9
 
 
@@ -120,7 +128,7 @@ def test_sync_write_sync_read_bulk_read(bus):
     for i, goal in ((1, 100), (2, 200), (3, 4000)):
         sw.addParam(i, list(p2.u32(goal)))
     assert sw.txPacket() == COMM_SUCCESS
-    emu.drain()                                     # no reply to wait for: let the bus thread catch up
+    emu.drain()  # no reply to wait for: let the bus thread catch up
     assert [emu.register(i, ADDR_GOAL_POSITION) for i in (1, 2, 3)] == [100, 200, 4000]
     sr = GroupSyncRead(port, ph, ADDR_GOAL_POSITION, 4)
     for i in (1, 2, 3):
@@ -196,10 +204,10 @@ def test_timeout_of_a_missing_reply_stock_vs_fixed():
         elapsed, timeout_ms = {}, {}
         for name, port in (("stock", PortHandler(emu.port)), ("fixed", MonotonicPortHandler(emu.port, 2.0))):
             assert port.openPort() and port.setBaudRate(1_000_000)
-            t0 = port.getCurrentTime()              # each handler's own clock, in ms: the
+            t0 = port.getCurrentTime()  # each handler's own clock, in ms: the
             assert StuffingPacketHandler().ping(port, 1)[1] == COMM_RX_TIMEOUT
             elapsed[name] = port.getCurrentTime() - t0  # stock one waits on time.time()
-            port.setPacketTimeout(11)               # what txRxPacket sets for a ping
+            port.setPacketTimeout(11)  # what txRxPacket sets for a ping
             timeout_ms[name] = port.packet_timeout
             port.closePort()
     # lower bounds only (a loaded machine can make a wait longer, never shorter): each handler
@@ -246,9 +254,13 @@ def _interruptible() -> None:
 
 
 def test_wireplan_emulate_standalone_prints_port_and_stops_on_ctrl_c():
-    proc = subprocess.Popen([sys.executable, "-m", "planner.cli", "emulate", "--ids", "1,2,3", "--baudrate",
-                             "4000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_interruptible)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "planner.cli", "emulate", "--ids", "1,2,3", "--baudrate", "4000000"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_interruptible,
+    )
     try:
         ready, _, _ = select.select([proc.stdout], [], [], 20.0)
         assert ready, "no port path printed"

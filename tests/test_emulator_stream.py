@@ -126,21 +126,21 @@ def test_stream_puts_commanded_ticks_on_the_wire_every_cycle():
 
 def test_driver_configures_servos_and_reads_signed_positions():
     with ServoEmulator(IDS) as emu:
-        emu.set_position(1, -5)        # pushed just past tick 0
+        emu.set_position(1, -5)  # pushed just past tick 0
         with driver_for(emu, 100.0) as drv:
             q = drv.read()
         assert q[0] == pytest.approx((-5 - 2048) * 2 * math.pi / 4096)
         addresses = {(w.servo_id, w.address): w.value for w in emu.writes}
-        assert addresses[(1, 9)] == 0                       # return delay from config (0 µs)
-        assert addresses[(1, 112)] == 66                    # 90 deg/s in 0.229 rpm units, rounded up
+        assert addresses[(1, 9)] == 0  # return delay from config (0 µs)
+        assert addresses[(1, 112)] == 66  # 90 deg/s in 0.229 rpm units, rounded up
         assert addresses[(3, 112)] == math.ceil(20 / 0.229)  # 120 deg/s = 20 rpm
-        assert addresses[(1, 108)] == 17                    # 360 deg/s² in 214.577 rev/min² units
+        assert addresses[(1, 108)] == 17  # 360 deg/s² in 214.577 rev/min² units
 
 
 def test_driver_sets_position_mode_with_torque_off_then_enables():
     with ServoEmulator(IDS) as emu:
         servo = emu.servos[3]
-        servo.table[ADDR_OPERATING_MODE] = 4   # extended position mode, torque on: EEPROM locked
+        servo.table[ADDR_OPERATING_MODE] = 4  # extended position mode, torque on: EEPROM locked
         servo.table[ADDR_TORQUE_ENABLE] = 1
         with driver_for(emu, 100.0) as drv:
             drv.enable()
@@ -193,8 +193,9 @@ def test_servo_outside_its_joint_limits_is_not_enabled():
         with pytest.raises(LimitError, match=r"joint 'left_wrist' \(servo 3\) is at .* outside"):
             stream(driver_for(emu, 100.0), quintic(rate=100.0, duration=0.5), JOINTS)
         emu.drain()
-        assert [w for w in emu.writes if w.address == ADDR_GOAL_POSITION or (w.address == ADDR_TORQUE_ENABLE
-                                                                             and w.value)] == []
+        assert [
+            w for w in emu.writes if w.address == ADDR_GOAL_POSITION or (w.address == ADDR_TORQUE_ENABLE and w.value)
+        ] == []
         assert emu.register(3, 132) == beyond
 
 
@@ -255,14 +256,17 @@ def test_transient_fault_is_retried_within_the_cycle(fault, kw):
     assert_all_goals_within_limits(emu)
 
 
-@pytest.mark.parametrize("fault, kw, result, blamed", [
-    ("silent", {}, COMM_RX_TIMEOUT, {4}),
-    ("drop", {"count": 1000}, COMM_RX_TIMEOUT, {4}),
-    ("corrupt_crc", {"count": 1000}, COMM_RX_CORRUPT, {4}),
-    # a servo answering late holds up the replies queued behind it on the bus (in the
-    # emulator as on a real half-duplex bus), so servos 5 and 6 time out as well
-    ("late", {"count": 1000, "delay": 0.1}, COMM_RX_TIMEOUT, {4, 5, 6}),
-])
+@pytest.mark.parametrize(
+    "fault, kw, result, blamed",
+    [
+        ("silent", {}, COMM_RX_TIMEOUT, {4}),
+        ("drop", {"count": 1000}, COMM_RX_TIMEOUT, {4}),
+        ("corrupt_crc", {"count": 1000}, COMM_RX_CORRUPT, {4}),
+        # a servo answering late holds up the replies queued behind it on the bus (in the
+        # emulator as on a real half-duplex bus), so servos 5 and 6 time out as well
+        ("late", {"count": 1000, "delay": 0.1}, COMM_RX_TIMEOUT, {4, 5, 6}),
+    ],
+)
 def test_persistent_fault_aborts_within_one_cycle(fault, kw, result, blamed):
     emu, drv, log, exc = run_with_fault(fault, at=5, servo=4, **kw)
     assert isinstance(exc, DriverError)
@@ -330,10 +334,11 @@ print(json.dumps(log.summary()), flush=True)
 
 def test_sigint_stops_cleanly_in_a_subprocess():
     tests = str(Path(__file__).resolve().parent)
-    proc = subprocess.Popen([sys.executable, "-c", SCRIPT.format(tests=tests)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT.format(tests=tests)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     try:
-        assert proc.stdout.readline().strip() == "streaming"      # after the first cycle
+        assert proc.stdout.readline().strip() == "streaming"  # after the first cycle
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
     finally:
@@ -351,7 +356,7 @@ def test_emulated_bus_and_from_config():
         with drv:
             np.testing.assert_allclose(drv.read(), q0, atol=math.pi / 4096)  # within half a tick
             baud = drv.read_register(IDS[0], 8, 1)
-            drv.write_register(IDS[1], 112, 4, 123)             # profile velocity (RAM)
+            drv.write_register(IDS[1], 112, 4, 123)  # profile velocity (RAM)
             assert drv.read_register(IDS[1], 112, 4) == 123
         assert baud == {1_000_000: 3, 2_000_000: 4, 4_000_000: 6}[CONFIG.bus.baudrate]  # e-Manual table
         assert _pty_alive(port)  # closing the driver leaves a bus it did not start

@@ -12,8 +12,8 @@ import pytest
 from planner.curves import export
 from planner.curves.bspline import NURBS
 from planner.curves.rational import circular_arc
-from planner.geometry import Curve, curve_from_parametric
 from planner.curves.synthesis import spline_curve
+from planner.geometry import Curve, curve_from_parametric
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 
@@ -22,8 +22,14 @@ def sample_curves():
     arc = circular_arc((0.0, 0.0), 2.0, 0.0, math.pi / 2).to_curve(101, label="arc")
     phi = 2 * np.pi * np.arange(8) / 8
     closed = spline_curve(3 * np.cos(phi), 2 * np.sin(phi), samples=200, label="oval")
-    plain = Curve(s=np.array([0.0, 1.0, 2.0]), x=np.array([0.0, 1.0, 2.0]), y=np.zeros(3),
-                  heading=np.zeros(3), curvature=np.zeros(3), label="line")
+    plain = Curve(
+        s=np.array([0.0, 1.0, 2.0]),
+        x=np.array([0.0, 1.0, 2.0]),
+        y=np.zeros(3),
+        heading=np.zeros(3),
+        curvature=np.zeros(3),
+        label="line",
+    )
     return arc, closed, plain
 
 
@@ -73,7 +79,7 @@ def test_svg_segments_lie_on_the_circle():
     start, segs = pts[0], pts[1:].reshape(-1, 3, 2)
     p0 = np.vstack([start, segs[:-1, 2]])
     u = np.linspace(0, 1, 9)[:, None, None]
-    bez = ((1 - u) ** 3 * p0 + 3 * u * (1 - u) ** 2 * segs[:, 0] + 3 * u**2 * (1 - u) * segs[:, 1] + u**3 * segs[:, 2])
+    bez = (1 - u) ** 3 * p0 + 3 * u * (1 - u) ** 2 * segs[:, 0] + 3 * u**2 * (1 - u) * segs[:, 1] + u**3 * segs[:, 2]
     r = np.hypot(bez[..., 0], y_top - bez[..., 1])
     assert np.max(np.abs(r - 2.0)) < 1e-5
 
@@ -81,8 +87,12 @@ def test_svg_segments_lie_on_the_circle():
 def test_dxf_read_back(tmp_path):
     ezdxf = pytest.importorskip("ezdxf")
     arc_pc = circular_arc((0.0, 0.0), 2.0, 0.0, math.pi / 2)
-    nurbs = NURBS(np.array([[0, 0], [1, 2], [3, 2], [4, 0], [5, -1.0]]), np.array([1, 0.8, 1.5, 0.9, 1.0]),
-                  order=4, knots=[0, 0, 0, 0, 0.5, 1, 1, 1, 1])
+    nurbs = NURBS(
+        np.array([[0, 0], [1, 2], [3, 2], [4, 0], [5, -1.0]]),
+        np.array([1, 0.8, 1.5, 0.9, 1.0]),
+        order=4,
+        knots=[0, 0, 0, 0, 0.5, 1, 1, 1, 1],
+    )
     curves = [arc_pc.to_curve(50), curve_from_parametric(nurbs, 100), sample_curves()[1]]
     p = export.to_dxf(curves, tmp_path / "out.dxf")
     doc = ezdxf.readfile(p)
@@ -127,6 +137,7 @@ def test_write_dispatch(tmp_path):
 
 # --- every curve family -------------------------------------------------------------------
 
+
 def every_family():
     """One Curve per family (label = family); the parametric ones keep their exact source."""
     from planner import cbs
@@ -149,8 +160,9 @@ def every_family():
         "arc": circular_arc((0.0, 0.0), 2.0, 0.0, 1.0),
     }
     curves = {name: pc.to_curve(60, label=name) for name, pc in parametric.items()}
-    curves["cbs"] = cbs.solve(np.array([[0.0, 0.0], [60.0, 40.0], [150.0, 0.0]]),
-                              start_heading=math.pi / 4, end_heading=-math.pi / 4)
+    curves["cbs"] = cbs.solve(
+        np.array([[0.0, 0.0], [60.0, 40.0], [150.0, 0.0]]), start_heading=math.pi / 4, end_heading=-math.pi / 4
+    )
     phi = 2 * np.pi * np.arange(8) / 8
     curves["synthesis"] = spline_curve(3 * np.cos(phi), 2 * np.sin(phi), samples=80, label="synthesis")
     return parametric, curves
@@ -167,7 +179,8 @@ def test_every_family_exports_to_csv_and_svg(tmp_path):
     assert len(paths) == len(curves)
     y_top = max(float(c.y.max()) for c in curves.values()) + 0.05 * max(
         float(np.ptp(np.concatenate([c.x for c in curves.values()]))),
-        float(np.ptp(np.concatenate([c.y for c in curves.values()]))))
+        float(np.ptp(np.concatenate([c.y for c in curves.values()]))),
+    )
     for e, c in zip(paths, curves.values()):
         nums = np.array(e.get("d").replace("M", " ").replace("C", " ").replace("Z", " ").split(), float)
         ends = np.vstack([nums[:2], nums[2:].reshape(-1, 3, 2)[:, 2]])  # on-curve points of the segments
@@ -196,8 +209,15 @@ def test_every_family_exports_to_dxf_exactly_where_it_can(tmp_path):
 
 def test_partial_curve_is_not_exported_as_its_whole_source(tmp_path):
     full = circular_arc((0.0, 0.0), 2.0, 0.0, 1.0).to_curve(21)
-    part = Curve(s=full.s[:11], x=full.x[:11], y=full.y[:11], heading=full.heading[:11],
-                 curvature=full.curvature[:11], source=full.source, parameter=full.parameter[:11])
+    part = Curve(
+        s=full.s[:11],
+        x=full.x[:11],
+        y=full.y[:11],
+        heading=full.heading[:11],
+        curvature=full.curvature[:11],
+        source=full.source,
+        parameter=full.parameter[:11],
+    )
     assert export.spline_form(full) is not None
     assert export.spline_form(part) is None
 
@@ -207,8 +227,11 @@ def test_unwritable_targets_raise_output_error_naming_the_path(tmp_path):
 
     arc = sample_curves()[0]
     target = tmp_path / "missing-folder" / "out"
-    writers = {"csv": lambda p: export.to_csv(arc, p), "svg": lambda p: export.to_svg(arc, p),
-               "png": lambda p: plots.plot_curves([arc], p)}
+    writers = {
+        "csv": lambda p: export.to_csv(arc, p),
+        "svg": lambda p: export.to_svg(arc, p),
+        "png": lambda p: plots.plot_curves([arc], p),
+    }
     for suffix, write in writers.items():
         with pytest.raises(export.OutputError, match=f"cannot write .*missing-folder.*{suffix}"):
             write(target.with_suffix(f".{suffix}"))

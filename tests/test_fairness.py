@@ -27,8 +27,9 @@ def nurbs_circle(r, cx=0.0, cy=0.0):
 
 def task1_semicircle():
     """Task 1's ideal curve: from (0, 0) heading +90 deg to (150, 0) heading -90 deg, radius 75."""
-    return NURBS([(0, 0), (0, 75), (75, 75), (150, 75), (150, 0)], [1, W, 1, W, 1], order=3,
-                 knots=[0, 0, 0, 1, 1, 2, 2, 2])
+    return NURBS(
+        [(0, 0), (0, 75), (75, 75), (150, 75), (150, 0)], [1, W, 1, W, 1], order=3, knots=[0, 0, 0, 1, 1, 2, 2, 2]
+    )
 
 
 def sampled(s, kappa, **kw):
@@ -164,8 +165,7 @@ def well_behaved(pts):
 
 
 @settings(max_examples=30, deadline=None)
-@given(bezier_pts, st.floats(-math.pi, math.pi), st.floats(-100, 100), st.floats(-100, 100),
-       st.floats(0.05, 20.0))
+@given(bezier_pts, st.floats(-math.pi, math.pi), st.floats(-100, 100), st.floats(-100, 100), st.floats(0.05, 20.0))
 def test_energy_is_rigid_invariant_and_scales_inversely(pts, angle, tx, ty, lam):
     b = well_behaved(pts)
     assume(b is not None)

@@ -39,13 +39,24 @@ def run(argv, capsys):
 
 
 # seed 000: Task 2 (clockwise -60/+60 deg -> headings +60/-60), Task 3 (-60, -60)
-@pytest.mark.parametrize("start, end, printed", [
-    ((0, 0, 60), (150, 0, -60), {67: 0.0241, 80: 0.0246, 120: 0.0408}),
-    ((0, 0, -60), (150, 150, -60), {120: 0.2080, 150: 0.2092, 180: 0.2173}),
-])
+@pytest.mark.parametrize(
+    "start, end, printed",
+    [
+        ((0, 0, 60), (150, 0, -60), {67: 0.0241, 80: 0.0246, 120: 0.0408}),
+        ((0, 0, -60), (150, 150, -60), {120: 0.2080, 150: 0.2092, 180: 0.2173}),
+    ],
+)
 def test_json_reproduces_seed_bezier_rows(start, end, printed, capsys):
-    argv = ["fairness", "--start", ",".join(map(str, start)), "--end", ",".join(map(str, end)),
-            "--bezier", *map(str, printed), "--json"]
+    argv = [
+        "fairness",
+        "--start",
+        ",".join(map(str, start)),
+        "--end",
+        ",".join(map(str, end)),
+        "--bezier",
+        *map(str, printed),
+        "--json",
+    ]
     code, out, err = run(argv, capsys)
     assert code == 0 and err == ""
     data = json.loads(out)
@@ -59,13 +70,16 @@ def test_json_reproduces_seed_bezier_rows(start, end, printed, capsys):
 
 def test_table_plot_and_cbs_row_for_task1(tmp_path, capsys):
     plot = tmp_path / "task1.png"
-    code, out, err = run(["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110", "120",
-                          "--cbs", "--plot", str(plot)], capsys)
+    code, out, err = run(
+        ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110", "120", "--cbs", "--plot", str(plot)],
+        capsys,
+    )
     assert code == 0 and err == ""
     lines = out.splitlines()
     assert lines[0].split()[:3] == ["curve", "length", "energy"]
-    body = {line.split()[0] + (" " + line.split()[1] if line.startswith("BZ") else ""): line.split()
-            for line in lines[2:]}
+    body = {
+        line.split()[0] + (" " + line.split()[1] if line.startswith("BZ") else ""): line.split() for line in lines[2:]
+    }
     assert set(body) == {"BZ 110", "BZ 120", "CBS"}
     # stated distances (not the printed Table 1 row, docs/table1_bezier.md)
     assert float(body["BZ 110"][3]) == pytest.approx(quad_energy((0, 0, 90), (150, 0, -90), 110), rel=1e-5)
@@ -75,11 +89,14 @@ def test_table_plot_and_cbs_row_for_task1(tmp_path, capsys):
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.parametrize("argv, fragment", [
-    (["--bezier", "0"], "d1"),
-    (["--bezier", "-5"], "d1"),
-    ([], "nothing to compare"),
-])
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["--bezier", "0"], "d1"),
+        (["--bezier", "-5"], "d1"),
+        ([], "nothing to compare"),
+    ],
+)
 def test_user_errors_are_one_line(argv, fragment, capsys):
     code, out, err = run(["fairness", "--start", "0,0,90", "--end", "150,0,-90", *argv], capsys)
     assert code == 2 and out == ""
@@ -95,7 +112,8 @@ def test_bad_pose_is_a_usage_error(capsys):
 
 def test_unwritable_plot_is_one_line(tmp_path, capsys):
     target = tmp_path / "no-such-folder" / "plot.png"
-    code, out, err = run(["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110",
-                          "--plot", str(target)], capsys)
+    code, out, err = run(
+        ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--bezier", "110", "--plot", str(target)], capsys
+    )
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and str(target) in err and "Traceback" not in err

@@ -5,16 +5,20 @@ import math
 import matplotlib.image as mpimg
 import pytest
 
-from planner.curves import fairness as F
 from planner import plots
+from planner.curves import fairness as F
 from planner.curves.bezier import cubic_between
 from planner.geometry import Pose
 
 
 @pytest.fixture
 def curves():
-    return [cubic_between(Pose(0, 0, math.radians(60)), Pose(150, 0, math.radians(-60)), d, d).to_curve(101, label=f"BZ {d}")
-            for d in (67, 80, 120)]
+    return [
+        cubic_between(Pose(0, 0, math.radians(60)), Pose(150, 0, math.radians(-60)), d, d).to_curve(
+            101, label=f"BZ {d}"
+        )
+        for d in (67, 80, 120)
+    ]
 
 
 @pytest.mark.parametrize("fn", [plots.plot_curves, plots.plot_curvature, plots.plot_comparison])

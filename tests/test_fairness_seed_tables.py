@@ -23,8 +23,15 @@ deg = math.radians
 
 def quad_energy(p0, h0, p1, h1, d):
     """int kappa^2 ds of the BZ curve by scipy quad on the closed-form cubic Bernstein derivatives."""
-    p = np.array([p0, np.add(p0, d * np.array([math.cos(h0), math.sin(h0)])),
-                  np.subtract(p1, d * np.array([math.cos(h1), math.sin(h1)])), p1], float)
+    p = np.array(
+        [
+            p0,
+            np.add(p0, d * np.array([math.cos(h0), math.sin(h0)])),
+            np.subtract(p1, d * np.array([math.cos(h1), math.sin(h1)])),
+            p1,
+        ],
+        float,
+    )
 
     def f(t):
         d1 = 3 * ((1 - t) ** 2 * (p[1] - p[0]) + 2 * t * (1 - t) * (p[2] - p[1]) + t**2 * (p[3] - p[2]))

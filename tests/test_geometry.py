@@ -57,8 +57,7 @@ def test_hermite_interpolation_is_third_order():
     errors = []
     for n in (16, 32, 64):
         theta = np.linspace(0.0, math.pi, n)
-        c = Curve(s=theta, x=np.cos(theta), y=np.sin(theta), heading=theta + math.pi / 2,
-                  curvature=np.ones(n))
+        c = Curve(s=theta, x=np.cos(theta), y=np.sin(theta), heading=theta + math.pi / 2, curvature=np.ones(n))
         q = np.linspace(0, math.pi, 1001)
         x, y, _, _ = c.at(q)
         errors.append(np.max(np.abs(np.hypot(x, y) - 1.0)))

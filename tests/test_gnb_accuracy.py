@@ -8,15 +8,15 @@ import math
 
 import numpy as np
 import pytest
-
-from planner import gnb
-from planner.gnb import _solve as gnb_solve
-from planner.errors import ConvergenceError
-from planner.geometry import Pose
 import rod_shooting as rs
 
+from planner import gnb
+from planner.errors import ConvergenceError
+from planner.geometry import Pose
+from planner.gnb import _solve as gnb_solve
+
 S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)
-TAUT = 165.0                      # 1.1 × the gripper distance: tension boundary layers at both ends
+TAUT = 165.0  # 1.1 × the gripper distance: tension boundary layers at both ends
 
 
 @pytest.fixture(scope="module")
@@ -24,9 +24,14 @@ def taut_reference() -> rs.RodSolution:
     seed = gnb.solve(S, E, TAUT)
     old = rs.RTOL, rs.ATOL
     rs.RTOL = rs.ATOL = 1e-13
-    try:                         # shooting from GNB's costates: its own root, to 1e-13
-        return rs.solve_clamped((S.x, S.y, S.heading), (E.x, E.y, E.heading), TAUT, end_theta=-math.pi / 2,
-                                guess=(-seed.moment, -seed.force[0], -seed.force[1]))
+    try:  # shooting from GNB's costates: its own root, to 1e-13
+        return rs.solve_clamped(
+            (S.x, S.y, S.heading),
+            (E.x, E.y, E.heading),
+            TAUT,
+            end_theta=-math.pi / 2,
+            guess=(-seed.moment, -seed.force[0], -seed.force[1]),
+        )
     finally:
         rs.RTOL, rs.ATOL = old
 
@@ -48,7 +53,7 @@ def test_accuracy_is_met_and_the_estimate_is_honest(taut_reference, accuracy: fl
     estimate = w.info["error_estimate"]
     assert w.elements > gnb.DEFAULT_ELEMENTS and estimate <= accuracy
     assert energy <= 1.5 * accuracy and position <= 1.5 * accuracy
-    assert energy <= 2.0 * estimate + 1e-12      # the estimate is not optimistic (to the reference's 1e-12)
+    assert energy <= 2.0 * estimate + 1e-12  # the estimate is not optimistic (to the reference's 1e-12)
     assert w.stable
 
 

@@ -12,7 +12,7 @@ from planner.cli import main
 def test_gnb_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "240", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert round(out["bending_energy"], 6) == 0.041181          # seed Table 1
+    assert round(out["bending_energy"], 6) == 0.041181  # seed Table 1
     assert out["length"] == pytest.approx(240.0)
     assert out["stable"] is True and out["stability_margin"] > 0
     assert out["start_force"][0] == pytest.approx(-out["end_force"][0])
@@ -39,8 +39,20 @@ def test_gnb_too_short_is_a_one_line_error(capsys: pytest.CaptureFixture[str]) -
 
 
 def test_fairness_with_gnb_rows(capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--gnb", "230", "240", "410",
-            "--cbs", "--bezier", "50"]
+    argv = [
+        "fairness",
+        "--start",
+        "0,0,90",
+        "--end",
+        "150,0,-90",
+        "--gnb",
+        "230",
+        "240",
+        "410",
+        "--cbs",
+        "--bezier",
+        "50",
+    ]
     assert main(argv) == 0
     table = capsys.readouterr().out
     for label, energy in (("GNB 230", "0.0430238"), ("GNB 240", "0.0411809"), ("GNB 410", "0.0379274")):

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from planner import gnb
 from planner import crossings as wire_checks
+from planner import gnb
 from planner.cli import main
 from planner.geometry import Pose
 from planner.gnb import GNBResult
@@ -28,23 +28,34 @@ def sampled(t: np.ndarray, xy: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> GN
     speed = np.hypot(*d1.T)
     kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
     s = cumulative_trapezoid(speed, t, initial=0.0)
-    return GNBResult(s=s, x=xy[:, 0], y=xy[:, 1], heading=np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])),
-                     curvature=kappa, max_curvature=float(np.abs(kappa).max()))
+    return GNBResult(
+        s=s,
+        x=xy[:, 0],
+        y=xy[:, 1],
+        heading=np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])),
+        curvature=kappa,
+        max_curvature=float(np.abs(kappa).max()),
+    )
 
 
 def nodal_cubic(n: int = 20001) -> tuple[GNBResult, float, float]:
     """r(t) = (t² − 1, t³ − t), t ∈ [−1.6, 1.6]: crosses itself at the origin, t = ±1."""
     t = np.linspace(-1.6, 1.6, n)
-    c = sampled(t, np.column_stack([t**2 - 1, t**3 - t]), np.column_stack([2 * t, 3 * t**2 - 1]),
-                np.column_stack([2 + 0 * t, 6 * t]))
+    c = sampled(
+        t,
+        np.column_stack([t**2 - 1, t**3 - t]),
+        np.column_stack([2 * t, 3 * t**2 - 1]),
+        np.column_stack([2 + 0 * t, 6 * t]),
+    )
     return c, float(np.interp(-1.0, t, c.s)), float(np.interp(1.0, t, c.s))
 
 
 def arc(turn: float, radius: float = 40.0, n: int = 2001) -> GNBResult:
     t = np.linspace(0.0, turn, n)
     c, s = np.cos(t), np.sin(t)
-    return sampled(t, radius * np.column_stack([s, 1 - c]), radius * np.column_stack([c, s]),
-                   radius * np.column_stack([-s, c]))
+    return sampled(
+        t, radius * np.column_stack([s, 1 - c]), radius * np.column_stack([c, s]), radius * np.column_stack([-s, c])
+    )
 
 
 def test_known_crossing_is_found_where_it_is() -> None:
@@ -58,7 +69,7 @@ def test_known_crossing_is_found_where_it_is() -> None:
 @pytest.mark.parametrize("turn_deg", [200.0, 300.0, 350.0])
 def test_arcs_short_of_a_full_turn_do_not_touch(turn_deg: float) -> None:
     c = arc(math.radians(turn_deg))
-    assert c.total_turning > math.pi          # the turning shortcut does not apply
+    assert c.total_turning > math.pi  # the turning shortcut does not apply
     assert c.contact_at is None and not c.self_contact
 
 
@@ -80,7 +91,7 @@ def test_identical_grippers_give_a_wire_in_contact_with_itself() -> None:
     assert w.self_contact
     assert w.contact_at[0] == 0.0 and w.contact_at[1] == pytest.approx(100.0)
     idx = wire_checks.sample_indices(len(w.s), gnb.CONTACT_SEGMENTS)
-    assert wire_checks.self_crossing(w.points[idx], w.heading[idx]) is not None   # a proper crossing too
+    assert wire_checks.self_crossing(w.points[idx], w.heading[idx]) is not None  # a proper crossing too
 
 
 def test_a_single_loop_back_to_the_clamp_only_touches_there() -> None:
@@ -93,8 +104,14 @@ def test_a_single_loop_back_to_the_clamp_only_touches_there() -> None:
     assert wire_checks.self_crossing(w.points[idx], w.heading[idx]) is None
 
 
-@pytest.mark.parametrize("end, L", [(Pose.from_degrees(150, 0, -90), 240.0), (Pose.from_degrees(150, 0, -90), 410.0),
-                                    (Pose.from_degrees(100, 20, -10), 130.0)])
+@pytest.mark.parametrize(
+    "end, L",
+    [
+        (Pose.from_degrees(150, 0, -90), 240.0),
+        (Pose.from_degrees(150, 0, -90), 410.0),
+        (Pose.from_degrees(100, 20, -10), 130.0),
+    ],
+)
 def test_ordinary_wires_are_free_of_contact(end: Pose, L: float) -> None:
     assert not gnb.solve(Pose.from_degrees(0, 0, 90), end, L).self_contact
 

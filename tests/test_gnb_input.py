@@ -42,15 +42,18 @@ def test_stiffness_array_of_the_wrong_length() -> None:
         gnb.solve(S, E, 240.0, np.ones(10))
 
 
-@pytest.mark.parametrize("kwargs,message", [
-    ({"end_condition": "glued"}, "end_condition must be"),
-    ({"elements": 1}, "elements must be at least 2"),
-    ({"EF": 0.0}, "EF must be a finite positive"),
-    ({"gravity": (0.0, float("nan"))}, "gravity must be finite"),
-    ({"pressure": float("inf")}, "pressure must be a finite number"),
-    ({"radius": 0.5}, "give both radius and yield_strain"),
-    ({"guess": "arc"}, "guess must be a GNBResult or a Curve"),
-])
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"end_condition": "glued"}, "end_condition must be"),
+        ({"elements": 1}, "elements must be at least 2"),
+        ({"EF": 0.0}, "EF must be a finite positive"),
+        ({"gravity": (0.0, float("nan"))}, "gravity must be finite"),
+        ({"pressure": float("inf")}, "pressure must be a finite number"),
+        ({"radius": 0.5}, "give both radius and yield_strain"),
+        ({"guess": "arc"}, "guess must be a GNBResult or a Curve"),
+    ],
+)
 def test_bad_options(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         gnb.solve(S, E, 240.0, **kwargs)
@@ -92,8 +95,9 @@ def test_rigid_motion_invariance(motion: tuple[float, float, float]) -> None:
     assert b.bending_energy == pytest.approx(a.bending_energy, rel=1e-9)
     np.testing.assert_allclose(b.x, tx + c * a.x - s * a.y, atol=1e-8 * 240)
     np.testing.assert_allclose(b.y, ty + s * a.x + c * a.y, atol=1e-8 * 240)
-    np.testing.assert_allclose(b.force, [c * a.force[0] - s * a.force[1], s * a.force[0] + c * a.force[1]],
-                               atol=1e-9 * np.max(np.abs(a.force)))
+    np.testing.assert_allclose(
+        b.force, [c * a.force[0] - s * a.force[1], s * a.force[0] + c * a.force[1]], atol=1e-9 * np.max(np.abs(a.force))
+    )
     assert b.moment == pytest.approx(a.moment, rel=1e-8)
     assert b.stability_margin == pytest.approx(a.stability_margin, rel=1e-6)
 

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-
 import rod_shooting as rs
+
 from planner import gnb
 from planner.geometry import Pose
 
@@ -32,8 +32,9 @@ def test_cantilever_large_deflection_matches_shooting(load: float) -> None:
     start = Pose.from_degrees(0, 0, 20)
     r = gnb.solve(start, None, L, EI, end_condition="free", gravity=(0, -w))
     # shooting guess from statics: n(0) = (0, −wL) exactly, m(0) at half the rigid value
-    ref = rs.solve_free((0, 0, start.heading), L, EI, f=(0, -w),
-                        guess=(-0.25 * w * L**2 * math.cos(start.heading), 0.0, -w * L))
+    ref = rs.solve_free(
+        (0, 0, start.heading), L, EI, f=(0, -w), guess=(-0.25 * w * L**2 * math.cos(start.heading), 0.0, -w * L)
+    )
     assert math.hypot(r.x[-1] - ref.x[-1], r.y[-1] - ref.y[-1]) < 1e-6 * L
     assert r.heading[-1] == pytest.approx(ref.theta[-1], abs=1e-6)
     assert r.bending_energy == pytest.approx(ref.quality, rel=1e-6)
@@ -55,8 +56,9 @@ def test_clamped_wire_with_weight_matches_shooting() -> None:
 def test_pinned_end_matches_shooting_and_has_no_moment() -> None:
     s, e, L = Pose.from_degrees(0, 0, 60), Pose.from_degrees(120, 30, 0), 200.0
     r = gnb.solve(s, e, L, end_condition="pinned")
-    ref = rs.solve_clamped((0, 0, s.heading), (120, 30, r.heading[-1]), L, pinned=True,
-                           guess=(-r.moment, -r.force[0], -r.force[1]))
+    ref = rs.solve_clamped(
+        (0, 0, s.heading), (120, 30, r.heading[-1]), L, pinned=True, guess=(-r.moment, -r.force[0], -r.force[1])
+    )
     assert abs(r.end_moment) < 1e-12 and abs(r.curvature[-1]) < 1e-12
     assert (r.x[-1], r.y[-1]) == pytest.approx((120, 30), abs=1e-9)
     assert r.heading[-1] == pytest.approx(ref.theta[-1], abs=1e-6)

@@ -12,16 +12,16 @@ import math
 
 import numpy as np
 import pytest
-
 import rod_shooting as rs
+
 from planner import gnb
 from planner.geometry import Curve, Pose
 
 T1 = (Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90))
 T2 = (Pose.from_degrees(0, 0, 60), Pose.from_degrees(150, 0, -60))
 T3 = (Pose.from_degrees(0, 0, 60), Pose.from_degrees(150, 150, 60))
-E0 = (2 / 150) ** 2 * math.pi * 75          # semicircle of diameter 150: 0.041888
-HORN = 0.913893                              # Horn's closed form, curve of least energy / E0
+E0 = (2 / 150) ** 2 * math.pi * 75  # semicircle of diameter 150: 0.041888
+HORN = 0.913893  # Horn's closed form, curve of least energy / E0
 
 
 @pytest.mark.parametrize("L,printed", [(230, 0.043024), (240, 0.041181), (410, 0.037927)])
@@ -70,8 +70,7 @@ def test_figure5_plateau_matches_horn() -> None:
 def _errors(task: tuple[Pose, Pose], L: float, counts: list[int]) -> np.ndarray:
     s, e = task
     ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L)
-    return np.array([abs(gnb.solve(s, e, L, elements=n).bending_energy - ref.quality) / ref.quality
-                     for n in counts])
+    return np.array([abs(gnb.solve(s, e, L, elements=n).bending_energy - ref.quality) / ref.quality for n in counts])
 
 
 @pytest.mark.parametrize("task,L", [(T1, 320.0), (T3, 294.0)])
@@ -83,8 +82,7 @@ def test_fourth_order_convergence_in_elements(task: tuple[Pose, Pose], L: float)
     assert gnb.DEFAULT_ELEMENTS == 128
 
 
-@pytest.mark.parametrize("task,L", [(T1, 230), (T1, 240), (T1, 410), (T2, 170), (T2, 181), (T2, 190),
-                                    (T3, 294)])
+@pytest.mark.parametrize("task,L", [(T1, 230), (T1, 240), (T1, 410), (T2, 170), (T2, 181), (T2, 190), (T3, 294)])
 def test_default_guess_finds_lowest_energy_branch(task: tuple[Pose, Pose], L: float) -> None:
     s, e = task
     w = gnb.solve(s, e, L)
@@ -96,7 +94,7 @@ def test_default_guess_finds_lowest_energy_branch(task: tuple[Pose, Pose], L: fl
         except gnb.ConvergenceError:
             pass
     ref = rs.solve_clamped((s.x, s.y, s.heading), (e.x, e.y, e.heading), L, end_theta=w.heading[-1])
-    others.append(ref.quality)                          # the reference's own multi-start minimum
+    others.append(ref.quality)  # the reference's own multi-start minimum
     assert others and w.bending_energy <= min(others) * (1 + 1e-7)
 
 
@@ -119,8 +117,9 @@ def test_stable_bump_and_unstable_s_between_aligned_clamps() -> None:
     assert s_mode.stable is False and s_mode.stability_margin < -10
     assert s_mode.bending_energy > bump.bending_energy
     ref_bump = rs.solve_clamped((0, 0, 0), (100, 0, 0), L, end_theta=0.0)
-    ref_s = rs.solve_clamped((0, 0, 0), (100, 0, 0), L, end_theta=0.0,
-                             guess=(-s_mode.moment, -s_mode.force[0], -s_mode.force[1]))
+    ref_s = rs.solve_clamped(
+        (0, 0, 0), (100, 0, 0), L, end_theta=0.0, guess=(-s_mode.moment, -s_mode.force[0], -s_mode.force[1])
+    )
     assert ref_bump.stable and not ref_s.stable
     assert bump.bending_energy == pytest.approx(ref_bump.quality, rel=1e-7)
     assert s_mode.bending_energy == pytest.approx(ref_s.quality, rel=1e-7)

@@ -17,15 +17,15 @@ import math
 
 import numpy as np
 import pytest
-
 import rod_collocation as rc
 import rod_shooting as rs
 import second_variation as sv
+
 from planner import gnb
 from planner.cli import main
 from planner.geometry import Pose
 
-SAMPLES = 4097                # reference grid: 4096 intervals (32 per element of 128)
+SAMPLES = 4097  # reference grid: 4096 intervals (32 per element of 128)
 
 
 def _step_profile(n: int = 128, at: int = 107, ratio: float = 0.504) -> np.ndarray:
@@ -41,13 +41,22 @@ def _shooting_reference(w: gnb.GNBResult, EI: float | np.ndarray = 1.0) -> tuple
     a, b = w.start, w.end
     pinned_start = w.start_condition == "pinned"
     if w.end_condition == "free":
-        ref = rs.solve_free((a.x, a.y, a.heading), w.length, EI, f=GRAVITY, samples=SAMPLES,
-                            guess=(-w.moment, -w.force[0], -w.force[1]))
+        ref = rs.solve_free(
+            (a.x, a.y, a.heading), w.length, EI, f=GRAVITY, samples=SAMPLES, guess=(-w.moment, -w.force[0], -w.force[1])
+        )
     else:
         guess = (a.heading if pinned_start else -w.moment, -w.force[0], -w.force[1])
-        ref = rs.solve_clamped((a.x, a.y, a.heading), (b.x, b.y, b.heading), w.length, EI, end_theta=b.heading,
-                               guess=guess, samples=SAMPLES, pinned=w.end_condition == "pinned",
-                               pinned_start=pinned_start)
+        ref = rs.solve_clamped(
+            (a.x, a.y, a.heading),
+            (b.x, b.y, b.heading),
+            w.length,
+            EI,
+            end_theta=b.heading,
+            guess=guess,
+            samples=SAMPLES,
+            pinned=w.end_condition == "pinned",
+            pinned_start=pinned_start,
+        )
     x, y, _, _ = w.at(ref.s)
     margin, error = sv.margin(ref.s, ref.theta, ref.nx, ref.ny, EI, not pinned_start, w.end_condition)
     return margin, error, float(np.max(np.hypot(x - ref.x, y - ref.y)))
@@ -56,8 +65,14 @@ def _shooting_reference(w: gnb.GNBResult, EI: float | np.ndarray = 1.0) -> tuple
 def _collocation_reference(w: gnb.GNBResult, samples: int = SAMPLES) -> tuple[float, float, float]:
     """The same from the collocation solution (EI = 1) started from GNB's node states."""
     a, b = w.start, w.end
-    ref = rc.solve((a.x, a.y, a.heading), (b.x, b.y, b.heading), w.length,
-                   np.linspace(0.0, w.length, w.elements + 1), w.nodes.T, samples=samples)
+    ref = rc.solve(
+        (a.x, a.y, a.heading),
+        (b.x, b.y, b.heading),
+        w.length,
+        np.linspace(0.0, w.length, w.elements + 1),
+        w.nodes.T,
+        samples=samples,
+    )
     x, y, _, _ = w.at(ref.s)
     margin, error = sv.margin(ref.s, ref.theta, ref.nx, ref.ny, 1.0)
     return margin, error, float(np.max(np.hypot(x - ref.x, y - ref.y)))
@@ -66,20 +81,49 @@ def _collocation_reference(w: gnb.GNBResult, samples: int = SAMPLES) -> tuple[fl
 GRAVITY = (0.0, -2e-4)
 CASES = {  # name: (start, end, length, keyword arguments, reference)
     "Task 1, L = 240": (Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90), 240.0, {}, "shooting"),
-    "loop between grippers pointing up": (Pose(0, 0, math.pi / 2), Pose(100, 0, math.pi / 2), 120.0,
-                                          {"winding": 1}, "collocation"),
-    "stiffness step, pinned end": (Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90), 240.0,
-                                   {"EI": _step_profile(), "end_condition": "pinned"}, "shooting"),
-    "stiffness step, buckled between clamps": (Pose(0, 0, 0), Pose(100, 0, 0), 150.0,
-                                               {"EI": _step_profile(ratio=3.0)}, "shooting"),
+    "loop between grippers pointing up": (
+        Pose(0, 0, math.pi / 2),
+        Pose(100, 0, math.pi / 2),
+        120.0,
+        {"winding": 1},
+        "collocation",
+    ),
+    "stiffness step, pinned end": (
+        Pose.from_degrees(0, 0, 90),
+        Pose.from_degrees(150, 0, -90),
+        240.0,
+        {"EI": _step_profile(), "end_condition": "pinned"},
+        "shooting",
+    ),
+    "stiffness step, buckled between clamps": (
+        Pose(0, 0, 0),
+        Pose(100, 0, 0),
+        150.0,
+        {"EI": _step_profile(ratio=3.0)},
+        "shooting",
+    ),
     "360° loop, L = 2 d": (Pose(0, 0, 0), Pose(100, 0, 0), 200.0, {"winding": 1}, "shooting"),
-    "pinned–pinned": (Pose.from_degrees(0, 0, 20), Pose.from_degrees(80, 30, 0), 130.0,
-                      {"start_condition": "pinned", "end_condition": "pinned"}, "shooting"),
-    "pinned start, clamped end, stiffness step": (Pose.from_degrees(0, 0, 30), Pose.from_degrees(100, 0, -30), 125.0,
-                                                  {"start_condition": "pinned", "EI": _step_profile(at=20, ratio=0.5)},
-                                                  "shooting"),
-    "cantilever under its weight": (Pose.from_degrees(0, 0, 30), None, 100.0,
-                                    {"end_condition": "free", "gravity": GRAVITY}, "shooting"),
+    "pinned–pinned": (
+        Pose.from_degrees(0, 0, 20),
+        Pose.from_degrees(80, 30, 0),
+        130.0,
+        {"start_condition": "pinned", "end_condition": "pinned"},
+        "shooting",
+    ),
+    "pinned start, clamped end, stiffness step": (
+        Pose.from_degrees(0, 0, 30),
+        Pose.from_degrees(100, 0, -30),
+        125.0,
+        {"start_condition": "pinned", "EI": _step_profile(at=20, ratio=0.5)},
+        "shooting",
+    ),
+    "cantilever under its weight": (
+        Pose.from_degrees(0, 0, 30),
+        None,
+        100.0,
+        {"end_condition": "free", "gravity": GRAVITY},
+        "shooting",
+    ),
 }
 
 
@@ -92,8 +136,8 @@ def test_margin_is_within_its_error_of_the_converged_second_variation(name: str)
         reference, reference_error, distance = _shooting_reference(w, kwargs.get("EI", 1.0))
     else:
         reference, reference_error, distance = _collocation_reference(w)
-    assert distance < 1e-4 * L                                  # the same equilibrium
-    assert reference_error < 0.1 * w.stability_error            # a converged reference
+    assert distance < 1e-4 * L  # the same equilibrium
+    assert reference_error < 0.1 * w.stability_error  # a converged reference
     assert abs(w.stability_margin - reference) <= w.stability_error
     assert w.stable and w.stability_verdict == "stable"
 
@@ -110,7 +154,7 @@ def test_a_loop_free_to_slide_along_a_taut_wire_is_not_verified_stable() -> None
         w = gnb.solve(start, end, L, winding=1, elements=n)
         reference, reference_error, distance = _collocation_reference(w)
         assert distance < 1e-4 * L
-        assert abs(reference) <= reference_error < 0.03          # converged: ≈ 0
+        assert abs(reference) <= reference_error < 0.03  # converged: ≈ 0
         assert abs(w.stability_margin - reference) <= w.stability_error
         assert w.stable is False and w.stability_verdict == "not verified stable"
         assert w.stability_report.startswith("not verified stable: margin ")
@@ -125,7 +169,7 @@ def test_margin_converges_with_the_elements() -> None:
     reported (extrapolated) margin faster, always inside the estimate."""
     start, end, L = Pose(0, 0, math.pi / 2), Pose(100, 0, math.pi / 2), 120.0
     w = gnb.solve(start, end, L, winding=1, elements=512)
-    reference, reference_error, _ = _collocation_reference(w, 4 * SAMPLES - 3)     # 16384 intervals
+    reference, reference_error, _ = _collocation_reference(w, 4 * SAMPLES - 3)  # 16384 intervals
     margins, errors = [], []
     for n in (64, 128, 256, 512):
         w = gnb.solve(start, end, L, winding=1, elements=n)

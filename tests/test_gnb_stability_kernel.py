@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from scipy.linalg import eigh, null_space
 
 from planner import gnb
-from planner.gnb import _stability as gnb_stability
 from planner.geometry import Pose
+from planner.gnb import _stability as gnb_stability
 from planner.gnb._stability import _bracket, _smallest
 
 
@@ -24,20 +24,26 @@ def _dense_reference(a: np.ndarray, b: np.ndarray, C: np.ndarray | None) -> floa
 
 
 @settings(max_examples=80, deadline=None)
-@given(m=st.integers(3, 70), seed=st.integers(0, 2**32 - 1), constrained=st.booleans(),
-       parallel=st.booleans(), shift=st.floats(-3e3, 3e3))
-@example(m=3, seed=0, constrained=True, parallel=False, shift=0.0)   # first bisection point on a pole
+@given(
+    m=st.integers(3, 70),
+    seed=st.integers(0, 2**32 - 1),
+    constrained=st.booleans(),
+    parallel=st.booleans(),
+    shift=st.floats(-3e3, 3e3),
+)
+@example(m=3, seed=0, constrained=True, parallel=False, shift=0.0)  # first bisection point on a pole
 @example(m=3, seed=121758, constrained=False, parallel=False, shift=-1410.6002710066825)  # a nudge that
 # rounded onto the bracket's end once the bracket was a few doubles wide: the bisection never ended
-def test_smallest_constrained_eigenvalue_equals_a_dense_solution(m: int, seed: int, constrained: bool,
-                                                                parallel: bool, shift: float) -> None:
+def test_smallest_constrained_eigenvalue_equals_a_dense_solution(
+    m: int, seed: int, constrained: bool, parallel: bool, shift: float
+) -> None:
     rng = np.random.default_rng(seed)
     h = 1.0 / m
     # the shape of a second variation: 2/h² on the diagonal plus an axial-force profile
     a = 2.0 / h**2 + shift * (1.0 + rng.normal(size=m))
     b = -1.0 / h**2 * (1.0 + 0.3 * rng.random(m - 1))
     theta = np.cumsum(rng.normal(scale=0.3, size=m))
-    if parallel:                                     # a straight wire: one constraint only
+    if parallel:  # a straight wire: one constraint only
         theta[:] = theta[0]
     C0, C1 = -np.sin(theta) * np.sqrt(h), np.cos(theta) * np.sqrt(h)
     got = _smallest(a, b, C0, C1, constrained)
@@ -54,11 +60,17 @@ def test_a_tridiagonal_with_known_spectrum() -> None:
 
 
 @settings(max_examples=80, deadline=None)
-@given(m=st.integers(3, 70), seed=st.integers(0, 2**32 - 1), constrained=st.booleans(),
-       shift=st.floats(-3e3, 3e3), offset=st.floats(-2.0, 2.0), tolerance=st.sampled_from([1e-10, 1e-6, 1e-3]))
-def test_bracket_searched_from_a_guess_holds_the_smallest_eigenvalue(m: int, seed: int, constrained: bool,
-                                                                     shift: float, offset: float,
-                                                                     tolerance: float) -> None:
+@given(
+    m=st.integers(3, 70),
+    seed=st.integers(0, 2**32 - 1),
+    constrained=st.booleans(),
+    shift=st.floats(-3e3, 3e3),
+    offset=st.floats(-2.0, 2.0),
+    tolerance=st.sampled_from([1e-10, 1e-6, 1e-3]),
+)
+def test_bracket_searched_from_a_guess_holds_the_smallest_eigenvalue(
+    m: int, seed: int, constrained: bool, shift: float, offset: float, tolerance: float
+) -> None:
     """The search the finer grid uses: from a guess near (or far from) the eigenvalue, by
     growing steps, bisection and Newton steps from below, to a bracket of the asked width."""
     rng = np.random.default_rng(seed)
@@ -89,9 +101,8 @@ def test_newton_steps_next_to_the_eigenvalue_do_not_creep(monkeypatch: pytest.Mo
     probe = gnb_stability._probe
     monkeypatch.setattr(gnb_stability, "_probe", lambda *args: passes.append(1) or probe(*args))
     guess = warm.stability_margin
-    for step in (2, 1):                              # element grid, then the finer one
-        a, b, C0, C1, _ = gnb_stability._grid(s, theta, axial, EI, gnb_stability._grid_nodes(len(s), step),
-                                              True, True)
+    for step in (2, 1):  # element grid, then the finer one
+        a, b, C0, C1, _ = gnb_stability._grid(s, theta, axial, EI, gnb_stability._grid_nodes(len(s), step), True, True)
         passes.clear()
         lo, hi = _bracket.py_func(a, b, C0, C1, True, guess, gnb_stability.TOLERANCE)
         assert len(passes) <= 40

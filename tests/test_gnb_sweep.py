@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.gnb import _plots as gnb_plots
 from planner.geometry import Pose
+from planner.gnb import _plots as gnb_plots
 
 S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)
 
@@ -62,9 +62,8 @@ def test_sweep_rejects_empty_and_bad_lengths() -> None:
 def test_figure5_plot_is_written(tmp_path) -> None:
     results = gnb.sweep(S, E, np.arange(160.0, 501.0, 20.0))
     E_ = [r.bending_energy for r in results]
-    assert np.all(np.diff(E_) < 0)                 # seed fig. 5: energy falls with length
-    out = gnb_plots.plot_energy_sweep(results, tmp_path / "fig5.png", reference=0.041888,
-                                      title="Task 1")
+    assert np.all(np.diff(E_) < 0)  # seed fig. 5: energy falls with length
+    out = gnb_plots.plot_energy_sweep(results, tmp_path / "fig5.png", reference=0.041888, title="Task 1")
     assert out.exists() and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
     with pytest.raises(ValueError, match="nothing to plot"):
         gnb_plots.plot_energy_sweep([], tmp_path / "x.png")

@@ -18,9 +18,26 @@ PACKAGES = ("planner", "drivers", "sim")
 
 #: Bottom to top. A module belongs to the first layer with a prefix naming it or a package above it.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("foundations", ("planner.types", "planner.errors", "planner.ties", "planner.progress", "planner.kernels",
-                     "planner.validate", "planner.pose", "planner.geometry", "planner.clamps", "planner.outputs",
-                     "planner.plots", "planner.polyline", "planner.banded", "planner.crossings", "planner")),
+    (
+        "foundations",
+        (
+            "planner.types",
+            "planner.errors",
+            "planner.ties",
+            "planner.progress",
+            "planner.kernels",
+            "planner.validate",
+            "planner.pose",
+            "planner.geometry",
+            "planner.clamps",
+            "planner.outputs",
+            "planner.plots",
+            "planner.polyline",
+            "planner.banded",
+            "planner.crossings",
+            "planner",
+        ),
+    ),
     ("configuration", ("planner.servos", "planner.calibration", "planner.config", "planner.configs")),
     ("curves and solvers", ("planner.curves", "planner.gnb", "planner.cbs", "planner.rod")),
     ("motion", ("planner.motion",)),
@@ -102,8 +119,12 @@ def test_every_module_has_a_layer(graph: dict[str, set[str]]) -> None:
 
 
 def test_no_module_imports_up(graph: dict[str, set[str]]) -> None:
-    upward = [f"{m} ({LAYERS[layer_of(m)][0]}) imports {t} ({LAYERS[layer_of(t)][0]})"
-              for m, targets in sorted(graph.items()) for t in sorted(targets) if layer_of(t) > layer_of(m)]
+    upward = [
+        f"{m} ({LAYERS[layer_of(m)][0]}) imports {t} ({LAYERS[layer_of(t)][0]})"
+        for m, targets in sorted(graph.items())
+        for t in sorted(targets)
+        if layer_of(t) > layer_of(m)
+    ]
     assert upward == []
 
 
@@ -117,7 +138,7 @@ def test_no_circles(graph: dict[str, set[str]]) -> None:
         path.append(m)
         for t in sorted(graph[m]):
             if state.get(t) == 1:
-                return path[path.index(t):] + [t]
+                return path[path.index(t) :] + [t]
             if t not in state and (found := visit(t)):
                 return found
         state[m] = 2
@@ -135,8 +156,12 @@ def test_private_modules_stay_in_their_package(graph: dict[str, set[str]]) -> No
         parent, _, leaf = module.rpartition(".")
         return parent if leaf.startswith("_") else None
 
-    leaks = [f"{m} imports {t}" for m, targets in sorted(graph.items()) for t in sorted(targets)
-             if (pkg := private_package(t)) is not None and not (m == pkg or m.startswith(pkg + "."))]
+    leaks = [
+        f"{m} imports {t}"
+        for m, targets in sorted(graph.items())
+        for t in sorted(targets)
+        if (pkg := private_package(t)) is not None and not (m == pkg or m.startswith(pkg + "."))
+    ]
     assert leaks == []
 
 

@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 
 from planner import cbs, gnb
-from planner.jobs import blade
-from planner.motion import path
-from planner.jobs.wire import _target as wire_target
 from planner.cli import main
 from planner.config import builtin_config_dir, load_config_text
 from planner.curves.bezier import Bezier
 from planner.errors import ConfigError, InfeasibleError, InputError
 from planner.geometry import Pose
+from planner.jobs import blade
+from planner.jobs.wire import _target as wire_target
+from planner.motion import path
 
 S, E = Pose.from_degrees(0, 0, 90), Pose.from_degrees(150, 0, -90)
 BLADE = builtin_config_dir() / "blade_cell.toml"
@@ -34,13 +34,16 @@ def one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
 
 
 # ----------------------------------------------------------------------- numbers too large
-@pytest.mark.parametrize("argv", [
-    ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "1e308"],
-    ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "1e200"],
-    ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--gnb", "1e308"],
-    ["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70", "--length", "1e308"],
-    ["cbs", "--point", "0,0", "--point", "1e308,1e308"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "1e308"],
+        ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "1e200"],
+        ["fairness", "--start", "0,0,90", "--end", "150,0,-90", "--gnb", "1e308"],
+        ["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70", "--length", "1e308"],
+        ["cbs", "--point", "0,0", "--point", "1e308,1e308"],
+    ],
+)
 def test_numbers_too_large_for_the_computation_are_one_line_errors(capsys, argv, tmp_path) -> None:
     if argv[0] == "fit":
         argv = [*argv, "--out", str(tmp_path / "fit")]
@@ -66,8 +69,9 @@ def test_small_and_large_scales_within_the_bounds_still_solve() -> None:
 def test_accuracy_below_the_floor_is_refused_up_front(capsys) -> None:
     with pytest.raises(InputError, match=r"accuracy must be in \[1e-12, 1\)"):
         gnb.solve(S, E, 240.0, accuracy=1e-300)
-    err = one_line_error(capsys, ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "165",
-                                  "--accuracy", "1e-300"])
+    err = one_line_error(
+        capsys, ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--length", "165", "--accuracy", "1e-300"]
+    )
     assert "1e-12" in err and "iterations" not in err
 
 
@@ -77,9 +81,15 @@ def test_accuracy_at_the_floor_is_reached() -> None:
 
 
 # ----------------------------------------------------------------------- sweeps
-@pytest.mark.parametrize("sweep, words", [(["160", "inf", "10"], "finite"), (["160", "nan", "10"], "finite"),
-                                          (["160", "200", "0"], "positive"),
-                                          (["160", "1e6", "1e-3"], "at most 10000")])
+@pytest.mark.parametrize(
+    "sweep, words",
+    [
+        (["160", "inf", "10"], "finite"),
+        (["160", "nan", "10"], "finite"),
+        (["160", "200", "0"], "positive"),
+        (["160", "1e6", "1e-3"], "at most 10000"),
+    ],
+)
 def test_bad_sweep_ranges_are_one_line_errors(capsys, sweep, words) -> None:
     err = one_line_error(capsys, ["gnb", "--start", "0,0,90", "--end", "150,0,-90", "--sweep", *sweep])
     assert words in err and "Maximum allowed size" not in err
@@ -96,12 +106,27 @@ def test_a_wire_too_short_for_the_target_is_refused_before_the_fit(monkeypatch, 
         raise AssertionError("the least squares should not run")
 
     monkeypatch.setattr(wire_target, "least_squares", never)
-    target = cbs.solve([(0.0, 0.0), (60.0, 40.0), (150.0, 0.0)], start_heading=math.radians(60),
-                       end_heading=math.radians(-70))
+    target = cbs.solve(
+        [(0.0, 0.0), (60.0, 40.0), (150.0, 0.0)], start_heading=math.radians(60), end_heading=math.radians(-70)
+    )
     with pytest.raises(InfeasibleError, match="too short for the target.*150 apart"):
         wire_target.fit_target(target, 50.0)
-    err = one_line_error(capsys, ["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70",
-                                  "--length", "50", "--out", str(tmp_path / "fit")])
+    err = one_line_error(
+        capsys,
+        [
+            "fit",
+            "--point",
+            "0,0,60",
+            "--point",
+            "60,40",
+            "--point",
+            "150,0,-70",
+            "--length",
+            "50",
+            "--out",
+            str(tmp_path / "fit"),
+        ],
+    )
     assert "too short" in err
 
 

@@ -28,8 +28,7 @@ def test_eigenpairs_equal_lapack(n: int, seed: int) -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(n=st.integers(2, 10), rank_drop=st.integers(0, 2), seed=st.integers(0, 2**32 - 1),
-       columns=st.booleans())
+@given(n=st.integers(2, 10), rank_drop=st.integers(0, 2), seed=st.integers(0, 2**32 - 1), columns=st.booleans())
 def test_lstsq_equals_lapack_minimum_norm_solution(n: int, rank_drop: int, seed: int, columns: bool) -> None:
     S = _symmetric(n, seed, max(1, n - rank_drop))
     b = np.random.default_rng(seed + 1).normal(size=(n, 2) if columns else n)

@@ -6,11 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from planner.errors import ConfigError
-
 from planner import jobs
 from planner.cli import main
-from planner.config import load_config, builtin_config_dir
+from planner.config import builtin_config_dir, load_config
+from planner.errors import ConfigError
 from planner.progress import StderrProgress
 
 
@@ -25,14 +24,14 @@ def test_plan_respects_limits_and_rests_at_both_ends(planned):
     traj = plan.trajectory
     assert traj.joint_names == tuple(j.name for j in config.joints)
     dt = 1.0 / traj.rate_hz
-    v = np.diff(traj.q, axis=0) / dt                      # independent of the planner's qd
+    v = np.diff(traj.q, axis=0) / dt  # independent of the planner's qd
     vmax = np.array([j.max_velocity for j in config.joints])
     assert np.all(np.abs(v) <= vmax * (1 + 1e-6))
     lower = np.array([j.lower for j in config.joints])
     upper = np.array([j.upper for j in config.joints])
     assert np.all(traj.q >= lower) and np.all(traj.q <= upper)
     assert np.allclose(traj.qd[[0, -1]], 0.0, atol=1e-9)
-    assert traj.duration <= 20.0 + 1e-9                   # the demo jobs stay short
+    assert traj.duration <= 20.0 + 1e-9  # the demo jobs stay short
 
 
 def test_write_and_summary_agree(planned, tmp_path):
@@ -64,8 +63,12 @@ def test_progress_printer_lines_without_a_terminal():
         progress("equilibria", k / 10)
     progress("timing", 1.0)
     lines = out.getvalue().splitlines()
-    assert lines == ["wireplan: equilibria   0.0 %", "wireplan: equilibria  50.0 %",
-                     "wireplan: equilibria 100.0 %", "wireplan: timing 100.0 %"]
+    assert lines == [
+        "wireplan: equilibria   0.0 %",
+        "wireplan: equilibria  50.0 %",
+        "wireplan: equilibria 100.0 %",
+        "wireplan: timing 100.0 %",
+    ]
     with pytest.raises(ValueError):
         StderrProgress(out, step=0.0)
 
@@ -73,5 +76,6 @@ def test_progress_printer_lines_without_a_terminal():
 def test_unknown_job_kind_is_refused():
     config = load_config(builtin_config_dir() / "blade_cell.toml")
     import dataclasses
+
     with pytest.raises(ConfigError, match="unknown job kind 'paint'; expected one of 'wire', 'blade'"):
         jobs.job_for(dataclasses.replace(config, job_kind="paint"))

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from planner import gnb, kernels
 from planner.geometry import Pose
 
@@ -22,8 +23,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _plan(cell: str, cache: Path, out: Path) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, "-m", "planner.cli", "plan", cell, "--out", str(out)],
-                          capture_output=True, text=True, env=env, cwd=out.parent, timeout=400)
+    return subprocess.run(
+        [sys.executable, "-m", "planner.cli", "plan", cell, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=out.parent,
+        timeout=400,
+    )
 
 
 @pytest.mark.slow
@@ -38,7 +45,8 @@ def test_cold_cache_is_announced_once(tmp_path: Path, cell: str, next_stage: str
     assert f"wireplan: {kernels.STAGE}   0.0 %" in lines and f"wireplan: {kernels.STAGE} 100.0 %" in lines
     # announced before the next stage is reported, i.e. before the pause
     assert lines.index(f"wireplan: {kernels.STAGE}   0.0 %") < min(
-        i for i, line in enumerate(lines) if next_stage in line)
+        i for i, line in enumerate(lines) if next_stage in line
+    )
     second = _plan(cell, cache, tmp_path / "second")
     assert second.returncode == 0, second.stderr
     assert kernels.STAGE not in second.stderr
@@ -58,19 +66,30 @@ print(" ".join(sorted({{name for name, module in list(sys.modules.items()) if na
 """
 
 
-@pytest.mark.parametrize("module, call, listed", [
-    ("gnb", "gnb.solve(Pose(0.0, 0.0, 1.5708), Pose(100.0, 10.0, -1.0), length=150.0)", "GNB_MODULES"),
-    ("cbs", "cbs.solve([Pose(0.0, 0.0, 1.0), Pose(100.0, 20.0, -0.5)]); "
+@pytest.mark.parametrize(
+    "module, call, listed",
+    [
+        ("gnb", "gnb.solve(Pose(0.0, 0.0, 1.5708), Pose(100.0, 10.0, -1.0), length=150.0)", "GNB_MODULES"),
+        (
+            "cbs",
+            "cbs.solve([Pose(0.0, 0.0, 1.0), Pose(100.0, 20.0, -0.5)]); "
             "cbs.solve([[0.0, 0.0], [50.0, 10.0], [100.0, 0.0], [100.0, 50.0]], closed=True, stiffness=0.1)",
-     "CBS_MODULES"),
-])
+            "CBS_MODULES",
+        ),
+    ],
+)
 def test_module_lists_name_every_module_whose_kernels_a_solve_compiles(module: str, call: str, listed: str) -> None:
     """In a fresh process, the kernels a solve compiles (or loads) are all in the module list
     that :func:`kernels.cold` checks, and after the solve that list is warm."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     warm, compiled = subprocess.run(
         [sys.executable, "-c", _COMPILED_BY.format(module=module, call=call, listed=listed)],
-        capture_output=True, text=True, env=env, timeout=400, check=True).stdout.splitlines()
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=400,
+        check=True,
+    ).stdout.splitlines()
     assert warm == "True"
     assert compiled.split() and set(compiled.split()) <= set(getattr(kernels, listed))
 

@@ -10,17 +10,23 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from planner.config import load_config
+from planner.errors import InfeasibleError
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm, UnreachableError
-from planner.errors import InfeasibleError
 
 DEG = math.pi / 180
 
 
 def arm(links, base=Pose(0, 0, 0), limit=170.0, tool=Pose(0, 0, 0)):
     n = len(links)
-    return PlanarArm(links=tuple(links), base=base, lower=(-limit * DEG,) * n, upper=(limit * DEG,) * n,
-                     joint_names=tuple(f"j{i}" for i in range(n)), tool=tool)
+    return PlanarArm(
+        links=tuple(links),
+        base=base,
+        lower=(-limit * DEG,) * n,
+        upper=(limit * DEG,) * n,
+        joint_names=tuple(f"j{i}" for i in range(n)),
+        tool=tool,
+    )
 
 
 ARM2 = arm([100.0, 80.0], Pose(10, -20, 0.3))
@@ -110,10 +116,16 @@ def test_rigid_motion_of_base_and_poses_leaves_joint_angles_unchanged(dx, dy, tu
     q = ARM3.ik_path(poses)
     c, s = math.cos(turn), math.sin(turn)
     b = ARM3.base
-    moved = PlanarArm(ARM3.links, Pose(c * b.x - s * b.y + dx, s * b.x + c * b.y + dy, b.heading + turn),
-                      ARM3.lower, ARM3.upper, ARM3.joint_names)
-    P = np.column_stack([c * poses[:, 0] - s * poses[:, 1] + dx, s * poses[:, 0] + c * poses[:, 1] + dy,
-                         poses[:, 2] + turn])
+    moved = PlanarArm(
+        ARM3.links,
+        Pose(c * b.x - s * b.y + dx, s * b.x + c * b.y + dy, b.heading + turn),
+        ARM3.lower,
+        ARM3.upper,
+        ARM3.joint_names,
+    )
+    P = np.column_stack(
+        [c * poses[:, 0] - s * poses[:, 1] + dx, s * poses[:, 0] + c * poses[:, 1] + dy, poses[:, 2] + turn]
+    )
     np.testing.assert_allclose(moved.ik_path(P), q, atol=1e-7)
 
 
@@ -182,8 +194,9 @@ def test_heading_unwrapped_through_a_full_turn():
 
 
 def test_other_branch_used_when_first_leaves_limits():
-    lim = PlanarArm(links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-3.0, -2.5), upper=(3.0, -0.05),
-                    joint_names=("a", "b"))
+    lim = PlanarArm(
+        links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-3.0, -2.5), upper=(3.0, -0.05), joint_names=("a", "b")
+    )
     poses = np.array([[120.0, 30.0, 0.0], [110.0, 50.0, 0.0]])
     q = lim.ik_path(poses)
     assert np.all(q[:, 1] < 0)
@@ -226,8 +239,9 @@ def test_dls_out_of_reach_names_waypoint():
 
 
 def test_joint_limit_reason():
-    lim = PlanarArm(links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-0.5, -2.0), upper=(0.5, 2.0),
-                    joint_names=("shoulder", "elbow"))
+    lim = PlanarArm(
+        links=(100.0, 80.0), base=Pose(0, 0, 0), lower=(-0.5, -2.0), upper=(0.5, 2.0), joint_names=("shoulder", "elbow")
+    )
     with pytest.raises(UnreachableError) as exc:
         lim.ik_path(np.array([[170.0, 0.0, 0.0], [0.0, 150.0, 0.0]]))
     assert exc.value.reason == "joint limit" and exc.value.index == 1

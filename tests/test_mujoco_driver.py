@@ -33,8 +33,14 @@ def ramp(config, amplitude=0.2, duration=0.3, rate=100.0) -> JointTrajectory:
     ddu = 0.5 * (np.pi / duration) ** 2 * np.cos(np.pi * t / duration)
     n = len(config.joints)
     names = tuple(j.name for j in config.joints)
-    return JointTrajectory(t, np.outer(u, np.full(n, amplitude)), np.outer(du, np.full(n, amplitude)),
-                           np.outer(ddu, np.full(n, amplitude)), names, rate)
+    return JointTrajectory(
+        t,
+        np.outer(u, np.full(n, amplitude)),
+        np.outer(du, np.full(n, amplitude)),
+        np.outer(ddu, np.full(n, amplitude)),
+        names,
+        rate,
+    )
 
 
 def test_satisfies_the_driver_protocol():
@@ -122,7 +128,7 @@ def test_realtime_advance_paces_to_the_wall_clock():
 
     drv = MujocoDriver(BLADE, realtime=True)
     drv.open()
-    t0 = time.perf_counter()        # before enable(), where the driver starts its wall clock
+    t0 = time.perf_counter()  # before enable(), where the driver starts its wall clock
     drv.enable()
     for _ in range(10):
         drv.advance(0.01)

@@ -30,14 +30,14 @@ import pytest
 
 from drivers.base import stream
 from drivers.mujoco import MujocoDriver
-from planner.jobs.blade import plan_blade
 from planner.config import load_config
 from planner.geometry import Pose
-from planner.jobs.wire import plan_wire
-from planner.jobs.wire._compensation import held_equilibrium
 from planner.jobs import job_for
 from planner.jobs.blade import _evaluate as blade_ev
+from planner.jobs.blade import plan_blade
 from planner.jobs.wire import _evaluate as wire_ev
+from planner.jobs.wire import plan_wire
+from planner.jobs.wire._compensation import held_equilibrium
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 
@@ -177,7 +177,7 @@ def test_blade_tool_follows_the_cut(blade_run):
 def test_tool_path_error_sees_an_offset(blade_run):
     """The metric is not blind: the same samples shifted 1 mm across the path read ~1 mm."""
     _, plan, drv, _ = blade_run
-    contour = [sm for sm in drv.samples[len(drv.samples) // 3: len(drv.samples) // 3 + 5]]
+    contour = [sm for sm in drv.samples[len(drv.samples) // 3 : len(drv.samples) // 3 + 5]]
     shifted = []
     for sm in contour:
         t = sm.tools[0]
@@ -190,9 +190,11 @@ def test_tool_heading_error_sees_a_turned_blade(blade_run):
     """The heading metric is not blind either, and does not read the heading change between
     planned poses as an error: samples turned by 0.5° read 0.5° (± the servos' 0.1°)."""
     _, plan, drv, _ = blade_run
-    some = drv.samples[len(drv.samples) // 3: len(drv.samples) // 3 + 20]
-    turned = [dataclasses.replace(sm, tools=(Pose(sm.tools[0].x, sm.tools[0].y, sm.tools[0].heading
-                                                  + math.radians(0.5)),)) for sm in some]
+    some = drv.samples[len(drv.samples) // 3 : len(drv.samples) // 3 + 20]
+    turned = [
+        dataclasses.replace(sm, tools=(Pose(sm.tools[0].x, sm.tools[0].y, sm.tools[0].heading + math.radians(0.5)),))
+        for sm in some
+    ]
     base = blade_ev.tool_heading_errors(plan, some)
     assert np.degrees(base).max() < 0.1
     assert np.degrees(blade_ev.tool_heading_errors(plan, turned)) == pytest.approx(np.full(20, 0.5), abs=0.1)

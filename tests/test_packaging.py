@@ -33,7 +33,7 @@ def test_checkout_configs_folder_is_the_package_data_not_a_copy() -> None:
 
 def _owner(relative: PurePosixPath, packages: list[str]) -> str:
     """The deepest listed package whose folder holds ``relative`` (a path from the checkout root)."""
-    folders = [p for p in packages if relative.parts[:len(p.split("."))] == tuple(p.split("."))]
+    folders = [p for p in packages if relative.parts[: len(p.split("."))] == tuple(p.split("."))]
     assert folders, f"{relative} is in no listed package"
     return max(folders, key=lambda p: p.count("."))
 
@@ -56,7 +56,7 @@ def test_every_file_of_the_packages_goes_into_the_wheel() -> None:
             if path.suffix == ".py":
                 continue
             owner = _owner(relative, packages)
-            inside = PurePosixPath(*relative.parts[len(owner.split(".")):])
+            inside = PurePosixPath(*relative.parts[len(owner.split(".")) :])
             if not any(inside.match(pattern) for pattern in data.get(owner, [])):
                 missing.append(str(relative))
     assert missing == [], f"not declared as package data, so missing from the wheel: {missing}"

@@ -41,8 +41,13 @@ class CubicBezier:
 
 def circle(radius: float, turn: float, samples: int = 2001) -> Curve:
     phi = np.linspace(0.0, turn, samples)
-    return Curve(s=radius * phi, x=radius * np.sin(phi), y=radius * (1 - np.cos(phi)), heading=phi,
-                 curvature=np.full(samples, 1.0 / radius))
+    return Curve(
+        s=radius * phi,
+        x=radius * np.sin(phi),
+        y=radius * (1 - np.cos(phi)),
+        heading=phi,
+        curvature=np.full(samples, 1.0 / radius),
+    )
 
 
 def true_deviation(pc, path) -> float:
@@ -61,8 +66,9 @@ def true_deviation(pc, path) -> float:
     # distance to the dense curve's polyline (to its nearest vertex would overestimate by up to
     # (spacing/2)²/(2·distance), ~1e-5 here: as much as the margin being tested)
     i = np.clip(cKDTree(dense).query(chord_pts)[1], 1, len(dense) - 2)
-    chord_to_curve = np.max(np.minimum(_to_segment(chord_pts, dense[i - 1], dense[i]),
-                                       _to_segment(chord_pts, dense[i], dense[i + 1])))
+    chord_to_curve = np.max(
+        np.minimum(_to_segment(chord_pts, dense[i - 1], dense[i]), _to_segment(chord_pts, dense[i], dense[i + 1]))
+    )
     return float(max(curve_to_chord, chord_to_curve))
 
 
@@ -118,8 +124,9 @@ def test_coarse_input_is_refined_on_the_exact_source():
 
 def test_max_step_and_straight_line():
     n = 11
-    line = Curve(s=np.linspace(0, 100, n), x=np.linspace(0, 100, n), y=np.zeros(n), heading=np.zeros(n),
-                 curvature=np.zeros(n))
+    line = Curve(
+        s=np.linspace(0, 100, n), x=np.linspace(0, 100, n), y=np.zeros(n), heading=np.zeros(n), curvature=np.zeros(n)
+    )
     assert len(discretize(line, 0.1)) == 2
     path = discretize(line, 0.1, max_step=25.0)
     # poses are samples of the curve (every 10 mm here): the longest step within 25 mm is 20 mm
@@ -145,8 +152,13 @@ def test_random_beziers_respect_the_bound(coords, eps):
 def test_rigid_motion_moves_the_poses_with_the_curve(dx, dy, turn):
     base = curve_from_parametric(CubicBezier([[0, 0], [60, 120], [140, -80], [200, 40]]), 3001)
     c, s = math.cos(turn), math.sin(turn)
-    moved = Curve(s=base.s, x=c * base.x - s * base.y + dx, y=s * base.x + c * base.y + dy,
-                  heading=base.heading + turn, curvature=base.curvature)
+    moved = Curve(
+        s=base.s,
+        x=c * base.x - s * base.y + dx,
+        y=s * base.x + c * base.y + dy,
+        heading=base.heading + turn,
+        curvature=base.curvature,
+    )
     a, b = discretize(base, 0.05), discretize(moved, 0.05)
     np.testing.assert_array_equal(a.s, b.s)
     np.testing.assert_allclose(b.x, c * a.x - s * a.y + dx, atol=1e-9)

@@ -41,8 +41,10 @@ def test_run_on_the_simulated_cell(name, tmp_path):
 @pytest.mark.emulator
 @pytest.mark.slow
 def test_run_on_the_emulated_servo_bus(tmp_path, capsys):
-    assert main(["run", "blade_cell", "--driver", "dynamixel", "--port", "emulator",
-                 "--out", str(tmp_path), "--json"]) == 0
+    assert (
+        main(["run", "blade_cell", "--driver", "dynamixel", "--port", "emulator", "--out", str(tmp_path), "--json"])
+        == 0
+    )
     s = json.loads(capsys.readouterr().out)
     st = s["stream"]
     assert st["ended"] == "completed" and st["cycles"] == s["plan"]["samples"]
@@ -70,7 +72,7 @@ def test_approach_move_joins_at_rest_within_scaled_limits():
     assert np.allclose(moved.q[0], q_now) and np.allclose(moved.q[n:], traj.q)
     assert len(moved) == len(traj) + n and moved.t[1] - moved.t[0] == pytest.approx(1 / traj.rate_hz)
     assert np.allclose(moved.qd[[0, n]], 0.0, atol=1e-9)
-    v = np.abs(np.diff(moved.q[: n + 1], axis=0)) * traj.rate_hz          # finite differences
+    v = np.abs(np.diff(moved.q[: n + 1], axis=0)) * traj.rate_hz  # finite differences
     vmax = np.array([j.max_velocity for j in config.joints]) * run_mod.APPROACH_SCALE
     assert np.all(v <= vmax * (1 + 1e-6))
     assert run_mod.with_approach(traj, traj.q[0], config.joints) is traj

@@ -19,16 +19,16 @@ import pytest
 
 from drivers import DriverError
 from drivers import emulator as emulator_mod
-from planner import run as run_mod
 from drivers.base import DriverBase, stream
 from drivers.dynamixel import DynamixelDriver
 from drivers.emulator import ServoEmulator
 from planner import jobs
+from planner import run as run_mod
 from planner.cli import main
 from planner.config import CellConfig, builtin_config_dir, load_config
 from planner.errors import LimitError
-from planner.outputs import staged_dir
 from planner.motion.trajectory import JointTrajectory
+from planner.outputs import staged_dir
 
 WIRE = load_config(builtin_config_dir() / "wire_cell.toml")
 BLADE = load_config(builtin_config_dir() / "blade_cell.toml")
@@ -76,6 +76,7 @@ def emulators(monkeypatch) -> list[ServoEmulator]:
 @pytest.fixture
 def no_planning(monkeypatch):
     """Fail the test if anything is planned."""
+
     def refuse(*args, **kwargs):
         raise AssertionError("planned, though the run should have been refused before planning")
 
@@ -108,8 +109,11 @@ def test_stream_refuses_commands_off_the_tick_range_before_opening_the_port():
     traj = rest_to_rest(q0, q1, 1.0, 100.0, [j.name for j in joints])
     with ServoEmulator([j.servo.id for j in joints]) as emu:
         drv = DynamixelDriver(WIRE.bus, joints, port=emu.port, rate_hz=100.0, timeout_ms=150.0)
-        with pytest.raises(LimitError, match=r"sample (\d+): joint 'left_shoulder' at .* maps to tick 4096 of "
-                                             r"servo 1 .*nothing was sent") as info:
+        with pytest.raises(
+            LimitError,
+            match=r"sample (\d+): joint 'left_shoulder' at .* maps to tick 4096 of "
+            r"servo 1 .*nothing was sent",
+        ) as info:
             stream(drv, traj, joints)
         emu.drain()
         assert emu.writes == [] and emu.received == []  # the port was not even opened
@@ -135,7 +139,7 @@ def test_run_refuses_a_plan_off_the_tick_range_before_anything_is_written(tmp_pa
         run_mod.run(config, driver="dynamixel", port="emulator", out_dir=out, progress=False)
     (emu,) = emulators
     emu.drain()
-    assert emu.writes == []          # pinged and read, never written
+    assert emu.writes == []  # pinged and read, never written
     assert emu.received and not emu._running
     assert not out.exists() and leftovers(tmp_path) == []
 
@@ -179,8 +183,10 @@ def test_simulated_servos_refuse_what_the_real_ones_would():
 
 def test_a_bad_port_is_found_before_planning(tmp_path, capsys, no_planning):
     out = tmp_path / "report"
-    assert main(["run", "blade_cell", "--driver", "dynamixel", "--port", str(tmp_path / "ttyNOPE"),
-                 "--out", str(out)]) == 2
+    assert (
+        main(["run", "blade_cell", "--driver", "dynamixel", "--port", str(tmp_path / "ttyNOPE"), "--out", str(out)])
+        == 2
+    )
     err = one_line_error(capsys)
     assert f"cannot open serial port {tmp_path / 'ttyNOPE'}: No such file or directory" in err
     assert not out.exists()
@@ -221,14 +227,17 @@ INTERRUPTED = ["--driver dynamixel --port emulator", "--driver sim --realtime"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("options", [pytest.param(INTERRUPTED[0], marks=pytest.mark.emulator),
-                                     pytest.param(INTERRUPTED[1], marks=pytest.mark.mujoco)])
+@pytest.mark.parametrize(
+    "options",
+    [pytest.param(INTERRUPTED[0], marks=pytest.mark.emulator), pytest.param(INTERRUPTED[1], marks=pytest.mark.mujoco)],
+)
 def test_an_interrupted_run_exits_130_with_its_report(tmp_path, options):
     out = tmp_path / "report"
     code = "import sys; from planner.cli import main; sys.exit(main(sys.argv[1:]))"
     argv = ["run", "blade_cell", *options.split(), "--out", str(out)]
-    proc = subprocess.Popen([sys.executable, "-c", code, *argv], cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, *argv], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     try:
         for line in proc.stderr:  # progress lines; the blade job streams for 10 s
             if line.startswith("wireplan: streaming"):
@@ -249,12 +258,15 @@ def test_an_interrupted_run_exits_130_with_its_report(tmp_path, options):
 # --------------------------------------------------------------------------- outputs
 
 
-@pytest.mark.parametrize("option, value, message", [
-    ("--out", "afile", "a file of that name exists"),
-    ("--video", "/proc/x.gif", "cannot write '/proc/x.gif'"),
-    ("--video", "run.avi", "its name must end in .gif or .mp4"),
-    ("--video", "nodir/run.gif", "the folder 'nodir' does not exist"),
-])
+@pytest.mark.parametrize(
+    "option, value, message",
+    [
+        ("--out", "afile", "a file of that name exists"),
+        ("--video", "/proc/x.gif", "cannot write '/proc/x.gif'"),
+        ("--video", "run.avi", "its name must end in .gif or .mp4"),
+        ("--video", "nodir/run.gif", "the folder 'nodir' does not exist"),
+    ],
+)
 def test_outputs_are_checked_before_planning(tmp_path, monkeypatch, capsys, no_planning, option, value, message):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("keep me")
@@ -304,11 +316,14 @@ def test_a_failure_before_streaming_leaves_the_old_report_untouched(tmp_path):
 # --------------------------------------------------------------------------- options
 
 
-@pytest.mark.parametrize("options, message", [
-    (["--port", "/dev/ttyUSB0"], "--port /dev/ttyUSB0 applies to --driver dynamixel only"),
-    (["--driver", "dynamixel", "--port", "emulator", "--realtime"], "--realtime applies to --driver sim only"),
-    (["--driver", "dynamixel", "--port", "emulator", "--video", "run.gif"], "--video applies to --driver sim only"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--port", "/dev/ttyUSB0"], "--port /dev/ttyUSB0 applies to --driver dynamixel only"),
+        (["--driver", "dynamixel", "--port", "emulator", "--realtime"], "--realtime applies to --driver sim only"),
+        (["--driver", "dynamixel", "--port", "emulator", "--video", "run.gif"], "--video applies to --driver sim only"),
+    ],
+)
 def test_options_that_do_not_apply_are_refused(tmp_path, monkeypatch, capsys, no_planning, options, message):
     monkeypatch.chdir(tmp_path)
     assert main(["run", "blade_cell", *options]) == 2
@@ -347,8 +362,10 @@ def test_a_fault_of_the_controlled_stop_fails_the_stream_with_its_log():
     from planner.config import JointSpec
     from planner.servos import SERVO_MODELS, ServoSpec
 
-    joints = [JointSpec(n, -1.0, 1.0, 1.5, 10.0, ServoSpec(i + 1, SERVO_MODELS["XM430-W350"], 0.0, 1))
-              for i, n in enumerate("ab")]
+    joints = [
+        JointSpec(n, -1.0, 1.0, 1.5, 10.0, ServoSpec(i + 1, SERVO_MODELS["XM430-W350"], 0.0, 1))
+        for i, n in enumerate("ab")
+    ]
     traj = rest_to_rest(np.zeros(2), np.array([0.2, -0.1]), 0.5, 200.0, "ab")  # peak 0.75 rad/s
     with pytest.raises(DriverError, match="port lost while closing") as info:
         stream(FailingClose(), traj, joints, realtime=False)

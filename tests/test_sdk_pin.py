@@ -13,9 +13,9 @@ import io
 import textwrap
 import tokenize
 import tomllib
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Callable
 
 import pytest
 from dynamixel_sdk import PortHandler, Protocol2PacketHandler
@@ -62,7 +62,8 @@ def test_sdk_has_an_upper_bound_and_the_installed_sdk_is_inside_it() -> None:
 def test_sdk_code_the_driver_copies_is_unchanged(name: str) -> None:
     fn, expected = SDK_CODE[name]
     assert code_fingerprint(fn) == expected, (
-        f"dynamixel_sdk's {name} is not the code drivers/dynamixel.py was written against: re-read it")
+        f"dynamixel_sdk's {name} is not the code drivers/dynamixel.py was written against: re-read it"
+    )
 
 
 def signature_mismatch(ours: Callable[..., object], theirs: Callable[..., object]) -> str | None:
@@ -70,9 +71,9 @@ def signature_mismatch(ours: Callable[..., object], theirs: Callable[..., object
     first, with the same names and kinds, and any parameter added after them needs a default."""
     a = list(inspect.signature(ours).parameters.values())
     b = list(inspect.signature(theirs).parameters.values())
-    if [(p.name, p.kind) for p in a[:len(b)]] != [(p.name, p.kind) for p in b]:
+    if [(p.name, p.kind) for p in a[: len(b)]] != [(p.name, p.kind) for p in b]:
         return f"parameters {[p.name for p in a]} do not start with the SDK's {[p.name for p in b]}"
-    extra = [p.name for p in a[len(b):] if p.default is inspect.Parameter.empty]
+    extra = [p.name for p in a[len(b) :] if p.default is inspect.Parameter.empty]
     return f"added parameters without a default: {extra}" if extra else None
 
 

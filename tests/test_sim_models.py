@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from planner.config import load_config
-from planner.servos import SERVO_MODELS
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
+from planner.servos import SERVO_MODELS
 from sim import cell as sc
 from sim import servo as sv
 
@@ -80,7 +80,7 @@ def test_tool_site_is_the_planners_forward_kinematics(path, tool):
         mujoco.mj_kinematics(model, data)
         col = 0
         for k, arm in enumerate(arms):
-            ref = arm.fk(q[col:col + arm.dof])
+            ref = arm.fk(q[col : col + arm.dof])
             col += arm.dof
             pose = sc.tool_pose(data, handles, k)
             assert pose.x == pytest.approx(ref[0], abs=1e-9)
@@ -112,8 +112,12 @@ def test_sim_servo_is_the_planners_servo_model_plus_armature():
 
     for model in SERVO_MODELS.values():
         sim, planner = sv.servo_dynamics(model), servo_model.servo_dynamics(model)
-        assert (sim.kp, sim.damping, sim.following_lag, sim.mass) == (planner.kp, planner.damping,
-                                                                     planner.following_lag, planner.mass)
+        assert (sim.kp, sim.damping, sim.following_lag, sim.mass) == (
+            planner.kp,
+            planner.damping,
+            planner.following_lag,
+            planner.mass,
+        )
         assert sim.armature == pytest.approx(1e-7 * planner.gear_ratio**2, rel=1e-12)
 
 

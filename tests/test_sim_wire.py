@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 from planner import gnb
 from planner.config import WireSpec, load_config
 from planner.geometry import Pose
+from planner.jobs.wire._evaluate import wire_distance
 from sim import wire as sw
 from sim.sample import SimSample
-from planner.jobs.wire._evaluate import wire_distance
 
 pytestmark = pytest.mark.mujoco
 
@@ -53,16 +53,22 @@ CASES = {
 
 
 def with_length(wire: WireSpec, length: float) -> WireSpec:
-    return WireSpec(length=length, radius=wire.radius, youngs_modulus=wire.youngs_modulus,
-                    yield_strain=wire.yield_strain, density=wire.density)
+    return WireSpec(
+        length=length,
+        radius=wire.radius,
+        youngs_modulus=wire.youngs_modulus,
+        yield_strain=wire.yield_strain,
+        density=wire.density,
+    )
 
 
 def settled(start: Pose, end: Pose, wire: WireSpec, **kw) -> SimSample:
     model, data, h = sw.build_clamped_wire(wire, start, end, **kw)
     sw.settle(model, data)
     assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
-    return SimSample(t=float(data.time), q=np.zeros(0), tools=(), wire=sw.wire_centreline(data, h).copy(),
-                     wire_s=h.mesh.s)
+    return SimSample(
+        t=float(data.time), q=np.zeros(0), tools=(), wire=sw.wire_centreline(data, h).copy(), wire_s=h.mesh.s
+    )
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -142,12 +148,14 @@ def test_mesh_and_bad_input():
         model, data, h = sw.build_clamped_wire(MUSIC, *CASES["task1"][:2])
         sw.set_wire_shape(model, data, h, np.zeros((3, 2)))
     from planner.errors import InfeasibleError
+
     with pytest.raises(InfeasibleError, match="apart"):
         sw.hermite_shape(Pose(0, 0, 0), Pose(300, 0, 0), 240.0, mesh.s)
 
 
 def test_settle_reports_non_convergence():
     from planner.errors import ConvergenceError
+
     model, data, _ = sw.build_clamped_wire(MUSIC, *CASES["task1"][:2])
     with pytest.raises(ConvergenceError, match="did not settle"):
         sw.settle(model, data, max_steps=3)

@@ -55,9 +55,11 @@ def scipy_node_curvature(x, y):
     return (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(*d1.T) ** 3, cs, t
 
 
-star = st.integers(3, 12).flatmap(lambda n: st.tuples(
-    st.lists(st.floats(0.5, 2.0), min_size=n, max_size=n),
-    st.lists(st.floats(-0.3, 0.3), min_size=n, max_size=n)))
+star = st.integers(3, 12).flatmap(
+    lambda n: st.tuples(
+        st.lists(st.floats(0.5, 2.0), min_size=n, max_size=n), st.lists(st.floats(-0.3, 0.3), min_size=n, max_size=n)
+    )
+)
 
 
 @settings(max_examples=25, deadline=None)
@@ -102,9 +104,13 @@ def test_parameter_sensitivity_is_chain_rule_of_eq_46():
     z = rng.normal(scale=0.2, size=m)
     _, dk_dz = S.parameter_sensitivity(z, v, w, a, b)
     h = 1e-6
-    fd = np.column_stack([
-        (S.parameter_sensitivity(z + h * e, v, w, a, b)[0] - S.parameter_sensitivity(z - h * e, v, w, a, b)[0]) / (2 * h)
-        for e in np.eye(m)])
+    fd = np.column_stack(
+        [
+            (S.parameter_sensitivity(z + h * e, v, w, a, b)[0] - S.parameter_sensitivity(z - h * e, v, w, a, b)[0])
+            / (2 * h)
+            for e in np.eye(m)
+        ]
+    )
     np.testing.assert_allclose(dk_dz, fd, atol=1e-6 * np.max(np.abs(fd)))
 
 
@@ -121,22 +127,42 @@ def test_example1_intermediate_matrices_equal_the_seed():
     np.testing.assert_allclose(sens.xd, 3 * math.sqrt(2) / 4 * np.array([0, -1, 0, 1]), atol=1e-14)
     np.testing.assert_allclose(sens.yd, 3 * math.sqrt(2) / 4 * np.array([1, 0, -1, 0]), atol=1e-14)
     q = 3 / 16
-    np.testing.assert_allclose(sens.dxdd_dx, q * np.array([[-2, 2, -2, 2], [4, -7, 4, -1], [-2, 2, -2, 2], [4, -1, 4, -7]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dxdd_dy, q * np.array([[0, 4, 0, -4], [1, 0, -1, 0], [0, -4, 0, 4], [-1, 0, 1, 0]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dydd_dx, q * np.array([[0, 1, 0, -1], [4, 0, -4, 0], [0, -1, 0, 1], [-4, 0, 4, 0]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dydd_dy, q * np.array([[-7, 4, -1, 4], [2, -2, 2, -2], [-1, 4, -7, 4], [2, -2, 2, -2]]), atol=1e-14)
+    np.testing.assert_allclose(
+        sens.dxdd_dx, q * np.array([[-2, 2, -2, 2], [4, -7, 4, -1], [-2, 2, -2, 2], [4, -1, 4, -7]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dxdd_dy, q * np.array([[0, 4, 0, -4], [1, 0, -1, 0], [0, -4, 0, 4], [-1, 0, 1, 0]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dydd_dx, q * np.array([[0, 1, 0, -1], [4, 0, -4, 0], [0, -1, 0, 1], [-4, 0, 4, 0]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dydd_dy, q * np.array([[-7, 4, -1, 4], [2, -2, 2, -2], [-1, 4, -7, 4], [2, -2, 2, -2]]), atol=1e-14
+    )
     r = math.sqrt(2) / 32
-    np.testing.assert_allclose(sens.dxd_dx, r * np.array([[0, 3, 0, -3], [-6, 0, 6, 0], [0, -3, 0, 3], [6, 0, -6, 0]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dxd_dy, r * np.array([[-17, 8, 1, 8], [-2, 8, -2, -4], [1, 8, -17, 8], [-2, -4, -2, 8]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dyd_dx, r * np.array([[-8, 2, 4, 2], [-8, 17, -8, -1], [4, 2, -8, 2], [-8, -1, -8, 17]]), atol=1e-14)
-    np.testing.assert_allclose(sens.dyd_dy, r * np.array([[0, 6, 0, -6], [-3, 0, 3, 0], [0, -6, 0, 6], [3, 0, -3, 0]]), atol=1e-14)
+    np.testing.assert_allclose(
+        sens.dxd_dx, r * np.array([[0, 3, 0, -3], [-6, 0, 6, 0], [0, -3, 0, 3], [6, 0, -6, 0]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dxd_dy, r * np.array([[-17, 8, 1, 8], [-2, 8, -2, -4], [1, 8, -17, 8], [-2, -4, -2, 8]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dyd_dx, r * np.array([[-8, 2, 4, 2], [-8, 17, -8, -1], [4, 2, -8, 2], [-8, -1, -8, 17]]), atol=1e-14
+    )
+    np.testing.assert_allclose(
+        sens.dyd_dy, r * np.array([[0, 6, 0, -6], [-3, 0, 3, 0], [0, -6, 0, 6], [3, 0, -3, 0]]), atol=1e-14
+    )
 
 
 def test_example1_curvature_and_its_33_percent_error():
     kappa, dk_dx, dk_dy = S.curvature_sensitivity(X1, Y1)
     np.testing.assert_allclose(kappa, 4 / 3, rtol=1e-14)
-    np.testing.assert_allclose(9 * dk_dx, [[11, -5, -1, -5], [-12, 0, 12, 0], [1, 5, -11, 5], [-12, 0, 12, 0]], atol=1e-13)
-    np.testing.assert_allclose(9 * dk_dy, [[0, -12, 0, 12], [-5, 11, -5, -1], [0, -12, 0, 12], [5, 1, 5, -11]], atol=1e-13)
+    np.testing.assert_allclose(
+        9 * dk_dx, [[11, -5, -1, -5], [-12, 0, 12, 0], [1, 5, -11, 5], [-12, 0, 12, 0]], atol=1e-13
+    )
+    np.testing.assert_allclose(
+        9 * dk_dy, [[0, -12, 0, 12], [-5, 11, -5, -1], [0, -12, 0, 12], [5, 1, 5, -11]], atol=1e-13
+    )
     # z1 = abscissa of P1 (and -P3), z2 = ordinate of P2 (and -P4), seed eq. 43
     v = np.array([[1, 0], [0, 0], [-1, 0], [0, 0.0]])
     w = np.array([[0, 0], [0, 1], [0, 0], [0, -1.0]])
@@ -246,6 +272,7 @@ def test_asymmetric_target_is_met():
 
 # --- bad input ------------------------------------------------------------------------
 
+
 def test_fewer_than_three_points():
     with pytest.raises(ValueError, match="at least 3"):
         S.curvature_sensitivity([0.0, 1.0], [0.0, 1.0])
@@ -319,10 +346,13 @@ def test_closed_spline_matches_the_curves_package_periodic_spline():
         np.testing.assert_allclose(mine.derivative(t, order), other.derivative(t, order), atol=1e-10)
 
 
-@pytest.mark.parametrize("symmetry, angles_deg, mirror", [
-    ("x", [0, 45, 90, 135, 180], np.array([1.0, -1.0])),    # mirror about the horizontal axis
-    ("y", [-90, -45, 0, 45, 90], np.array([-1.0, 1.0])),    # mirror about the vertical axis
-])
+@pytest.mark.parametrize(
+    "symmetry, angles_deg, mirror",
+    [
+        ("x", [0, 45, 90, 135, 180], np.array([1.0, -1.0])),  # mirror about the horizontal axis
+        ("y", [-90, -45, 0, 45, 90], np.array([-1.0, 1.0])),  # mirror about the vertical axis
+    ],
+)
 def test_single_mirror_symmetries_about_an_offset_centre(symmetry, angles_deg, mirror):
     center = np.array([2.0, -1.0])
     p = S.polar_parametrisation(np.radians(angles_deg), symmetry, center=tuple(center))

@@ -64,7 +64,7 @@ def test_seed_example2_prints_iterations_and_writes_files(tmp_path, capsys):
     assert lines[0].split()[0] == "iteration"
     rows = [line.split() for line in lines[1:] if line.split()[0].isdigit()]
     assert [int(r[0]) for r in rows] == list(range(1, 9))  # 8 iterations; the seed reports 7
-    assert float(rows[-1][2]) < 1e-4 <= float(rows[-2][2])   # the seed's stopping rule
+    assert float(rows[-1][2]) < 1e-4 <= float(rows[-2][2])  # the seed's stopping rule
     assert "converged after 8 iterations" in out
     for suffix in ("csv", "svg", "png"):
         f = tmp_path / f"synthesis_circle.{suffix}"
@@ -79,8 +79,9 @@ def test_seed_example2_prints_iterations_and_writes_files(tmp_path, capsys):
 
 
 def test_json_summary(tmp_path, capsys):
-    code, out, _ = run(["synthesize", str(EXAMPLES / "synthesis_circle.toml"), "--out", str(tmp_path), "--json"],
-                       capsys)
+    code, out, _ = run(
+        ["synthesize", str(EXAMPLES / "synthesis_circle.toml"), "--out", str(tmp_path), "--json"], capsys
+    )
     assert code == 0
     data = json.loads(out)
     assert data["iterations"] == 8 and len(data["history"]) == 8
@@ -91,8 +92,7 @@ def test_json_summary(tmp_path, capsys):
 
 
 def test_prescribed_distribution_is_met(tmp_path, capsys):
-    code, out, _ = run(["synthesize", str(EXAMPLES / "synthesis_slot.toml"), "--out", str(tmp_path), "--json"],
-                       capsys)
+    code, out, _ = run(["synthesize", str(EXAMPLES / "synthesis_slot.toml"), "--out", str(tmp_path), "--json"], capsys)
     assert code == 0
     data = json.loads(out)
     pts = doubly_symmetric_points(data["z"], [0, 22.5, 45, 67.5, 90])
@@ -103,19 +103,25 @@ def test_prescribed_distribution_is_met(tmp_path, capsys):
 def test_unreachable_target_is_one_line_with_the_residual(tmp_path, capsys):
     # four points (+-a, 0), (0, +-b) have curvature 4a/(3b^2) > 0: zero is out of reach
     problem = tmp_path / "flat.toml"
-    problem.write_text('[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 0.0\n'
-                       "initial_radii = 1.0\n")
+    problem.write_text(
+        '[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 0.0\ninitial_radii = 1.0\n'
+    )
     code, out, err = run(["synthesize", str(problem), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and "residual" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ('[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 1\n', "initial_radii"),
-    ('[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 1\ninitial_radii = 1\ndamped = 1\n',
-     "synthesis.damped"),
-    ("[synthesis\n", "invalid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ('[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 1\n', "initial_radii"),
+        (
+            '[synthesis]\nangles_deg = [0, 90]\nsymmetry = "xy"\ntarget_curvature = 1\ninitial_radii = 1\ndamped = 1\n',
+            "synthesis.damped",
+        ),
+        ("[synthesis\n", "invalid TOML"),
+    ],
+)
 def test_bad_problem_file_is_one_line_naming_file_and_key(tmp_path, capsys, text, fragment):
     problem = tmp_path / "bad.toml"
     problem.write_text(text)

@@ -37,19 +37,34 @@ def test_example2_from_toml(tmp_path):
     assert res.iterations == 8 and res.residual < 1e-9
 
 
-@pytest.mark.parametrize("text,key,fragment", [
-    ("[other]\n", "synthesis", "missing"),
-    ("[synthesis]\ntarget_curvature = 1\ninitial_radii = 1\n", "synthesis.angles_deg", "missing"),
-    (EXAMPLE2.replace('"xy"', '"diagonal"'), "synthesis.symmetry", "'diagonal'"),
-    (EXAMPLE2.replace("target_curvature = 1.0", "target_curvature = [1, 2]"), "synthesis.target_curvature", "[1, 2]"),
-    (EXAMPLE2.replace("target_curvature = 1.0", 'target_curvature = "one"'), "synthesis.target_curvature", "'one'"),
-    (EXAMPLE2.replace("initial_ellipse = [2.0, 1.0]", "initial_ellipse = [2.0, -1.0]"), "synthesis.initial_ellipse", "-1.0"),
-    (EXAMPLE2.replace("initial_ellipse = [2.0, 1.0]", "initial_radii = [1, 1, 0, 1, 1]"), "synthesis.initial_radii", "0"),
-    (EXAMPLE2 + "initial_radii = 1\n", "synthesis.initial_radii", "exactly one"),
-    (EXAMPLE2.replace("90]", "120]"), "synthesis.angles_deg", "120"),
-    (EXAMPLE2 + "max_iterations = 0\n", "synthesis.max_iterations", "0"),
-    (EXAMPLE2 + "tolerance2 = 1\n", "synthesis.tolerance2", "unknown"),
-])
+@pytest.mark.parametrize(
+    "text,key,fragment",
+    [
+        ("[other]\n", "synthesis", "missing"),
+        ("[synthesis]\ntarget_curvature = 1\ninitial_radii = 1\n", "synthesis.angles_deg", "missing"),
+        (EXAMPLE2.replace('"xy"', '"diagonal"'), "synthesis.symmetry", "'diagonal'"),
+        (
+            EXAMPLE2.replace("target_curvature = 1.0", "target_curvature = [1, 2]"),
+            "synthesis.target_curvature",
+            "[1, 2]",
+        ),
+        (EXAMPLE2.replace("target_curvature = 1.0", 'target_curvature = "one"'), "synthesis.target_curvature", "'one'"),
+        (
+            EXAMPLE2.replace("initial_ellipse = [2.0, 1.0]", "initial_ellipse = [2.0, -1.0]"),
+            "synthesis.initial_ellipse",
+            "-1.0",
+        ),
+        (
+            EXAMPLE2.replace("initial_ellipse = [2.0, 1.0]", "initial_radii = [1, 1, 0, 1, 1]"),
+            "synthesis.initial_radii",
+            "0",
+        ),
+        (EXAMPLE2 + "initial_radii = 1\n", "synthesis.initial_radii", "exactly one"),
+        (EXAMPLE2.replace("90]", "120]"), "synthesis.angles_deg", "120"),
+        (EXAMPLE2 + "max_iterations = 0\n", "synthesis.max_iterations", "0"),
+        (EXAMPLE2 + "tolerance2 = 1\n", "synthesis.tolerance2", "unknown"),
+    ],
+)
 def test_errors_name_file_key_and_value(tmp_path, text, key, fragment):
     path = write(tmp_path, text)
     with pytest.raises(ConfigError) as info:
@@ -80,8 +95,9 @@ def test_run_writes_files_and_reports(tmp_path):
 
 
 def test_problem_from_options():
-    problem = S.problem_from_options(angles_deg=[0, 45, 90], symmetry="xy", target_curvature=[1, 2, 1],
-                                     initial_radii=1.0, initial_ellipse=None)
+    problem = S.problem_from_options(
+        angles_deg=[0, 45, 90], symmetry="xy", target_curvature=[1, 2, 1], initial_radii=1.0, initial_ellipse=None
+    )
     assert problem.z0.tolist() == [1.0, 1.0, 1.0]
     with pytest.raises(ConfigError, match="synthesis.symmetry"):
         S.problem_from_options(angles_deg=[0], symmetry="q", target_curvature=1, initial_radii=1)
@@ -90,8 +106,11 @@ def test_problem_from_options():
 def test_damped_key_widens_the_basin(tmp_path):
     from planner.errors import ConvergenceError
 
-    far = EXAMPLE2.replace("target_curvature = 1.0", "target_curvature = 1000.0").replace(
-        "initial_ellipse = [2.0, 1.0]", "initial_radii = 1.0").replace("tolerance = 1e-4", "tolerance = 1e-12")
+    far = (
+        EXAMPLE2.replace("target_curvature = 1.0", "target_curvature = 1000.0")
+        .replace("initial_ellipse = [2.0, 1.0]", "initial_radii = 1.0")
+        .replace("tolerance = 1e-4", "tolerance = 1e-12")
+    )
     plain = S.load_problem(write(tmp_path, far))
     assert plain.damped is False
     with pytest.raises(ConvergenceError):

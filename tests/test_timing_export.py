@@ -28,8 +28,18 @@ def test_csv_round_trip(traj, tmp_path):
     with path.open(newline="") as fh:
         rows = list(csv.reader(fh))
     # layout read with the csv module, independently of from_csv
-    assert rows[0] == ["t", "q_shoulder", "q_elbow", "q_wrist", "qd_shoulder", "qd_elbow", "qd_wrist",
-                       "qdd_shoulder", "qdd_elbow", "qdd_wrist"]
+    assert rows[0] == [
+        "t",
+        "q_shoulder",
+        "q_elbow",
+        "q_wrist",
+        "qd_shoulder",
+        "qd_elbow",
+        "qd_wrist",
+        "qdd_shoulder",
+        "qdd_elbow",
+        "qdd_wrist",
+    ]
     assert len(rows) == len(traj) + 1 and float(rows[2][0]) == traj.t[1]
     back = JointTrajectory.from_csv(path)
     assert_same(back, traj)

@@ -50,13 +50,17 @@ def test_random_paths_respect_limits_and_rest(seed):
     ref = CubicSpline(np.concatenate([[0], np.cumsum(gaps)]), W)
     dense = ref(np.linspace(0, gaps.sum(), 200001))
     from scipy.spatial import cKDTree
+
     assert np.max(cKDTree(dense).query(traj.q)[0]) < 1e-3
 
 
-@pytest.mark.parametrize("distance, expected", [
-    (3.0, 3.0 / 1.5 + 1.5 / 6.0),        # trapezoid: D/v + v/a
-    (0.2, 2.0 * math.sqrt(0.2 / 6.0)),   # triangle: 2 sqrt(D/a)
-])
+@pytest.mark.parametrize(
+    "distance, expected",
+    [
+        (3.0, 3.0 / 1.5 + 1.5 / 6.0),  # trapezoid: D/v + v/a
+        (0.2, 2.0 * math.sqrt(0.2 / 6.0)),  # triangle: 2 sqrt(D/a)
+    ],
+)
 def test_single_joint_bang_bang_closed_form(distance, expected):
     traj = parametrize(np.array([[0.0], [distance]]), 1.5, 6.0, rate_hz=1000.0)
     # Closed-form optimum; ours is within the margin (0.2 % of the limits) plus one period.
@@ -69,12 +73,16 @@ def toppra_duration(ss, W, vmax, amax, gridpoints=1000):
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
+
     logging.getLogger("toppra").setLevel(logging.ERROR)
     path = ta.SplineInterpolator(ss, W, bc_type="not-a-knot")
-    cons = [constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
-            constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
-    inst = algo.TOPPRA(cons, path, gridpoints=np.linspace(ss[0], ss[-1], gridpoints),
-                       parametrizer="ParametrizeConstAccel")
+    cons = [
+        constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
+        constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
+    ]
+    inst = algo.TOPPRA(
+        cons, path, gridpoints=np.linspace(ss[0], ss[-1], gridpoints), parametrizer="ParametrizeConstAccel"
+    )
     return inst.compute_trajectory().duration
 
 
@@ -82,6 +90,7 @@ def arm_arc_path():
     """Joint path of a 3-link arm following a quarter circle, parameterised by tool arc length."""
     from planner.geometry import Pose
     from planner.motion.kinematics import PlanarArm
+
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-3.0,) * 3, (3.0,) * 3, ("a", "b", "c"))
     phi = np.linspace(0, math.pi / 2, 60)
     poses = np.column_stack([80 * np.cos(phi), 80 * np.sin(phi) - 40, phi + math.pi / 2])
@@ -121,8 +130,14 @@ def test_true_tool_speed_closed_form():
     """One joint turning a tool point at radius R: the cap on |J q̇| = R |q̇| makes it a
     trapezoid with joint speed v / R (the path parameter here is the joint angle, not mm)."""
     R, v, angle = 100.0, 25.0, 2.0
-    traj = parametrize(np.array([[0.0], [angle]]), 1.5, 6.0, rate_hz=1000.0, tool_speed=v,
-                       tool_speed_of=lambda q, qd: R * np.abs(qd[:, 0]))
+    traj = parametrize(
+        np.array([[0.0], [angle]]),
+        1.5,
+        6.0,
+        rate_hz=1000.0,
+        tool_speed=v,
+        tool_speed_of=lambda q, qd: R * np.abs(qd[:, 0]),
+    )
     expected = angle / (v / R) + (v / R) / 6.0  # D/w + w/a
     assert expected <= traj.duration <= expected * 1.002 + 1e-3
     fd = R * np.abs(np.diff(traj.q[:, 0])) * 1000.0
@@ -136,10 +151,12 @@ def test_arm_tool_speed_cap_holds_where_the_parameter_is_not_arc_length():
     ss, W = arm_arc_path()
     from planner.geometry import Pose
     from planner.motion.kinematics import PlanarArm
+
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-3.0,) * 3, (3.0,) * 3, ("a", "b", "c"))
     vmax, amax = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
-    traj = parametrize(W, vmax, amax, rate_hz=100.0, path_s=np.arange(len(W)) ** 1.5, tool_speed=25.0,
-                       tool_speed_of=arm.tool_speed)
+    traj = parametrize(
+        W, vmax, amax, rate_hz=100.0, path_s=np.arange(len(W)) ** 1.5, tool_speed=25.0, tool_speed_of=arm.tool_speed
+    )
     tool = arm.fk(traj.q)[:, :2]
     fd = np.hypot(*np.diff(tool, axis=0).T) * 100.0
     assert np.max(fd) <= 25.0 * (1 + 1e-6)
@@ -148,20 +165,23 @@ def test_arm_tool_speed_cap_holds_where_the_parameter_is_not_arc_length():
 
 
 @settings(max_examples=15, deadline=None)
-@given(st.floats(20.0, 60.0), st.floats(0.5, 2.5), st.sampled_from([-1.0, 1.0]), st.floats(5.0, 80.0),
-       st.integers(12, 80))
+@given(
+    st.floats(20.0, 60.0), st.floats(0.5, 2.5), st.sampled_from([-1.0, 1.0]), st.floats(5.0, 80.0), st.integers(12, 80)
+)
 def test_arm_arcs_never_exceed_feed_or_joint_limits(radius, turn, sense, feed, poses):
     """Random tangent arcs for the 3-link arm, timed with the true tool speed capped at the feed:
     finite differences of the forward kinematics stay below the feed, of q below the joint limits."""
     from planner.geometry import Pose
     from planner.motion.kinematics import PlanarArm
+
     # centred 190 mm from the shoulder: wrist points stay 80 to 300 mm from it (reach 30 to 330)
     arm = PlanarArm((180.0, 150.0, 50.0), Pose(0, -250, math.pi / 2), (-6.0,) * 3, (6.0,) * 3, ("a", "b", "c"))
     phi = np.linspace(0.0, turn, poses)
     P = np.column_stack([radius * np.cos(phi), sense * radius * np.sin(phi) - 60.0, sense * (phi + math.pi / 2)])
     vmax, amax = np.radians([90.0, 90.0, 120.0]), np.radians([360.0, 360.0, 480.0])
-    traj = parametrize(arm.ik_path(P), vmax, amax, rate_hz=100.0, path_s=radius * phi, tool_speed=feed,
-                       tool_speed_of=arm.tool_speed)
+    traj = parametrize(
+        arm.ik_path(P), vmax, amax, rate_hz=100.0, path_s=radius * phi, tool_speed=feed, tool_speed_of=arm.tool_speed
+    )
     fd = np.hypot(*np.diff(arm.fk(traj.q)[:, :2], axis=0).T) * 100.0
     assert np.max(fd) <= feed * (1 + 1e-6)
     assert_within_limits_by_finite_differences(traj, vmax, amax)
@@ -177,7 +197,7 @@ def test_limits_hold_for_random_paths_and_rates(seed, rate):
 
 
 @settings(max_examples=15, deadline=None, derandomize=True)  # a sampled-limit retry in only one of the
-@given(st.integers(0, 10_000), st.floats(0.2, 5.0))              # two runs would shift T by ~1e-3
+@given(st.integers(0, 10_000), st.floats(0.2, 5.0))  # two runs would shift T by ~1e-3
 def test_time_scaling(seed, c):
     """Limits c·vmax, c²·amax allow exactly the same motion c times faster: T scales by 1/c."""
     W = random_path(seed, n=5)

@@ -22,8 +22,8 @@ from planner.curves import weight_design as W
 from planner.curves.rational import RationalBezier
 from planner.errors import ConvergenceError
 
-ARCH = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 1.0], [3.0, 0.0]])   # seed Example 3
-HOOK = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 2.0], [2.0, 1.0]])   # seed Example 4
+ARCH = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 1.0], [3.0, 0.0]])  # seed Example 3
+HOOK = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 2.0], [2.0, 1.0]])  # seed Example 4
 
 
 def reference(ctrl, w, criterion, alpha=1.0, beta=0.0):
@@ -36,8 +36,15 @@ def reference(ctrl, w, criterion, alpha=1.0, beta=0.0):
 def fd_gradient_hessian(f, w, h):
     e = np.eye(2) * h
     g = np.array([(f(w + e[i]) - f(w - e[i])) / (2 * h) for i in range(2)])
-    hess = np.array([[(f(w + e[i] + e[j]) - f(w + e[i] - e[j]) - f(w - e[i] + e[j]) + f(w - e[i] - e[j])) / (4 * h * h)
-                      for j in range(2)] for i in range(2)])
+    hess = np.array(
+        [
+            [
+                (f(w + e[i] + e[j]) - f(w + e[i] - e[j]) - f(w - e[i] + e[j]) + f(w - e[i] - e[j])) / (4 * h * h)
+                for j in range(2)
+            ]
+            for i in range(2)
+        ]
+    )
     return g, hess
 
 
@@ -60,6 +67,7 @@ def test_trapezoid_rules_from_closed_form_end_derivatives():
     w1, w2 = 0.7, 1.3
     b = HOOK
     a0, a1 = b[1] - b[0], b[2] - b[3]
+
     def cross(u, v):
         return abs(u[0] * v[1] - u[1] * v[0])
 
@@ -71,10 +79,17 @@ def test_trapezoid_rules_from_closed_form_end_derivatives():
     assert W.trapezoid_energy(HOOK, w1, w2) == pytest.approx(te, rel=1e-12)
 
 
-@pytest.mark.parametrize("ctrl,weights,value", [
-    (ARCH, (0.5, 0.6), 23.32), (ARCH, (0.797, 0.797), 11.98), (ARCH, (1.2, 1.0), 117.88),
-    (HOOK, (0.5, 0.3), 7.32), (HOOK, (0.655, 0.474), 6.69), (HOOK, (0.8, 0.9), 60.92),
-])
+@pytest.mark.parametrize(
+    "ctrl,weights,value",
+    [
+        (ARCH, (0.5, 0.6), 23.32),
+        (ARCH, (0.797, 0.797), 11.98),
+        (ARCH, (1.2, 1.0), 117.88),
+        (HOOK, (0.5, 0.3), 7.32),
+        (HOOK, (0.655, 0.474), 6.69),
+        (HOOK, (0.8, 0.9), 60.92),
+    ],
+)
 def test_seed_tabulated_trapezoid_values(ctrl, weights, value):
     assert W.trapezoid_stiffness(ctrl, *weights) == pytest.approx(value, abs=0.006)
 
@@ -86,8 +101,9 @@ def test_seed_optimal_weights_of_the_trapezoid_stiffness(ctrl, optimum, value):
     assert d.value == pytest.approx(value, abs=0.006)
 
 
-@pytest.mark.parametrize("criterion,alpha,beta", [("energy", 1, 0), ("stiffness", 1, 0), ("stiffness", 0.96, 0.04),
-                                                  ("stiffness", 0.5, 0.5)])
+@pytest.mark.parametrize(
+    "criterion,alpha,beta", [("energy", 1, 0), ("stiffness", 1, 0), ("stiffness", 0.96, 0.04), ("stiffness", 0.5, 0.5)]
+)
 @pytest.mark.parametrize("ctrl", [ARCH, HOOK, np.array([[0, 0], [2, 3], [5, 3.5], [6, 0.5]])])
 def test_optimum_is_stationary_with_positive_definite_hessian(ctrl, criterion, alpha, beta):
     d = W.optimise_weights(ctrl, criterion, alpha, beta)
@@ -162,8 +178,9 @@ def test_invariant_under_rigid_motions(angle, tx, ty, mirror):
 
 # pose-to-pose control polygons (the CAM case): start heading a, end heading b (arches and
 # S-curves), inner points at distances d1, d2 of a chord of length L
-pose_polygon = st.tuples(st.floats(0.15, 1.45), st.floats(-1.45, 1.45), st.floats(0.15, 1.2),
-                         st.floats(0.15, 1.2), st.floats(0.1, 300.0))
+pose_polygon = st.tuples(
+    st.floats(0.15, 1.45), st.floats(-1.45, 1.45), st.floats(0.15, 1.2), st.floats(0.15, 1.2), st.floats(0.1, 300.0)
+)
 
 
 @settings(max_examples=10, deadline=None)
@@ -171,8 +188,9 @@ pose_polygon = st.tuples(st.floats(0.15, 1.45), st.floats(-1.45, 1.45), st.float
 def test_optimum_never_above_the_polynomial_case(poly, crit):
     a, b, d1, d2, length = poly
     criterion, alpha, beta = crit
-    ctrl = length * np.array([[0, 0], [d1 * math.cos(a), d1 * math.sin(a)],
-                              [1 - d2 * math.cos(b), d2 * math.sin(b)], [1, 0]])
+    ctrl = length * np.array(
+        [[0, 0], [d1 * math.cos(a), d1 * math.sin(a)], [1 - d2 * math.cos(b), d2 * math.sin(b)], [1, 0]]
+    )
     d = W.optimise_weights(ctrl, criterion, alpha, beta)
     w = d.weights[1:3]
     assert np.all(w > 0)
@@ -189,11 +207,13 @@ def test_optimum_never_above_the_polynomial_case(poly, crit):
 
 # --- fitting a fair path (CBS) by a rational cubic NURBS ----------------------------------
 
+
 def test_fit_cbs_path_by_nurbs_and_optimise_weights():
     from planner import cbs
 
-    path = cbs.solve(np.array([[0.0, 0.0], [60.0, 40.0], [150.0, 0.0]]),
-                     start_heading=math.pi / 4, end_heading=-math.pi / 4)
+    path = cbs.solve(
+        np.array([[0.0, 0.0], [60.0, 40.0], [150.0, 0.0]]), start_heading=math.pi / 4, end_heading=-math.pi / 4
+    )
     fit = W.fit_rational(path)
     assert len(fit.spans) == 2
     assert fit.nurbs.degree == 3 and len(fit.nurbs.control_points) == 7

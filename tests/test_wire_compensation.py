@@ -18,15 +18,15 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.jobs import wire
-from planner.jobs.wire import _compensation as wc
 from planner.config import builtin_config_dir, load_config
-from planner.servos import SERVO_MODELS
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
+from planner.jobs import wire
+from planner.jobs.wire import _compensation as wc
 from planner.motion.kinematics import PlanarArm
 from planner.motion.servo_dynamics import servo_dynamics
 from planner.motion.trajectory import JointTrajectory
+from planner.servos import SERVO_MODELS
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
 # XM430-W350: 4.1 N·m stall at 12 V, P gain register 800 (KPP/128 PWM units per tick),
@@ -43,8 +43,7 @@ def plan():
 @pytest.fixture(scope="module")
 def plain():
     config = load_config(CONFIG)
-    return wire.plan_wire(dataclasses.replace(config, job=dataclasses.replace(config.job,
-                                                                              compensate_servo_load=False)))
+    return wire.plan_wire(dataclasses.replace(config, job=dataclasses.replace(config.job, compensate_servo_load=False)))
 
 
 def test_servo_model_from_the_datasheet():
@@ -73,8 +72,14 @@ def _energy(config, q, guess):
     """Elastic energy (N·mm) of the wire's equilibrium between the clamps at joint angles q."""
     left, right = config.arms
     a, b = _fk(left, q[:3]), _fk(right, q[3:])
-    w = gnb.solve(Pose(*a), Pose(b[0], b[1], b[2] - math.pi), config.wire.length, EI=config.wire.bending_stiffness,
-                  guess=guess, stability=False)
+    w = gnb.solve(
+        Pose(*a),
+        Pose(b[0], b[1], b[2] - math.pi),
+        config.wire.length,
+        EI=config.wire.bending_stiffness,
+        guess=guess,
+        stability=False,
+    )
     return w.elastic_energy
 
 
@@ -84,8 +89,12 @@ def test_commands_hold_the_arms_at_the_planned_angles(plan, which):
     assert all(not any((a.tool.x, a.tool.y, a.tool.heading)) for a in config.arms)  # what _fk covers
     st = plan.steps[which]
     h = 1e-5
-    grad = np.array([(_energy(config, st.q + h * e, st.shape) - _energy(config, st.q - h * e, st.shape)) / (2 * h)
-                     for e in np.eye(6)])  # N·mm/rad
+    grad = np.array(
+        [
+            (_energy(config, st.q + h * e, st.shape) - _energy(config, st.q - h * e, st.shape)) / (2 * h)
+            for e in np.eye(6)
+        ]
+    )  # N·mm/rad
     spring = KP * (st.command - st.q)  # N·m the servos add to hold the arms at q
     assert np.max(np.abs(spring)) > 0.02  # a load worth compensating
     assert spring - 1e-3 * grad == pytest.approx(np.zeros(6), abs=1e-6 * np.max(np.abs(spring)) + 1e-9)
@@ -119,8 +128,11 @@ def test_plan_reports_the_compensation(plan, plain):
     servo = plan.info["servo_compensation"]
     correction = max(float(np.max(np.abs(st.command - st.q))) for st in plan.steps)
     # the servos' lag b/kp and half the 10 ms streaming period
-    assert servo == {"compensated": True, "lead_s": pytest.approx(DAMPING / KP + 0.005, rel=1e-12),
-                     "max_correction_rad": pytest.approx(correction, rel=1e-12)}
+    assert servo == {
+        "compensated": True,
+        "lead_s": pytest.approx(DAMPING / KP + 0.005, rel=1e-12),
+        "max_correction_rad": pytest.approx(correction, rel=1e-12),
+    }
     facts = wire.summary(plan)["wire"]
     assert facts["servo_compensation"] is True
     assert facts["servo_correction_max_deg"] == pytest.approx(math.degrees(correction))
@@ -150,9 +162,9 @@ def test_hold_at_end_appends_samples_at_rest():
     traj = _ramp()
     held = wc.hold_at_end(traj, 0.0451)
     assert len(held) == len(traj) + 5
-    assert np.allclose(np.diff(held.t), 0.01) and held.t[:len(traj)] == pytest.approx(traj.t)
-    assert np.array_equal(held.q[len(traj):], np.repeat(traj.q[-1:], 5, axis=0))
-    assert np.all(held.qd[len(traj) - 1:] == 0) and np.all(held.qdd[len(traj) - 1:] == 0)
+    assert np.allclose(np.diff(held.t), 0.01) and held.t[: len(traj)] == pytest.approx(traj.t)
+    assert np.array_equal(held.q[len(traj) :], np.repeat(traj.q[-1:], 5, axis=0))
+    assert np.all(held.qd[len(traj) - 1 :] == 0) and np.all(held.qdd[len(traj) - 1 :] == 0)
     assert len(held.info["path_s"]) == len(held) and held.info["note"] == "x"
     assert len(wc.hold_at_end(traj, 0.05)) == len(traj) + 5  # whole periods: no extra sample
     assert len(wc.hold_at_end(traj, 0.0)) == len(traj)

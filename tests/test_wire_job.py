@@ -16,17 +16,17 @@ import re
 
 import numpy as np
 import pytest
+import rod_shooting
+import wire_reference as ref
 from hypothesis import given, settings
 from hypothesis import strategies as hst
 
-import rod_shooting
-import wire_reference as ref
 from planner import gnb
-from planner.jobs import wire
-from planner.jobs.wire import _plan as wire_plan
 from planner.config import builtin_config_dir, load_config, load_config_text
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Pose
+from planner.jobs import wire
+from planner.jobs.wire import _plan as wire_plan
 from planner.motion.kinematics import PlanarArm
 from planner.rod._costate_chart import costates_from_shape, integrate
 
@@ -103,8 +103,9 @@ def check_every_step(plan):
             hits = ref.segments_cross(wire_seg, ref.polyline(arm.joint_points(q)))
             hits[0 if side == 0 else -1, -1] = False
             assert not hits.any()
-        assert not ref.segments_cross(ref.polyline(left_arm.joint_points(ql)),
-                                      ref.polyline(right_arm.joint_points(qr))).any()
+        assert not ref.segments_cross(
+            ref.polyline(left_arm.joint_points(ql)), ref.polyline(right_arm.joint_points(qr))
+        ).any()
 
 
 def check_trajectory(plan):
@@ -186,8 +187,10 @@ def test_demo_trajectory(demo):
     # the demo's gripper speed cap binds, on the real grippers (so check_gripper_speed tests
     # something): the chords between steps over the time between them
     times = np.diff([st.time for st in plan.steps])
-    fastest = max(np.max(np.hypot(np.diff([p.x for p in poses]), np.diff([p.y for p in poses])) / times)
-                  for poses in ([st.left for st in plan.steps], [st.right for st in plan.steps]))
+    fastest = max(
+        np.max(np.hypot(np.diff([p.x for p in poses]), np.diff([p.y for p in poses])) / times)
+        for poses in ([st.left for st in plan.steps], [st.right for st in plan.steps])
+    )
     assert 0.99 * plan.config.job.max_gripper_speed < fastest
     # progress: (stage, fraction) with fractions in [0, 1], ending with done
     assert all(isinstance(s, str) and 0.0 <= f <= 1.0 for s, f in calls)
@@ -217,8 +220,9 @@ def test_straight_interpolation_through_a_fold_finds_a_detour(detour):
         a, b = left[k], right[k]
         end_theta = b.heading + 2 * math.pi * round((a.heading + turning - b.heading) / (2 * math.pi))
         try:
-            sol = rod_shooting.solve_clamped((a.x, a.y, a.heading), (b.x, b.y, b.heading), spec.length,
-                                             guess=guess, end_theta=end_theta, samples=401)
+            sol = rod_shooting.solve_clamped(
+                (a.x, a.y, a.heading), (b.x, b.y, b.heading), spec.length, guess=guess, end_theta=end_theta, samples=401
+            )
         except RuntimeError:
             lost = k
             break
@@ -244,26 +248,49 @@ def test_no_alternative_is_reported_with_the_step_and_reason():
         wire.plan_wire(cell([[0, 0, 100], [150, 0, -100]], [[0, 0, -100], [150, 0, 100]], steps=40, edits=[THIN]))
     msg = str(info.value)
     assert msg.startswith("no admissible wire motion: the straight interpolation of the gripper poses fails at step ")
-    assert "exceeds the yield strain 0.01" in msg and "the search in the wire's base costates found no alternative" in msg
+    assert (
+        "exceeds the yield strain 0.01" in msg and "the search in the wire's base costates found no alternative" in msg
+    )
     assert "the straight costate path:" in msg
 
 
-@pytest.mark.parametrize("start, goal, edits, pattern", [
-    # goal beyond the left arm's reach
-    ([[0, 0, 90], [150, 0, -90]], [[0, 300, 90], [150, 300, -90]], [],
-     r"^the goal state is not admissible: the left arm cannot hold its gripper there: .*out of reach"),
-    # the thick demo wire bent too sharply at the start
-    ([[0, 0, 30], [150, 0, -30]], None, [], r"^the start state is not admissible: bending strain 0.011\d* exceeds "
-                                            r"the yield strain 0.01 .*bent permanently"),
-    # the arch flip on a wider grip: the straight interpolation reaches a fold, no detour
-    ([[0, 0, 80], [200, 0, -80]], [[0, 0, -80], [200, 0, 80]], [THIN],
-     r"^no admissible wire motion: the straight interpolation of the gripper poses fails at step \d+ of 20: "
-     r"(the wire equilibrium is unstable|no wire equilibrium near the previous step's \(a fold: the wire would "
-     r"snap through\)).*found no alternative"),
-    # grippers farther apart than the wire is long
-    (None, [[0, 0, 90], [400, 0, -90]], [], r"^the goal state is not admissible: the grippers are 400.0 mm apart "
-                                            r"but the wire is 240 mm long"),
-])
+@pytest.mark.parametrize(
+    "start, goal, edits, pattern",
+    [
+        # goal beyond the left arm's reach
+        (
+            [[0, 0, 90], [150, 0, -90]],
+            [[0, 300, 90], [150, 300, -90]],
+            [],
+            r"^the goal state is not admissible: the left arm cannot hold its gripper there: .*out of reach",
+        ),
+        # the thick demo wire bent too sharply at the start
+        (
+            [[0, 0, 30], [150, 0, -30]],
+            None,
+            [],
+            r"^the start state is not admissible: bending strain 0.011\d* exceeds "
+            r"the yield strain 0.01 .*bent permanently",
+        ),
+        # the arch flip on a wider grip: the straight interpolation reaches a fold, no detour
+        (
+            [[0, 0, 80], [200, 0, -80]],
+            [[0, 0, -80], [200, 0, 80]],
+            [THIN],
+            r"^no admissible wire motion: the straight interpolation of the gripper poses fails at step \d+ of 20: "
+            r"(the wire equilibrium is unstable|no wire equilibrium near the previous step's \(a fold: the wire would "
+            r"snap through\)).*found no alternative",
+        ),
+        # grippers farther apart than the wire is long
+        (
+            None,
+            [[0, 0, 90], [400, 0, -90]],
+            [],
+            r"^the goal state is not admissible: the grippers are 400.0 mm apart "
+            r"but the wire is 240 mm long",
+        ),
+    ],
+)
 def test_bad_requests_fail_before_anything_is_written(tmp_path, start, goal, edits, pattern):
     config = cell(start, goal, steps=20, edits=edits)
     out = tmp_path / "plan"
@@ -283,8 +310,14 @@ def test_step_check_finds_self_crossings_like_the_reference(heading, crosses):
     # one full extra turn between clamps 30 mm apart: a loop, which crosses itself when the
     # clamps point along the chord
     c = wire_plan._Cell.from_config(cell(edits=[THIN]))
-    w = gnb.solve(Pose.from_degrees(0, 0, heading), Pose.from_degrees(30, 0, heading), 240.0, winding=1,
-                  radius=0.15, yield_strain=0.01)
+    w = gnb.solve(
+        Pose.from_degrees(0, 0, heading),
+        Pose.from_degrees(30, 0, heading),
+        240.0,
+        winding=1,
+        radius=0.15,
+        yield_strain=0.01,
+    )
     assert w.stable and w.elastic and w.total_turning == pytest.approx(2 * math.pi)
     assert ref.self_crosses(w.points) == crosses
     if crosses:
@@ -323,8 +356,9 @@ def _moved_cell(config, angle, dx, dy):
         return Pose(dx + co * p.x - si * p.y, dy + si * p.x + co * p.y, p.heading + angle)
 
     arms = tuple(dataclasses.replace(a, base=move(a.base)) for a in config.arms)
-    job = dataclasses.replace(config.job, start=tuple(map(move, config.job.start)),
-                              goal=tuple(map(move, config.job.goal)))
+    job = dataclasses.replace(
+        config.job, start=tuple(map(move, config.job.start)), goal=tuple(map(move, config.job.goal))
+    )
     return dataclasses.replace(config, arms=arms, job=job), move
 
 

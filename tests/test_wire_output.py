@@ -9,15 +9,24 @@ import json
 import numpy as np
 import pytest
 
-from planner.jobs import wire
 from planner.config import builtin_config_dir, load_config
+from planner.jobs import wire
 from planner.motion.trajectory import JointTrajectory
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
 # the keys planner.jobs.blade.summary shares with every job summary, and its per-joint entries
 COMMON = {"job", "cell", "duration_s", "samples", "rate_hz", "joints", "files"}
-JOINT = {"name", "peak_velocity_rad_s", "max_velocity_rad_s", "peak_acceleration_rad_s2", "max_acceleration_rad_s2",
-         "min_position_rad", "max_position_rad", "lower_limit_rad", "upper_limit_rad"}
+JOINT = {
+    "name",
+    "peak_velocity_rad_s",
+    "max_velocity_rad_s",
+    "peak_acceleration_rad_s2",
+    "max_acceleration_rad_s2",
+    "min_position_rad",
+    "max_position_rad",
+    "lower_limit_rad",
+    "upper_limit_rad",
+}
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +39,16 @@ def written(tmp_path_factory):
 def test_files_are_written(written):
     _, out, files = written
     names = {f.name for f in files}
-    assert names == {"trajectory.csv", "trajectory.json", "wire_shapes.csv", "grippers.csv", "shapes.png",
-                     "curvature.png", "joints.png", "summary.json"}
+    assert names == {
+        "trajectory.csv",
+        "trajectory.json",
+        "wire_shapes.csv",
+        "grippers.csv",
+        "shapes.png",
+        "curvature.png",
+        "joints.png",
+        "summary.json",
+    }
     for f in files:
         assert f.parent == out and f.stat().st_size > 0
     for png in ("shapes.png", "curvature.png", "joints.png"):
@@ -72,7 +89,12 @@ def test_summary_shape_and_numbers(written):
         assert entry["peak_velocity_rad_s"] == pytest.approx(np.max(np.abs(plan.trajectory.qd[:, j])))
         assert entry["peak_velocity_rad_s"] <= entry["max_velocity_rad_s"] == pytest.approx(spec.max_velocity)
         assert entry["peak_acceleration_rad_s2"] <= entry["max_acceleration_rad_s2"]
-        assert entry["lower_limit_rad"] <= entry["min_position_rad"] <= entry["max_position_rad"] <= entry["upper_limit_rad"]
+        assert (
+            entry["lower_limit_rad"]
+            <= entry["min_position_rad"]
+            <= entry["max_position_rad"]
+            <= entry["upper_limit_rad"]
+        )
     facts = s["wire"]
     assert facts["steps"] == plan.config.job.steps and facts["method"] == plan.method
     strains = [float(np.max(np.abs(st.shape.curvature))) * plan.config.wire.radius for st in plan.steps]
@@ -80,7 +102,8 @@ def test_summary_shape_and_numbers(written):
     assert facts["min_stability_margin"] > 0
     assert facts["servo_compensation"] is True and facts["servo_lead_ms"] > 0
     assert facts["servo_correction_max_deg"] == pytest.approx(
-        np.degrees(max(np.max(np.abs(st.command - st.q)) for st in plan.steps)))
+        np.degrees(max(np.max(np.abs(st.command - st.q)) for st in plan.steps))
+    )
     # elastic energy ½ EI ∫κ² ds, by the trapezoidal rule on the samples
     EI = plan.config.wire.bending_stiffness
     energies = [0.5 * EI * np.trapezoid(st.shape.curvature**2, st.shape.s) for st in plan.steps]

@@ -19,12 +19,12 @@ from planner.rod._costate_chart import costates_from_shape, integrate
 
 def _dop853(a, u_eval):
     """Dimensionless rod from the base (0, 0, 0) with costates a, by DOP853 at tight tolerance."""
+
     def rhs(u, z):
         x, y, th, mu = z
         return [math.cos(th), math.sin(th), mu, a[1] * math.sin(th) - a[2] * math.cos(th)]
 
-    sol = solve_ivp(rhs, (0.0, 1.0), [0.0, 0.0, 0.0, a[0]], method="DOP853", rtol=1e-12, atol=1e-13,
-                    t_eval=u_eval)
+    sol = solve_ivp(rhs, (0.0, 1.0), [0.0, 0.0, 0.0, a[0]], method="DOP853", rtol=1e-12, atol=1e-13, t_eval=u_eval)
     return sol.y
 
 
@@ -81,6 +81,7 @@ def _pendulum_mode(a1, periods):
     """Clamped-clamped buckled rod, ends aligned (heading 0 at both): θ'' = a2 sin θ with
     a2 < 0 is a pendulum; the rod closes (θ = 0, y = 0 at u = 1) after whole periods
     T = 4 K(k) / sqrt(-a2), k² = a1² / (-4 a2)."""
+
     def f(neg_a2):
         m = a1**2 / (4 * neg_a2)
         return periods * 4 * ellipk(m) / math.sqrt(neg_a2) - 1.0
@@ -102,14 +103,14 @@ def test_buckling_first_mode_stable_second_unstable():
 
 def test_segment_crossings():
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]], float)
-    assert wire_checks.self_crossing(square[:-1]) is None          # open U: no crossing
-    loop = np.array([[0, 0], [2, 0], [2, 1], [1, -1]], float)      # last segment cuts the first
+    assert wire_checks.self_crossing(square[:-1]) is None  # open U: no crossing
+    loop = np.array([[0, 0], [2, 0], [2, 1], [1, -1]], float)  # last segment cuts the first
     assert wire_checks.self_crossing(loop) == (0, 2)
     wire = np.array([[0, 0], [0, 1], [1, 2], [2, 1], [2, 0]], float)
-    left = np.array([[-1, -2], [0, -1], [0, 0]], float)            # last link along the wire's start
+    left = np.array([[-1, -2], [0, -1], [0, 0]], float)  # last link along the wire's start
     right = np.array([[3, -2], [2, -1], [2, 0]], float)
     assert wire_checks.wire_link_crossing(wire, [left, right]) is None
-    intruder = np.array([[3, -2], [-0.5, 0.5], [2, 0]], float)      # right arm's first link through the wire
+    intruder = np.array([[3, -2], [-0.5, 0.5], [2, 0]], float)  # right arm's first link through the wire
     assert wire_checks.wire_link_crossing(wire, [left, intruder]) == (0, 1, 0)
     assert wire_checks.arm_arm_crossing([left, right]) is None
     assert wire_checks.arm_arm_crossing([left, np.array([[1, -2], [-1, -0.5]], float)]) == (0, 0)

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from planner import gnb
-from planner.jobs import wire
-from planner.jobs.wire import _plan as wire_plan
 from planner.config import builtin_config_dir, load_config
 from planner.geometry import Curve, Pose
+from planner.jobs import wire
+from planner.jobs.wire import _plan as wire_plan
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +22,7 @@ def cell() -> wire_plan._Cell:
 
 def _solve(cell: wire_plan._Cell, start: Pose, end: Pose, **kwargs: object) -> gnb.GNBResult:
     spec = cell.wire
-    return gnb.solve(start, end, spec.length, EI=cell.EI, radius=spec.radius, yield_strain=spec.yield_strain,
-                     **kwargs)   # type: ignore[arg-type]
+    return gnb.solve(start, end, spec.length, EI=cell.EI, radius=spec.radius, yield_strain=spec.yield_strain, **kwargs)  # type: ignore[arg-type]
 
 
 def test_a_loop_free_to_slide_is_refused_as_not_verified_stable(cell: wire_plan._Cell) -> None:
@@ -33,8 +32,11 @@ def test_a_loop_free_to_slide_is_refused_as_not_verified_stable(cell: wire_plan.
     L = cell.wire.length
     w = _solve(cell, Pose(0, 0, 0), Pose(L / 1.1, 0, 0), winding=1)
     assert w.stability_verdict == "not verified stable"
-    with pytest.raises(wire.StepFailure, match=r"^step 3 of \d+: the wire equilibrium is not verified stable "
-                                               r"\(stability margin \S+ ± \S+: within its error estimate of zero"):
+    with pytest.raises(
+        wire.StepFailure,
+        match=r"^step 3 of \d+: the wire equilibrium is not verified stable "
+        r"\(stability margin \S+ ± \S+: within its error estimate of zero",
+    ):
         wire_plan._check_shape(cell, w, None, 3)
 
 
@@ -44,8 +46,11 @@ def test_an_unstable_step_is_refused_as_unstable(cell: wire_plan._Cell) -> None:
     bump = _solve(cell, Pose(0, 0, 0), Pose(L / 1.5, 0, 0))
     s_mode = _solve(cell, Pose(0, 0, 0), Pose(L / 1.5, 0, 0), guess=_s_curve(bump), elements=256)
     assert s_mode.stability_verdict == "unstable"
-    with pytest.raises(wire.StepFailure, match=r"^step 4 of \d+: the wire equilibrium is unstable \(stability "
-                                               r"margin -\S+ ± \S+: a conjugate point, it would snap\)"):
+    with pytest.raises(
+        wire.StepFailure,
+        match=r"^step 4 of \d+: the wire equilibrium is unstable \(stability "
+        r"margin -\S+ ± \S+: a conjugate point, it would snap\)",
+    ):
         wire_plan._check_shape(cell, s_mode, None, 4)
 
 

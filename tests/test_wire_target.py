@@ -14,11 +14,11 @@ import math
 
 import numpy as np
 import pytest
+import rod_shooting
+import wire_reference as ref
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import rod_shooting
-import wire_reference as ref
 from planner import cbs, gnb
 from planner.geometry import Curve, Pose
 from planner.jobs.wire._target import fit_target, write_fit
@@ -39,8 +39,9 @@ def cbs_fit(cbs_target):
 
 def moved(c: Curve, angle: float, dx: float, dy: float) -> Curve:
     co, si = math.cos(angle), math.sin(angle)
-    return Curve(s=c.s, x=dx + co * c.x - si * c.y, y=dy + si * c.x + co * c.y, heading=c.heading + angle,
-                 curvature=c.curvature)
+    return Curve(
+        s=c.s, x=dx + co * c.x - si * c.y, y=dy + si * c.x + co * c.y, heading=c.heading + angle, curvature=c.curvature
+    )
 
 
 def matched_sse(target: Curve, shape: Curve, samples: int = 201) -> float:
@@ -77,8 +78,7 @@ def test_a_shooting_equilibrium_is_recovered():
     # the target is the Kirchhoff rod integrated by DOP853 from chosen base costates
     # (EI = 1, L = 200: m0 = 3 / L, n = (-20, 10) / L²), not a GNB shape
     s = np.linspace(0.0, 200.0, 801)
-    sol = rod_shooting.integrate((5.0, -3.0, math.radians(60)), (3 / 200, -20 / 200**2, 10 / 200**2), 200.0,
-                                 dense_s=s)
+    sol = rod_shooting.integrate((5.0, -3.0, math.radians(60)), (3 / 200, -20 / 200**2, 10 / 200**2), 200.0, dense_s=s)
     x, y, th, m = sol.y[:4]
     target = Curve(s=s, x=x, y=y, heading=th, curvature=m)
     fit = fit_target(target)

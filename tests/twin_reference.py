@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 import rod_shooting as rs
 
 AREA_TIE = 1e-6
@@ -41,9 +40,9 @@ def _image(sol: rs.RodSolution, start, end, kind: str) -> tuple[np.ndarray, np.n
     P = np.vstack([sol.x, sol.y])
     S, M = np.array(start[:2], float)[:, None], 0.5 * (np.array(start[:2], float) + np.array(end[:2], float))[:, None]
     n0, n1 = np.array([sol.nx[0], sol.ny[0]]), np.array([sol.nx[-1], sol.ny[-1]])
-    if kind == "half turn":                 # r'(s) = 2M − r(L − s): m' = −m(L − s), n' = n(L − s)
+    if kind == "half turn":  # r'(s) = 2M − r(L − s): m' = −m(L − s), n' = n(L − s)
         return 2.0 * M - P[:, ::-1], np.array([-sol.m[-1], *n1])
-    if kind == "chord mirror":              # r' = mirror(r): m' = −m, n' = mirror(n)
+    if kind == "chord mirror":  # r' = mirror(r): m' = −m, n' = mirror(n)
         return S + chord_mirror @ (P - S), np.array([-sol.m[0], *(chord_mirror @ n0)])
     # bisector mirror, reversed: r'(s) = mirror(r(L − s)), m' = m(L − s), n' = −mirror(n(L − s))
     return M + bisector_mirror @ (P[:, ::-1] - M), np.array([sol.m[-1], *(-(bisector_mirror @ n1))])
@@ -54,14 +53,18 @@ def _heading_ok(sol: rs.RodSolution, start, end, kind: str, pinned: bool) -> boo
     turning."""
     chord = math.atan2(end[1] - start[1], end[0] - start[0])
     th0, th1 = sol.theta[0], sol.theta[-1]
-    first, turning = {"half turn": (th1, th0 - th1), "chord mirror": (2 * chord - th0, th0 - th1),
-                      "bisector mirror": (2 * chord - th1, th1 - th0)}[kind]
+    first, turning = {
+        "half turn": (th1, th0 - th1),
+        "chord mirror": (2 * chord - th0, th0 - th1),
+        "bisector mirror": (2 * chord - th1, th1 - th0),
+    }[kind]
     start_ok = abs(math.remainder(first - start[2], 2 * math.pi)) < 1e-7
     return start_ok and (pinned or abs(turning - (th1 - th0)) < 1e-7)
 
 
-def twins(sol: rs.RodSolution, start, end, length: float, end_theta: float, pinned: bool = False
-          ) -> list[rs.RodSolution]:
+def twins(
+    sol: rs.RodSolution, start, end, length: float, end_theta: float, pinned: bool = False
+) -> list[rs.RodSolution]:
     """``sol`` and its twins under the configuration's symmetries (each re-shot), first ``sol``.
     With a ``pinned`` end only the chord's mirror keeps the ends' kinds."""
     out = [sol]

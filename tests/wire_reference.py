@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 import rod_shooting
 
 
@@ -58,7 +57,6 @@ def shooting_check(w, EI, samples=401):
     start = (w.x[0], w.y[0], w.heading[0])
     end = (w.x[-1], w.y[-1], w.heading[-1])
     guess = (w.nodes[0, 3], w.nodes[0, 4], w.nodes[0, 5])  # M(0) = EI κ(0), force n(0) on [0, s]
-    ref = rod_shooting.solve_clamped(start, end, w.length, EI=EI, guess=guess, end_theta=w.heading[-1],
-                                     samples=samples)
+    ref = rod_shooting.solve_clamped(start, end, w.length, EI=EI, guess=guess, end_theta=w.heading[-1], samples=samples)
     x, y, _, _ = w.at(ref.s)
     return float(np.max(np.hypot(x - ref.x, y - ref.y))), ref

@@ -89,9 +89,22 @@ def _energy(kappa: FloatArray, lengths: FloatArray) -> float:
 
 
 @numba.njit(cache=True)
-def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scale: float, lift: FloatArray,
-                   a_sp: FloatArray, b_sp: FloatArray, bc_rows: np.ndarray, bc_cols: np.ndarray,
-                   end_target: FloatArray, start_shear: bool, end_shear: bool, end_vals: FloatArray):
+def _newton_system(
+    x: FloatArray,
+    points: FloatArray,
+    q: int,
+    closed: bool,
+    scale: float,
+    lift: FloatArray,
+    a_sp: FloatArray,
+    b_sp: FloatArray,
+    bc_rows: np.ndarray,
+    bc_cols: np.ndarray,
+    end_target: FloatArray,
+    start_shear: bool,
+    end_shear: bool,
+    end_vals: FloatArray,
+):
     """Residual F, Jacobian values (in :func:`_pattern`'s order) and the points of the current
     iterate ``x`` (see :func:`fit`; ``q`` = 4 with elastic supports, whose ``a_sp``/``b_sp``
     weigh the support rows). Returns (ok, F, values, points, max |F|); ok is False when some
@@ -105,7 +118,7 @@ def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scal
     n = points.shape[0]
     nspan = n if closed else n - 1
     size = x.shape[0]
-    phi, kap, L = x[0::q], x[1::q], x[q - 1::q]
+    phi, kap, L = x[0::q], x[1::q], x[q - 1 :: q]
     pts = points.copy()
     if springs:
         for i in range(n):
@@ -118,7 +131,7 @@ def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scal
     for j in range(nspan):
         k = (j + 1) % n
         phase = abs(kap[j]) * L[j] + abs(kap[k] - kap[j]) * L[j]
-        if not phase <= _MAX_SPAN_PHASE:               # too much, or not finite
+        if not phase <= _MAX_SPAN_PHASE:  # too much, or not finite
             return False, F, v, pts, math.inf
         max_phase = max(max_phase, phase)
     panels = max(1, int(math.ceil(max_phase / _PANEL_PHASE)))
@@ -147,9 +160,21 @@ def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scal
         F[r1 + 1] = (Lj * S0 - (pts[k, 1] - pts[j, 1])) / scale
         F[r1 + 2] = phi[j] + Lj * (k0 + k1) / 2 - phi[k] - lift[j]
         Ls = Lj / scale
-        vals = (-Ls * S0, -Ls * Lj * (S1 - S2 / 2), -Ls * Lj * S2 / 2, (C0 - Lj * (k0 * S1 + dk * S2 / 2)) / scale,
-                Ls * C0, Ls * Lj * (C1 - C2 / 2), Ls * Lj * C2 / 2, (S0 + Lj * (k0 * C1 + dk * C2 / 2)) / scale,
-                1.0, Lj / 2, Lj / 2, (k0 + k1) / 2, -1.0)
+        vals = (
+            -Ls * S0,
+            -Ls * Lj * (S1 - S2 / 2),
+            -Ls * Lj * S2 / 2,
+            (C0 - Lj * (k0 * S1 + dk * S2 / 2)) / scale,
+            Ls * C0,
+            Ls * Lj * (C1 - C2 / 2),
+            Ls * Lj * C2 / 2,
+            (S0 + Lj * (k0 * C1 + dk * C2 / 2)) / scale,
+            1.0,
+            Lj / 2,
+            Lj / 2,
+            (k0 + k1) / 2,
+            -1.0,
+        )
         for e in range(13):
             v[e * nspan + j] = vals[e]
         if springs:
@@ -158,11 +183,23 @@ def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scal
             jump[k] -= Q
             ui, un = x[q * j + 2], x[q * k + 2]
             si, ci, sx, cx = math.sin(phi[j]), math.cos(phi[j]), math.sin(phi[k]), math.cos(phi[k])
-            v[j] -= ui * ci / scale                   # d P_j / d phi_j
+            v[j] -= ui * ci / scale  # d P_j / d phi_j
             v[4 * nspan + j] -= ui * si / scale
             g0, g1 = a_sp[j] * scale**2 / Lj, a_sp[k] * scale**2 / Lj
-            more = (-si / scale, un * cx / scale, sx / scale, ci / scale, un * sx / scale, -cx / scale,
-                    g0, -g0, -g0 * Q, -g1, g1, g1 * Q)
+            more = (
+                -si / scale,
+                un * cx / scale,
+                sx / scale,
+                ci / scale,
+                un * sx / scale,
+                -cx / scale,
+                g0,
+                -g0,
+                -g0 * Q,
+                -g1,
+                g1,
+                g1 * Q,
+            )
             for e in range(12):
                 v[(13 + e) * nspan + j] = more[e]
     tail = 13 * nspan
@@ -186,10 +223,21 @@ def _newton_system(x: FloatArray, points: FloatArray, q: int, closed: bool, scal
     return True, F, v, pts, residual
 
 
-def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: FloatArray, *,
-        closed: bool, start: str = "clamped", end: str = "clamped",
-        turning: int = 0, stiffness: FloatArray | None = None, offsets0: FloatArray | None = None,
-        tol: float = 1e-11, max_iter: int = 30) -> ClothoidSpline:
+def fit(
+    points: FloatArray,
+    phi0: FloatArray,
+    kappa0: FloatArray,
+    lengths0: FloatArray,
+    *,
+    closed: bool,
+    start: str = "clamped",
+    end: str = "clamped",
+    turning: int = 0,
+    stiffness: FloatArray | None = None,
+    offsets0: FloatArray | None = None,
+    tol: float = 1e-11,
+    max_iter: int = 30,
+) -> ClothoidSpline:
     """Newton solve of the G2 clothoid spline from an initial guess (a converged CBS).
 
     ``phi0`` (n,) unwrapped headings at the points (for clamped ends ``phi0[0]`` and
@@ -206,7 +254,7 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
     an open end) - the limit of the CBS spring support (seed eq. 11 with P = -k W).
     """
     springs = stiffness is not None
-    q = 4 if springs else 3                       # unknowns per point: phi, kappa, [u], L
+    q = 4 if springs else 3  # unknowns per point: phi, kappa, [u], L
     n = len(points)
     nspan = n if closed else n - 1
     points = np.ascontiguousarray(points, dtype=float)
@@ -232,27 +280,47 @@ def fit(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: Floa
     pat = _pattern(n, closed, start, end, springs)
     residual = math.inf
     for it in range(1, max_iter + 1):
-        ok, F, v, pts, residual_now = _newton_system(x, points, q, closed, scale, lift, *weights, pat.bc_rows,
-                                                     pat.bc_cols, end_target, start == "zero_shear",
-                                                     end == "zero_shear", pat.end_vals)
+        ok, F, v, pts, residual_now = _newton_system(
+            x,
+            points,
+            q,
+            closed,
+            scale,
+            lift,
+            *weights,
+            pat.bc_rows,
+            pat.bc_cols,
+            end_target,
+            start == "zero_shear",
+            end == "zero_shear",
+            pat.end_vals,
+        )
         if not ok:
-            raise ConvergenceError(f"clothoid-spline Newton diverged (a span would turn by more than "
-                                   f"{_MAX_SPAN_PHASE:g} rad)", iterations=it - 1, residual=residual)
+            raise ConvergenceError(
+                f"clothoid-spline Newton diverged (a span would turn by more than {_MAX_SPAN_PHASE:g} rad)",
+                iterations=it - 1,
+                residual=residual,
+            )
         residual = residual_now
         if residual < tol:
-            return ClothoidSpline(pts if springs else points, x[0::q].copy(), x[1::q].copy(),
-                                  x[q - 1::q].copy(), closed, it - 1, residual,
-                                  x[2::q].copy() if springs else None)
+            return ClothoidSpline(
+                pts if springs else points,
+                x[0::q].copy(),
+                x[1::q].copy(),
+                x[q - 1 :: q].copy(),
+                closed,
+                it - 1,
+                residual,
+                x[2::q].copy() if springs else None,
+            )
         if closed:
             A = scipy.sparse.csc_matrix((v, (pat.rows, pat.cols)), shape=(size, size))
             moved = _apply_step(x, scipy.sparse.linalg.spsolve(A, F), q)
         else:
             moved = _band_step(pat.rows, pat.cols, v, F, x, q)
         if not moved:
-            raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it,
-                                   residual=residual)
-    raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter,
-                           residual=residual)
+            raise ConvergenceError("clothoid-spline Newton step is singular", iterations=it, residual=residual)
+    raise ConvergenceError("clothoid-spline Newton did not converge", iterations=max_iter, residual=residual)
 
 
 @dataclass(frozen=True)
@@ -261,9 +329,9 @@ class _Pattern:
 
     rows: np.ndarray
     cols: np.ndarray
-    bc_rows: np.ndarray      # the open ends' boundary rows (none when closed) ...
-    bc_cols: np.ndarray      # ... and the column each of them fixes
-    end_vals: np.ndarray     # Jacobian values of the boundary rows, after the span values
+    bc_rows: np.ndarray  # the open ends' boundary rows (none when closed) ...
+    bc_cols: np.ndarray  # ... and the column each of them fixes
+    end_vals: np.ndarray  # Jacobian values of the boundary rows, after the span values
 
 
 @functools.lru_cache(maxsize=32)
@@ -288,7 +356,7 @@ def _pattern(n: int, closed: bool, start: str, end: str, springs: bool) -> _Patt
     rs = None
     if springs:
         i_pt = np.arange(n)
-        rs = off + q * i_pt                       # support row of each point
+        rs = off + q * i_pt  # support row of each point
         cu, cun = q * i_pt + 2, (q * nxt + 2) % size
         rsj, rsn = rs[j], rs[nxt]
         # x/y rows: position offsets of both ends; support rows: Q of each span, u
@@ -307,7 +375,7 @@ def _pattern(n: int, closed: bool, start: str, end: str, springs: bool) -> _Patt
     r = np.concatenate(rows)
     c = np.concatenate(cols)
     if not closed:
-        assert (r - c).max() <= banded.KL and (c - r).max() <= banded.KU   # the compiled band LU's width
+        assert (r - c).max() <= banded.KL and (c - r).max() <= banded.KU  # the compiled band LU's width
     values = np.concatenate(end_vals) if end_vals else np.zeros(0)
     for a in (r, c, bc_rows, bc_cols, values):
         a.setflags(write=False)
@@ -315,8 +383,15 @@ def _pattern(n: int, closed: bool, start: str, end: str, springs: bool) -> _Patt
 
 
 @numba.njit(cache=True)
-def _start(points: FloatArray, phi0: FloatArray, kappa0: FloatArray, lengths0: FloatArray, offsets0: FloatArray,
-           q: int, closed: bool) -> tuple[FloatArray, float]:
+def _start(
+    points: FloatArray,
+    phi0: FloatArray,
+    kappa0: FloatArray,
+    lengths0: FloatArray,
+    offsets0: FloatArray,
+    q: int,
+    closed: bool,
+) -> tuple[FloatArray, float]:
     """Newton's starting vector, unknowns per point (phi, kappa, [u,] L), and the longest chord."""
     n = points.shape[0]
     nspan = n if closed else n - 1
@@ -384,8 +459,7 @@ def sample(spline: ClothoidSpline, max_turn: float = math.pi / 90) -> tuple[Floa
     within a step, so the rule's error is about d^6 / 2e6 of the step (1e-15 at the default
     2 deg); each span restarts from its exact real point.
     """
-    return _sample(np.ascontiguousarray(spline.points, dtype=float), spline.phi, spline.kappa, spline.lengths,
-                   max_turn)
+    return _sample(np.ascontiguousarray(spline.points, dtype=float), spline.phi, spline.kappa, spline.lengths, max_turn)
 
 
 @numba.njit(cache=True)
@@ -403,14 +477,14 @@ def _sample(points: FloatArray, phi: FloatArray, kap: FloatArray, L: FloatArray,
     s, x, y = np.empty(total + 1), np.empty(total + 1), np.empty(total + 1)
     heading, curvature = np.empty(total + 1), np.empty(total + 1)
     s[0], x[0], y[0], heading[0], curvature[0] = 0.0, points[0, 0], points[0, 1], phi[0], kap[0]
-    cx = cy = 0.0                                   # running sum of the steps (all spans)
-    S = 0.0                                         # arc length at the span's start
+    cx = cy = 0.0  # running sum of the steps (all spans)
+    S = 0.0  # arc length at the span's start
     for j in range(nspan):
         k = (j + 1) % n
         k0, k1 = kap[j], kap[k]
         h = L[j] / m[j]
         dk_ds = (k1 - k0) / L[j]
-        bx, by = cx, cy                             # the running sum at the span's real point
+        bx, by = cx, cy  # the running sum at the span's real point
         for i in range(m[j]):
             sa = i * h
             sc = ss = 0.0
@@ -428,7 +502,7 @@ def _sample(points: FloatArray, phi: FloatArray, kap: FloatArray, L: FloatArray,
             s[e] = S + sb
             heading[e] = phi[j] + k0 * sb + dk_ds * sb * sb / 2
             curvature[e] = k0 + dk_ds * sb
-        e = first[j + 1]                            # the span's end is the next real point, exactly
+        e = first[j + 1]  # the span's end is the next real point, exactly
         x[e], y[e] = points[k, 0], points[k, 1]
         S += L[j]
         s[e] = S

@@ -67,7 +67,9 @@ def guess_tangents(xy: FloatArray, closed: bool, h0: float, h1: float) -> FloatA
             head[i] = ang[i - 1] + turn(tx[i - 1], ty[i - 1], tx[i], ty[i]) * d[i - 1] / (d[i - 1] + d[i])
         head[0] = ang[0] - turn(tx[0], ty[0], tx[1], ty[1]) * d[0] / (d[0] + d[1])
         last = nseg - 1
-        head[n - 1] = ang[last] + turn(tx[last - 1], ty[last - 1], tx[last], ty[last]) * d[last] / (d[last - 1] + d[last])
+        head[n - 1] = ang[last] + turn(tx[last - 1], ty[last - 1], tx[last], ty[last]) * d[last] / (
+            d[last - 1] + d[last]
+        )
     else:
         head[0] = head[1] = ang[0]
     if not math.isnan(h0):
@@ -77,17 +79,25 @@ def guess_tangents(xy: FloatArray, closed: bool, h0: float, h1: float) -> FloatA
     return head
 
 
-def initial_polygon(xy: FloatArray, closed: bool, h0: float | None, h1: float | None,
-                    theta_max: float, per_span: int | None) -> Polygon:
+def initial_polygon(
+    xy: FloatArray, closed: bool, h0: float | None, h1: float | None, theta_max: float, per_span: int | None
+) -> Polygon:
     """Real points plus imaginary points on the smooth guess (see module doc)."""
-    verts, real = _place(np.ascontiguousarray(xy, dtype=float), closed, math.nan if h0 is None else h0,
-                         math.nan if h1 is None else h1, theta_max, -1 if per_span is None else per_span)
+    verts, real = _place(
+        np.ascontiguousarray(xy, dtype=float),
+        closed,
+        math.nan if h0 is None else h0,
+        math.nan if h1 is None else h1,
+        theta_max,
+        -1 if per_span is None else per_span,
+    )
     return Polygon(verts, real, closed)
 
 
 @numba.njit(cache=True)
-def _place(xy: FloatArray, closed: bool, h0: float, h1: float, theta_max: float,
-           per_span: int) -> tuple[FloatArray, np.ndarray]:
+def _place(
+    xy: FloatArray, closed: bool, h0: float, h1: float, theta_max: float, per_span: int
+) -> tuple[FloatArray, np.ndarray]:
     """Vertices and real mask of the starting polygon (``per_span`` < 0: count from the guess)."""
     n = xy.shape[0]
     head = guess_tangents(xy, closed, h0, h1)
@@ -118,7 +128,7 @@ def _place(xy: FloatArray, closed: bool, h0: float, h1: float, theta_max: float,
     v = 0
     for j in range(nspan):
         k = (j + 1) % n
-        m = count[j] + 1                            # steps of the guess per span
+        m = count[j] + 1  # steps of the guess per span
         verts[v, 0], verts[v, 1] = xy[j, 0], xy[j, 1]
         real[v] = True
         # positions of the guess with unit speed, t = 0 .. tb (complex: x + i y)
@@ -140,7 +150,7 @@ def _place(xy: FloatArray, closed: bool, h0: float, h1: float, theta_max: float,
         chx, chy = xy[k, 0] - xy[j, 0], xy[k, 1] - xy[j, 1]
         den = cx * cx + cy * cy
         rx, ry = (chx * cx + chy * cy) / den, (chy * cx - chx * cy) / den
-        for step in range(m - 1):                  # every step's end but the last (the next real point)
+        for step in range(m - 1):  # every step's end but the last (the next real point)
             v += 1
             verts[v, 0] = xy[j, 0] + rx * ux[step] - ry * uy[step]
             verts[v, 1] = xy[j, 1] + rx * uy[step] + ry * ux[step]

@@ -36,18 +36,28 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import ClassVar, Sequence
+from typing import ClassVar
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner import validate
 from planner.cbs import _clothoid as cbs_clothoid
 from planner.cbs._initial_placement import initial_polygon
-from planner.cbs._tmm import (END_CONDITIONS, EndSpec, Polygon, StepResult, chord_extent, linear_step, real_indices,
-                      vertex_normals, wrap)
-from planner import validate
+from planner.cbs._tmm import (
+    END_CONDITIONS,
+    EndSpec,
+    Polygon,
+    StepResult,
+    chord_extent,
+    linear_step,
+    real_indices,
+    vertex_normals,
+    wrap,
+)
 from planner.errors import ConvergenceError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.types import FloatArray
@@ -59,8 +69,8 @@ _DEFAULT_TOL = {"clothoid": 1e-3, "cbs": 1e-10}
 #: Bounds of ``max_iter`` and of the polygon size ``max_points``.
 MAX_ITERATIONS = 100_000
 MAX_POINTS = 10_000_000
-_MAX_PIECES = 4              # a section is split into at most this many parts per iteration
-_MAX_ROTATION = 0.25         # rad, trust region of one move (see _assess)
+_MAX_PIECES = 4  # a section is split into at most this many parts per iteration
+_MAX_ROTATION = 0.25  # rad, trust region of one move (see _assess)
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 _GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
 
@@ -144,8 +154,10 @@ def solve(
     else:
         conds = (_condition("start", start_condition, h0), _condition("end", end_condition, h1))
         if n == 2 and conds == ("zero_shear", "zero_shear"):
-            raise InputError("zero_shear at both ends of a single span leaves the curvature undetermined; "
-                             "give a heading or use 'natural' at one end")
+            raise InputError(
+                "zero_shear at both ends of a single span leaves the curvature undetermined; "
+                "give a heading or use 'natural' at one end"
+            )
         ends = EndSpec(conds[0], conds[1], h0, h1)
     validate.choice("finish", finish, FINISHES)
     theta_max = validate.number("theta_max", theta_max, positive=True, high=math.pi / 2, kind="angle")
@@ -156,20 +168,36 @@ def solve(
         imaginary_per_span = validate.integer("imaginary_per_span", imaginary_per_span, low=0, high=MAX_POINTS)
     k = _stiffness(stiffness, n)
     nspan = n if closed else n - 1
-    max_points = (max(20_000, 400 * nspan) if max_points is None
-                  else validate.integer("max_points", max_points, low=2, high=MAX_POINTS))
+    max_points = (
+        max(20_000, 400 * nspan)
+        if max_points is None
+        else validate.integer("max_points", max_points, low=2, high=MAX_POINTS)
+    )
     if not isinstance(label, str):
         raise InputTypeError(f"label must be a string, got {label!r}")
 
     scale, total = chord_extent(xy, closed)
-    start = initial_polygon(xy, closed, h0 if conds[0] == "clamped" else None,
-                            h1 if conds[1] == "clamped" else None, theta_max, imaginary_per_span)
+    start = initial_polygon(
+        xy,
+        closed,
+        h0 if conds[0] == "clamped" else None,
+        h1 if conds[1] == "clamped" else None,
+        theta_max,
+        imaginary_per_span,
+    )
     springs = stiffness is not None and not np.isinf(k).all()
-    poly, step, iterations, max_w = _iterate(start, ends, k, springs, theta_max, tol * scale, max_iter, max_points,
-                                             runaway=10.0 * total)
+    poly, step, iterations, max_w = _iterate(
+        start, ends, k, springs, theta_max, tol * scale, max_iter, max_points, runaway=10.0 * total
+    )
     cbs_curve = _cbs_samples(poly, step, h0 if conds[0] == "clamped" else None)
-    report = dict(iterations=iterations, imaginary_points=len(poly.real) - int(poly.real.sum()),
-                  max_w=max_w, start_condition=conds[0], end_condition=conds[1], finish=finish)
+    report = dict(
+        iterations=iterations,
+        imaginary_points=len(poly.real) - int(poly.real.sum()),
+        max_w=max_w,
+        start_condition=conds[0],
+        end_condition=conds[1],
+        finish=finish,
+    )
     if finish == "cbs":
         s, x, y, heading, kappa, ridx = cbs_curve
         report["fitted_points"] = poly.xy[poly.real]
@@ -179,13 +207,29 @@ def solve(
         spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed, xy, k if springs else None)
         s, x, y, heading, kappa, ridx = cbs_clothoid.sample(spline, max_turn)
         ridx = ridx[:n]
-        report["fitted_points"] = spline.points          # a new array (the real vertices or the fit's)
+        report["fitted_points"] = spline.points  # a new array (the real vertices or the fit's)
         energy = spline.bending_energy
-        info = dict(report, bending_energy=energy, newton_iterations=spline.iterations,
-                    newton_residual=spline.residual, cbs_bending_energy=_energy(cbs_curve[0], cbs_curve[4]),
-                    cbs_length=float(cbs_curve[0][-1]))
-    return CBSResult(s=s, x=x, y=y, heading=heading, curvature=kappa, closed=closed, label=label,
-                     info=info, real_indices=np.asarray(ridx), bending_energy=energy, **report)
+        info = dict(
+            report,
+            bending_energy=energy,
+            newton_iterations=spline.iterations,
+            newton_residual=spline.residual,
+            cbs_bending_energy=_energy(cbs_curve[0], cbs_curve[4]),
+            cbs_length=float(cbs_curve[0][-1]),
+        )
+    return CBSResult(
+        s=s,
+        x=x,
+        y=y,
+        heading=heading,
+        curvature=kappa,
+        closed=closed,
+        label=label,
+        info=info,
+        real_indices=np.asarray(ridx),
+        bending_energy=energy,
+        **report,
+    )
 
 
 def _parse_points(points, start_heading, end_heading, closed):
@@ -245,26 +289,34 @@ def _iterate(poly: Polygon, ends, k, springs_on: bool, theta_max, tol, max_iter,
     for it in range(max_iter + 1):
         try:
             # numpy arithmetic of the spring system may overflow: the checks below catch it
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore") if springs_on \
-                    else contextlib.nullcontext():
+            with (
+                np.errstate(divide="ignore", invalid="ignore", over="ignore")
+                if springs_on
+                else contextlib.nullcontext()
+            ):
                 step = linear_step(poly, ends, k, offset, fixed=not springs_on)
         except np.linalg.LinAlgError as exc:
-            raise ConvergenceError(f"CBS linear system became singular ({exc})", iterations=it,
-                                   residual=residual) from None
+            raise ConvergenceError(
+                f"CBS linear system became singular ({exc})", iterations=it, residual=residual
+            ) from None
         movable = ~poly.real
         if springs_on:
             movable[np.flatnonzero(poly.real)[springs]] = True
         biggest, residual, finite, gamma, pieces, added = _assess(
-            step.W, movable, step.theta_start, step.theta_end, step.length, poly.closed, theta_max)
+            step.W, movable, step.theta_start, step.theta_end, step.length, poly.closed, theta_max
+        )
         if biggest > runaway:
-            raise ConvergenceError("CBS iteration is running away (a move exceeds 10x the polygon length)",
-                                   iterations=it, residual=biggest)
+            raise ConvergenceError(
+                "CBS iteration is running away (a move exceeds 10x the polygon length)", iterations=it, residual=biggest
+            )
         if not finite:
             break
         if len(poly.xy) + added > max_points:
-            raise ConvergenceError(f"CBS needs more than max_points={max_points} control points "
-                                   f"(has {len(poly.xy)}, wants {added} more)",
-                                   iterations=it, residual=residual)
+            raise ConvergenceError(
+                f"CBS needs more than max_points={max_points} control points (has {len(poly.xy)}, wants {added} more)",
+                iterations=it,
+                residual=residual,
+            )
         if residual < tol and added == 0:
             return poly, step, it, residual
         if it == max_iter:
@@ -272,13 +324,21 @@ def _iterate(poly: Polygon, ends, k, springs_on: bool, theta_max, tol, max_iter,
         poly = _advance(poly, step, movable, pieces, gamma)
         if springs_on:
             offset = _spring_offsets(poly, measured)
-    raise ConvergenceError("CBS iteration did not converge (max |W| above tolerance)",
-                           iterations=min(it, max_iter), residual=residual)
+    raise ConvergenceError(
+        "CBS iteration did not converge (max |W| above tolerance)", iterations=min(it, max_iter), residual=residual
+    )
 
 
 @numba.njit(cache=True)
-def _assess(W: FloatArray, movable: np.ndarray, theta_start: FloatArray, theta_end: FloatArray,
-            length: FloatArray, closed: bool, theta_max: float):
+def _assess(
+    W: FloatArray,
+    movable: np.ndarray,
+    theta_start: FloatArray,
+    theta_end: FloatArray,
+    length: FloatArray,
+    closed: bool,
+    theta_max: float,
+):
     """One step's verdict: max |W| over all vertices and over the movable ones (NaN if any is
     NaN), whether those and the section end angles are finite, the damping factor gamma, the
     number of parts each section is to be cut into and the number of points that adds.
@@ -319,8 +379,7 @@ def _assess(W: FloatArray, movable: np.ndarray, theta_start: FloatArray, theta_e
     return biggest, residual, True, gamma, pieces, added
 
 
-def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.ndarray,
-             gamma: float = 1.0) -> Polygon:
+def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.ndarray, gamma: float = 1.0) -> Polygon:
     """Move the movable vertices by gamma * W along their normals and split sections.
 
     Section m is cut into ``pieces[m]`` equal parts by new imaginary points placed on its
@@ -338,10 +397,10 @@ def _advance(poly: Polygon, step: StepResult, movable: np.ndarray, pieces: np.nd
         first = np.concatenate(([0], np.cumsum(q - 1)))[:-1]
         frac = (np.arange(len(sec)) - np.repeat(first, q - 1) + 1) / np.repeat(q, q - 1)
         seg = poly.sections[sec]
-        l = step.length[sec]
-        x = frac * l
+        ell = step.length[sec]
+        x = frac * ell
         W = gamma * (step.W[sec] + step.theta_start[sec] * x + step.M[sec] * x**2 / 2 + step.Q[sec] * x**3 / 6)
-        new = poly.xy[sec] + seg * frac[:, None] + (W / l)[:, None] * np.column_stack([-seg[:, 1], seg[:, 0]])
+        new = poly.xy[sec] + seg * frac[:, None] + (W / ell)[:, None] * np.column_stack([-seg[:, 1], seg[:, 0]])
         xy = np.insert(xy, sec + 1, new, axis=0)
         real = np.insert(real, sec + 1, False)
     return Polygon(xy, real, poly.closed)
@@ -369,13 +428,33 @@ def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
     curvature ``W''/(1+W'^2)^1.5``, about that of the circle through three vertices), at a
     pointwise curvature error about twice the raw M's.
     """
-    return _cbs_arrays(poly.xy, poly.real, step.length, step.M, step.theta_start, step.theta_out, step.theta_end,
-                       step.direction, poly.closed, math.nan if h0 is None else h0)
+    return _cbs_arrays(
+        poly.xy,
+        poly.real,
+        step.length,
+        step.M,
+        step.theta_start,
+        step.theta_out,
+        step.theta_end,
+        step.direction,
+        poly.closed,
+        math.nan if h0 is None else h0,
+    )
 
 
 @numba.njit(cache=True)
-def _cbs_arrays(xy: FloatArray, real: np.ndarray, length: FloatArray, M: FloatArray, theta_start: FloatArray,
-                theta_out: FloatArray, theta_end: FloatArray, direction: FloatArray, closed: bool, h0: float):
+def _cbs_arrays(
+    xy: FloatArray,
+    real: np.ndarray,
+    length: FloatArray,
+    M: FloatArray,
+    theta_start: FloatArray,
+    theta_out: FloatArray,
+    theta_end: FloatArray,
+    direction: FloatArray,
+    closed: bool,
+    h0: float,
+):
     """s, x, y, heading (unwrapped; the turn nearest ``h0`` at the start unless that is NaN),
     curvature at the vertices and the real vertices' indices (see :func:`_cbs_samples`; the
     closing vertex of a closed polygon repeated)."""
@@ -385,15 +464,15 @@ def _cbs_arrays(xy: FloatArray, real: np.ndarray, length: FloatArray, M: FloatAr
     s = np.empty(nsec + 1)
     s[0] = 0.0
     for m in range(nsec):
-        l = length[m]
-        dM = (M[(m + 1) % P] - M[m]) / (2 * l)
+        ell = length[m]
+        dM = (M[(m + 1) % P] - M[m]) / (2 * ell)
         acc = 0.0
         for g in range(4):
-            xq = l * _GX[g]
+            xq = ell * _GX[g]
             th = theta_start[m] + M[m] * xq + dM * xq**2
             acc += math.sqrt(1 + th * th) * _GW[g]
-        arc = acc * l
-        ratio[m] = l / arc
+        arc = acc * ell
+        ratio[m] = ell / arc
         s[m + 1] = s[m] + arc
     kap = np.empty(nsec + 1)
     for v in range(P):
@@ -410,7 +489,7 @@ def _cbs_arrays(xy: FloatArray, real: np.ndarray, length: FloatArray, M: FloatAr
         kap[nsec] = kap[0]
     head = np.empty(nsec + 1)
     head[0] = prev = direction[0] + theta_out[0]
-    turned = 0.0                                    # unwrap: the wrapped changes summed
+    turned = 0.0  # unwrap: the wrapped changes summed
     for v in range(1, nsec + 1):
         here = direction[v] + theta_out[v] if v < nsec else direction[nsec - 1] + theta_end[nsec - 1]
         turned += wrap(here - prev)
@@ -426,8 +505,9 @@ def _cbs_arrays(xy: FloatArray, real: np.ndarray, length: FloatArray, M: FloatAr
     return s, x, y, head, kap, real_indices(real[:P])
 
 
-def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measured: FloatArray,
-                    k: FloatArray | None) -> cbs_clothoid.ClothoidSpline:
+def _clothoid_limit(
+    poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measured: FloatArray, k: FloatArray | None
+) -> cbs_clothoid.ClothoidSpline:
     """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid; with
     elastic supports, stiffness ``k`` not None, the real points' normal offsets are unknowns too)."""
     s, _, _, heading, kappa, ridx = cbs_curve
@@ -444,8 +524,9 @@ def _clothoid_limit(poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measu
         springs = dict(stiffness=k, offsets0=np.einsum("ij,ij->i", pts - measured, normal))
         pts = measured
     kappa0, lengths0 = _span_line_kappa(s, kappa, ridx, closed)
-    return cbs_clothoid.fit(pts, phi0, kappa0, lengths0, closed=closed, start=conds[0], end=conds[1],
-                            turning=turning, **springs)
+    return cbs_clothoid.fit(
+        pts, phi0, kappa0, lengths0, closed=closed, start=conds[0], end=conds[1], turning=turning, **springs
+    )
 
 
 @numba.njit(cache=True)
@@ -459,8 +540,8 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, ridx: np.ndarray, closed:
     real point the two adjacent spans' values are averaged.
     """
     nspan = len(ridx) if closed else len(ridx) - 1
-    bounds = np.empty(nspan + 1, dtype=np.int64)    # span j: samples bounds[j] .. bounds[j + 1]
-    bounds[:len(ridx)] = ridx
+    bounds = np.empty(nspan + 1, dtype=np.int64)  # span j: samples bounds[j] .. bounds[j + 1]
+    bounds[: len(ridx)] = ridx
     bounds[nspan] = len(s) - 1 if closed else ridx[nspan]
     lengths = np.empty(nspan)
     k_start = np.empty(nspan)
@@ -468,7 +549,7 @@ def _span_line_kappa(s: FloatArray, kappa: FloatArray, ridx: np.ndarray, closed:
     for j in range(nspan):
         base = s[bounds[j]]
         S0 = S1 = S2 = T0 = T1 = 0.0
-        for m in range(bounds[j], bounds[j + 1]):   # the span's sections, trapezoid weights
+        for m in range(bounds[j], bounds[j + 1]):  # the span's sections, trapezoid weights
             h = s[m + 1] - s[m]
             sa, sb = s[m] - base, s[m + 1] - base
             ka, kb = kappa[m], kappa[m + 1]

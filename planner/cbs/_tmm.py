@@ -155,8 +155,9 @@ def turn(tx0: float, ty0: float, tx1: float, ty1: float) -> float:
     return math.atan2(tx0 * ty1 - ty0 * tx1, tx0 * tx1 + ty0 * ty1)
 
 
-def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offset: FloatArray,
-                fixed: bool | None = None) -> StepResult:
+def linear_step(
+    poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offset: FloatArray, fixed: bool | None = None
+) -> StepResult:
     """Solve the linear CBS problem (eqs. 7-16) on ``poly`` once.
 
     ``stiffness`` (n_real,) support stiffness, ``inf`` for a fixed (interpolated) point;
@@ -166,27 +167,34 @@ def linear_step(poly: Polygon, ends: EndSpec | None, stiffness: FloatArray, offs
     ``numpy.linalg.LinAlgError`` when the system is singular.
     """
     xy, real, closed = np.ascontiguousarray(poly.xy, dtype=float), poly.real, poly.closed
-    ends_code = (0, 0, 0.0, 0.0) if ends is None else (
-        END_CONDITIONS.index(ends.start), END_CONDITIONS.index(ends.end),
-        0.0 if ends.start_heading is None else ends.start_heading,
-        0.0 if ends.end_heading is None else ends.end_heading)
+    ends_code = (
+        (0, 0, 0.0, 0.0)
+        if ends is None
+        else (
+            END_CONDITIONS.index(ends.start),
+            END_CONDITIONS.index(ends.end),
+            0.0 if ends.start_heading is None else ends.start_heading,
+            0.0 if ends.end_heading is None else ends.end_heading,
+        )
+    )
     if fixed if fixed is not None else np.isinf(stiffness).all():
         ok, per_vertex, normal, per_section, per_real = _fixed_step(xy, real, closed, *ends_code)
         if not ok:
             raise np.linalg.LinAlgError("singular CBS system")
         W, theta_in, theta_out, M = per_vertex
         length, direction, theta_start, theta_end, Qs = per_section
-        return StepResult(W, normal, theta_in, theta_out, M, length, direction, theta_start, theta_end, Qs,
-                          *per_real)
+        return StepResult(W, normal, theta_in, theta_out, M, length, direction, theta_start, theta_end, Qs, *per_real)
     length, tan, direction, psi, ridx, L, G, H, sec_span, s_loc, psi_i = _geometry(xy, real, closed)
     lo, di, up, rhs, *wcoef = _tangent_rows(L, G, H, psi[ridx], closed, *ends_code, direction)
     w, Mr = _spring_system(len(ridx), L, lo, di, up, rhs, wcoef, closed, stiffness, offset)
     if not (np.all(np.isfinite(Mr)) and np.all(np.isfinite(w))):
         raise np.linalg.LinAlgError("singular CBS system")
     W, M, theta_in, theta_out, theta_start, theta_end, Qs = _fields(
-        len(xy), closed, ridx, L, G, w, Mr, length, sec_span, s_loc, psi_i)
-    return StepResult(W, vertex_normals(tan, closed), theta_in, theta_out, M, length, direction,
-                      theta_start, theta_end, Qs, w, Mr)
+        len(xy), closed, ridx, L, G, w, Mr, length, sec_span, s_loc, psi_i
+    )
+    return StepResult(
+        W, vertex_normals(tan, closed), theta_in, theta_out, M, length, direction, theta_start, theta_end, Qs, w, Mr
+    )
 
 
 @numba.njit(cache=True)
@@ -208,12 +216,18 @@ def _fixed_step(xy: FloatArray, real: np.ndarray, closed: bool, start: int, end:
     for value in per_real[1]:
         ok = ok and math.isfinite(value)
     W, M, theta_in, theta_out, theta_start, theta_end, Qs = _fields(
-        len(xy), closed, ridx, L, G, per_real[0], per_real[1], length, sec_span, s_loc, psi_i)
+        len(xy), closed, ridx, L, G, per_real[0], per_real[1], length, sec_span, s_loc, psi_i
+    )
     per_vertex = np.empty((4, len(xy)))
     per_vertex[0], per_vertex[1], per_vertex[2], per_vertex[3] = W, theta_in, theta_out, M
     per_section = np.empty((5, len(length)))
     per_section[0], per_section[1], per_section[2], per_section[3], per_section[4] = (
-        length, direction, theta_start, theta_end, Qs)
+        length,
+        direction,
+        theta_start,
+        theta_end,
+        Qs,
+    )
     return ok, per_vertex, vertex_normals(tan, closed), per_section, per_real
 
 
@@ -242,11 +256,11 @@ def _geometry(xy: FloatArray, real: np.ndarray, closed: bool):
     ridx = real_indices(real)
     n = len(ridx)
     nspan = n if closed else n - 1
-    S = np.empty(nsec + 1)                                   # vertex arc positions along the polygon
+    S = np.empty(nsec + 1)  # vertex arc positions along the polygon
     S[0] = 0.0
     for m in range(nsec):
         S[m + 1] = S[m] + length[m]
-    L = np.empty(nspan)                                      # span j: ridx[j] -> ridx[j + 1] (or P)
+    L = np.empty(nspan)  # span j: ridx[j] -> ridx[j + 1] (or P)
     for j in range(nspan):
         L[j] = S[ridx[j + 1] if j + 1 < n else P] - S[ridx[j]]
     sec_span = np.empty(nsec, dtype=np.int64)
@@ -270,8 +284,19 @@ def _geometry(xy: FloatArray, real: np.ndarray, closed: bool):
 
 
 @numba.njit(cache=True)
-def _fields(P: int, closed: bool, ridx: np.ndarray, L: FloatArray, G: FloatArray, w: FloatArray,
-            Mr: FloatArray, length: FloatArray, sec_span: np.ndarray, s_loc: FloatArray, psi_i: FloatArray):
+def _fields(
+    P: int,
+    closed: bool,
+    ridx: np.ndarray,
+    L: FloatArray,
+    G: FloatArray,
+    w: FloatArray,
+    Mr: FloatArray,
+    length: FloatArray,
+    sec_span: np.ndarray,
+    s_loc: FloatArray,
+    psi_i: FloatArray,
+):
     """W, M, theta_in, theta_out per vertex and theta_start, theta_end, Q per section from the
     real points' (w, M): inside a span M is linear, and W, theta jump by the imaginary points' psi."""
     n = len(ridx)
@@ -290,8 +315,8 @@ def _fields(P: int, closed: bool, ridx: np.ndarray, L: FloatArray, G: FloatArray
     theta_start = np.empty(nsec)
     theta_end = np.empty(nsec)
     Qs = np.empty(nsec)
-    c1 = c2 = 0.0                                   # running sums of psi and psi s over the polygon
-    b1 = b2 = 0.0                                   # ... at the span's real point
+    c1 = c2 = 0.0  # running sums of psi and psi s over the polygon
+    b1 = b2 = 0.0  # ... at the span's real point
     M_last = 0.0
     for m in range(nsec):
         c1 += psi_i[m]
@@ -336,7 +361,7 @@ def vertex_normals(tan: FloatArray, closed: bool) -> FloatArray:
     P = nsec if closed else nsec + 1
     out = np.empty((P, 2))
     for v in range(P):
-        after = v if v < nsec else nsec - 1                  # the section after (or the last one)
+        after = v if v < nsec else nsec - 1  # the section after (or the last one)
         ax, ay = -tan[after, 1], tan[after, 0]
         if closed or 0 < v < nsec:
             b = (v - 1) % nsec
@@ -351,8 +376,18 @@ def vertex_normals(tan: FloatArray, closed: bool) -> FloatArray:
 
 
 @numba.njit(cache=True)
-def _tangent_rows(L: FloatArray, G: FloatArray, H: FloatArray, psi_R: FloatArray, closed: bool,
-                  start: int, end: int, h0: float, h1: float, direction: FloatArray):
+def _tangent_rows(
+    L: FloatArray,
+    G: FloatArray,
+    H: FloatArray,
+    psi_R: FloatArray,
+    closed: bool,
+    start: int,
+    end: int,
+    h0: float,
+    h1: float,
+    direction: FloatArray,
+):
     """Tangent-continuity (and end) rows: M coefficients (lo, di, up), rhs, w coefficients.
 
     Row i reads ``lo_i M_{i-1} + di_i M_i + up_i M_{i+1} + wl_i w_{i-1} + wd_i w_i + wu_i w_{i+1}
@@ -378,9 +413,9 @@ def _tangent_rows(L: FloatArray, G: FloatArray, H: FloatArray, psi_R: FloatArray
         if start == 0:
             di[0], up[0], wd[0], wu[0] = L[0] / 3, L[0] / 6, 1 / L[0], -1 / L[0]
             rhs[0] = G[0] / L[0] - wrap(h0 - direction[0])
-        elif start == 1:                                   # natural: M_0 = 0
+        elif start == 1:  # natural: M_0 = 0
             di[0] = 1.0
-        else:                                              # zero shear: M_0 - M_1 = 0
+        else:  # zero shear: M_0 - M_1 = 0
             di[0], up[0] = 1.0, -1.0
         # End. clamped: b_{n-2} = alpha, i.e. L(M_{n-2} + 2 M_{n-1})/6 + (w_{n-1} - w_{n-2})/L = alpha + H.
         if end == 0:
@@ -400,7 +435,7 @@ def _tridiagonal(dl: FloatArray, d: FloatArray, du: FloatArray, b: FloatArray) -
     Returns False (b unusable) when the matrix is singular."""
     n, k = b.shape
     for i in range(n - 1):
-        if abs(d[i]) >= abs(dl[i]):                 # no row interchange
+        if abs(d[i]) >= abs(dl[i]):  # no row interchange
             if d[i] == 0.0:
                 return False
             fact = dl[i] / d[i]
@@ -409,7 +444,7 @@ def _tridiagonal(dl: FloatArray, d: FloatArray, du: FloatArray, b: FloatArray) -
                 b[i + 1, c] -= fact * b[i, c]
             if i < n - 2:
                 dl[i] = 0.0
-        else:                                       # interchange rows i and i + 1
+        else:  # interchange rows i and i + 1
             fact = d[i] / dl[i]
             d[i] = dl[i]
             temp = d[i + 1]
@@ -461,6 +496,7 @@ def _solve_moments(lo: FloatArray, di: FloatArray, up: FloatArray, rhs: FloatArr
     for i in range(n):
         M[i] = b[i, 0] - fac * b[i, 1] if closed else b[i, 0]
     return M
+
 
 def _spring_system(n, L, lo, di, up, rhs, wcoef, closed, stiffness, offset):
     """Sparse (w, M) system with elastic supports; unknowns (w_0, M_0, w_1, M_1, ...)."""

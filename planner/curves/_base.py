@@ -15,7 +15,7 @@ array of shape ``(len(t), 2)`` (a scalar counts as length 1).
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -71,9 +71,7 @@ def frozen(arr: FloatArray) -> FloatArray:
     return out
 
 
-def rational_derivatives(
-    homogeneous: Callable[[FloatArray, int], FloatArray], t: FloatArray, order: int
-) -> FloatArray:
+def rational_derivatives(homogeneous: Callable[[FloatArray, int], FloatArray], t: FloatArray, order: int) -> FloatArray:
     """``order``-th derivative of the projection of a homogeneous curve.
 
     ``homogeneous(t, j)`` returns the j-th derivative of (w x, w y, w), shape (N, 3).

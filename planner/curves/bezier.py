@@ -30,8 +30,8 @@ from planner.curves._base import (
 )
 from planner.errors import InputError
 from planner.geometry import Pose
-from planner.types import FloatArray
 from planner.pose import require_pose
+from planner.types import FloatArray
 
 
 def de_casteljau(control: FloatArray, t: FloatArray) -> FloatArray:
@@ -104,7 +104,7 @@ class Bezier(BezierBase):
             return np.zeros((len(u), 2))
         return de_casteljau(ctrl, u)
 
-    def subdivide(self, t: float = 0.5) -> tuple["Bezier", "Bezier"]:
+    def subdivide(self, t: float = 0.5) -> tuple[Bezier, Bezier]:
         """Split at parameter ``t`` in (0, 1) into two Bézier curves of the same degree."""
         t = validate.number("t", t)
         if not 0.0 < t < 1.0:
@@ -117,7 +117,7 @@ class Bezier(BezierBase):
         right = np.array([r[-1] for r in reversed(rows)])
         return Bezier(left), Bezier(right)
 
-    def elevate(self) -> "Bezier":
+    def elevate(self) -> Bezier:
         """The same curve written with degree n + 1 (Q_i = i/(n+1) P_{i-1} + (1 - i/(n+1)) P_i)."""
         p = self._control
         n = self.degree

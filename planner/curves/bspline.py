@@ -49,9 +49,7 @@ def open_uniform_knots(n_control: int, order: int) -> FloatArray:
 def _check_order(order: int, n_control: int) -> int:
     order = validate.integer("order", order)
     if not 2 <= order <= n_control:
-        raise InputError(
-            f"order k = {order} is out of range: need 2 <= k <= number of control points ({n_control})"
-        )
+        raise InputError(f"order k = {order} is out of range: need 2 <= k <= number of control points ({n_control})")
     return int(order)
 
 
@@ -66,7 +64,9 @@ def _check_knots(knots: ArrayLike, n_control: int, order: int) -> FloatArray:
     dec = np.flatnonzero(np.diff(u) < 0)
     if dec.size:
         i = int(dec[0])
-        raise InputError(f"knots must be non-decreasing, got knots[{i}] = {float(u[i]):g} > knots[{i + 1}] = {float(u[i + 1]):g}")
+        raise InputError(
+            f"knots must be non-decreasing, got knots[{i}] = {float(u[i]):g} > knots[{i + 1}] = {float(u[i + 1]):g}"
+        )
     values, counts = np.unique(u, return_counts=True)
     over = np.flatnonzero(counts > order)
     if over.size:
@@ -80,7 +80,9 @@ def _check_knots(knots: ArrayLike, n_control: int, order: int) -> FloatArray:
             "keeps the curve continuous"
         )
     if not u[order - 1] < u[n_control]:
-        raise InputError(f"empty domain: knots[k-1] = {float(u[order - 1]):g} must be < knots[n+1] = {float(u[n_control]):g}")
+        raise InputError(
+            f"empty domain: knots[k-1] = {float(u[order - 1]):g} must be < knots[n+1] = {float(u[n_control]):g}"
+        )
     return u
 
 
@@ -110,7 +112,7 @@ def de_boor(control: FloatArray, knots: FloatArray, order: int, u: FloatArray) -
 def derivative_control(control: FloatArray, knots: FloatArray, order: int) -> tuple[FloatArray, FloatArray]:
     """Control points and knots of the derivative (an order-(k-1) B-spline)."""
     k = order
-    denom = knots[k:len(control) + k - 1] - knots[1:len(control)]
+    denom = knots[k : len(control) + k - 1] - knots[1 : len(control)]
     diff = np.diff(control, axis=0)
     safe = np.where(denom > 0, denom, 1.0)[:, None]
     q = np.where(denom[:, None] > 0, (k - 1) * diff / safe, 0.0)
@@ -197,8 +199,7 @@ class BSpline(ParametricBase):
 class NURBS(ParametricBase):
     """Non-uniform rational B-spline: ``weights`` (n + 1,) > 0 on a :class:`BSpline` layout."""
 
-    def __init__(self, control_points: ArrayLike, weights: ArrayLike, order: int = 4,
-                 knots: ArrayLike | None = None):
+    def __init__(self, control_points: ArrayLike, weights: ArrayLike, order: int = 4, knots: ArrayLike | None = None):
         self._layout = BSpline(control_points, order, knots)
         w = check_weights(weights, len(self._layout.control_points))
         self._weights = frozen(w)
@@ -247,5 +248,7 @@ class NURBS(ParametricBase):
         return rational_derivatives(self._homogeneous_derivative, u, nu)
 
     def __repr__(self) -> str:
-        return (f"NURBS(order={self.order}, control_points={len(self.control_points)}, "
-                f"weights={self._weights.tolist()}, knots={self.knots.tolist()})")
+        return (
+            f"NURBS(order={self.order}, control_points={len(self.control_points)}, "
+            f"weights={self._weights.tolist()}, knots={self.knots.tolist()})"
+        )

@@ -20,16 +20,17 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, NamedTuple, Sequence
+from typing import NamedTuple
 from xml.sax.saxutils import escape
 
 import numpy as np
 
 from planner.errors import OutputError as OutputError  # raised by every writer here (re-exported)
 from planner.errors import WireplanError
-from planner.outputs import writing
 from planner.geometry import Curve
+from planner.outputs import writing
 from planner.types import FloatArray
 
 CSV_COLUMNS = ("s", "x", "y", "heading", "curvature")
@@ -87,16 +88,24 @@ def _svg_path(curve: Curve, y_top: float) -> str:
     h = np.diff(curve.s) / 3.0
     parts = [f"M {x[0]:.6g} {y[0]:.6g}"]
     for i in range(len(h)):
-        parts.append(f"C {x[i] + h[i] * tx[i]:.6g} {y[i] + h[i] * ty[i]:.6g} "
-                     f"{x[i + 1] - h[i] * tx[i + 1]:.6g} {y[i + 1] - h[i] * ty[i + 1]:.6g} "
-                     f"{x[i + 1]:.6g} {y[i + 1]:.6g}")
+        parts.append(
+            f"C {x[i] + h[i] * tx[i]:.6g} {y[i] + h[i] * ty[i]:.6g} "
+            f"{x[i + 1] - h[i] * tx[i + 1]:.6g} {y[i + 1] - h[i] * ty[i + 1]:.6g} "
+            f"{x[i + 1]:.6g} {y[i + 1]:.6g}"
+        )
     if curve.closed:
         parts.append("Z")
     return " ".join(parts)
 
 
-def to_svg(curves: Curve | Sequence[Curve], path: str | Path | None = None, *, stroke: str = "black",
-           stroke_width: float | None = None, margin: float = 0.05) -> str:
+def to_svg(
+    curves: Curve | Sequence[Curve],
+    path: str | Path | None = None,
+    *,
+    stroke: str = "black",
+    stroke_width: float | None = None,
+    margin: float = 0.05,
+) -> str:
     """SVG document drawing ``curves`` (one ``<path>`` each, ``id`` from the label).
 
     ``margin`` is a fraction of the larger extent added on every side; ``stroke_width``
@@ -111,13 +120,17 @@ def to_svg(curves: Curve | Sequence[Curve], path: str | Path | None = None, *, s
     y_top = float(np.max(ys)) + pad
     x0 = float(np.min(xs)) - pad
     sw = 0.005 * extent if stroke_width is None else stroke_width
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" viewBox="{x0:.6g} 0 {width:.6g} {height:.6g}" '
-             f'width="{width:.6g}" height="{height:.6g}">']
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" viewBox="{x0:.6g} 0 {width:.6g} {height:.6g}" '
+        f'width="{width:.6g}" height="{height:.6g}">',
+    ]
     for k, c in enumerate(items):
         ident = escape(c.label or f"curve{k}", {'"': "&quot;"})
-        lines.append(f'  <path id="{ident}" d="{_svg_path(c, y_top)}" fill="none" stroke="{escape(stroke)}" '
-                     f'stroke-width="{sw:.6g}"/>')
+        lines.append(
+            f'  <path id="{ident}" d="{_svg_path(c, y_top)}" fill="none" stroke="{escape(stroke)}" '
+            f'stroke-width="{sw:.6g}"/>'
+        )
     lines.append("</svg>")
     text = "\n".join(lines) + "\n"
     if path is not None:
@@ -130,8 +143,9 @@ def _ezdxf():
     try:
         import ezdxf
     except ImportError as exc:
-        raise MissingDependencyError("DXF export needs the optional dependency ezdxf; "
-                                     "install it with: pip install 'wireplan[dxf]'") from exc
+        raise MissingDependencyError(
+            "DXF export needs the optional dependency ezdxf; install it with: pip install 'wireplan[dxf]'"
+        ) from exc
     return ezdxf
 
 
@@ -200,11 +214,17 @@ def to_dxf(curves: Curve | Sequence[Curve], path: str | Path, *, layer: str = "P
         if form is None:
             msp.add_lwpolyline(c.points.tolist(), format="xy", close=c.closed, dxfattribs=attribs)
         elif form.weights is None:
-            msp.add_open_spline(form.control_points.tolist(), degree=form.degree, knots=form.knots.tolist(),
-                                dxfattribs=attribs)
+            msp.add_open_spline(
+                form.control_points.tolist(), degree=form.degree, knots=form.knots.tolist(), dxfattribs=attribs
+            )
         else:
-            msp.add_rational_spline(form.control_points.tolist(), form.weights.tolist(), degree=form.degree,
-                                    knots=form.knots.tolist(), dxfattribs=attribs)
+            msp.add_rational_spline(
+                form.control_points.tolist(),
+                form.weights.tolist(),
+                degree=form.degree,
+                knots=form.knots.tolist(),
+                dxfattribs=attribs,
+            )
     out = Path(path)
     with writing(out):
         doc.saveas(out)
@@ -230,4 +250,3 @@ def write(curve: Curve | Sequence[Curve], path: str | Path, fmt: str | None = No
     else:
         to_dxf(curve, p)
     return p
-

@@ -42,8 +42,9 @@ int kappa'^2 infinite; :func:`curvature_variation` integrates within the smooth 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -51,25 +52,49 @@ from scipy.interpolate import CubicSpline
 from planner import validate
 from planner.errors import ConvergenceError, InputError, InputTypeError
 from planner.geometry import Curve, ParametricCurve, Pose, wrap_angle
-from planner.types import FloatArray
 from planner.pose import require_pose
+from planner.types import FloatArray
 
 RTOL = 1e-10
 _RULES = ("cubic", "linear")
 
 # Gauss-Kronrod 7/15 nodes on [-1, 1] (QUADPACK qk15), Kronrod and Gauss weights.
-_XK_HALF = np.array([
-    0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
-    0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
-    0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
-    0.207784955007898467600689403773245, 0.0])
-_WK_HALF = np.array([
-    0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
-    0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
-    0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
-    0.204432940075298892414161999234649, 0.209482141084727828012999174891714])
-_WG_HALF = np.array([0.0, 0.129484966168869693270611432679082, 0.0, 0.279705391489276667901467771423780,
-                     0.0, 0.381830050505118944950369775488975, 0.0, 0.417959183673469387755102040816327])
+_XK_HALF = np.array(
+    [
+        0.991455371120812639206854697526329,
+        0.949107912342758524526189684047851,
+        0.864864423359769072789712788640926,
+        0.741531185599394439863864773280788,
+        0.586087235467691130294144845693013,
+        0.405845151377397166906606412076961,
+        0.207784955007898467600689403773245,
+        0.0,
+    ]
+)
+_WK_HALF = np.array(
+    [
+        0.022935322010529224963732008058970,
+        0.063092092629978553290700663189204,
+        0.104790010322250183839876322541518,
+        0.140653259715525918745189590510238,
+        0.169004726639267902826583426598550,
+        0.190350578064785409913256402421014,
+        0.204432940075298892414161999234649,
+        0.209482141084727828012999174891714,
+    ]
+)
+_WG_HALF = np.array(
+    [
+        0.0,
+        0.129484966168869693270611432679082,
+        0.0,
+        0.279705391489276667901467771423780,
+        0.0,
+        0.381830050505118944950369775488975,
+        0.0,
+        0.417959183673469387755102040816327,
+    ]
+)
 _XK = np.concatenate([-_XK_HALF[:-1], _XK_HALF[::-1]])
 _WK = np.concatenate([_WK_HALF[:-1], _WK_HALF[::-1]])
 _WG = np.concatenate([_WG_HALF[:-1], _WG_HALF[::-1]])
@@ -87,15 +112,17 @@ def _adaptive(f: Callable[[FloatArray], FloatArray], edges: FloatArray, rtol: fl
     a, b = edges[:-1].astype(float), edges[1:].astype(float)
     span = float(edges[-1] - edges[0])
     done = 0.0
-    for level in range(_MAX_LEVELS):
+    for level in range(_MAX_LEVELS):  # noqa: B007 - the last level is reported after the loop
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         x = mid[:, None] + half[:, None] * _XK[None, :]
         with np.errstate(divide="ignore", invalid="ignore"):
             fx = f(x.ravel()).reshape(x.shape)
         if not np.all(np.isfinite(fx)):
             bad = float(x[~np.isfinite(fx)][0])
-            raise InputError(f"the integrand is not finite at t = {bad:.6g}: the curve has a singular point "
-                             "(zero parametric speed) there")
+            raise InputError(
+                f"the integrand is not finite at t = {bad:.6g}: the curve has a singular point "
+                "(zero parametric speed) there"
+            )
         k15 = half * (fx @ _WK)
         err = np.abs(k15 - half * (fx @ _WG))
         tol = max(rtol * abs(done + k15.sum()), atol)
@@ -110,7 +137,9 @@ def _adaptive(f: Callable[[FloatArray], FloatArray], edges: FloatArray, rtol: fl
     raise ConvergenceError(
         "adaptive quadrature did not reach its tolerance (is the curve singular, e.g. a cusp "
         f"with zero parametric speed, near t = {float(a[0]):.6g}?)",
-        iterations=level + 1, residual=float(err[~ok].sum()))
+        iterations=level + 1,
+        residual=float(err[~ok].sum()),
+    )
 
 
 def _source_range(c: Curve | ParametricCurve) -> tuple[ParametricCurve | None, FloatArray | None]:
@@ -155,6 +184,7 @@ def _energy_integrand(pc: ParametricCurve) -> Callable[[FloatArray], FloatArray]
         d1, d2 = _derivs(pc, t, 2)
         sq = np.einsum("ij,ij->i", d1, d1)
         return _cross(d1, d2) ** 2 / (sq * sq * np.sqrt(sq))
+
     return f
 
 
@@ -165,6 +195,7 @@ def _variation_integrand(pc: ParametricCurve) -> Callable[[FloatArray], FloatArr
         speed = np.sqrt(sq)
         dk_dt = _cross(d1, d3) / (sq * speed) - 3.0 * _cross(d1, d2) * np.einsum("ij,ij->i", d1, d2) / (sq * sq * speed)
         return dk_dt**2 / speed
+
     return f
 
 
@@ -187,8 +218,10 @@ def _sampled(c: Curve, rule: str, variation: bool) -> float:
         bad = np.flatnonzero(~np.isfinite(getattr(c, name)))
         if bad.size:
             i = int(bad[0])
-            raise InputError(f"curve {c.label or '(unlabelled)'!r} has a non-finite {name} at sample {i}: "
-                             f"{float(getattr(c, name)[i])!r}")
+            raise InputError(
+                f"curve {c.label or '(unlabelled)'!r} has a non-finite {name} at sample {i}: "
+                f"{float(getattr(c, name)[i])!r}"
+            )
     total = 0.0
     for run in _runs(c.s):
         s, k = c.s[run], c.curvature[run]
@@ -284,8 +317,9 @@ def stiffness_functional(c: ParametricCurve | Curve, alpha: float, beta: float) 
     beta = validate.number("beta", beta, low=0.0)
     pc, edges = _source_range(c)
     if pc is None:
-        raise InputError("stiffness_functional needs exact derivatives: pass a parametric curve "
-                         "or a Curve with a source")
+        raise InputError(
+            "stiffness_functional needs exact derivatives: pass a parametric curve or a Curve with a source"
+        )
 
     def f(t: FloatArray) -> FloatArray:
         _, d2, d3 = _derivs(pc, t, 3)
@@ -324,14 +358,16 @@ def compare(curves: Sequence[Curve], reference: Curve | ParametricCurve | float 
         if not isinstance(c, Curve):
             raise InputTypeError(f"compare() takes planner.geometry.Curve objects, got {type(c).__name__}")
         energy = bending_energy(c)
-        rows.append(FairnessRow(
-            label=c.label,
-            length=curve_length(c),
-            energy=energy,
-            reduced=None if ref is None else energy / ref,
-            curvature_variation=curvature_variation(c),
-            max_abs_curvature=float(np.max(np.abs(c.curvature))),
-        ))
+        rows.append(
+            FairnessRow(
+                label=c.label,
+                length=curve_length(c),
+                energy=energy,
+                reduced=None if ref is None else energy / ref,
+                curvature_variation=curvature_variation(c),
+                max_abs_curvature=float(np.max(np.abs(c.curvature))),
+            )
+        )
     return rows
 
 
@@ -340,9 +376,14 @@ def format_table(rows: Sequence[FairnessRow]) -> str:
     int kappa'^2 ds, max |kappa| ("-" for a missing reduced value)."""
     header = ("curve", "length", "energy", "reduced", "curv. variation", "max |kappa|")
     body = [
-        (r.label or f"curve {i + 1}", f"{r.length:.4f}", f"{r.energy:.6g}",
-         "-" if r.reduced is None else f"{r.reduced:.5f}", f"{r.curvature_variation:.4g}",
-         f"{r.max_abs_curvature:.6g}")
+        (
+            r.label or f"curve {i + 1}",
+            f"{r.length:.4f}",
+            f"{r.energy:.6g}",
+            "-" if r.reduced is None else f"{r.reduced:.5f}",
+            f"{r.curvature_variation:.4g}",
+            f"{r.max_abs_curvature:.6g}",
+        )
         for i, r in enumerate(rows)
     ]
     widths = [max(len(line[j]) for line in [header, *body]) for j in range(len(header))]

@@ -28,8 +28,8 @@ from planner.curves._base import (
 )
 from planner.errors import InputError
 from planner.geometry import Pose
-from planner.types import FloatArray
 from planner.pose import require_pose
+from planner.types import FloatArray
 
 
 def check_knots_increasing(name: str, knots: ArrayLike, count: int) -> FloatArray:
@@ -40,7 +40,10 @@ def check_knots_increasing(name: str, knots: ArrayLike, count: int) -> FloatArra
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         i = int(bad[0])
-        raise InputError(f"{name} must be strictly increasing, got {name}[{i}] = {float(t[i]):g} >= {name}[{i + 1}] = {float(t[i + 1]):g}")
+        raise InputError(
+            f"{name} must be strictly increasing, got {name}[{i}] = {float(t[i]):g} >= "
+            f"{name}[{i + 1}] = {float(t[i + 1]):g}"
+        )
     return t
 
 
@@ -54,8 +57,11 @@ class HermiteSpline(ParametricBase):
     def __init__(self, points: ArrayLike, tangents: ArrayLike, knots: ArrayLike | None = None):
         raw = validate.array("points", points)
         is_closed = raw.ndim == 2 and len(raw) > 3 and np.array_equal(raw[0], raw[-1])
-        pts = np.vstack([validate.points("points", raw[:-1], closed=True), raw[-1:]]) if is_closed \
+        pts = (
+            np.vstack([validate.points("points", raw[:-1], closed=True), raw[-1:]])
+            if is_closed
             else validate.points("points", raw)
+        )
         der = validate.array("tangents", tangents)
         if der.shape != pts.shape:
             raise InputError(f"tangents must have the shape of points {pts.shape}, got {der.shape}")
@@ -110,7 +116,7 @@ class HermiteSpline(ParametricBase):
         out = np.zeros((len(q), 2))
         for j in range(3, k - 1, -1):  # Horner on the k-th derivative of sum_j C_j u^j
             out = out * u[:, None] + (math.perm(j, k) * c[:, j])
-        return out / (h ** k)[:, None]
+        return out / (h**k)[:, None]
 
     def __repr__(self) -> str:
         return f"HermiteSpline(points={len(self._points)}, knots={self._knots.tolist()})"

@@ -65,7 +65,7 @@ class RationalBezier(BezierBase):
         u = parameter_array(t, self.domain)
         return rational_derivatives(self._homogeneous_derivative, u, order)
 
-    def standard_form(self) -> "RationalBezier":
+    def standard_form(self) -> RationalBezier:
         """The same curve reparametrised to w_0 = w_n = 1 (seed 003 eq. 2.2-2.3)."""
         n = self.degree
         w = self._weights
@@ -74,8 +74,10 @@ class RationalBezier(BezierBase):
         return RationalBezier(self._control, scaled / scaled[0])
 
     def __repr__(self) -> str:
-        return (f"RationalBezier(degree={self.degree}, control_points={self._control.tolist()}, "
-                f"weights={self._weights.tolist()})")
+        return (
+            f"RationalBezier(degree={self.degree}, control_points={self._control.tolist()}, "
+            f"weights={self._weights.tolist()})"
+        )
 
 
 def circular_arc(center: ArrayLike, radius: float, start_angle: float, sweep: float) -> RationalBezier:

@@ -22,6 +22,7 @@ per point; for a closed curve one more, for the closing point).
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import solve_banded
@@ -157,4 +158,3 @@ def through(
     d0 = clamp("start_heading", start_heading, chords[0], t[1] - t[0])
     dn = clamp("end_heading", end_heading, chords[-1], t[-1] - t[-2])
     return cubic_spline(pts, start_derivative=d0, end_derivative=dn, parameters=t)
-

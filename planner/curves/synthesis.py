@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 import scipy.linalg as la
@@ -166,25 +167,36 @@ def spline_sensitivities(x: ArrayLike, y: ArrayLike) -> SplineSensitivities:
     d_first: dict[tuple[str, str], FloatArray] = {}
     for u in "xy":
         udd = second[u]
-        p_lower = np.roll(udd, 1) + 2.0 * udd               # P_u[k, k-1], eq. 25
-        p_diag = 2.0 * udd + np.roll(udd, -1)                # P_u[k, k] = (K ü)_k
+        p_lower = np.roll(udd, 1) + 2.0 * udd  # P_u[k, k-1], eq. 25
+        p_diag = 2.0 * udd + np.roll(udd, -1)  # P_u[k, k] = (K ü)_k
         for v in "xy":
             g_uv = (g[u] * g[v] - (1.0 if u == v else 0.0)) / dt
-            gj = _diag_times_j(g_uv)                        # G_uv J
-            bj = _diag_times_j(g[v])                        # diag(g_v) J; B_uv J = P_u (diag(g_v) J)
+            gj = _diag_times_j(g_uv)  # G_uv J
+            bj = _diag_times_j(g[v])  # diag(g_v) J; B_uv J = P_u (diag(g_v) J)
             # (Jᵀ M)_k = M_{k-1} - M_k and (P_u M)_k = P[k,k-1] M_{k-1} + P[k,k] M_k, row-wise
-            lhs = 6.0 * (np.roll(gj, 1, axis=0) - gj) - (p_lower[:, None] * np.roll(bj, 1, axis=0)
-                                                         + p_diag[:, None] * bj)
-            dudd = solver.solve(lhs)                        # eq. 27
+            lhs = 6.0 * (np.roll(gj, 1, axis=0) - gj) - (
+                p_lower[:, None] * np.roll(bj, 1, axis=0) + p_diag[:, None] * bj
+            )
+            dudd = solver.solve(lhs)  # eq. 27
             d_second[u, v] = dudd
-            hk_dudd = dt[:, None] * (2.0 * dudd + np.roll(dudd, -1, axis=0))   # H K (∂ü/∂v)
+            hk_dudd = dt[:, None] * (2.0 * dudd + np.roll(dudd, -1, axis=0))  # H K (∂ü/∂v)
             d_first[u, v] = -_diag_times_j(g_uv + p_diag * g[v] / 6.0) - hk_dudd / 6.0  # eq. 35
     return SplineSensitivities(
-        x=xs, y=ys, dt=dt, xd=first["x"], yd=first["y"], xdd=second["x"], ydd=second["y"],
-        dxd_dx=d_first["x", "x"], dxd_dy=d_first["x", "y"],
-        dyd_dx=d_first["y", "x"], dyd_dy=d_first["y", "y"],
-        dxdd_dx=d_second["x", "x"], dxdd_dy=d_second["x", "y"],
-        dydd_dx=d_second["y", "x"], dydd_dy=d_second["y", "y"],
+        x=xs,
+        y=ys,
+        dt=dt,
+        xd=first["x"],
+        yd=first["y"],
+        xdd=second["x"],
+        ydd=second["y"],
+        dxd_dx=d_first["x", "x"],
+        dxd_dy=d_first["x", "y"],
+        dyd_dx=d_first["y", "x"],
+        dyd_dy=d_first["y", "y"],
+        dxdd_dx=d_second["x", "x"],
+        dxdd_dy=d_second["x", "y"],
+        dydd_dx=d_second["y", "x"],
+        dydd_dy=d_second["y", "y"],
     )
 
 
@@ -200,10 +212,10 @@ def curvature_sensitivity(x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, Float
     sens = spline_sensitivities(x, y)
     xd, yd, xdd, ydd = sens.xd, sens.yd, sens.xdd, sens.ydd
     v2 = xd**2 + yd**2
-    d = ((yd**2 - 2.0 * xd**2) * ydd + 3.0 * xd * yd * xdd) / v2**2.5   # ∂κ/∂ẋ, eq. 41a
+    d = ((yd**2 - 2.0 * xd**2) * ydd + 3.0 * xd * yd * xdd) / v2**2.5  # ∂κ/∂ẋ, eq. 41a
     e = -((xd**2 - 2.0 * yd**2) * xdd + 3.0 * xd * yd * ydd) / v2**2.5  # ∂κ/∂ẏ, eq. 41b
-    f = -yd / v2**1.5                                                    # ∂κ/∂ẍ, eq. 42a
-    gg = xd / v2**1.5                                                    # ∂κ/∂ÿ, eq. 42b
+    f = -yd / v2**1.5  # ∂κ/∂ẍ, eq. 42a
+    gg = xd / v2**1.5  # ∂κ/∂ÿ, eq. 42b
     dk_dx = d[:, None] * sens.dxd_dx + e[:, None] * sens.dyd_dx + f[:, None] * sens.dxdd_dx + gg[:, None] * sens.dydd_dx
     dk_dy = d[:, None] * sens.dxd_dy + e[:, None] * sens.dyd_dy + f[:, None] * sens.dxdd_dy + gg[:, None] * sens.dydd_dy
     return sens.kappa, dk_dx, dk_dy
@@ -245,12 +257,14 @@ class ClosedChordSpline:
         second = solver.solve(6.0 * (chord - np.roll(chord, 1, axis=0)))
         second_next = np.roll(second, -1, axis=0)
         # Taylor coefficients per interval, eq. 5: a (t-t_k)^3 + b (t-t_k)^2 + c (t-t_k) + d.
-        self._coef = np.stack([
-            (second_next - second) / (6.0 * dt[:, None]),
-            second / 2.0,
-            chord - dt[:, None] * (second_next + 2.0 * second) / 6.0,
-            pts,
-        ])
+        self._coef = np.stack(
+            [
+                (second_next - second) / (6.0 * dt[:, None]),
+                second / 2.0,
+                chord - dt[:, None] * (second_next + 2.0 * second) / 6.0,
+                pts,
+            ]
+        )
         self._knots = np.concatenate([[0.0], np.cumsum(dt)])
 
     @property
@@ -345,22 +359,30 @@ def polar_parametrisation(
     validate.choice("symmetry", symmetry, SYMMETRIES)
     phi = validate.array("angles", angles).reshape(-1)
     cx, cy = validate.array("center", center, shape=(2,))
-    domains = {"none": (0.0, 2.0 * math.pi), "x": (0.0, math.pi), "y": (-math.pi / 2, math.pi / 2),
-               "xy": (0.0, math.pi / 2)}
+    domains = {
+        "none": (0.0, 2.0 * math.pi),
+        "x": (0.0, math.pi),
+        "y": (-math.pi / 2, math.pi / 2),
+        "xy": (0.0, math.pi / 2),
+    }
     lo, hi = domains[symmetry]
     tol = 1e-9
     for p in phi:
         if not lo - tol <= p <= hi + tol or (symmetry == "none" and p >= hi - tol):
-            raise InputError(f"angle {math.degrees(p):g} deg is outside the fundamental domain "
-                             f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg of symmetry {symmetry!r}")
-    entries: list[tuple[float, int]] = []   # (angle in [0, 2pi), free index)
+            raise InputError(
+                f"angle {math.degrees(p):g} deg is outside the fundamental domain "
+                f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg of symmetry {symmetry!r}"
+            )
+    entries: list[tuple[float, int]] = []  # (angle in [0, 2pi), free index)
     for j, p in enumerate(phi):
         for img in _mirror_images(float(p), symmetry):
             ang = img % (2.0 * math.pi)
             dup = [e for e in entries if abs(wrap_angle(e[0] - ang)) < 1e-9]
             if dup and dup[0][1] != j:
-                raise InputError(f"angles {math.degrees(phi[dup[0][1]]):g} and {math.degrees(p):g} deg "
-                                 "give the same supporting point")
+                raise InputError(
+                    f"angles {math.degrees(phi[dup[0][1]]):g} and {math.degrees(p):g} deg "
+                    "give the same supporting point"
+                )
             if not dup:
                 entries.append((ang, j))
     entries.sort()
@@ -373,10 +395,8 @@ def polar_parametrisation(
     w = np.zeros((n, m))
     v[np.arange(n), owner] = np.cos(ang)
     w[np.arange(n), owner] = np.sin(ang)
-    rows = tuple(int(np.flatnonzero(np.abs(wrap_angle(ang - p)) < 1e-9)[0])
-                 for p in phi)
-    return Parametrisation(v=v, w=w, a=np.full(n, cx), b=np.full(n, cy),
-                           rows=rows, angles=ang)
+    rows = tuple(int(np.flatnonzero(np.abs(wrap_angle(ang - p)) < 1e-9)[0]) for p in phi)
+    return Parametrisation(v=v, w=w, a=np.full(n, cx), b=np.full(n, cy), rows=rows, angles=ang)
 
 
 def ellipse_radii(angles: ArrayLike, a: float, b: float) -> FloatArray:
@@ -439,6 +459,7 @@ class SynthesisResult(Curve):
 
     def iteration_curves(self, samples: int = 201) -> list[Curve]:
         """The curve before each Newton step, then the result (the seed's Fig. 6)."""
+
         def label(k: int) -> str:
             return "start" if k == 0 else f"after {k} step{'s' if k > 1 else ''}"
 
@@ -454,8 +475,10 @@ class SynthesisResult(Curve):
             "z": self.z.tolist(),
             "length": self.length,
             "supporting_points": len(self.support),
-            "history": [{"iteration": k, "residual": it.residual_norm, "correction": it.step_norm}
-                        for k, it in enumerate(self.history, start=1)],
+            "history": [
+                {"iteration": k, "residual": it.residual_norm, "correction": it.step_norm}
+                for k, it in enumerate(self.history, start=1)
+            ],
         }
 
 
@@ -508,22 +531,30 @@ def synthesize(
 
     def evaluate(zz: FloatArray, it: int) -> tuple[FloatArray, FloatArray]:
         if not np.max(np.abs(zz)) < bound:
-            raise ConvergenceError(f"Newton iteration diverged (|z| reached {np.max(np.abs(zz)):.3g}); "
-                                   "the target is probably unreachable", iterations=it, residual=last)
+            raise ConvergenceError(
+                f"Newton iteration diverged (|z| reached {np.max(np.abs(zz)):.3g}); the target is probably unreachable",
+                iterations=it,
+                residual=last,
+            )
         try:
             kappa, dk_dx, dk_dy = curvature_sensitivity(*param.points(zz))
         except ValueError as exc:
-            raise ConvergenceError(f"Newton iterate left the admissible curves: {exc}",
-                                   iterations=it, residual=last) from exc
+            raise ConvergenceError(
+                f"Newton iterate left the admissible curves: {exc}", iterations=it, residual=last
+            ) from exc
         jac = dk_dx[rows] @ param.v + dk_dy[rows] @ param.w
-        size = np.linalg.norm(np.hstack([dk_dx[rows], dk_dy[rows]]), 2) * np.linalg.norm(np.vstack([param.v, param.w]), 2)
+        size = np.linalg.norm(np.hstack([dk_dx[rows], dk_dy[rows]]), 2) * np.linalg.norm(
+            np.vstack([param.v, param.w]), 2
+        )
         sigma = np.linalg.svd(jac, compute_uv=False)
         if not sigma[-1] > SINGULAR_RTOL * size:
             raise SingularJacobianError(
                 f"Jacobian dkappa/dz is singular (smallest singular value {sigma[-1]:.3g}, "
                 f"{sigma[-1] / size:.3g} relative) at z = {np.array2string(zz, precision=6)}; "
                 "the prescribed curvatures do not determine these free parameters",
-                iterations=it, residual=last)
+                iterations=it,
+                residual=last,
+            )
         return kappa[rows] - c, jac
 
     f, jac = evaluate(z, 0)
@@ -544,24 +575,33 @@ def synthesize(
             if not damped or np.max(np.abs(f_new)) < last or scale < 2.0**-20:
                 break
             scale /= 2.0
-        history.append(Iteration(z=z.copy(), support=np.column_stack(param.points(z)), residual=f,
-                                 step=scale * full))
+        history.append(Iteration(z=z.copy(), support=np.column_stack(param.points(z)), residual=f, step=scale * full))
         z = z + scale * full
         f, jac = f_new, jac_new
         last = float(np.max(np.abs(f)))
         if np.max(np.abs(full)) < tol:
             break
     else:
-        raise ConvergenceError(f"Newton iteration did not reach a correction below {tol:g}; "
-                               f"last correction {history[-1].step_norm:.3e}, the target may be unreachable",
-                               iterations=max_iterations, residual=last)
+        raise ConvergenceError(
+            f"Newton iteration did not reach a correction below {tol:g}; "
+            f"last correction {history[-1].step_norm:.3e}, the target may be unreachable",
+            iterations=max_iterations,
+            residual=last,
+        )
     x, y = param.points(z)
     kappa, _ = param.sensitivity(z)
     curve = spline_curve(x, y, samples=samples, label="synthesis")
     base = {f.name: getattr(curve, f.name) for f in fields(Curve)}
     base["info"] = {"iterations": len(history), "residual": last}
-    return SynthesisResult(**base, z=z, support=np.column_stack([x, y]), kappa_support=kappa,
-                           target=c, history=tuple(history), residual=last)
+    return SynthesisResult(
+        **base,
+        z=z,
+        support=np.column_stack([x, y]),
+        kappa_support=kappa,
+        target=c,
+        history=tuple(history),
+        residual=last,
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -593,20 +633,34 @@ class SynthesisProblem:
         return polar_parametrisation(self.angles, self.symmetry, self.center)
 
 
-_KEYS = {"angles_deg", "symmetry", "center", "target_curvature", "initial_radii", "initial_ellipse",
-         "tolerance", "max_iterations", "samples", "damped"}
+_KEYS = {
+    "angles_deg",
+    "symmetry",
+    "center",
+    "target_curvature",
+    "initial_radii",
+    "initial_ellipse",
+    "tolerance",
+    "max_iterations",
+    "samples",
+    "damped",
+}
 
 
 def _number_list(table: Mapping[str, Any], key: str, file: str, *, length: int | None = None) -> FloatArray:
     value = table[key]
     items = value if isinstance(value, list) else [value]
     if not items or not all(is_finite_number(v) for v in items):
-        raise ConfigError(f"expected a finite number or a list of finite numbers, got {value!r}",
-                          file=file, key=f"synthesis.{key}")
+        raise ConfigError(
+            f"expected a finite number or a list of finite numbers, got {value!r}", file=file, key=f"synthesis.{key}"
+        )
     arr = np.array(items, dtype=float)
     if length is not None and arr.size not in (1, length):
-        raise ConfigError(f"expected 1 or {length} values (one per angle), got {arr.size}: {value!r}",
-                          file=file, key=f"synthesis.{key}")
+        raise ConfigError(
+            f"expected 1 or {length} values (one per angle), got {arr.size}: {value!r}",
+            file=file,
+            key=f"synthesis.{key}",
+        )
     return arr if length is None else np.broadcast_to(arr, (length,)).copy()
 
 
@@ -625,8 +679,9 @@ def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> Sy
         raise ConfigError("missing [synthesis] table", file=file, key="synthesis")
     unknown = sorted(set(table) - _KEYS)
     if unknown:
-        raise ConfigError(f"unknown key {unknown[0]!r}; valid keys are {sorted(_KEYS)}",
-                          file=file, key=f"synthesis.{unknown[0]}")
+        raise ConfigError(
+            f"unknown key {unknown[0]!r}; valid keys are {sorted(_KEYS)}", file=file, key=f"synthesis.{unknown[0]}"
+        )
     for key in ("angles_deg", "target_curvature"):
         if key not in table:
             raise ConfigError("required key is missing", file=file, key=f"synthesis.{key}")
@@ -640,18 +695,23 @@ def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> Sy
         raise ConfigError(f"must be [x, y], got {table['center']!r}", file=file, key="synthesis.center")
     target = _number_list(table, "target_curvature", file, length=m)
     if ("initial_radii" in table) == ("initial_ellipse" in table):
-        raise ConfigError("give exactly one of initial_radii and initial_ellipse", file=file,
-                          key="synthesis.initial_radii")
+        raise ConfigError(
+            "give exactly one of initial_radii and initial_ellipse", file=file, key="synthesis.initial_radii"
+        )
     if "initial_radii" in table:
         z0 = _number_list(table, "initial_radii", file, length=m)
         if np.any(z0 <= 0):
-            raise ConfigError(f"radii must be positive, got {table['initial_radii']!r}", file=file,
-                              key="synthesis.initial_radii")
+            raise ConfigError(
+                f"radii must be positive, got {table['initial_radii']!r}", file=file, key="synthesis.initial_radii"
+            )
     else:
         semi = _number_list(table, "initial_ellipse", file)
         if semi.size != 2 or np.any(semi <= 0):
-            raise ConfigError(f"must be [a, b] with positive semi-axes, got {table['initial_ellipse']!r}",
-                              file=file, key="synthesis.initial_ellipse")
+            raise ConfigError(
+                f"must be [a, b] with positive semi-axes, got {table['initial_ellipse']!r}",
+                file=file,
+                key="synthesis.initial_ellipse",
+            )
         z0 = ellipse_radii(angles, semi[0], semi[1])
     tol = float(_number_list(table, "tolerance", file)[0]) if "tolerance" in table else 1e-4
     if not tol > 0:
@@ -665,8 +725,16 @@ def problem_from_mapping(data: Mapping[str, Any], file: str = "<mapping>") -> Sy
     damped = table.get("damped", False)
     if not isinstance(damped, bool):
         raise ConfigError(f"must be true or false, got {damped!r}", file=file, key="synthesis.damped")
-    problem = SynthesisProblem(angles=angles, symmetry=symmetry, center=(float(center[0]), float(center[1])),
-                               target=target, z0=z0, tol=tol, damped=damped, **ints)
+    problem = SynthesisProblem(
+        angles=angles,
+        symmetry=symmetry,
+        center=(float(center[0]), float(center[1])),
+        target=target,
+        z0=z0,
+        tol=tol,
+        damped=damped,
+        **ints,
+    )
     try:
         problem.parametrisation()
     except ValueError as exc:
@@ -687,15 +755,20 @@ def load_problem(path: str | Path) -> SynthesisProblem:
 def problem_from_options(**options: Any) -> SynthesisProblem:
     """A problem from keyword options named like the TOML keys (``None`` values are
     dropped), e.g. from command-line arguments; errors name the key as ``synthesis.<key>``."""
-    return problem_from_mapping({"synthesis": {k: v for k, v in options.items() if v is not None}},
-                                file="<options>")
+    return problem_from_mapping({"synthesis": {k: v for k, v in options.items() if v is not None}}, file="<options>")
 
 
 def solve_problem(problem: SynthesisProblem, *, damped: bool | None = None) -> SynthesisResult:
     """Run :func:`synthesize` on a :class:`SynthesisProblem` (``damped`` overrides ``problem.damped``)."""
-    return synthesize(problem.parametrisation(), problem.target, problem.z0, tol=problem.tol,
-                      max_iterations=problem.max_iterations,
-                      damped=problem.damped if damped is None else damped, samples=problem.samples)
+    return synthesize(
+        problem.parametrisation(),
+        problem.target,
+        problem.z0,
+        tol=problem.tol,
+        max_iterations=problem.max_iterations,
+        damped=problem.damped if damped is None else damped,
+        samples=problem.samples,
+    )
 
 
 def run(
@@ -715,8 +788,7 @@ def run(
     against arc length (:func:`planner.plots.plot_comparison`). ``damped`` overrides
     ``problem.damped``.
     """
-    from planner.curves import export
-    from planner.curves import fairness
+    from planner.curves import export, fairness
 
     result = solve_problem(problem, damped=damped)
     outputs: dict[str, str] = {}
@@ -726,8 +798,11 @@ def run(
     if plot is not None:
         from planner import plots
 
-        outputs["plot"] = str(plots.plot_comparison(result.iteration_curves(), plot,
-                                                    title=f"Newton synthesis: {result.iterations} iterations"))
+        outputs["plot"] = str(
+            plots.plot_comparison(
+                result.iteration_curves(), plot, title=f"Newton synthesis: {result.iterations} iterations"
+            )
+        )
     summary = result.summary()
     summary["bending_energy"] = fairness.bending_energy(result)
     summary["outputs"] = outputs
@@ -739,11 +814,15 @@ def report_lines(summary: Mapping[str, Any], tol: float) -> list[str]:
     the curvature residual before the step and of the correction), then the result."""
     lines = [f"{'iteration':>9}  {'max|kappa - c|':>14}  {'max|correction|':>15}"]
     lines += [f"{h['iteration']:>9}  {h['residual']:>14.3e}  {h['correction']:>15.3e}" for h in summary["history"]]
-    lines.append(f"converged after {summary['iterations']} iterations (last correction "
-                 f"{summary['history'][-1]['correction']:.2e} < {tol:g}); max|kappa - c| = {summary['residual']:.2e}")
-    lines.append(f"free parameters z = [{', '.join(f'{v:.6g}' for v in summary['z'])}]; "
-                 f"{summary['supporting_points']} supporting points; length {summary['length']:.6g}; "
-                 f"bending energy {summary['bending_energy']:.6g}")
+    lines.append(
+        f"converged after {summary['iterations']} iterations (last correction "
+        f"{summary['history'][-1]['correction']:.2e} < {tol:g}); max|kappa - c| = {summary['residual']:.2e}"
+    )
+    lines.append(
+        f"free parameters z = [{', '.join(f'{v:.6g}' for v in summary['z'])}]; "
+        f"{summary['supporting_points']} supporting points; length {summary['length']:.6g}; "
+        f"bending energy {summary['bending_energy']:.6g}"
+    )
     if summary["outputs"]:
         lines.append("wrote " + ", ".join(str(v) for v in summary["outputs"].values()))
     return lines

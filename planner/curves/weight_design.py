@@ -33,8 +33,8 @@ span's weights, reporting the bending energy and the deviation from the path bef
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,10 +62,12 @@ _LOG_BOUND = math.log(1e6)
 def _bernstein_derivatives(t: FloatArray) -> list[FloatArray]:
     """Derivatives 0..3 of the cubic Bernstein basis at t, each (len(t), 4)."""
     u = 1.0 - t
-    return [np.column_stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3]),
-            np.column_stack([-3 * u**2, 3 * u * (u - 2 * t), 3 * t * (2 * u - t), 3 * t**2]),
-            np.column_stack([6 * u, 6 * (3 * t - 2), 6 * (1 - 3 * t), 6 * t]),
-            np.tile([-6.0, 18.0, -18.0, 6.0], (len(t), 1))]
+    return [
+        np.column_stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3]),
+        np.column_stack([-3 * u**2, 3 * u * (u - 2 * t), 3 * t * (2 * u - t), 3 * t**2]),
+        np.column_stack([6 * u, 6 * (3 * t - 2), 6 * (1 - 3 * t), 6 * t]),
+        np.tile([-6.0, 18.0, -18.0, 6.0], (len(t), 1)),
+    ]
 
 
 _BASIS = _bernstein_derivatives(_NODES)
@@ -116,8 +118,9 @@ def stiffness(control_points: ArrayLike, w1: float, w2: float, alpha: float = 1.
     return float(_WEIGHTS @ (alpha * np.einsum("ij,ij->i", d2, d2) + beta * np.einsum("ij,ij->i", d3, d3)))
 
 
-def trapezoid_stiffness(control_points: ArrayLike, w1: float, w2: float, alpha: float = 1.0,
-                        beta: float = 0.0) -> float:
+def trapezoid_stiffness(
+    control_points: ArrayLike, w1: float, w2: float, alpha: float = 1.0, beta: float = 0.0
+) -> float:
     """The seed's two-point trapezoid TS (eq. 4.2 with b - a = 1):
     ½ {α(‖x''(0)‖² + ‖x''(1)‖²) + β(‖x'''(0)‖² + ‖x'''(1)‖²)}."""
     _check_blend(alpha, beta)
@@ -136,8 +139,9 @@ def trapezoid_energy(control_points: ArrayLike, w1: float, w2: float) -> float:
     return 0.5 * float(np.sum(_cross(d1, d2) ** 2 / (sq * sq * np.sqrt(sq))))
 
 
-def objective(control_points: ArrayLike, w1: float, w2: float, criterion: str = "energy",
-              alpha: float = 1.0, beta: float = 0.0) -> float:
+def objective(
+    control_points: ArrayLike, w1: float, w2: float, criterion: str = "energy", alpha: float = 1.0, beta: float = 0.0
+) -> float:
     """The value of ``criterion`` (one of :data:`CRITERIA`) at weights (w1, w2)."""
     if criterion == "energy":
         return bending_energy(control_points, w1, w2)
@@ -181,8 +185,9 @@ def _log_derivatives(f, u: FloatArray, h: float = 1e-4) -> tuple[FloatArray, Flo
     f0 = f(u)
     for i in range(2):
         hess[i, i] = (f(u + e[i]) - 2 * f0 + f(u - e[i])) / h**2
-    hess[0, 1] = hess[1, 0] = (f(u + e[0] + e[1]) - f(u + e[0] - e[1]) - f(u - e[0] + e[1])
-                               + f(u - e[0] - e[1])) / (4 * h**2)
+    hess[0, 1] = hess[1, 0] = (f(u + e[0] + e[1]) - f(u + e[0] - e[1]) - f(u - e[0] + e[1]) + f(u - e[0] - e[1])) / (
+        4 * h**2
+    )
     return g, hess
 
 
@@ -215,8 +220,11 @@ def optimise_weights(
 
     scale = f(np.zeros(2))
     if not scale > 0:
-        raise ConvergenceError(f"the {criterion} criterion vanishes for w = 1 (straight control polygon?); "
-                               "there is nothing to optimise", iterations=0, residual=0.0)
+        raise ConvergenceError(
+            f"the {criterion} criterion vanishes for w = 1 (straight control polygon?); there is nothing to optimise",
+            iterations=0,
+            residual=0.0,
+        )
     res = minimize(lambda u: f(u) / scale, np.log(w0), method="BFGS", options={"gtol": 1e-9})
     u = res.x
     iterations = int(res.nit)
@@ -233,21 +241,37 @@ def optimise_weights(
             break
     w = np.exp(u)
     if np.max(np.abs(u)) > _LOG_BOUND or not np.all(np.isfinite(w)):
-        raise ConvergenceError(f"no interior minimum of the {criterion} criterion: the weights run to "
-                               f"{np.array2string(w, precision=3)}", iterations=iterations, residual=float(f(u)))
+        raise ConvergenceError(
+            f"no interior minimum of the {criterion} criterion: the weights run to {np.array2string(w, precision=3)}",
+            iterations=iterations,
+            residual=float(f(u)),
+        )
 
     def fw(v: FloatArray) -> float:
         return objective(pts, v[0], v[1], criterion, alpha, beta)
 
     gw, hw = _log_derivatives(fw, w, h=1e-4 * float(np.min(w)))
     if not np.all(np.linalg.eigvalsh(hw) > 0):
-        raise ConvergenceError(f"the {criterion} criterion has no strict minimum near w = "
-                               f"{np.array2string(w, precision=6)} (Hessian not positive definite)",
-                               iterations=iterations, residual=float(np.max(np.abs(gw))))
+        raise ConvergenceError(
+            f"the {criterion} criterion has no strict minimum near w = "
+            f"{np.array2string(w, precision=6)} (Hessian not positive definite)",
+            iterations=iterations,
+            residual=float(np.max(np.abs(gw))),
+        )
     weights = np.array([1.0, w[0], w[1], 1.0])
-    return WeightDesign(criterion=criterion, alpha=float(alpha), beta=float(beta), control_points=pts,
-                        weights=weights, value=fw(w), polynomial_value=fw(np.ones(2)), gradient=gw,
-                        hessian=hw, iterations=iterations, curve=RationalBezier(pts, weights))
+    return WeightDesign(
+        criterion=criterion,
+        alpha=float(alpha),
+        beta=float(beta),
+        control_points=pts,
+        weights=weights,
+        value=fw(w),
+        polynomial_value=fw(np.ones(2)),
+        gradient=gw,
+        hessian=hw,
+        iterations=iterations,
+        curve=RationalBezier(pts, weights),
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -278,9 +302,14 @@ class RationalFit:
     deviation_after: float
 
     def summary(self) -> dict[str, float | int]:
-        return {"spans": len(self.spans), "energy_path": self.energy_path,
-                "energy_before": self.energy_before, "energy_after": self.energy_after,
-                "deviation_before": self.deviation_before, "deviation_after": self.deviation_after}
+        return {
+            "spans": len(self.spans),
+            "energy_path": self.energy_path,
+            "energy_before": self.energy_before,
+            "energy_after": self.energy_after,
+            "deviation_before": self.deviation_before,
+            "deviation_after": self.deviation_after,
+        }
 
 
 def _fit_span(pts: FloatArray, s: FloatArray, h0: float, h1: float) -> FloatArray:
@@ -325,14 +354,17 @@ def _fit_spans(path: Curve, idx: FloatArray, tolerance: float | None) -> tuple[l
     breaks, ctrls = [int(idx[0])], []
     while todo:
         i, j = todo.pop()
-        ctrl = _fit_span(pts[i:j + 1], s[i:j + 1], heading[i], heading[j])
+        ctrl = _fit_span(pts[i : j + 1], s[i : j + 1], heading[i], heading[j])
         if tolerance is not None:
-            dev = _span_deviation(pts[i:j + 1], ctrl)
+            dev = _span_deviation(pts[i : j + 1], ctrl)
             if dev > tolerance:
                 if j - i < 6:
                     raise ConvergenceError(
                         f"cannot fit the path within tolerance {tolerance:g}: samples {i}..{j} still deviate "
-                        f"by {dev:.3g}; sample the path more densely", iterations=len(ctrls), residual=dev)
+                        f"by {dev:.3g}; sample the path more densely",
+                        iterations=len(ctrls),
+                        residual=dev,
+                    )
                 m = int(np.clip(np.searchsorted(s, 0.5 * (s[i] + s[j])), i + 3, j - 3))
                 todo += [(m, j), (i, m)]
                 continue
@@ -359,8 +391,15 @@ def _deviation(path: Curve, curve: NURBS) -> float:
     return float(np.max(dist))
 
 
-def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = "energy",
-                 alpha: float = 1.0, beta: float = 0.0, *, tolerance: float | None = None) -> RationalFit:
+def fit_rational(
+    path: Curve,
+    breaks: ArrayLike | None = None,
+    criterion: str = "energy",
+    alpha: float = 1.0,
+    beta: float = 0.0,
+    *,
+    tolerance: float | None = None,
+) -> RationalFit:
     """Fit ``path`` by a G1 piecewise rational cubic and optimise every span's weights.
 
     ``breaks``: sample indices where spans meet (both ends included); default the path's
@@ -380,8 +419,10 @@ def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = 
             breaks = [0, len(path.s) - 1]
     idx = np.asarray(breaks, dtype=int)
     if idx.ndim != 1 or len(idx) < 2 or idx[0] != 0 or idx[-1] != len(path.s) - 1 or np.any(np.diff(idx) < 3):
-        raise ValueError("breaks must be increasing sample indices from 0 to the last sample, "
-                         f"at least 3 samples apart; got {np.asarray(breaks).tolist()}")
+        raise ValueError(
+            "breaks must be increasing sample indices from 0 to the last sample, "
+            f"at least 3 samples apart; got {np.asarray(breaks).tolist()}"
+        )
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"tolerance must be a finite positive length, got {tolerance!r}")
     spans, ctrls = _fit_spans(path, idx, tolerance)
@@ -389,8 +430,14 @@ def fit_rational(path: Curve, breaks: ArrayLike | None = None, criterion: str = 
     lengths = np.diff(path.s[spans])
     polynomial = _assemble(ctrls, [np.ones(4)] * len(ctrls), lengths)
     nurbs = _assemble(ctrls, [d.weights for d in designs], lengths)
-    return RationalFit(polynomial=polynomial, nurbs=nurbs, spans=designs, breaks=tuple(spans),
-                       energy_path=fairness.bending_energy(path),
-                       energy_before=fairness.bending_energy(polynomial),
-                       energy_after=fairness.bending_energy(nurbs),
-                       deviation_before=_deviation(path, polynomial), deviation_after=_deviation(path, nurbs))
+    return RationalFit(
+        polynomial=polynomial,
+        nurbs=nurbs,
+        spans=designs,
+        breaks=tuple(spans),
+        energy_path=fairness.bending_energy(path),
+        energy_before=fairness.bending_energy(polynomial),
+        energy_after=fairness.bending_energy(nurbs),
+        deviation_before=_deviation(path, polynomial),
+        deviation_after=_deviation(path, nurbs),
+    )

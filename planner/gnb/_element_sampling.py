@@ -15,17 +15,30 @@ from __future__ import annotations
 import math
 
 import numba
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 #: Rows of :func:`sample`'s output.
 ROWS = ("s", "x", "y", "heading", "curvature", "axial_force", "shear_force", "bending_moment")
 
 
 @numba.njit(cache=True)
-def sample(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray, P: float, spe: int,
-           L: float, EIr: float, x0: float, y0: float, out: FloatArray, node_s: FloatArray,
-           quality: FloatArray) -> None:
+def sample(
+    X: FloatArray,
+    h: FloatArray,
+    EI: FloatArray,
+    c: float,
+    f: FloatArray,
+    P: float,
+    spe: int,
+    L: float,
+    EIr: float,
+    x0: float,
+    y0: float,
+    out: FloatArray,
+    node_s: FloatArray,
+    quality: FloatArray,
+) -> None:
     """Fill ``out`` (8, n·spe + 1) with the dimensional samples (rows :data:`ROWS`: arc
     length, position, heading, curvature κ = m/EI, axial force n·t, shear force n·ν and
     bending moment EIκ), ``node_s`` (n + 1) with the nondimensional node arc lengths and
@@ -34,7 +47,7 @@ def sample(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray
     ``L``, ``EIr``: the length and stiffness units; ``(x0, y0)``: the start position.
     """
     n = len(h)
-    fs, ms = EIr / (L * L), EIr / L                   # force and moment units
+    fs, ms = EIr / (L * L), EIr / L  # force and moment units
     node_s[0] = 0.0
     for i in range(n):
         xa, ya, tha, ma, nxa, nya = X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5]
@@ -45,7 +58,7 @@ def sample(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray
             thm = 0.5 * (tha + thb)
             ell *= 1.0 + c * (0.5 * (nxa + nxb) * math.cos(thm) + 0.5 * (nya + nyb) * math.sin(thm))
         node_s[i + 1] = node_s[i] + ell
-        dma, dmb = nxa * sa - nya * ca, nxb * sb - nyb * cb          # m' at both nodes
+        dma, dmb = nxa * sa - nya * ca, nxb * sb - nyb * cb  # m' at both nodes
         quality[i] = (ell * (ma * ma + mb * mb) / 2.0 + ell * ell * (ma * dma - mb * dmb) / 6.0) / (EI[i] * EI[i])
         l_EI = ell / EI[i]
         for j in range(spe):
@@ -63,13 +76,27 @@ def sample(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray
             ny = nya - f[1] * h[i] * u + P * (x - xa)
             k = i * spe + j
             _store(out, k, node_s[i] + ell * u, x, y, th, m, nx, ny, EI[i], L, fs, ms, x0, y0)
-    _store(out, n * spe, node_s[n], X[n, 0], X[n, 1], X[n, 2], X[n, 3], X[n, 4], X[n, 5], EI[n - 1],
-           L, fs, ms, x0, y0)
+    _store(out, n * spe, node_s[n], X[n, 0], X[n, 1], X[n, 2], X[n, 3], X[n, 4], X[n, 5], EI[n - 1], L, fs, ms, x0, y0)
 
 
 @numba.njit(cache=True, inline="always")
-def _store(out: FloatArray, k: int, s: float, x: float, y: float, th: float, m: float, nx: float,
-           ny: float, EI: float, L: float, fs: float, ms: float, x0: float, y0: float) -> None:
+def _store(
+    out: FloatArray,
+    k: int,
+    s: float,
+    x: float,
+    y: float,
+    th: float,
+    m: float,
+    nx: float,
+    ny: float,
+    EI: float,
+    L: float,
+    fs: float,
+    ms: float,
+    x0: float,
+    y0: float,
+) -> None:
     """One sample, made dimensional, into column k of ``out``."""
     ct, st = math.cos(th), math.sin(th)
     out[0, k] = s * L

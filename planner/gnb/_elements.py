@@ -42,8 +42,8 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 NSTATE = 6
 
@@ -52,13 +52,13 @@ NSTATE = 6
 class ElementData:
     """Per-element constants (arrays of length n) and global loads (nondimensional)."""
 
-    h: FloatArray          # reference lengths
-    EI: FloatArray         # bending stiffness
-    compliance: float      # 1/EF (0: inextensible)
-    f: FloatArray          # dead load per length, shape (2,)
-    P: float               # normal pressure (pushes towards the right-hand side of travel)
-    h2_12EI: FloatArray = field(init=False)    # h² / (12 EI)
-    loaded: bool = field(init=False)           # any dead load
+    h: FloatArray  # reference lengths
+    EI: FloatArray  # bending stiffness
+    compliance: float  # 1/EF (0: inextensible)
+    f: FloatArray  # dead load per length, shape (2,)
+    P: float  # normal pressure (pushes towards the right-hand side of travel)
+    h2_12EI: FloatArray = field(init=False)  # h² / (12 EI)
+    loaded: bool = field(init=False)  # any dead load
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "h2_12EI", self.h * self.h / (12.0 * self.EI))
@@ -70,15 +70,27 @@ def _sinc(u: float) -> tuple[float, float]:
     """S(u) = sin(u)/u and S'(u); Taylor series (error < 1e-17) for |u| < 0.05."""
     if abs(u) < 0.05:
         u2 = u * u
-        return (1.0 + u2 * (-1.0 / 6.0 + u2 * (1.0 / 120.0 - u2 / 5040.0)),
-                -u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)))
+        return (
+            1.0 + u2 * (-1.0 / 6.0 + u2 * (1.0 / 120.0 - u2 / 5040.0)),
+            -u * (1.0 / 3.0 - u2 * (1.0 / 30.0 - u2 / 840.0)),
+        )
     S = math.sin(u) / u
     return S, (math.cos(u) - S) / u
 
 
 @numba.njit(cache=True)
-def element_equations(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray, P: float,
-                      R: FloatArray, offset: int, J: FloatArray, jacobian: bool) -> None:
+def element_equations(
+    X: FloatArray,
+    h: FloatArray,
+    EI: FloatArray,
+    c: float,
+    f: FloatArray,
+    P: float,
+    R: FloatArray,
+    offset: int,
+    J: FloatArray,
+    jacobian: bool,
+) -> None:
     """R[offset + 6 i + r] = residual r of element i (R flat); J[i] = the derivatives (6, 12)
     of element i's residuals w.r.t. (X_i, X_{i+1}) if ``jacobian``. The formulas of the
     module docstring, element by element; X (n + 1, 6) C-contiguous."""
@@ -93,17 +105,17 @@ def element_equations(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f:
         nxm, nym = 0.5 * (nxa + nxb), 0.5 * (nya + nyb)
         ct, st = math.cos(thm), math.sin(thm)
         sa, ca, sb, cb = math.sin(tha), math.cos(tha), math.sin(thb), math.cos(thb)
-        ell = hi * (1.0 + c * (nxm * ct + nym * st)) if c else hi   # ℓ = h (1 + c n̄·t̄)
+        ell = hi * (1.0 + c * (nxm * ct + nym * st)) if c else hi  # ℓ = h (1 + c n̄·t̄)
         l_EI = ell / EIi
         e12 = ell * l_EI / 12.0
-        D = (nxa * sa - nya * ca) - (nxb * sb - nyb * cb)           # m'_a − m'_b
+        D = (nxa * sa - nya * ca) - (nxb * sb - nyb * cb)  # m'_a − m'_b
         S, dS = _sinc(0.5 * dth)
         C = ell * S
         W = e12 * dm
         g12 = hi * hi / 12.0
-        ft = f0 * ct + f1 * st                                      # f·t̄
+        ft = f0 * ct + f1 * st  # f·t̄
         R[o + 0] = dth - (l_EI * mm + e12 * D)
-        R[o + 1] = dx - (C * ct + W * st)           # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
+        R[o + 1] = dx - (C * ct + W * st)  # chord V = C t̄ − W ν̄, −ν̄ = (sin, −cos)
         R[o + 2] = dy - (C * st - W * ct)
         R[o + 3] = dm - (nxm * dy - nym * dx) + g12 * dth * ft
         R[o + 4] = nxb - nxa + f0 * hi + P * dy
@@ -124,7 +136,7 @@ def element_equations(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f:
         Ji[0, 11] = -e12 * cb
         # R1, R2 = Δr − V
         hdS = 0.5 * ell * dS
-        vx = 0.5 * (-C * st + W * ct)              # ∂V/∂θ̄ · ½
+        vx = 0.5 * (-C * st + W * ct)  # ∂V/∂θ̄ · ½
         vy = 0.5 * (C * ct + W * st)
         Ji[1, 0], Ji[1, 6] = -1.0, 1.0
         Ji[2, 1], Ji[2, 7] = -1.0, 1.0
@@ -167,8 +179,9 @@ def element_equations(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f:
 def residuals(X: FloatArray, el: ElementData) -> FloatArray:
     """Element residuals R (n, 6): row i holds the six residuals of element i (X (n + 1, 6))."""
     R = np.empty((len(el.h), NSTATE))
-    element_equations(np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, R.reshape(-1), 0,
-                      _NO_JACOBIAN, False)
+    element_equations(
+        np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, R.reshape(-1), 0, _NO_JACOBIAN, False
+    )
     return R
 
 
@@ -177,8 +190,7 @@ def jacobian(X: FloatArray, el: ElementData) -> FloatArray:
     element's linearisation A (columns :6) and B (columns 6:) of the module docstring."""
     n = len(el.h)
     J = np.empty((n, NSTATE, 2 * NSTATE))
-    element_equations(np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, np.empty(NSTATE * n), 0,
-                      J, True)
+    element_equations(np.ascontiguousarray(X), el.h, el.EI, el.compliance, el.f, el.P, np.empty(NSTATE * n), 0, J, True)
     return J
 
 
@@ -188,7 +200,7 @@ _NO_JACOBIAN = np.empty((0, NSTATE, 2 * NSTATE))
 def chord_positions(theta: FloatArray, m: FloatArray, el: ElementData) -> FloatArray:
     """Node positions (2, n + 1) from the origin, from node headings and moments (the R1, R2
     relations, inextensible)."""
-    S = np.sinc((0.5 / np.pi) * (theta[1:] - theta[:-1]))   # numpy's sinc is sin(πx)/(πx)
+    S = np.sinc((0.5 / np.pi) * (theta[1:] - theta[:-1]))  # numpy's sinc is sin(πx)/(πx)
     thm = 0.5 * (theta[1:] + theta[:-1])
     W = el.h2_12EI * (m[1:] - m[:-1])
     C = el.h * S

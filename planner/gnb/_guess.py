@@ -22,10 +22,9 @@ import numba
 import numpy as np
 
 from planner import ties
-from planner.gnb import _twins as gnb_twins
 from planner.gnb import _jacobi as jacobi
+from planner.gnb import _twins as gnb_twins
 from planner.types import FloatArray
-
 
 MODES = 8
 _QX, _QW = np.polynomial.legendre.leggauss(48)
@@ -51,8 +50,9 @@ ENERGY_TIE = 1e-9
 
 
 @numba.njit(cache=True, inline="always")
-def _shape_at(q: int, c: FloatArray, theta0: float, lin: float, phi: FloatArray, dphi: FloatArray
-              ) -> tuple[float, float]:
+def _shape_at(
+    q: int, c: FloatArray, theta0: float, lin: float, phi: FloatArray, dphi: FloatArray
+) -> tuple[float, float]:
     """Ritz heading θ and its slope θ' at quadrature point q."""
     th = theta0 + lin * _QX[q]
     dth = lin
@@ -63,9 +63,22 @@ def _shape_at(q: int, c: FloatArray, theta0: float, lin: float, phi: FloatArray,
 
 
 @numba.njit(cache=True)
-def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool,
-         EI_q: FloatArray, f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
-         F: FloatArray, K: FloatArray, A: FloatArray) -> None:
+def _kkt(
+    c: FloatArray,
+    lam: FloatArray,
+    theta0: float,
+    lin: float,
+    dr: FloatArray,
+    held: bool,
+    EI_q: FloatArray,
+    f: FloatArray,
+    H0: FloatArray,
+    phi: FloatArray,
+    dphi: FloatArray,
+    F: FloatArray,
+    K: FloatArray,
+    A: FloatArray,
+) -> None:
     """KKT residual F and matrix K of the Ritz problem, and the constraint gradient A
     (modes, 2) = ∂(∫t)/∂c; with ``held`` false (end position free) only the first MODES
     rows and columns are used."""
@@ -102,8 +115,9 @@ def _kkt(c: FloatArray, lam: FloatArray, theta0: float, lin: float, dr: FloatArr
 
 
 @numba.njit(cache=True)
-def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray,
-               phi: FloatArray, dphi: FloatArray) -> float:
+def _potential(
+    c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, phi: FloatArray, dphi: FloatArray
+) -> float:
     """Total potential ½∫EI θ'² − ∫ f·r (dead load, r(0) = 0) of the Ritz shape."""
     total = 0.0
     for q in range(len(_QX)):
@@ -113,8 +127,18 @@ def _potential(c: FloatArray, theta0: float, lin: float, EI_q: FloatArray, f: Fl
 
 
 @numba.njit(cache=True)
-def _restore(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: FloatArray, f: FloatArray,
-             H0: FloatArray, H0_inv: FloatArray, phi: FloatArray, dphi: FloatArray) -> FloatArray:
+def _restore(
+    c0: FloatArray,
+    theta0: float,
+    lin: float,
+    dr: FloatArray,
+    EI_q: FloatArray,
+    f: FloatArray,
+    H0: FloatArray,
+    H0_inv: FloatArray,
+    phi: FloatArray,
+    dphi: FloatArray,
+) -> FloatArray:
     """Gauss–Newton restoration of the closure ∫t = Δr with the least energy change:
     c ← H0⁻¹A μ with Aᵀ H0⁻¹ A μ = Aᵀ c − g (g = ∫t − Δr), the minimum of cᵀH0c on the
     linearised closure."""
@@ -126,13 +150,13 @@ def _restore(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, EI_q: Fl
         _kkt(c, np.zeros(2), theta0, lin, dr, True, EI_q, f, H0, phi, dphi, F, K, A)
         if max(abs(F[MODES]), abs(F[MODES + 1])) < 1e-3:
             break
-        for i in range(MODES):                       # H0⁻¹ A
+        for i in range(MODES):  # H0⁻¹ A
             for col in range(2):
                 acc = 0.0
                 for j in range(MODES):
                     acc += H0_inv[i, j] * A[j, col]
                 HA[i, col] = acc
-        for a in range(2):                           # Aᵀ H0⁻¹ A and Aᵀ c − g (−g = F[MODES:])
+        for a in range(2):  # Aᵀ H0⁻¹ A and Aᵀ c − g (−g = F[MODES:])
             rhs[a, 0] = F[MODES + a]
             for i in range(MODES):
                 rhs[a, 0] += A[i, a] * c[i]
@@ -159,9 +183,19 @@ def _max_abs(F: FloatArray, size: int) -> float:
 
 
 @numba.njit(cache=True)
-def _ritz_from(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, held: bool, EI_q: FloatArray,
-               f: FloatArray, H0: FloatArray, phi: FloatArray, dphi: FloatArray,
-               max_iterations: int) -> tuple[bool, FloatArray, FloatArray, float]:
+def _ritz_from(
+    c0: FloatArray,
+    theta0: float,
+    lin: float,
+    dr: FloatArray,
+    held: bool,
+    EI_q: FloatArray,
+    f: FloatArray,
+    H0: FloatArray,
+    phi: FloatArray,
+    dphi: FloatArray,
+    max_iterations: int,
+) -> tuple[bool, FloatArray, FloatArray, float]:
     """KKT Newton from amplitudes c0 (step halving while the residual does not drop);
     return (converged, c, λ, smallest eigenvalue of the Hessian reduced to the closure's
     tangent space). ``held``: the end position is prescribed (``dr``, multipliers λ)."""
@@ -201,13 +235,13 @@ def _ritz_from(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, held: 
         return False, c, lam, 0.0
     m = MODES - 2 if held else MODES
     Z = np.eye(MODES)
-    if held:                         # on the tangent space of the closure: Z ⟂ columns of A
+    if held:  # on the tangent space of the closure: Z ⟂ columns of A
         AAt = np.empty((MODES, MODES))
         for i in range(MODES):
             for j in range(MODES):
                 AAt[i, j] = A[i, 0] * A[j, 0] + A[i, 1] * A[j, 1]
-        Z = jacobi.eigh(AAt)[1]      # ascending: the first MODES − 2 span the null space of Aᵀ
-    R = np.empty((m, m))             # Zᵀ H Z
+        Z = jacobi.eigh(AAt)[1]  # ascending: the first MODES − 2 span the null space of Aᵀ
+    R = np.empty((m, m))  # Zᵀ H Z
     for a in range(m):
         for b in range(m):
             acc = 0.0
@@ -218,8 +252,16 @@ def _ritz_from(c0: FloatArray, theta0: float, lin: float, dr: FloatArray, held: 
     return True, c, lam, jacobi.eigh(R)[0][0]
 
 
-def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: FloatArray,
-             phi: FloatArray, dphi: FloatArray, max_iterations: int) -> FloatArray:
+def _descend(
+    theta0: float,
+    lin: float,
+    EI_q: FloatArray,
+    f: FloatArray,
+    H0: FloatArray,
+    phi: FloatArray,
+    dphi: FloatArray,
+    max_iterations: int,
+) -> FloatArray:
     """Free end position: minimise the potential from the straight wire by Newton steps on a
     Hessian shifted to be positive definite, at most 0.5 rad per mode and step, with
     backtracking — so the iteration descends into the nearest minimum (a cantilever droops
@@ -248,9 +290,15 @@ def _descend(theta0: float, lin: float, EI_q: FloatArray, f: FloatArray, H0: Flo
     return c
 
 
-def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatArray,
-               f: FloatArray, fixed_end_heading: bool, max_iterations: int = 15
-               ) -> tuple[FloatArray, FloatArray] | None:
+def ritz_guess(
+    theta0: float,
+    dtheta: float,
+    dr: FloatArray | None,
+    EI_q: FloatArray,
+    f: FloatArray,
+    fixed_end_heading: bool,
+    max_iterations: int = 15,
+) -> tuple[FloatArray, FloatArray] | None:
     """Solve the Ritz problem; return the mode amplitudes c and multiplier λ, or None.
 
     ``dr`` is the chord (None: end position free); ``EI_q`` is EI at the quadrature points.
@@ -289,8 +337,9 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     fallback: tuple[FloatArray, FloatArray] | None = None
     minima: list[tuple[float, FloatArray, FloatArray]] = []
     for c0 in starts:
-        converged, c, lam, curvature = _ritz_from(c0, theta0, lin, closure, dr is not None, EI_q, f, H0, phi,
-                                                  dphi, max_iterations)
+        converged, c, lam, curvature = _ritz_from(
+            c0, theta0, lin, closure, dr is not None, EI_q, f, H0, phi, dphi, max_iterations
+        )
         if not converged:
             continue
         if curvature > 0.0:
@@ -304,8 +353,9 @@ def ritz_guess(theta0: float, dtheta: float, dr: FloatArray | None, EI_q: FloatA
     return minima[best][1], minima[best][2]
 
 
-def guess_states(theta0: float, dtheta: float, dr: FloatArray | None, EI_elem: FloatArray,
-                 f: FloatArray, fixed_end_heading: bool) -> tuple[FloatArray, FloatArray, FloatArray]:
+def guess_states(
+    theta0: float, dtheta: float, dr: FloatArray | None, EI_elem: FloatArray, f: FloatArray, fixed_end_heading: bool
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Node headings, moments and forces (n+1,), (n+1,), (n+1, 2) of the Ritz guess.
 
     ``EI_elem`` has one value per (equal-length) element. Falls back to the plain arc /

@@ -13,8 +13,8 @@ import math
 
 import numba
 import numpy as np
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 _MAX_SWEEPS = 60
 
@@ -50,19 +50,19 @@ def eigh(S: FloatArray) -> tuple[FloatArray, FloatArray]:
                 t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
                 c = 1.0 / math.sqrt(t * t + 1.0)
                 s = t * c
-                for k in range(n):                   # A ← A J, V ← V J
+                for k in range(n):  # A ← A J, V ← V J
                     akp, akq = A[k, p], A[k, q]
                     A[k, p], A[k, q] = c * akp - s * akq, s * akp + c * akq
                     vkp, vkq = V[k, p], V[k, q]
                     V[k, p], V[k, q] = c * vkp - s * vkq, s * vkp + c * vkq
-                for k in range(n):                   # A ← Jᵀ A
+                for k in range(n):  # A ← Jᵀ A
                     apk, aqk = A[p, k], A[q, k]
                     A[p, k], A[q, k] = c * apk - s * aqk, s * apk + c * aqk
                 A[p, q] = A[q, p] = 0.0
     w = np.empty(n)
     U = np.empty((n, n))
     order = np.arange(n)
-    for i in range(n):                               # insertion sort of the eigenvalues
+    for i in range(n):  # insertion sort of the eigenvalues
         w[i] = A[i, i]
         j = i
         while j > 0 and w[order[j - 1]] > w[i]:
@@ -90,7 +90,7 @@ def lstsq(S: FloatArray, B: FloatArray, rcond: float) -> FloatArray:
         if not abs(w[i]) > rcond * big:
             continue
         for col in range(k):
-            proj = 0.0                                # (vᵢ · b) / λᵢ
+            proj = 0.0  # (vᵢ · b) / λᵢ
             for r in range(n):
                 proj += V[r, i] * B[r, col]
             proj /= w[i]

@@ -21,7 +21,6 @@ from planner.errors import ConvergenceError
 from planner.gnb._elements import NSTATE, ElementData, element_equations, jacobian
 from planner.types import FloatArray
 
-
 #: Sub- and superdiagonals of the Newton matrix (the band the compiled LU is built for).
 BAND = banded.KL
 assert banded.KU == BAND
@@ -36,9 +35,19 @@ Ends = tuple[str, str]
 
 
 @numba.njit(cache=True)
-def _evaluate(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatArray, P: float, bc: FloatArray,
-              start_states: NDArray[np.int64], end_states: NDArray[np.int64], with_elements: bool,
-              F: FloatArray) -> tuple[float, float]:
+def _evaluate(
+    X: FloatArray,
+    h: FloatArray,
+    EI: FloatArray,
+    c: float,
+    f: FloatArray,
+    P: float,
+    bc: FloatArray,
+    start_states: NDArray[np.int64],
+    end_states: NDArray[np.int64],
+    with_elements: bool,
+    F: FloatArray,
+) -> tuple[float, float]:
     """Fill F (see :func:`equations`); return max |F| (nan if any is not finite) and the
     size of the terms balanced, max(1, largest nondimensional moment or force)."""
     last = X.shape[0] - 1
@@ -48,7 +57,7 @@ def _evaluate(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatAr
     if with_elements:
         element_equations(X, h, EI, c, f, P, F, 3, np.empty((0, NSTATE, 2 * NSTATE)), False)
     else:
-        F[3:3 + NSTATE * last] = 0.0
+        F[3 : 3 + NSTATE * last] = 0.0
     norm = 0.0
     for v in F:
         if not math.isfinite(v):
@@ -61,8 +70,9 @@ def _evaluate(X: FloatArray, h: FloatArray, EI: FloatArray, c: float, f: FloatAr
     return norm, scale
 
 
-def equations(X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends,
-              elements: bool = True) -> tuple[FloatArray, float, float]:
+def equations(
+    X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends, elements: bool = True
+) -> tuple[FloatArray, float, float]:
     """The discrete equations F (3 start conditions, 6 residuals per element, 3 end
     conditions, ``ends`` naming both; the Newton system's row order), max |F| (nan if not
     finite) and the
@@ -70,14 +80,14 @@ def equations(X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends,
     is relative to the size of the terms balanced.
     ``elements=False``: the element rows are taken as zero (known to hold)."""
     F = np.empty(NSTATE * len(X))
-    norm, scale = _evaluate(X, el.h, el.EI, el.compliance, el.f, el.P, bc, END_STATES[ends[0]],
-                            END_STATES[ends[1]], elements, F)
+    norm, scale = _evaluate(
+        X, el.h, el.EI, el.compliance, el.f, el.P, bc, END_STATES[ends[0]], END_STATES[ends[1]], elements, F
+    )
     return F, norm, scale
 
 
 @numba.njit(cache=True)
-def _assemble(J: FloatArray, start_states: NDArray[np.int64], end_states: NDArray[np.int64],
-              rows: FloatArray) -> None:
+def _assemble(J: FloatArray, start_states: NDArray[np.int64], end_states: NDArray[np.int64], rows: FloatArray) -> None:
     """The Newton matrix in :mod:`planner.banded`'s row-compact storage: the identity rows of
     the start conditions (e.g. x, y, θ of node 0), the element blocks J (n, 6, 12) on the
     columns of their two nodes, and the end conditions' identity rows."""
@@ -127,9 +137,17 @@ def factorize(J: FloatArray, ends: Ends) -> Factor:
     return Factor(rows, pivots, n, ends)
 
 
-def newton(X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends,
-           tol: float, max_iterations: int, factor: Factor | None = None,
-           elements_hold: bool = False, polish: bool = False) -> tuple[FloatArray, int, float, Factor | None]:
+def newton(
+    X: FloatArray,
+    el: ElementData,
+    bc: FloatArray,
+    ends: Ends,
+    tol: float,
+    max_iterations: int,
+    factor: Factor | None = None,
+    elements_hold: bool = False,
+    polish: bool = False,
+) -> tuple[FloatArray, int, float, Factor | None]:
     """Retarded Newton iteration (seed eq. 18) on the discrete TMM equations, with the
     boundary conditions ``ends`` = (start condition, end condition) and their values ``bc``.
 
@@ -152,25 +170,24 @@ def newton(X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends,
         exact = True
     g = 1.0
     it = 0
-    fresh = False                                    # factor evaluated at the current point?
+    fresh = False  # factor evaluated at the current point?
     while not norm <= limit:
         if it >= max_iterations:
             raise ConvergenceError("GNB Newton iteration did not converge", iterations=it, residual=norm)
         it += 1
         try:
-            if factor is None or g < 1.0:            # chord steps only in the full-step phase
+            if factor is None or g < 1.0:  # chord steps only in the full-step phase
                 J = jacobian(X, el)
                 factor, fresh = factorize(J, ends), True  # type: ignore[arg-type]
             dz = factor.step(F)
         except np.linalg.LinAlgError as exc:
-            raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it,
-                                   residual=norm) from exc
+            raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it, residual=norm) from exc
         while True:
             X_new = X + dz if g == 1.0 else X + g * dz
-            F_new, norm_new, scale_new = equations(X_new, el, bc, ends)   # nan compares False
+            F_new, norm_new, scale_new = equations(X_new, el, bc, ends)  # nan compares False
             limit_new = tol * scale_new
             done = norm_new <= limit_new
-            if not fresh:                            # chord step: keep it only if it contracts
+            if not fresh:  # chord step: keep it only if it contracts
                 if not (done or norm_new <= CHORD_CONTRACTION * norm):
                     factor = None
                 break
@@ -179,15 +196,16 @@ def newton(X: FloatArray, el: ElementData, bc: FloatArray, ends: Ends,
                 break
             g *= 0.5
             if g < 1e-6:
-                raise ConvergenceError("GNB iteration stalled (retardation coefficient below 1e-6)",
-                                       iterations=it, residual=norm)
-        if factor is None:                           # stale Jacobian: refresh, same point
+                raise ConvergenceError(
+                    "GNB iteration stalled (retardation coefficient below 1e-6)", iterations=it, residual=norm
+                )
+        if factor is None:  # stale Jacobian: refresh, same point
             if not exact:
                 F, norm, _ = equations(X, el, bc, ends)
                 exact = True
             continue
         X, F, norm, limit, exact = X_new, F_new, norm_new, limit_new, True
-        if fresh and g_used < 1.0:                   # still globalising: no chord step next
+        if fresh and g_used < 1.0:  # still globalising: no chord step next
             factor = None
         fresh = False
     if polish:

@@ -9,8 +9,8 @@ Built on :class:`matplotlib.figure.Figure` directly (no pyplot state).
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -19,8 +19,13 @@ from planner.gnb._solve import GNBResult
 from planner.plots import save_figure
 
 
-def plot_energy_sweep(results: Sequence[GNBResult], path: str | os.PathLike[str], *,
-                      reference: float | None = None, title: str | None = None) -> Path:
+def plot_energy_sweep(
+    results: Sequence[GNBResult],
+    path: str | os.PathLike[str],
+    *,
+    reference: float | None = None,
+    title: str | None = None,
+) -> Path:
     """Plot energy versus length for ``results`` and save to ``path``; return the path."""
     items = list(results)
     if not items:

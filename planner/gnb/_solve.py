@@ -30,25 +30,26 @@ import contextvars
 import dataclasses
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import validate
-from planner.gnb import _twins as gnb_twins
 from planner import crossings as wire_checks
+from planner import validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
+from planner.gnb import _twins as gnb_twins
+from planner.gnb._element_sampling import ROWS, sample
 from planner.gnb._elements import NSTATE, ElementData, chord_positions
 from planner.gnb._guess import guess_states
 from planner.gnb._newton import Ends, Factor, newton
-from planner.gnb._element_sampling import ROWS, sample
 from planner.gnb._stability import SUBDIVISIONS, stability_margin
+from planner.pose import require_pose
 from planner.progress import Progress, as_callback
 from planner.types import FloatArray
-from planner.pose import require_pose
 
 EndCondition = Literal["clamped", "pinned", "free"]
 StartCondition = Literal["clamped", "pinned"]
@@ -126,7 +127,7 @@ class GNBResult(Curve):
     max_strain: float | None = None
     elastic: bool | None = None
     nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NSTATE)))
-    _factor: "Factor | None" = field(default=None, repr=False)
+    _factor: Factor | None = field(default=None, repr=False)
     #: (reference EI, nondimensional EI per element) when the nodes solve load-free,
     #: inextensible element equations: these hold again at another length (scale-free).
     _unloaded_stiffness: tuple[float, FloatArray] | None = field(default=None, repr=False)
@@ -216,8 +217,9 @@ def _turn(start: Pose, chord: FloatArray | None, heading0: float, guess_chord: F
     return math.atan2(chord[1], chord[0]) - math.atan2(guess_chord[1], guess_chord[0])
 
 
-def _warm_states(guess: Curve, start: Pose, n: int, L: float, chord: FloatArray | None = None
-                 ) -> tuple[FloatArray, bool]:
+def _warm_states(
+    guess: Curve, start: Pose, n: int, L: float, chord: FloatArray | None = None
+) -> tuple[FloatArray, bool]:
     """Guess node states for n elements (dimensional moments/forces with EI = 1 for a plain
     curve) from a previous result or a curve, rotated onto ``start``'s heading (or its
     chord onto ``chord``, see :func:`_turn`) and rescaled to L; and whether the positions
@@ -229,13 +231,13 @@ def _warm_states(guess: Curve, start: Pose, n: int, L: float, chord: FloatArray 
         return X, False
     G = guess.nodes
     positioned = len(G) == n + 1
-    if not positioned:                               # other element count: interpolate
+    if not positioned:  # other element count: interpolate
         sigma, sg = np.linspace(0.0, 1.0, n + 1), np.linspace(0.0, 1.0, len(G))
         G = np.column_stack([np.interp(sigma, sg, G[:, k]) for k in range(NSTATE)])
     rot = _turn(start, chord, G[0, 2], G[-1, :2] - G[0, :2])
     c, s = math.cos(rot), math.sin(rot)
     scale = guess.reference_length / L
-    Rt = np.array([[c, s], [-s, c]])                 # transposed rotation by rot
+    Rt = np.array([[c, s], [-s, c]])  # transposed rotation by rot
     X = np.empty((n + 1, NSTATE))
     if positioned:
         np.matmul(G[:, :2] - G[0, :2], Rt / guess.reference_length, out=X[:, :2])
@@ -315,10 +317,20 @@ def solve(
     ``MAX_ELEMENTS``, ``accuracy`` at least ``MIN_ACCURACY``), :class:`ConvergenceError` if
     the iteration fails (with iterations and residual) or ``accuracy`` is not reached.
     """
-    options = dict(end_condition=end_condition, start_condition=start_condition, EF=EF, gravity=gravity,
-                   pressure=pressure, radius=radius, yield_strain=yield_strain, stability=stability,
-                   samples_per_element=samples_per_element,
-                   tol=tol, max_iterations=max_iterations, label=label)
+    options = dict(
+        end_condition=end_condition,
+        start_condition=start_condition,
+        EF=EF,
+        gravity=gravity,
+        pressure=pressure,
+        radius=radius,
+        yield_strain=yield_strain,
+        stability=stability,
+        samples_per_element=samples_per_element,
+        tol=tol,
+        max_iterations=max_iterations,
+        label=label,
+    )
     if accuracy is not None:
         return _refined(start, end, length, EI, accuracy, elements, guess, dict(options, winding=winding))
     require_pose("start", start)
@@ -330,13 +342,18 @@ def solve(
         raise InputTypeError(f"guess must be a GNBResult or a Curve, got {type(guess).__name__}")
     validate.choice("start_condition", start_condition, ("clamped", "pinned"))
     if start_condition == "pinned" and end_condition == "free":
-        raise InputError("a pinned start needs a held end (end_condition 'clamped' or 'pinned'): "
-                         "pinned at one end only, the wire could swing freely about the pin")
+        raise InputError(
+            "a pinned start needs a held end (end_condition 'clamped' or 'pinned'): "
+            "pinned at one end only, the wire could swing freely about the pin"
+        )
     ends: Ends = (start_condition, end_condition)
     pinned_start = start_condition == "pinned"
     warm = isinstance(guess, GNBResult)
-    n = (validate.integer("elements", elements, low=2, high=MAX_ELEMENTS) if elements is not None
-         else (len(guess.nodes) - 1 if warm else DEFAULT_ELEMENTS))  # type: ignore[union-attr]
+    n = (
+        validate.integer("elements", elements, low=2, high=MAX_ELEMENTS)
+        if elements is not None
+        else (len(guess.nodes) - 1 if warm else DEFAULT_ELEMENTS)
+    )  # type: ignore[union-attr]
     EIe = _stiffness(EI, n)
     compliance = 0.0 if EF is None else 1.0 / validate.number("EF", EF, positive=True, kind="axial stiffness")
     f = np.zeros(2) if gravity is None else validate.array("gravity", gravity, shape=(2,))
@@ -359,12 +376,14 @@ def solve(
         if EF is None and d >= L:
             raise InfeasibleError(
                 f"grippers are {d:g} apart but the wire is only {L:g} long; an inextensible wire "
-                f"needs length > gripper distance")
+                f"needs length > gripper distance"
+            )
 
     # nondimensionalise: length 1, stiffness mean(EI), origin at the start
     EIr = float(EIe.sum()) / n
-    el = ElementData(h=np.full(n, 1.0 / n), EI=EIe / EIr, compliance=compliance * EIr / L**2,
-                     f=f * L**3 / EIr, P=P * L**3 / EIr)
+    el = ElementData(
+        h=np.full(n, 1.0 / n), EI=EIe / EIr, compliance=compliance * EIr / L**2, f=f * L**3 / EIr, P=P * L**3 / EIr
+    )
     th0 = start.heading
     positioned = False
     if guess is not None:
@@ -374,7 +393,7 @@ def solve(
         X, positioned = _warm_states(guess, start, n, L, chord)
         X[:, 3] *= L / EIr
         X[:, 4:] *= L**2 / EIr
-        if not warm:                      # a plain curve: m = EI κ
+        if not warm:  # a plain curve: m = EI κ
             X[:, 3] *= np.concatenate([EIe, EIe[-1:]])
     if end_condition == "free":
         bc = np.array([0.0, 0.0, th0, 0.0, 0.0, 0.0])
@@ -385,13 +404,21 @@ def solve(
             th_end = th0 + chord_turning(start, end) + 2.0 * math.pi * winding
         else:
             th_end = end.heading + 2.0 * math.pi * round((X[-1, 2] - end.heading) / (2.0 * math.pi))
-        bc = np.array([0.0, 0.0, 0.0 if pinned_start else th0, (end.x - start.x) / L, (end.y - start.y) / L,
-                       th_end if end_condition == "clamped" else 0.0])
+        bc = np.array(
+            [
+                0.0,
+                0.0,
+                0.0 if pinned_start else th0,
+                (end.x - start.x) / L,
+                (end.y - start.y) / L,
+                th_end if end_condition == "clamped" else 0.0,
+            ]
+        )
         dr = bc[3:5]
     if guess is None:
         if pinned_start and end_condition == "clamped":
             theta, m, nn = _reversed_guess(bc[5], bc[3:5], el)
-        else:                             # (a pinned start: the Ritz guess clamped at th0)
+        else:  # (a pinned start: the Ritz guess clamped at th0)
             dth = (bc[5] - th0) if end_condition == "clamped" else 0.0
             theta, m, nn = guess_states(th0, dth, dr, el.EI, el.f, end_condition == "clamped")
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
@@ -404,8 +431,9 @@ def solve(
     held = guess._unloaded_stiffness if positioned and unloaded else None  # type: ignore[union-attr]
     elements_hold = held is not None and held[0] == EIr and np.array_equal(held[1], el.EI)
     try:
-        X, iterations, resid, factor = newton(X, el, bc, ends, tol, max_iterations, factor,
-                                              elements_hold, _POLISH.get())
+        X, iterations, resid, factor = newton(
+            X, el, bc, ends, tol, max_iterations, factor, elements_hold, _POLISH.get()
+        )
     except ConvergenceError:
         if guess is not None or end_condition == "free" or winding or L >= EASY_SLACK * d:
             raise
@@ -413,29 +441,45 @@ def solve(
         kwargs = dict(options, EI=EI, elements=n)
         easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
         return _twin_by_rule(_continue(easy, start, end, L, kwargs), start, end, el, kwargs)
-    prior = guess.stability_margin if warm else math.nan       # type: ignore[union-attr]
-    w = _result(X, el, start, L, EIr, iterations, resid, ends, stability,
-                samples_per_element, radius, yield_strain, label, factor,
-                (EIr, el.EI) if unloaded else None, prior)
+    prior = guess.stability_margin if warm else math.nan  # type: ignore[union-attr]
+    w = _result(
+        X,
+        el,
+        start,
+        L,
+        EIr,
+        iterations,
+        resid,
+        ends,
+        stability,
+        samples_per_element,
+        radius,
+        yield_strain,
+        label,
+        factor,
+        (EIr, el.EI) if unloaded else None,
+        prior,
+    )
     return w if guess is not None else _twin_by_rule(w, start, end, el, dict(options, EI=EI, elements=n))
 
 
-def _twin_by_rule(w: GNBResult, start: Pose, end: Pose | None, el: ElementData,
-                  kwargs: dict[str, Any]) -> GNBResult:
+def _twin_by_rule(w: GNBResult, start: Pose, end: Pose | None, el: ElementData, kwargs: dict[str, Any]) -> GNBResult:
     """The twin of a cold start's equilibrium ``w`` that the rule of :mod:`planner.gnb._twins`
     picks when the configuration is symmetric: ``w`` itself, or a warm solve (``kwargs`` for
     :func:`solve`) from the image of its node states."""
     if end is None:
         return w
-    kinds = gnb_twins.symmetries(start, end, float(w.heading[-1] - w.heading[0]), el.EI, el.f, el.P,
-                                 w.start_condition, w.end_condition)
+    kinds = gnb_twins.symmetries(
+        start, end, float(w.heading[-1] - w.heading[0]), el.EI, el.f, el.P, w.start_condition, w.end_condition
+    )
     if not kinds:
         return w
     best = gnb_twins.pick(np.column_stack([w.x, w.y]), start, end, kinds, w.reference_length)
     if best == 0:
         return w
-    twin = dataclasses.replace(w, nodes=gnb_twins.image_nodes(w.nodes, start, end, kinds[best - 1]),
-                               _factor=None, _unloaded_stiffness=None)
+    twin = dataclasses.replace(
+        w, nodes=gnb_twins.image_nodes(w.nodes, start, end, kinds[best - 1]), _factor=None, _unloaded_stiffness=None
+    )
     return solve(start, end, w.reference_length, guess=twin, **kwargs)
 
 
@@ -448,40 +492,87 @@ def _reversed_guess(th_end: float, dr: FloatArray, el: ElementData) -> tuple[Flo
     return theta[::-1] - math.pi, -m[::-1], -nn[::-1]
 
 
-def _stability(X: FloatArray, el: ElementData, samples: FloatArray, spe: int, L: float, EIr: float,
-               start: Pose, ends: Ends, prior: float) -> tuple[float, float]:
+def _stability(
+    X: FloatArray,
+    el: ElementData,
+    samples: FloatArray,
+    spe: int,
+    L: float,
+    EIr: float,
+    start: Pose,
+    ends: Ends,
+    prior: float,
+) -> tuple[float, float]:
     """Stability margin and its error estimate (:func:`stability_margin`) from the
     samples at the element nodes and midpoints — taken from ``samples`` (``spe`` per
     element) when ``spe`` is a multiple of the grid's subdivisions, else sampled anew;
     ``prior``: the warm start's margin (where the search starts), or nan."""
     n = len(el.h)
     if spe % SUBDIVISIONS == 0:
-        grid = samples[:, ::spe // SUBDIVISIONS]
+        grid = samples[:, :: spe // SUBDIVISIONS]
     else:
         grid = np.empty((len(ROWS), SUBDIVISIONS * n + 1))
-        sample(X, el.h, el.EI, el.compliance, el.f, el.P, SUBDIVISIONS, L, EIr, start.x, start.y, grid,
-               np.empty(n + 1), np.empty(n))
+        sample(
+            X,
+            el.h,
+            el.EI,
+            el.compliance,
+            el.f,
+            el.P,
+            SUBDIVISIONS,
+            L,
+            EIr,
+            start.x,
+            start.y,
+            grid,
+            np.empty(n + 1),
+            np.empty(n),
+        )
     s, x, y, th, _, axial = grid[:6]
-    return stability_margin(s / L, th, axial * (L * L / EIr), el.EI, hold_start_heading=ends[0] == "clamped",
-                            hold_end_heading=ends[1] == "clamped", hold_end_position=ends[1] != "free",
-                            x=(x - start.x) / L, y=(y - start.y) / L, pressure=el.P, guess=prior)
+    return stability_margin(
+        s / L,
+        th,
+        axial * (L * L / EIr),
+        el.EI,
+        hold_start_heading=ends[0] == "clamped",
+        hold_end_heading=ends[1] == "clamped",
+        hold_end_position=ends[1] != "free",
+        x=(x - start.x) / L,
+        y=(y - start.y) / L,
+        pressure=el.P,
+        guess=prior,
+    )
 
 
-def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, iterations: int,
-            resid: float, ends: Ends, stability: bool, spe: int,
-            radius: float | None, yield_strain: float | None, label: str,
-            factor: Factor | None = None, unloaded_stiffness: tuple[float, FloatArray] | None = None,
-            prior: float = math.nan) -> GNBResult:
+def _result(
+    X: FloatArray,
+    el: ElementData,
+    start: Pose,
+    L: float,
+    EIr: float,
+    iterations: int,
+    resid: float,
+    ends: Ends,
+    stability: bool,
+    spe: int,
+    radius: float | None,
+    yield_strain: float | None,
+    label: str,
+    factor: Factor | None = None,
+    unloaded_stiffness: tuple[float, FloatArray] | None = None,
+    prior: float = math.nan,
+) -> GNBResult:
     n = len(el.h)
     reach = float(np.abs(X[:, :2]).max()) if np.isfinite(X).all() else math.inf
     if reach > MAX_STRETCH:
-        raise InfeasibleError(f"the equilibrium found reaches {reach:.3g} wire lengths from the start gripper: "
-                              f"the axial stiffness EF is too small for the load (an elastic wire stretched "
-                              f"over {MAX_STRETCH:g} times its length is outside the model)")
+        raise InfeasibleError(
+            f"the equilibrium found reaches {reach:.3g} wire lengths from the start gripper: "
+            f"the axial stiffness EF is too small for the load (an elastic wire stretched "
+            f"over {MAX_STRETCH:g} times its length is outside the model)"
+        )
     samples = np.empty((len(ROWS), n * spe + 1))
     node_s, per_element = np.empty(n + 1), np.empty(n)
-    sample(X, el.h, el.EI, el.compliance, el.f, el.P, spe, L, EIr, start.x, start.y, samples, node_s,
-           per_element)
+    sample(X, el.h, el.EI, el.compliance, el.f, el.P, spe, L, EIr, start.x, start.y, samples, node_s, per_element)
     s, x, y, th, kap_d, axial, shear, moment = samples
     nodes = X * np.array([L, L, 1.0, EIr / L, EIr / L**2, EIr / L**2])
     nodes[:, 0] += start.x
@@ -495,31 +586,60 @@ def _result(X: FloatArray, el: ElementData, start: Pose, L: float, EIr: float, i
     max_strain = None if radius is None else kmax * float(radius)
     elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
     return GNBResult(
-        s=s, x=x, y=y, heading=th, curvature=kap_d,
-        label=label or f"GNB {L:g}", info={"method": "GNB transfer-matrix/Newton", "elements": n,
-                                           "iterations": iterations, "residual": resid},
-        force=-nodes[0, 4:6], moment=-float(nodes[0, 3]),
-        end_force=nodes[-1, 4:6].copy(), end_moment=float(nodes[-1, 3]),
-        axial_force=axial, shear_force=shear, bending_moment=moment,
-        bending_energy=float(per_element.sum()) / L, elastic_energy=0.5 * EIr * float(per_element @ el.EI) / L,
-        reference_length=L, iterations=iterations, residual=resid, elements=n, end_condition=ends[1],
-        start_condition=ends[0], stable=stable, stability_margin=margin, stability_error=error,
-        max_curvature=kmax, max_strain=max_strain,
-        elastic=elastic, nodes=nodes, _factor=factor, _unloaded_stiffness=unloaded_stiffness,
+        s=s,
+        x=x,
+        y=y,
+        heading=th,
+        curvature=kap_d,
+        label=label or f"GNB {L:g}",
+        info={"method": "GNB transfer-matrix/Newton", "elements": n, "iterations": iterations, "residual": resid},
+        force=-nodes[0, 4:6],
+        moment=-float(nodes[0, 3]),
+        end_force=nodes[-1, 4:6].copy(),
+        end_moment=float(nodes[-1, 3]),
+        axial_force=axial,
+        shear_force=shear,
+        bending_moment=moment,
+        bending_energy=float(per_element.sum()) / L,
+        elastic_energy=0.5 * EIr * float(per_element @ el.EI) / L,
+        reference_length=L,
+        iterations=iterations,
+        residual=resid,
+        elements=n,
+        end_condition=ends[1],
+        start_condition=ends[0],
+        stable=stable,
+        stability_margin=margin,
+        stability_error=error,
+        max_curvature=kmax,
+        max_strain=max_strain,
+        elastic=elastic,
+        nodes=nodes,
+        _factor=factor,
+        _unloaded_stiffness=unloaded_stiffness,
     )
 
 
-def _refined(start: Pose, end: Pose | None, length: float, EI: float | ArrayLike, accuracy: float,
-             elements: int | None, guess: Curve | None, kwargs: dict[str, Any]) -> GNBResult:
+def _refined(
+    start: Pose,
+    end: Pose | None,
+    length: float,
+    EI: float | ArrayLike,
+    accuracy: float,
+    elements: int | None,
+    guess: Curve | None,
+    kwargs: dict[str, Any],
+) -> GNBResult:
     """``solve`` with the element count doubled until the Richardson error estimate of the
     energy and the node positions meets ``accuracy`` (see :func:`solve`)."""
     a = validate.number("accuracy", accuracy, kind="relative error")
     if not MIN_ACCURACY <= a < 1.0:
-        raise InputError(f"accuracy must be in [{MIN_ACCURACY:g}, 1), got {a:g}: below {MIN_ACCURACY:g} the "
-                         f"error estimate measures rounding, not discretisation")
+        raise InputError(
+            f"accuracy must be in [{MIN_ACCURACY:g}, 1), got {a:g}: below {MIN_ACCURACY:g} the "
+            f"error estimate measures rounding, not discretisation"
+        )
     L = validate.number("length", length, positive=True, kind="length")
-    n = (validate.integer("elements", elements, low=2, high=MAX_ELEMENTS) if elements is not None
-         else DEFAULT_ELEMENTS)
+    n = validate.integer("elements", elements, low=2, high=MAX_ELEMENTS) if elements is not None else DEFAULT_ELEMENTS
     first = n
     per_element = np.ndim(EI) > 0
     token = _POLISH.set(True)
@@ -528,7 +648,7 @@ def _refined(start: Pose, end: Pose | None, length: float, EI: float | ArrayLike
         estimate = math.inf
         while 2 * n <= MAX_ELEMENTS:
             if per_element:
-                EI = np.repeat(np.asarray(EI, dtype=float), 2)   # the same wire, each element halved
+                EI = np.repeat(np.asarray(EI, dtype=float), 2)  # the same wire, each element halved
             fine = solve(start, end, L, EI, elements=2 * n, guess=coarse, **kwargs)
             energy = abs(fine.bending_energy - coarse.bending_energy) / max(fine.bending_energy, 1.0 / L)
             position = float(np.abs(fine.nodes[::2, :2] - coarse.nodes[:, :2]).max()) / L
@@ -539,9 +659,12 @@ def _refined(start: Pose, end: Pose | None, length: float, EI: float | ArrayLike
     finally:
         _POLISH.reset(token)
     doublings = round(math.log2(n / first))
-    raise ConvergenceError(f"GNB accuracy {a:g} not reached: error estimate {estimate:.2g} with {n} elements, "
-                           f"the most allowed (MAX_ELEMENTS); iterations: doublings of the elements from {first}",
-                           iterations=doublings, residual=estimate)
+    raise ConvergenceError(
+        f"GNB accuracy {a:g} not reached: error estimate {estimate:.2g} with {n} elements, "
+        f"the most allowed (MAX_ELEMENTS); iterations: doublings of the elements from {first}",
+        iterations=doublings,
+        residual=estimate,
+    )
 
 
 def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBResult:
@@ -553,8 +676,14 @@ def _predict(older: GNBResult | None, current: GNBResult, L_next: float) -> GNBR
     return dataclasses.replace(current, nodes=nodes, reference_length=L_next, _unloaded_stiffness=None)
 
 
-def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
-              kwargs: dict[str, Any], before: GNBResult | None = None) -> GNBResult:
+def _continue(
+    prev: GNBResult,
+    start: Pose,
+    end: Pose | None,
+    target: float,
+    kwargs: dict[str, Any],
+    before: GNBResult | None = None,
+) -> GNBResult:
     """Follow ``prev``'s branch to length ``target`` by warm-started solves.
 
     Each solve starts from the secant prediction through the last two solutions (``before``
@@ -581,13 +710,21 @@ def _continue(prev: GNBResult, start: Pose, end: Pose | None, target: float,
             last = exc if isinstance(exc, ConvergenceError) else last
             step *= 0.5
     raise ConvergenceError(
-        f"GNB continuation from length {prev.reference_length:g} to {target:g} stalled at "
-        f"{current.reference_length:g}", iterations=MAX_CONTINUATION_SOLVES,
-        residual=float("nan") if last is None else last.residual)
+        f"GNB continuation from length {prev.reference_length:g} to {target:g} stalled at {current.reference_length:g}",
+        iterations=MAX_CONTINUATION_SOLVES,
+        residual=float("nan") if last is None else last.residual,
+    )
 
 
-def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | ArrayLike = 1.0, *,
-          progress: bool | Progress | None = False, **kwargs: Any) -> list[GNBResult]:
+def sweep(
+    start: Pose,
+    end: Pose | None,
+    lengths: Sequence[float],
+    EI: float | ArrayLike = 1.0,
+    *,
+    progress: bool | Progress | None = False,
+    **kwargs: Any,
+) -> list[GNBResult]:
     """Equilibria along one branch for a sequence of wire lengths (continuation).
 
     The first length is solved cold (or from ``guess=``), each next one warm-started from
@@ -597,8 +734,10 @@ def sweep(start: Pose, end: Pose | None, lengths: Sequence[float], EI: float | A
     :data:`SWEEP_STAGE` on stderr, a callable gets ``(stage, fraction)`` after each length.
     Returns the results in the order of ``lengths``.
     """
-    Ls = [validate.number("length", float(L), positive=True, kind="length")
-          for L in validate.array("lengths", lengths, ndim=1)]
+    Ls = [
+        validate.number("length", float(L), positive=True, kind="length")
+        for L in validate.array("lengths", lengths, ndim=1)
+    ]
     if not Ls:
         raise InputError("lengths is empty: give at least one wire length")
     if len(Ls) > MAX_SWEEP_LENGTHS:

@@ -58,8 +58,8 @@ from functools import lru_cache
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from planner.types import FloatArray
 
+from planner.types import FloatArray
 
 #: Intervals per element of the finer second-variation grid (element nodes and midpoints).
 SUBDIVISIONS = 2
@@ -90,9 +90,15 @@ def _grid_nodes(points: int, step: int) -> NDArray[np.intp]:
 
 
 @numba.njit(cache=True)
-def _grid(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, idx: NDArray[np.intp],
-          hold_start_heading: bool, hold_end_heading: bool
-          ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+def _grid(
+    s: FloatArray,
+    theta: FloatArray,
+    axial: FloatArray,
+    EI_elem: FloatArray,
+    idx: NDArray[np.intp],
+    hold_start_heading: bool,
+    hold_end_heading: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
     """The points ``idx`` of the fine grid ``s`` (``SUBDIVISIONS`` intervals per element) as a
     second-variation grid.
 
@@ -156,8 +162,9 @@ def _orthonormal(C0: FloatArray, C1: FloatArray) -> tuple[FloatArray, FloatArray
 
 
 @numba.njit(cache=True)
-def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1: FloatArray, r: int,
-                 guard: float) -> tuple[int, bool, float]:
+def _count_below(
+    sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1: FloatArray, r: int, guard: float
+) -> tuple[int, bool, float]:
     """Number of eigenvalues below σ of T restricted to the complement of span(q0[, q1])
     (r = 0: of T itself), whether a pivot fell below ``guard``, and the slope
     d/dσ log|det| of the restricted T − σI, which is −Σ_k 1/(λ_k − σ).
@@ -170,10 +177,10 @@ def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1:
     on the diagonal (and the slope is not to be trusted)."""
     near_singular = False
     neg = 0
-    inv = dd = 0.0                                   # 1/d and d' of the previous row
+    inv = dd = 0.0  # 1/d and d' of the previous row
     z0 = z1 = dz0 = dz1 = 0.0
     s00 = s01 = s11 = 0.0
-    t00 = t01 = t11 = 0.0                            # S'
+    t00 = t01 = t11 = 0.0  # S'
     slope = 0.0
     for i in range(len(a)):
         di = a[i] - sigma
@@ -215,15 +222,25 @@ def _count_below(sigma: float, a: FloatArray, b: FloatArray, q0: FloatArray, q1:
         neg_s = 1
     elif det > 0.0:
         neg_s = 2 if tr > 0.0 else 0
-    else:                                            # one eigenvalue zero, the other −tr
+    else:  # one eigenvalue zero, the other −tr
         neg_s = 1 if tr > 0.0 else 0
-    trace = (s11 * t00 - 2.0 * s01 * t01 + s00 * t11) / det if det != 0.0 else np.nan    # tr(S⁻¹ S')
+    trace = (s11 * t00 - 2.0 * s01 * t01 + s00 * t11) / det if det != 0.0 else np.nan  # tr(S⁻¹ S')
     return neg + neg_s - 2, near_singular, slope + trace
 
 
 @numba.njit(cache=True)
-def _probe(point: float, shift: float, lo: float, hi: float, a: FloatArray, b: FloatArray, q0: FloatArray,
-           q1: FloatArray, r: int, guard: float) -> tuple[float, int, float]:
+def _probe(
+    point: float,
+    shift: float,
+    lo: float,
+    hi: float,
+    a: FloatArray,
+    b: FloatArray,
+    q0: FloatArray,
+    q1: FloatArray,
+    r: int,
+    guard: float,
+) -> tuple[float, int, float]:
     """The count below ``point`` and the slope there (nan if not to be trusted), the point
     moved by ``shift`` (up to ``_NUDGES`` times, staying strictly inside (lo, hi)) while it
     sits on a pole of (T − σ)⁻¹; returns the point used, its count and slope."""
@@ -231,7 +248,7 @@ def _probe(point: float, shift: float, lo: float, hi: float, a: FloatArray, b: F
     for _ in range(_NUDGES):
         trial = point + shift
         if not (near_singular and lo < trial < hi):  # (rounds onto an end: keep the point,
-            break                                    #  so the bracket still shrinks)
+            break  #  so the bracket still shrinks)
         point = trial
         count, near_singular, slope = _count_below(point, a, b, q0, q1, r, guard)
     if near_singular or not math.isfinite(slope):
@@ -240,8 +257,15 @@ def _probe(point: float, shift: float, lo: float, hi: float, a: FloatArray, b: F
 
 
 @numba.njit(cache=True)
-def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_end_position: bool,
-             guess: float, tolerance: float) -> tuple[float, float]:
+def _bracket(
+    a: FloatArray,
+    b: FloatArray,
+    C0: FloatArray,
+    C1: FloatArray,
+    hold_end_position: bool,
+    guess: float,
+    tolerance: float,
+) -> tuple[float, float]:
     """A bracket (lo, hi) of the smallest eigenvalue λ₁ of T (diagonal a, off-diagonal b),
     restricted to the complement of the closure columns if ``hold_end_position``, ``tolerance``
     (1 + |λ₁|) or a few units of roundoff of ‖T‖ wide.
@@ -267,10 +291,10 @@ def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_
         q0, q1, r = C0, C1, 0
     hi += 1e-12 * norm
     lo -= 1e-12 * norm
-    count_hi, slope_lo = m - r, np.nan               # eigenvalues below hi; slope at lo
+    count_hi, slope_lo = m - r, np.nan  # eigenvalues below hi; slope at lo
     if math.isfinite(guess) and lo < guess < hi:
         step = _FIRST_STEP * (1.0 + abs(guess))
-        while guess - step > lo:                     # grow down until no eigenvalue is below
+        while guess - step > lo:  # grow down until no eigenvalue is below
             point, count, slope = _probe(guess - step, -0.1 * step, lo, hi, a, b, q0, q1, r, guard)
             if count == 0:
                 lo, slope_lo = point, slope
@@ -278,7 +302,7 @@ def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_
             hi, count_hi = min(hi, point), count
             step *= _GROWTH
         step = _FIRST_STEP * (1.0 + abs(guess))
-        while guess + step < hi:                     # grow up until one is below
+        while guess + step < hi:  # grow up until one is below
             point, count, slope = _probe(guess + step, 0.1 * step, lo, hi, a, b, q0, q1, r, guard)
             if count >= 1:
                 hi, count_hi = point, count
@@ -286,7 +310,7 @@ def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_
             lo, slope_lo = max(lo, point), slope
             step *= _GROWTH
     roundoff = _ROUNDOFF_WIDTHS * np.finfo(np.float64).eps * norm
-    bisect = False                                   # the last Newton pair did not halve the bracket
+    bisect = False  # the last Newton pair did not halve the bracket
     while True:
         goal = max(roundoff, tolerance * (1.0 + max(abs(lo), abs(hi))))
         before = hi - lo
@@ -295,7 +319,7 @@ def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_
         newton = lo - 1.0 / slope_lo if count_hi == 1 and slope_lo < 0.0 and not bisect else np.nan
         if lo < newton < hi:
             point, count, slope = _probe(newton, 0.0, lo, hi, a, b, q0, q1, r, guard)
-            if count >= 1:                           # (only by rounding)
+            if count >= 1:  # (only by rounding)
                 hi, count_hi = point, count
             else:
                 lo, slope_lo = point, slope
@@ -306,11 +330,11 @@ def _bracket(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold_
                         hi, count_hi = point, count
                     else:
                         lo, slope_lo = point, slope
-            bisect = hi - lo > 0.5 * before          # (steps of roundoff size near λ₁)
+            bisect = hi - lo > 0.5 * before  # (steps of roundoff size near λ₁)
             continue
         bisect = False
         mid = 0.5 * (lo + hi)
-        if not lo < mid < hi:                        # the bracket is down to adjacent doubles
+        if not lo < mid < hi:  # the bracket is down to adjacent doubles
             break
         mid, count, slope = _probe(mid, 0.1 * (hi - lo), lo, hi, a, b, q0, q1, r, guard)
         if count >= 1:
@@ -329,8 +353,9 @@ def _smallest(a: FloatArray, b: FloatArray, C0: FloatArray, C1: FloatArray, hold
 
 
 @numba.njit(cache=True)
-def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: FloatArray, first: int, m: int,
-                       pressure: float) -> FloatArray:
+def _follower_pressure(
+    s: FloatArray, theta: FloatArray, x: FloatArray, y: FloatArray, first: int, m: int, pressure: float
+) -> FloatArray:
     """The load-stiffness term of a normal pressure P on the grid s (the grid nodes'
     arc lengths, headings and positions; the m free nodes from ``first``, scaled like T of
     :func:`_grid`): the second variation of its potential −P·A minus that of the same
@@ -349,7 +374,7 @@ def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: Float
     before it), integrated by the trapezoid rule on the grid like the rest of δ²Π.
     """
     n = len(s)
-    W = np.zeros(n)                               # trapezoid weights of ∫ ds
+    W = np.zeros(n)  # trapezoid weights of ∫ ds
     for i in range(n - 1):
         half = 0.5 * (s[i + 1] - s[i])
         W[i] += half
@@ -363,7 +388,7 @@ def _follower_pressure(s: FloatArray, theta: FloatArray, x: FloatArray, y: Float
 
     D = np.zeros((n, n))
     for i in range(n):
-        cross = (x[i] - x[-1]) * sn[i] - (y[i] - y[-1]) * cs[i]            # (r − r_L) × t
+        cross = (x[i] - x[-1]) * sn[i] - (y[i] - y[-1]) * cs[i]  # (r − r_L) × t
         D[i, i] += 0.5 * pressure * W[i] * cross
         for j in range(i):
             # ∫ η r₁ × ν couples i with j < i by W_i B_ij sin(θ_i − θ_j); the r₂ terms put the
@@ -391,9 +416,18 @@ def _dense_smallest(a: FloatArray, b: FloatArray, extra: FloatArray, C0: FloatAr
     return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
 
 
-def _dense_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, idx: NDArray[np.intp],
-                 hold_start_heading: bool, hold_end_heading: bool, x: FloatArray, y: FloatArray,
-                 pressure: float) -> float:
+def _dense_value(
+    s: FloatArray,
+    theta: FloatArray,
+    axial: FloatArray,
+    EI_elem: FloatArray,
+    idx: NDArray[np.intp],
+    hold_start_heading: bool,
+    hold_end_heading: bool,
+    x: FloatArray,
+    y: FloatArray,
+    pressure: float,
+) -> float:
     """The smallest constrained eigenvalue with a pressure's load stiffness on the points
     ``idx`` of the fine grid (dense)."""
     a, b, C0, C1, first = _grid(s, theta, axial, EI_elem, idx, hold_start_heading, hold_end_heading)
@@ -402,9 +436,18 @@ def _dense_value(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: F
 
 
 @numba.njit(cache=True)
-def _margins(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray, coarse_idx: NDArray[np.intp],
-             fine_idx: NDArray[np.intp], hold_start_heading: bool, hold_end_heading: bool, hold_end_position: bool,
-             guess: float) -> tuple[float, float, float, float]:
+def _margins(
+    s: FloatArray,
+    theta: FloatArray,
+    axial: FloatArray,
+    EI_elem: FloatArray,
+    coarse_idx: NDArray[np.intp],
+    fine_idx: NDArray[np.intp],
+    hold_start_heading: bool,
+    hold_end_heading: bool,
+    hold_end_position: bool,
+    guess: float,
+) -> tuple[float, float, float, float]:
     """μ on the coarser grid (its search from ``guess``) and on the finer one (from the
     coarser value), each with the half-width of its bracket."""
     a, b, C0, C1, _ = _grid(s, theta, axial, EI_elem, coarse_idx, hold_start_heading, hold_end_heading)
@@ -415,10 +458,19 @@ def _margins(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: Float
     return coarse, 0.5 * (hi - lo), 0.5 * (lo_f + hi_f), 0.5 * (hi_f - lo_f)
 
 
-def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_elem: FloatArray,
-                     hold_start_heading: bool, hold_end_heading: bool, hold_end_position: bool,
-                     x: FloatArray | None = None, y: FloatArray | None = None,
-                     pressure: float = 0.0, guess: float = math.nan) -> tuple[float, float]:
+def stability_margin(
+    s: FloatArray,
+    theta: FloatArray,
+    axial: FloatArray,
+    EI_elem: FloatArray,
+    hold_start_heading: bool,
+    hold_end_heading: bool,
+    hold_end_position: bool,
+    x: FloatArray | None = None,
+    y: FloatArray | None = None,
+    pressure: float = 0.0,
+    guess: float = math.nan,
+) -> tuple[float, float]:
     """Dimensionless smallest eigenvalue μ L²/EI_mean of the constrained second variation and
     an estimate of its discretisation error: ``(margin, error)``.
 
@@ -438,12 +490,16 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
     n = len(EI_elem)
     points = SUBDIVISIONS * n + 1
     if len(s) != points:
-        raise ValueError(f"the stability grid needs {SUBDIVISIONS} intervals per element: "
-                         f"{points} points for {n} elements, got {len(s)}")
-    free = n + 1 - int(hold_start_heading) - int(hold_end_heading)     # on the element nodes
+        raise ValueError(
+            f"the stability grid needs {SUBDIVISIONS} intervals per element: "
+            f"{points} points for {n} elements, got {len(s)}"
+        )
+    free = n + 1 - int(hold_start_heading) - int(hold_end_heading)  # on the element nodes
     if hold_end_position and free < 3:
-        raise ValueError(f"too few elements for the stability check: {free} free nodes, the end-position "
-                         f"constraint needs at least 3 (use at least 4 elements, or stability=False)")
+        raise ValueError(
+            f"too few elements for the stability check: {free} free nodes, the end-position "
+            f"constraint needs at least 3 (use at least 4 elements, or stability=False)"
+        )
     scale = float(s[-1] - s[0]) ** 2 * n / float(EI_elem.sum())
     if pressure and hold_end_position:
         if x is None or y is None:
@@ -456,8 +512,17 @@ def stability_margin(s: FloatArray, theta: FloatArray, axial: FloatArray, EI_ele
         coarse_width = fine_width = 0.0
     else:
         coarse, coarse_width, fine, fine_width = _margins(
-            s, theta, axial, EI_elem, _grid_nodes(points, SUBDIVISIONS), _grid_nodes(points, 1),
-            hold_start_heading, hold_end_heading, hold_end_position, guess / scale)
+            s,
+            theta,
+            axial,
+            EI_elem,
+            _grid_nodes(points, SUBDIVISIONS),
+            _grid_nodes(points, 1),
+            hold_start_heading,
+            hold_end_heading,
+            hold_end_position,
+            guess / scale,
+        )
     mu = (4.0 * fine - coarse) / 3.0
     error = abs(fine - coarse) / 3.0 + (4.0 * fine_width + coarse_width) / 3.0
     return mu * scale, error * scale

@@ -31,7 +31,8 @@ Chord-relative headings at ±π (straight back along the chord) count as +π (:f
 from __future__ import annotations
 
 import math
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from typing import Literal
 
 import numba
 import numpy as np
@@ -84,8 +85,16 @@ def _chord(start: Pose, end: Pose) -> tuple[FloatArray, FloatArray, FloatArray]:
     return np.array(chord_direction(start, end)), 0.5 * (s + e), s
 
 
-def symmetries(start: Pose, end: Pose, turning: float, EI: FloatArray, gravity: FloatArray, pressure: float,
-               start_condition: str, end_condition: str) -> list[Kind]:
+def symmetries(
+    start: Pose,
+    end: Pose,
+    turning: float,
+    EI: FloatArray,
+    gravity: FloatArray,
+    pressure: float,
+    start_condition: str,
+    end_condition: str,
+) -> list[Kind]:
     """The symmetries (within ``SYMMETRY_TOL``) of a wire from ``start`` to ``end`` with total
     turning ``turning`` (rad), EI per element (equal elements), dead load ``gravity`` and
     ``pressure`` (both per EI/L³), under which it has twins with the same ends, end conditions
@@ -115,7 +124,7 @@ def symmetries(start: Pose, end: Pose, turning: float, EI: FloatArray, gravity: 
     half_turn = both_held and flat and no_along and no_across and no_pressure
     bisector = both_held and no_along and abs(math.remainder(2.0 * phi_s + turning, 2.0 * math.pi)) <= SYMMETRY_TOL
     if (half_turn or bisector) and float(np.abs(EI - EI[::-1]).max()) > SYMMETRY_TOL * float(EI.max()):
-        half_turn = bisector = False                # the reversed wire is another wire
+        half_turn = bisector = False  # the reversed wire is another wire
     start_shapes = start_condition == "clamped" or not held_end
     along_start = not start_shapes or abs(math.sin(phi_s)) <= SYMMETRY_TOL
     along_end = not held_end or abs(math.sin(end.heading - chord_angle)) <= SYMMETRY_TOL
@@ -149,15 +158,15 @@ def image_nodes(nodes: FloatArray, start: Pose, end: Pose, kind: Kind) -> FloatA
     out = np.empty_like(nodes)
     th, m, n = nodes[:, 2], nodes[:, 3], nodes[:, 4:6]
     out[:, :2] = _image_points(nodes[:, :2], start, end, kind)
-    if kind == "half turn":                      # θ'(σ) = θ(1 − σ), κ' = −κ(1 − σ), n' = n(1 − σ)
+    if kind == "half turn":  # θ'(σ) = θ(1 − σ), κ' = −κ(1 − σ), n' = n(1 − σ)
         out[:, 2] = th[::-1] + (th[0] - th[-1])
         out[:, 3] = -m[::-1]
         out[:, 4:] = n[::-1]
-    elif kind == "chord mirror":                 # θ' − χ = −(θ − χ), κ' = −κ, n' mirrored
+    elif kind == "chord mirror":  # θ' − χ = −(θ − χ), κ' = −κ, n' mirrored
         out[:, 2] = 2.0 * th[0] - th
         out[:, 3] = -m
         out[:, 4:] = n @ (2.0 * np.outer(t, t) - np.eye(2))
-    else:                                        # θ'(σ) − χ = −(θ(1 − σ) − χ), κ' = κ(1 − σ), n' = −mirrored
+    else:  # θ'(σ) − χ = −(θ(1 − σ) − χ), κ' = κ(1 − σ), n' = −mirrored
         out[:, 2] = th[0] + th[-1] - th[::-1]
         out[:, 3] = m[::-1]
         out[:, 4:] = -(n[::-1] @ (np.eye(2) - 2.0 * np.outer(t, t)))
@@ -210,12 +219,15 @@ def pick(points: FloatArray, start: Pose, end: Pose, kinds: Sequence[Kind], leng
     v: FloatArray | None = None
     best = 0
     for i in range(1, len(maps)):
-        (a, b), (a_best, b_best) = (maps[i][0] * area, maps[i][1] * along), (maps[best][0] * area, maps[best][1] * along)
+        (a, b), (a_best, b_best) = (
+            (maps[i][0] * area, maps[i][1] * along),
+            (maps[best][0] * area, maps[best][1] * along),
+        )
         if abs(a - a_best) > GEOMETRY_TIE * length**2:
             better = a > a_best
         elif abs(b - b_best) > GEOMETRY_TIE * length:
             better = b > b_best
-        else:                                            # key 3: the first sample where the offsets differ
+        else:  # key 3: the first sample where the offsets differ
             if v is None:
                 d = points - s
                 v = d[:, 1] * t[0] - d[:, 0] * t[1]

@@ -8,8 +8,9 @@ all jobs alike. Units in summaries: mm, rad, s (keys say which).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from planner.config import CellConfig
 from planner.jobs._output import joint_lines
@@ -44,8 +45,10 @@ def summary(config: CellConfig, job_plan: Any, files: Sequence[Path] = ()) -> di
 
 def format_summary(s: dict[str, Any]) -> str:
     """A human summary of :func:`summary`'s dictionary (a few lines and a joint table)."""
-    lines = [f"{s['job']} job on cell '{s['cell']}': {s['duration_s']:.2f} s of motion, "
-             f"{s['samples']} samples at {s['rate_hz']:g} Hz"]
+    lines = [
+        f"{s['job']} job on cell '{s['cell']}': {s['duration_s']:.2f} s of motion, "
+        f"{s['samples']} samples at {s['rate_hz']:g} Hz"
+    ]
     lines += job_of_kind(s["job"]).format_lines(s)
     lines += joint_lines(s["joints"])
     lines += [f"  wrote {f}" for f in s.get("files", [])]

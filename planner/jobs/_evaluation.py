@@ -6,7 +6,8 @@ recorded (one per streamed cycle). Times in s, distances in mm, angles in rad.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -35,8 +36,13 @@ def statistics(errs: dict[str, FloatArray], samples: Sequence[SimSample]) -> dic
     for key, values in errs.items():
         if key != "time_s":
             name, unit = key.rsplit("_", 1)
-            out.update({f"{name}_max_{unit}": float(np.max(values)), f"{name}_median_{unit}": float(np.median(values)),
-                        f"{name}_final_{unit}": float(values[-1])})
+            out.update(
+                {
+                    f"{name}_max_{unit}": float(np.max(values)),
+                    f"{name}_median_{unit}": float(np.median(values)),
+                    f"{name}_final_{unit}": float(values[-1]),
+                }
+            )
     return out
 
 

@@ -7,20 +7,22 @@ Units: rad, rad/s, rad/s² in the data; degrees on the figure's axes (the labels
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from planner.config import CellConfig
 from planner.motion.limits import Limits, joint_limits
-from planner.outputs import writing
-from planner.types import FloatArray
-from planner.plots import save_figure  # the job figures are saved as every figure is (re-exported)
 from planner.motion.trajectory import JointTrajectory
+from planner.outputs import writing
+from planner.plots import save_figure  # the job figures are saved as every figure is (re-exported)
+from planner.types import FloatArray
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
 
 def write_csv(path: Path, header: Sequence[str], data: FloatArray) -> Path:
     """A numeric table with a one-line header, 10 significant digits; returns ``path``
@@ -41,23 +43,37 @@ def joint_peaks(traj: JointTrajectory, limits: Limits) -> list[dict[str, Any]]:
     lower, upper, vmax, amax = limits.lower, limits.upper, limits.max_velocity, limits.max_acceleration
     peak_v, peak_a = np.max(np.abs(traj.qd), axis=0), np.max(np.abs(traj.qdd), axis=0)
     lo, hi = np.min(traj.q, axis=0), np.max(traj.q, axis=0)
-    return [{"name": name, "peak_velocity_rad_s": float(peak_v[j]), "max_velocity_rad_s": float(vmax[j]),
-             "peak_acceleration_rad_s2": float(peak_a[j]), "max_acceleration_rad_s2": float(amax[j]),
-             "min_position_rad": float(lo[j]), "max_position_rad": float(hi[j]),
-             "lower_limit_rad": float(lower[j]), "upper_limit_rad": float(upper[j])}
-            for j, name in enumerate(traj.joint_names)]
+    return [
+        {
+            "name": name,
+            "peak_velocity_rad_s": float(peak_v[j]),
+            "max_velocity_rad_s": float(vmax[j]),
+            "peak_acceleration_rad_s2": float(peak_a[j]),
+            "max_acceleration_rad_s2": float(amax[j]),
+            "min_position_rad": float(lo[j]),
+            "max_position_rad": float(hi[j]),
+            "lower_limit_rad": float(lower[j]),
+            "upper_limit_rad": float(upper[j]),
+        }
+        for j, name in enumerate(traj.joint_names)
+    ]
 
 
-def plot_joints(traj: JointTrajectory, limits: Limits, path: Path,
-                title: str = "joint trajectory (dashed: limits)") -> Path:
+def plot_joints(
+    traj: JointTrajectory, limits: Limits, path: Path, title: str = "joint trajectory (dashed: limits)"
+) -> Path:
     """Positions, velocities, accelerations (degrees) of every joint against time, with the
     ``limits`` = (lower, upper, max velocity, max acceleration) in rad, rad/s, rad/s² dashed."""
-    lower, upper, vmax, amax = (np.degrees(a) for a in (limits.lower, limits.upper, limits.max_velocity,
-                                                          limits.max_acceleration))
+    lower, upper, vmax, amax = (
+        np.degrees(a) for a in (limits.lower, limits.upper, limits.max_velocity, limits.max_acceleration)
+    )
     fig = Figure(figsize=(10, 9), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    rows = ((traj.q, "position [deg]", lower, upper), (traj.qd, "velocity [deg/s]", -vmax, vmax),
-            (traj.qdd, "acceleration [deg/s²]", -amax, amax))
+    rows = (
+        (traj.q, "position [deg]", lower, upper),
+        (traj.qd, "velocity [deg/s]", -vmax, vmax),
+        (traj.qdd, "acceleration [deg/s²]", -amax, amax),
+    )
     for ax, (values, label, low, high) in zip(axes, rows):
         for j, name in enumerate(traj.joint_names):
             col = COLORS[j % len(COLORS)]

@@ -10,8 +10,9 @@ of a config by its ``[cell] job`` kind. Units: mm, rad, s (summary keys say whic
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol, Sequence
+from typing import Any, Protocol
 
 from matplotlib.axes import Axes
 
@@ -61,8 +62,9 @@ class Job(Protocol):
     def evaluation(self, plan: Any, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
         """Flat JSON-ready statistics of ``errs`` (and what else the job compares)."""
 
-    def plot_evaluation(self, plan: Any, samples: Sequence[SimSample], errs: dict[str, FloatArray],
-                        geometry: Axes, errors: Axes) -> None:
+    def plot_evaluation(
+        self, plan: Any, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, errors: Axes
+    ) -> None:
         """Draw simulated against planned geometry on ``geometry`` and ``errs`` against time on ``errors``."""
 
     def format_evaluation(self, evaluation: dict[str, Any], summary: dict[str, Any]) -> list[str]:

@@ -28,8 +28,11 @@ def job_for(config: CellConfig) -> Job:
     """The job that plans ``config`` (by ``config.job_kind``); :class:`~planner.errors.ConfigError`
     naming the config's file for an unknown kind."""
     if config.job_kind not in JOBS:
-        raise ConfigError(f"unknown job kind {config.job_kind!r}; expected one of {', '.join(map(repr, JOBS))}",
-                          file=config.path, key="cell.job")
+        raise ConfigError(
+            f"unknown job kind {config.job_kind!r}; expected one of {', '.join(map(repr, JOBS))}",
+            file=config.path,
+            key="cell.job",
+        )
     return JOBS[config.job_kind]
 
 

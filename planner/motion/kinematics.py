@@ -33,13 +33,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import ties
+from planner import ties, validate
 from planner.config import ArmSpec
-from planner import validate
 from planner.errors import InfeasibleError, InputError
 from planner.geometry import Pose, wrap_angle
-from planner.types import FloatArray
 from planner.pose import require_pose
+from planner.types import FloatArray
 
 TWO_PI = 2.0 * math.pi
 #: Distances (rad, joint space) of the two elbow branches from ``q_start`` within this of
@@ -58,8 +57,10 @@ class UnreachableError(InfeasibleError):
 
     def __init__(self, message: str, *, index: int | None, pose: Pose, reason: str):
         where = f"waypoint {index}: " if index is not None else ""
-        super().__init__(f"{where}pose (x={pose.x:.3f}, y={pose.y:.3f}, heading={math.degrees(pose.heading):.2f} deg) "
-                         f"is not reachable ({reason}): {message}")
+        super().__init__(
+            f"{where}pose (x={pose.x:.3f}, y={pose.y:.3f}, heading={math.degrees(pose.heading):.2f} deg) "
+            f"is not reachable ({reason}): {message}"
+        )
         self.index = index
         self.pose = pose
         self.reason = reason
@@ -95,11 +96,17 @@ class PlanarArm:
             raise InputError(f"every lower limit must be below its upper limit, got {self.lower} / {self.upper}")
 
     @classmethod
-    def from_spec(cls, spec: ArmSpec) -> "PlanarArm":
+    def from_spec(cls, spec: ArmSpec) -> PlanarArm:
         """Build from a config :class:`~planner.config.ArmSpec`."""
-        return cls(links=tuple(spec.links), base=spec.base, lower=tuple(spec.lower.tolist()),
-                   upper=tuple(spec.upper.tolist()), joint_names=tuple(j.name for j in spec.joints), name=spec.name,
-                   tool=spec.tool)
+        return cls(
+            links=tuple(spec.links),
+            base=spec.base,
+            lower=tuple(spec.lower.tolist()),
+            upper=tuple(spec.upper.tolist()),
+            joint_names=tuple(j.name for j in spec.joints),
+            name=spec.name,
+            tool=spec.tool,
+        )
 
     @property
     def dof(self) -> int:
@@ -204,10 +211,19 @@ class PlanarArm:
             return None
         i = int(bad[0])
         if out[i]:
-            return i, "out of reach", (f"the {what} is {r[i]:.3f} from the shoulder; reachable distances "
-                                       f"are {rmin:.3f} to {rmax:.3f}")
-        return i, "singular", (f"the {what} is {r[i]:.3f} from the shoulder, at the edge of the reachable "
-                               f"annulus [{rmin:.3f}, {rmax:.3f}] (arm stretched or folded)")
+            return (
+                i,
+                "out of reach",
+                (f"the {what} is {r[i]:.3f} from the shoulder; reachable distances are {rmin:.3f} to {rmax:.3f}"),
+            )
+        return (
+            i,
+            "singular",
+            (
+                f"the {what} is {r[i]:.3f} from the shoulder, at the edge of the reachable "
+                f"annulus [{rmin:.3f}, {rmax:.3f}] (arm stretched or folded)"
+            ),
+        )
 
     def _limit_violation(self, q: FloatArray) -> tuple[int, int] | None:
         lo, hi = np.asarray(self.lower), np.asarray(self.upper)
@@ -231,11 +247,19 @@ class PlanarArm:
         return q + TWO_PI * k
 
     def _fmt_limit(self, j: int, value: float) -> str:
-        return (f"joint '{self.joint_names[j]}' would be {math.degrees(value):.2f} deg, outside its limits "
-                f"[{math.degrees(self.lower[j]):.2f}, {math.degrees(self.upper[j]):.2f}] deg")
+        return (
+            f"joint '{self.joint_names[j]}' would be {math.degrees(value):.2f} deg, outside its limits "
+            f"[{math.degrees(self.lower[j]):.2f}, {math.degrees(self.upper[j]):.2f}] deg"
+        )
 
-    def ik_path(self, poses: ArrayLike, *, q_start: ArrayLike | None = None, branch: int | None = None,
-                singular_tol: float | None = None) -> FloatArray:
+    def ik_path(
+        self,
+        poses: ArrayLike,
+        *,
+        q_start: ArrayLike | None = None,
+        branch: int | None = None,
+        singular_tol: float | None = None,
+    ) -> FloatArray:
         """Joint configurations (N, n) reaching the tool poses (N, 3) continuously.
 
         For 2 and 3 joints the whole path is solved on one elbow branch (``branch`` = +1 or -1;
@@ -255,8 +279,11 @@ class PlanarArm:
         if branch is not None and (isinstance(branch, bool) or branch not in (1, -1)):
             raise InputError(f"branch must be +1, -1 or None, got {branch!r}")
         ref = None if q_start is None else validate.array("q_start", q_start, shape=(self.dof,))
-        tol = (1e-6 * self.reach if singular_tol is None
-               else validate.number("singular_tol", singular_tol, positive=True, kind="length"))
+        tol = (
+            1e-6 * self.reach
+            if singular_tol is None
+            else validate.number("singular_tol", singular_tol, positive=True, kind="length")
+        )
         if self.dof > 3:
             return self._dls_path(P, ref)
         return self._closed_form_path(P, ref, branch, tol)
@@ -292,8 +319,7 @@ class PlanarArm:
             i, j = viol
             failures.append((i, self._fmt_limit(j, q[i, j]), "elbow-up (+1)" if b == 1 else "elbow-down (-1)", b))
         i, msg, name, _ = max(failures, key=lambda f: f[0])
-        others = "; ".join(f"on the {n} branch already at waypoint {k}: {m}" for k, m, n, _ in failures
-                           if n != name)
+        others = "; ".join(f"on the {n} branch already at waypoint {k}: {m}" for k, m, n, _ in failures if n != name)
         full = f"on the {name} branch {msg}" + (f" (and {others})" if others else "")
         raise UnreachableError(full, index=i, pose=Pose(*P[i]), reason="joint limit")
 
@@ -309,23 +335,37 @@ class PlanarArm:
                 pose = Pose(*target)
                 dist = math.hypot(target[0] - self.base.x, target[1] - self.base.y)
                 if dist > self.reach:
-                    raise UnreachableError(f"the tool point is {dist:.3f} from the base; the arm reaches {self.reach:.3f}",
-                                           index=i, pose=pose, reason="out of reach")
+                    raise UnreachableError(
+                        f"the tool point is {dist:.3f} from the base; the arm reaches {self.reach:.3f}",
+                        index=i,
+                        pose=pose,
+                        reason="out of reach",
+                    )
                 jac = W @ self.jacobian(q)
                 sv = np.linalg.svd(jac, compute_uv=False)
                 at_limit = np.flatnonzero((q <= lo + 1e-9) | (q >= hi - 1e-9))
                 if at_limit.size:
                     j = int(at_limit[0])
-                    raise UnreachableError(f"damped least squares stopped {residual:.3g} away with joint "
-                                           f"'{self.joint_names[j]}' at its limit {math.degrees(q[j]):.2f} deg",
-                                           index=i, pose=pose, reason="joint limit")
-                raise UnreachableError(f"damped least squares stopped {residual:.3g} away; smallest singular value "
-                                       f"of the Jacobian {sv[-1]:.3g}", index=i, pose=pose, reason="singular")
+                    raise UnreachableError(
+                        f"damped least squares stopped {residual:.3g} away with joint "
+                        f"'{self.joint_names[j]}' at its limit {math.degrees(q[j]):.2f} deg",
+                        index=i,
+                        pose=pose,
+                        reason="joint limit",
+                    )
+                raise UnreachableError(
+                    f"damped least squares stopped {residual:.3g} away; smallest singular value "
+                    f"of the Jacobian {sv[-1]:.3g}",
+                    index=i,
+                    pose=pose,
+                    reason="singular",
+                )
             out[i] = q
         return out
 
-    def _dls(self, q: FloatArray, target: FloatArray, W: FloatArray, lo: FloatArray, hi: FloatArray,
-             iterations: int = 200) -> tuple[FloatArray, float]:
+    def _dls(
+        self, q: FloatArray, target: FloatArray, W: FloatArray, lo: FloatArray, hi: FloatArray, iterations: int = 200
+    ) -> tuple[FloatArray, float]:
         damping = 1e-3 * self.reach
         residual = math.inf
         for _ in range(iterations):

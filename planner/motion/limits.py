@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -24,8 +24,12 @@ class Limits:
     max_step: FloatArray
 
 
-def joint_limits(joint_names: Sequence[str], joints: Sequence[JointSpec], rate_hz: float,
-                 max_step: float | Sequence[float] | None = None) -> Limits:
+def joint_limits(
+    joint_names: Sequence[str],
+    joints: Sequence[JointSpec],
+    rate_hz: float,
+    max_step: float | Sequence[float] | None = None,
+) -> Limits:
     """Limits for the columns ``joint_names`` from the joint specs (matched by name).
 
     ``max_step`` (rad per cycle, scalar or one per joint) defaults to what the velocity limit
@@ -41,8 +45,14 @@ def joint_limits(joint_names: Sequence[str], joints: Sequence[JointSpec], rate_h
         step = np.broadcast_to(np.asarray(max_step, dtype=float), vmax.shape).copy()
         if not np.all(step > 0):
             raise ValueError(f"max_step must be positive (rad per cycle), got {max_step!r}")
-    return Limits(tuple(joint_names), np.array([j.lower for j in specs]), np.array([j.upper for j in specs]),
-                  vmax, np.array([j.max_acceleration for j in specs], dtype=float), step)
+    return Limits(
+        tuple(joint_names),
+        np.array([j.lower for j in specs]),
+        np.array([j.upper for j in specs]),
+        vmax,
+        np.array([j.max_acceleration for j in specs], dtype=float),
+        step,
+    )
 
 
 def joint_specs(joint_names: Sequence[str], joints: Sequence[JointSpec]) -> list[JointSpec]:

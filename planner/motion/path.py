@@ -135,8 +135,10 @@ def smallest_chord_error(curve: Curve) -> float:
 
 def _check_count(curve: Curve, step: float, what: str) -> None:
     if curve.length / step + 1 > MAX_POSES:
-        raise InputError(f"{what} needs about {curve.length / step:.3g} poses on a curve of length "
-                         f"{curve.length:g}; at most {MAX_POSES}")
+        raise InputError(
+            f"{what} needs about {curve.length / step:.3g} poses on a curve of length "
+            f"{curve.length:g}; at most {MAX_POSES}"
+        )
 
 
 def discretize(curve: Curve, max_chord_error: float, max_step: float | None = None) -> ToolPath:
@@ -154,9 +156,11 @@ def discretize(curve: Curve, max_chord_error: float, max_step: float | None = No
     eps = validate.number("max_chord_error", max_chord_error, positive=True, kind="length")
     floor = smallest_chord_error(curve)
     if eps < floor:
-        raise InputError(f"max_chord_error = {eps:g} is too small for this curve (length {curve.length:g}, size "
-                         f"{_size(curve):g}): at least {floor:.3g} (the larger of {MIN_RELATIVE_CHORD_ERROR:g} times "
-                         f"its size and the tolerance {MAX_POSES} poses can meet)")
+        raise InputError(
+            f"max_chord_error = {eps:g} is too small for this curve (length {curve.length:g}, size "
+            f"{_size(curve):g}): at least {floor:.3g} (the larger of {MIN_RELATIVE_CHORD_ERROR:g} times "
+            f"its size and the tolerance {MAX_POSES} poses can meet)"
+        )
     step_cap = math.inf
     if max_step is not None:
         step_cap = validate.number("max_step", max_step, positive=True, kind="length")
@@ -168,8 +172,10 @@ def discretize(curve: Curve, max_chord_error: float, max_step: float | None = No
         _check_count(curve, step, f"max_chord_error = {eps:g}")
         curve = curve.resample(step=step)
     else:
-        raise InputError(f"cannot resolve the curve to a chord error of {eps:g}: its curvature varies too fast "
-                         "between samples; give a denser curve")
+        raise InputError(
+            f"cannot resolve the curve to a chord error of {eps:g}: its curvature varies too fast "
+            "between samples; give a denser curve"
+        )
     s = np.asarray(curve.s, dtype=float)
     absk, dk = _curvature_bounds(curve)
     n = len(s)
@@ -179,8 +185,8 @@ def discretize(curve: Curve, max_chord_error: float, max_step: float | None = No
     window = _MIN_WINDOW
     while i < n - 1:  # every pass accepts a pose further on, or doubles the window (at most 6 times)
         hi = min(n - 1, i + window)
-        h = s[i + 1:hi + 1] - s[i]
-        k = np.maximum.accumulate(absk[i + 1:hi + 1])
+        h = s[i + 1 : hi + 1] - s[i]
+        k = np.maximum.accumulate(absk[i + 1 : hi + 1])
         k = np.maximum(k, absk[i]) + np.maximum.accumulate(dk[i:hi])
         ok = (h <= step_cap) & (h * h * k <= 8.0 * eps) & (h * k <= 1.0)
         if ok.all() and hi < n - 1 and window < _WINDOW:
@@ -196,7 +202,12 @@ def discretize(curve: Curve, max_chord_error: float, max_step: float | None = No
         chosen.append(j)
         i = j
     idx = np.array(chosen)
-    return ToolPath(s=s[idx].copy(), x=np.asarray(curve.x)[idx].copy(), y=np.asarray(curve.y)[idx].copy(),
-                    heading=np.asarray(curve.heading)[idx].copy(),
-                    curvature=np.asarray(curve.curvature)[idx].copy(),
-                    chord_bound=np.array(bounds), max_chord_error=eps)
+    return ToolPath(
+        s=s[idx].copy(),
+        x=np.asarray(curve.x)[idx].copy(),
+        y=np.asarray(curve.y)[idx].copy(),
+        heading=np.asarray(curve.heading)[idx].copy(),
+        curvature=np.asarray(curve.curvature)[idx].copy(),
+        chord_bound=np.array(bounds),
+        max_chord_error=eps,
+    )

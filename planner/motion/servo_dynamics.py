@@ -47,8 +47,9 @@ class ServoDynamics:
     @property
     def kp(self) -> float:
         """Stiffness (N·m/rad) of the position loop before the PWM saturates."""
-        return (self.stall_torque * (self.position_p_gain / 128.0) * (self.ticks_per_revolution / (2 * math.pi))
-                / PWM_LIMIT)
+        return (
+            self.stall_torque * (self.position_p_gain / 128.0) * (self.ticks_per_revolution / (2 * math.pi)) / PWM_LIMIT
+        )
 
     @property
     def damping(self) -> float:
@@ -68,6 +69,12 @@ class ServoDynamics:
 
 def servo_dynamics(model: ServoModel) -> ServoDynamics:
     """The position loop of a catalogued servo model (:data:`planner.servos.SERVO_MODELS`)."""
-    return ServoDynamics(name=model.name, stall_torque=model.stall_torque, no_load_speed=model.max_speed,
-                         mass=model.mass, gear_ratio=model.gear_ratio, position_p_gain=model.position_p_gain,
-                         ticks_per_revolution=model.ticks_per_revolution)
+    return ServoDynamics(
+        name=model.name,
+        stall_torque=model.stall_torque,
+        no_load_speed=model.max_speed,
+        mass=model.mass,
+        gear_ratio=model.gear_ratio,
+        position_p_gain=model.position_p_gain,
+        ticks_per_revolution=model.ticks_per_revolution,
+    )

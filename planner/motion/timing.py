@@ -17,7 +17,7 @@ the unit of ``tool_speed_of``). Derivation and why the tool's true speed: ``docs
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,9 +25,9 @@ from scipy.interpolate import CubicSpline
 
 from planner import validate
 from planner.errors import InputError, InputTypeError, LimitError
-from planner.types import FloatArray
-from planner.progress import Progress
 from planner.motion.trajectory import JointTrajectory
+from planner.progress import Progress
+from planner.types import FloatArray
 
 __all__ = ["JointTrajectory", "parametrize", "path_spline", "check_limits", "ToolSpeed"]
 
@@ -71,8 +71,9 @@ def path_spline(waypoints: ArrayLike, path_s: ArrayLike | None = None) -> CubicS
             raise InputError(f"path_s must be {len(W)} finite values, got shape {ss.shape}")
         if np.any(np.diff(ss) <= 0):
             i = int(np.flatnonzero(np.diff(ss) <= 0)[0])
-            raise InputError(f"path_s must increase strictly, but path_s[{i + 1}] = {ss[i + 1]!r} <= "
-                             f"path_s[{i}] = {ss[i]!r}")
+            raise InputError(
+                f"path_s must increase strictly, but path_s[{i + 1}] = {ss[i + 1]!r} <= path_s[{i}] = {ss[i]!r}"
+            )
     return CubicSpline(ss, W, bc_type="not-a-knot")
 
 
@@ -91,7 +92,8 @@ def _bounds(a: FloatArray, b: FloatArray, A: FloatArray) -> tuple[FloatArray, Fl
 
 def _grid(knots: FloatArray, M: int) -> FloatArray:
     """About ``M`` points with spacing at most (s_end - s_0) / (M - 1) that include every knot of
-    the spline and at least two intervals between knots, so q'' (linear between knots) is resolved: where ṡ is constant (e.g. held at
+    the spline and at least two intervals between knots, so q'' (linear between knots) is resolved:
+    where ṡ is constant (e.g. held at
     the tool speed) the acceleration is then linear across each grid interval and meeting the
     limits at both of its ends meets them all along it."""
     h = (knots[-1] - knots[0]) / (M - 1)
@@ -100,8 +102,9 @@ def _grid(knots: FloatArray, M: int) -> FloatArray:
     return np.concatenate(parts + [knots[-1:]])
 
 
-def _limit_curves(grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray,
-                  tool_cap: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _limit_curves(
+    grid: FloatArray, d1: FloatArray, d2: FloatArray, V: FloatArray, A: FloatArray, tool_cap: FloatArray | None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Constraint rows of each grid interval i, on (x_i, u_i): the acceleration limits ``A`` at s_i
     (with x_i) and at s_{i+1} (with x_{i+1} = x_i + 2 Δ u_i, "interpolation" discretisation),
     as u in [-w - r x, w - r x] (w, r of shape (M - 1, 2 dof)), and the largest x_i for which
@@ -152,19 +155,29 @@ def _passes(ds: FloatArray, w: FloatArray, r: FloatArray, xlim: FloatArray) -> F
     return np.array(x)
 
 
-def check_limits(traj: JointTrajectory, vmax: ArrayLike, amax: ArrayLike, *, qmin: ArrayLike | None = None,
-                 qmax: ArrayLike | None = None) -> None:
+def check_limits(
+    traj: JointTrajectory,
+    vmax: ArrayLike,
+    amax: ArrayLike,
+    *,
+    qmin: ArrayLike | None = None,
+    qmax: ArrayLike | None = None,
+) -> None:
     """Raise :class:`LimitError` naming the joint, time, value and limit of the first sample of
     ``traj`` outside |qd| ≤ vmax, |qdd| ≤ amax or qmin ≤ q ≤ qmax."""
     dof = traj.dof
-    checks = [("velocity", np.abs(traj.qd), _per_joint("vmax", vmax, dof), "rad/s"),
-              ("acceleration", np.abs(traj.qdd), _per_joint("amax", amax, dof), "rad/s^2")]
+    checks = [
+        ("velocity", np.abs(traj.qd), _per_joint("vmax", vmax, dof), "rad/s"),
+        ("acceleration", np.abs(traj.qdd), _per_joint("amax", amax, dof), "rad/s^2"),
+    ]
     for what, values, limit, unit in checks:
         bad = values > limit * (1.0 + _REL_TOL)
         if bad.any():
             k, j = np.argwhere(bad)[0]
-            raise LimitError(f"joint '{traj.joint_names[j]}' {what} {values[k, j]:.6g} {unit} at t = {traj.t[k]:.3f} s "
-                             f"exceeds its limit {limit[j]:.6g} {unit}")
+            raise LimitError(
+                f"joint '{traj.joint_names[j]}' {what} {values[k, j]:.6g} {unit} at t = {traj.t[k]:.3f} s "
+                f"exceeds its limit {limit[j]:.6g} {unit}"
+            )
     for what, bound, sign in (("below its lower", qmin, -1.0), ("above its upper", qmax, 1.0)):
         if bound is None:
             continue
@@ -172,8 +185,10 @@ def check_limits(traj: JointTrajectory, vmax: ArrayLike, amax: ArrayLike, *, qmi
         bad = sign * (traj.q - b) > 1e-12
         if bad.any():
             k, j = np.argwhere(bad)[0]
-            raise LimitError(f"joint '{traj.joint_names[j]}' position {math.degrees(traj.q[k, j]):.4f} deg at "
-                             f"t = {traj.t[k]:.3f} s is {what} limit {math.degrees(b[j]):.4f} deg")
+            raise LimitError(
+                f"joint '{traj.joint_names[j]}' position {math.degrees(traj.q[k, j]):.4f} deg at "
+                f"t = {traj.t[k]:.3f} s is {what} limit {math.degrees(b[j]):.4f} deg"
+            )
 
 
 def _tool_rate(tool_speed_of: ToolSpeed, q: FloatArray, d1: FloatArray) -> FloatArray:
@@ -221,12 +236,22 @@ def _shrink_locally(shrink: FloatArray, grid: FloatArray, s: FloatArray, ratio: 
     return out
 
 
-def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz: float = 100.0, *,
-                path_s: ArrayLike | None = None, tool_speed: float | None = None,
-                tool_speed_of: ToolSpeed | None = None,
-                joint_names: Sequence[str] | None = None, gridpoints: int | None = None,
-                qmin: ArrayLike | None = None, qmax: ArrayLike | None = None, margin: float = 2e-3,
-                progress: Progress | None = None) -> JointTrajectory:
+def parametrize(
+    waypoints: ArrayLike,
+    vmax: ArrayLike,
+    amax: ArrayLike,
+    rate_hz: float = 100.0,
+    *,
+    path_s: ArrayLike | None = None,
+    tool_speed: float | None = None,
+    tool_speed_of: ToolSpeed | None = None,
+    joint_names: Sequence[str] | None = None,
+    gridpoints: int | None = None,
+    qmin: ArrayLike | None = None,
+    qmax: ArrayLike | None = None,
+    margin: float = 2e-3,
+    progress: Progress | None = None,
+) -> JointTrajectory:
     """Near time-optimal trajectory along the spline through ``waypoints`` (N, dof), rad.
 
     ``vmax`` (rad/s) and ``amax`` (rad/s²): scalars or one per joint. ``rate_hz``: output
@@ -261,8 +286,11 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
         raise InputError(f"joint_names must name {dof} joints (strings), got {names!r}")
     margin = validate.number("margin", margin, low=0.0, high=0.5)
     n_way = len(spline.x)
-    M = (validate.integer("gridpoints", gridpoints, low=2, high=MAX_SAMPLES) if gridpoints is not None
-         else max(1000, 4 * (n_way - 1) + 1))
+    M = (
+        validate.integer("gridpoints", gridpoints, low=2, high=MAX_SAMPLES)
+        if gridpoints is not None
+        else max(1000, 4 * (n_way - 1) + 1)
+    )
     grid = _grid(spline.x, M)
     d1, d2 = spline(grid, 1), spline(grid, 2)
     rho = None if tool_speed_of is None else _interval_max_rate(tool_speed_of, spline, grid)
@@ -285,8 +313,11 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
         s_samples = np.asarray(traj.info["path_s"])
         tool = None
         if tool_speed is not None:
-            tool = (np.asarray(traj.info["path_speed"]) if tool_speed_of is None
-                    else np.asarray(tool_speed_of(traj.q, traj.qd), dtype=float))
+            tool = (
+                np.asarray(traj.info["path_speed"])
+                if tool_speed_of is None
+                else np.asarray(tool_speed_of(traj.q, traj.qd), dtype=float)
+            )
         try:
             check_limits(traj, V, A, qmin=qmin, qmax=qmax)
             if tool is not None and tool_speed is not None:
@@ -304,17 +335,25 @@ def parametrize(waypoints: ArrayLike, vmax: ArrayLike, amax: ArrayLike, rate_hz:
         info = dict(traj.info)
         if tool is not None:
             info["tool_speed"] = tool
-        info.update(method="TOPP reachability passes on a uniform grid", gridpoints=M, margin=float(np.max(shrink)),
-                    tool_margin=float(np.max(tool_shrink)), attempts=attempt, vmax=V.tolist(), amax=A.tolist(),
-                    tool_speed_limit=tool_speed,
-                    peak_velocity=np.max(np.abs(traj.qd), axis=0).tolist(),
-                    peak_acceleration=np.max(np.abs(traj.qdd), axis=0).tolist())
+        info.update(
+            method="TOPP reachability passes on a uniform grid",
+            gridpoints=M,
+            margin=float(np.max(shrink)),
+            tool_margin=float(np.max(tool_shrink)),
+            attempts=attempt,
+            vmax=V.tolist(),
+            amax=A.tolist(),
+            tool_speed_limit=tool_speed,
+            peak_velocity=np.max(np.abs(traj.qd), axis=0).tolist(),
+            peak_acceleration=np.max(np.abs(traj.qdd), axis=0).tolist(),
+        )
         return JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, names, rate_hz, info)
     raise AssertionError("unreachable")  # the loop returns or raises
 
 
-def _sample(spline: CubicSpline, grid: FloatArray, x: FloatArray, rate_hz: float,
-            names: tuple[str, ...]) -> JointTrajectory:
+def _sample(
+    spline: CubicSpline, grid: FloatArray, x: FloatArray, rate_hz: float, names: tuple[str, ...]
+) -> JointTrajectory:
     """Integrate s(t) from x = ṡ² (constant s̈ per interval) and sample q, qd, qdd at rate_hz."""
     v = np.sqrt(x)
     ds = np.diff(grid)
@@ -327,8 +366,10 @@ def _sample(spline: CubicSpline, grid: FloatArray, x: FloatArray, rate_hz: float
     T = np.concatenate([[0.0], np.cumsum(dt)])
     duration = float(T[-1])
     if not duration * rate_hz < MAX_SAMPLES:
-        raise InputError(f"the trajectory lasts {duration:.6g} s: at {rate_hz:g} Hz that is more than "
-                         f"{MAX_SAMPLES} samples (raise the velocity/acceleration limits or lower rate_hz)")
+        raise InputError(
+            f"the trajectory lasts {duration:.6g} s: at {rate_hz:g} Hz that is more than "
+            f"{MAX_SAMPLES} samples (raise the velocity/acceleration limits or lower rate_hz)"
+        )
     steps = max(1, math.ceil(duration * rate_hz - 1e-9))
     t_out = np.arange(steps + 1) / rate_hz
     tau = np.minimum(t_out, duration)
@@ -344,5 +385,6 @@ def _sample(spline: CubicSpline, grid: FloatArray, x: FloatArray, rate_hz: float
     q1 = spline(s, 1)
     qd = q1 * sd[:, None]
     qdd = spline(s, 2) * (sd**2)[:, None] + q1 * sdd[:, None]
-    return JointTrajectory(t_out, spline(s), qd, qdd, names, rate_hz,
-                           {"path_s": s, "path_speed": sd, "duration_continuous": duration})
+    return JointTrajectory(
+        t_out, spline(s), qd, qdd, names, rate_hz, {"path_s": s, "path_speed": sd, "duration_continuous": duration}
+    )

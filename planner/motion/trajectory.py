@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
+
 from planner.types import FloatArray
 
 
@@ -70,7 +72,7 @@ class JointTrajectory:
         return path
 
     @classmethod
-    def from_csv(cls, path: str | Path, rate_hz: float | None = None) -> "JointTrajectory":
+    def from_csv(cls, path: str | Path, rate_hz: float | None = None) -> JointTrajectory:
         """Read a file written by :meth:`to_csv` (values round-trip exactly). The joint names
         come from the ``q_<joint>`` columns; ``rate_hz`` (not stored in the CSV) defaults to
         (N - 1) / (t[-1] - t[0]), and must be given for a single sample."""
@@ -81,7 +83,7 @@ class JointTrajectory:
             raise ValueError(f"{path}: empty file, expected a header row")
         header = rows[0]
         n = (len(header) - 1) // 3
-        names = [h[2:] for h in header[1:1 + n]]
+        names = [h[2:] for h in header[1 : 1 + n]]
         expected = ["t"] + [f"{p}_{j}" for p in ("q", "qd", "qdd") for j in names]
         if n < 1 or header != expected:
             raise ValueError(f"{path}: header {header} is not t, q_<joint>..., qd_<joint>..., qdd_<joint>...")
@@ -91,12 +93,24 @@ class JointTrajectory:
             if len(t) < 2:
                 raise ValueError(f"{path}: a single sample does not tell the rate; give rate_hz")
             rate_hz = (len(t) - 1) / float(t[-1] - t[0])
-        return cls(t=t, q=data[:, 1:1 + n], qd=data[:, 1 + n:1 + 2 * n], qdd=data[:, 1 + 2 * n:],
-                   joint_names=tuple(names), rate_hz=float(rate_hz))
+        return cls(
+            t=t,
+            q=data[:, 1 : 1 + n],
+            qd=data[:, 1 + n : 1 + 2 * n],
+            qdd=data[:, 1 + 2 * n :],
+            joint_names=tuple(names),
+            rate_hz=float(rate_hz),
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        return {"rate_hz": self.rate_hz, "joint_names": list(self.joint_names), "t": self.t.tolist(),
-                "q": self.q.tolist(), "qd": self.qd.tolist(), "qdd": self.qdd.tolist()}
+        return {
+            "rate_hz": self.rate_hz,
+            "joint_names": list(self.joint_names),
+            "t": self.t.tolist(),
+            "q": self.q.tolist(),
+            "qd": self.qd.tolist(),
+            "qdd": self.qdd.tolist(),
+        }
 
     def to_json(self, path: str | Path) -> Path:
         path = Path(path)
@@ -104,7 +118,13 @@ class JointTrajectory:
         return path
 
     @classmethod
-    def from_json(cls, path: str | Path) -> "JointTrajectory":
+    def from_json(cls, path: str | Path) -> JointTrajectory:
         d = json.loads(Path(path).read_text(encoding="utf-8"))
-        return cls(t=np.array(d["t"]), q=np.array(d["q"]), qd=np.array(d["qd"]), qdd=np.array(d["qdd"]),
-                   joint_names=tuple(d["joint_names"]), rate_hz=float(d["rate_hz"]))
+        return cls(
+            t=np.array(d["t"]),
+            q=np.array(d["q"]),
+            qd=np.array(d["qd"]),
+            qdd=np.array(d["qdd"]),
+            joint_names=tuple(d["joint_names"]),
+            rate_hz=float(d["rate_hz"]),
+        )

@@ -35,7 +35,6 @@ from numpy.typing import ArrayLike, NDArray
 from planner.geometry import Pose
 from planner.types import FloatArray
 
-
 DEFAULT_STEPS = 256
 # Below this u = s/L the sign of det J is below the integration error (det J ~ u^9 near the base).
 _SIGN_FROM_U = 0.05
@@ -61,18 +60,28 @@ class RodShapes:
     jac: FloatArray
     det_j: FloatArray
 
-    def select(self, rows: ArrayLike) -> "RodShapes":
+    def select(self, rows: ArrayLike) -> RodShapes:
         """The equilibria of the given rows (indices or a slice array) only."""
         idx = np.asarray(rows)
-        return RodShapes(base=self.base, length=self.length, costates=self.costates[idx], u=self.u,
-                         x=self.x[idx], y=self.y[idx], heading=self.heading[idx],
-                         curvature=self.curvature[idx], jac=self.jac[idx], det_j=self.det_j[idx])
+        return RodShapes(
+            base=self.base,
+            length=self.length,
+            costates=self.costates[idx],
+            u=self.u,
+            x=self.x[idx],
+            y=self.y[idx],
+            heading=self.heading[idx],
+            curvature=self.curvature[idx],
+            jac=self.jac[idx],
+            det_j=self.det_j[idx],
+        )
 
     @property
     def end_poses(self) -> list[Pose]:
         """The pose of the free end (the right gripper's wire pose) of each equilibrium."""
-        return [Pose(float(x), float(y), float(h))
-                for x, y, h in zip(self.x[:, -1], self.y[:, -1], self.heading[:, -1])]
+        return [
+            Pose(float(x), float(y), float(h)) for x, y, h in zip(self.x[:, -1], self.y[:, -1], self.heading[:, -1])
+        ]
 
     @property
     def stability_margin(self) -> FloatArray:
@@ -108,7 +117,7 @@ def _rhs(z: FloatArray, a2: FloatArray, a3: FloatArray) -> FloatArray:
     out[0], out[1], out[2], out[3] = c, s, mu, a2 * s - a3 * c
     k = a2 * c + a3 * s
     for j in range((len(z) - 4) // 4):
-        dx, dy, dth, dmu = z[4 + 4 * j: 8 + 4 * j]
+        dx, dy, dth, dmu = z[4 + 4 * j : 8 + 4 * j]
         out[4 + 4 * j] = -s * dth
         out[5 + 4 * j] = c * dth
         out[6 + 4 * j] = dmu
@@ -116,8 +125,9 @@ def _rhs(z: FloatArray, a2: FloatArray, a3: FloatArray) -> FloatArray:
     return out
 
 
-def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS, *,
-              jacobian: bool = True) -> RodShapes:
+def integrate(
+    base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS, *, jacobian: bool = True
+) -> RodShapes:
     """Integrate the equilibria of the dimensionless base costates ``costates`` (K, 3) or (3,).
 
     ``base`` is the clamp pose at ``s = 0`` (world frame), ``length`` the wire length.
@@ -157,13 +167,22 @@ def integrate(base: Pose, costates: ArrayLike, length: float, steps: int = DEFAU
         det_j = np.full(px.shape, np.nan)
     c0, s0 = np.cos(base.heading), np.sin(base.heading)
     return RodShapes(
-        base=base, length=float(length), costates=a, u=np.linspace(0.0, 1.0, steps + 1),
-        x=base.x + length * (c0 * px - s0 * py), y=base.y + length * (s0 * px + c0 * py),
-        heading=base.heading + th, curvature=mu / length, jac=jac, det_j=det_j)
+        base=base,
+        length=float(length),
+        costates=a,
+        u=np.linspace(0.0, 1.0, steps + 1),
+        x=base.x + length * (c0 * px - s0 * py),
+        y=base.y + length * (s0 * px + c0 * py),
+        heading=base.heading + th,
+        curvature=mu / length,
+        jac=jac,
+        det_j=det_j,
+    )
 
 
-def costates_from_shape(base: Pose, s: ArrayLike, x: ArrayLike, y: ArrayLike, curvature: ArrayLike,
-                        length: float) -> FloatArray:
+def costates_from_shape(
+    base: Pose, s: ArrayLike, x: ArrayLike, y: ArrayLike, curvature: ArrayLike, length: float
+) -> FloatArray:
     """Dimensionless base costates of a sampled equilibrium shape, by linear least squares.
 
     Moment balance with constant force gives ``κ(s) L = a1 + a2 η(s) − a3 ξ(s)`` with

@@ -5,7 +5,8 @@ cut path, the blade's heading against the path's. Distances in mm, angles in rad
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -48,8 +49,11 @@ def tool_heading_errors(plan: BladePlan, samples: Sequence[SimSample]) -> FloatA
 
 def errors(plan: BladePlan, samples: Sequence[SimSample]) -> dict[str, FloatArray]:
     """Per sample: ``time_s``, ``tool_path_error_mm``, ``tool_heading_error_rad``."""
-    return {"time_s": sample_times(samples), "tool_path_error_mm": tool_path_errors(plan, samples),
-            "tool_heading_error_rad": tool_heading_errors(plan, samples)}
+    return {
+        "time_s": sample_times(samples),
+        "tool_path_error_mm": tool_path_errors(plan, samples),
+        "tool_heading_error_rad": tool_heading_errors(plan, samples),
+    }
 
 
 def evaluation(plan: BladePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
@@ -58,8 +62,9 @@ def evaluation(plan: BladePlan, samples: Sequence[SimSample], errs: dict[str, Fl
     return statistics(errs, samples)
 
 
-def plot_evaluation(plan: BladePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray],
-                    geometry: Axes, error_axes: Axes) -> None:
+def plot_evaluation(
+    plan: BladePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, error_axes: Axes
+) -> None:
     """The planned tool path and the simulated tool point's track; the path error against time."""
     tool = _tool(samples)
     geometry.plot(plan.poses.x, plan.poses.y, "-", color="tab:blue", lw=1.5, label="planned tool path")
@@ -70,9 +75,11 @@ def plot_evaluation(plan: BladePlan, samples: Sequence[SimSample], errs: dict[st
 
 def format_evaluation(shape: dict[str, Any], plan_summary: dict[str, Any]) -> list[str]:
     """The simulated tool tip against the planned cut path, in words (mm, degrees)."""
-    return [f"  simulated tool tip vs planned cut path: max {shape['tool_path_error_max_mm']:.3f} mm, "
-            f"median {shape['tool_path_error_median_mm']:.3f} mm; blade heading within "
-            f"{math.degrees(shape['tool_heading_error_max_rad']):.3f} deg of the tangent"]
+    return [
+        f"  simulated tool tip vs planned cut path: max {shape['tool_path_error_max_mm']:.3f} mm, "
+        f"median {shape['tool_path_error_median_mm']:.3f} mm; blade heading within "
+        f"{math.degrees(shape['tool_heading_error_max_rad']):.3f} deg of the tangent"
+    ]
 
 
 __all__ = ["errors", "evaluation", "format_evaluation", "plot_evaluation", "tool_heading_errors", "tool_path_errors"]

@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -38,14 +39,14 @@ from planner import cbs, kernels, validate
 from planner.config import BladeJob, CellConfig
 from planner.errors import ConfigError, InfeasibleError
 from planner.geometry import Curve, wrap_angle
-from planner.types import FloatArray
 from planner.jobs.blade._types import SEGMENTS, BladePlan
 from planner.motion.kinematics import PlanarArm, UnreachableError
-from planner.polyline import distance_to_polyline
 from planner.motion.path import MAX_POSES, ToolPath, discretize, smallest_chord_error
-from planner.progress import Progress
 from planner.motion.timing import parametrize, path_spline
 from planner.motion.trajectory import JointTrajectory
+from planner.polyline import distance_to_polyline
+from planner.progress import Progress
+from planner.types import FloatArray
 
 #: Default longest step between tool poses (mm); halved while the followed path deviates too much.
 DEFAULT_MAX_STEP = 5.0
@@ -70,23 +71,39 @@ def lead_heading(sigma: FloatArray, heading: float, kappa: float, length: float)
     return heading + kappa * sigma - kappa * sigma * np.abs(sigma) / (2.0 * length)
 
 
-def _lead(start: FloatArray, direction: float, length: float, s0: float, max_step: float,
-          heading: Callable[[FloatArray], FloatArray]) -> ToolPath:
+def _lead(
+    start: FloatArray,
+    direction: float,
+    length: float,
+    s0: float,
+    max_step: float,
+    heading: Callable[[FloatArray], FloatArray],
+) -> ToolPath:
     """Poses on a straight segment of ``length`` from ``start`` along ``direction`` (chord error 0),
     with tool heading ``heading(distance from start)``."""
     n = max(1, math.ceil(length / max_step)) + 1
     d = np.linspace(0.0, length, n)
-    return ToolPath(s=s0 + d, x=start[0] + d * math.cos(direction), y=start[1] + d * math.sin(direction),
-                    heading=heading(d), curvature=np.zeros(n), chord_bound=np.zeros(n - 1), max_chord_error=0.0)
+    return ToolPath(
+        s=s0 + d,
+        x=start[0] + d * math.cos(direction),
+        y=start[1] + d * math.sin(direction),
+        heading=heading(d),
+        curvature=np.zeros(n),
+        chord_bound=np.zeros(n - 1),
+        max_chord_error=0.0,
+    )
 
 
 def _join(parts: list[ToolPath], eps: float) -> tuple[ToolPath, FloatArray]:
     """Concatenate consecutive tool paths (each starts where the previous ended)."""
-    keep = [parts[0]] + [ToolPath(p.s[1:], p.x[1:], p.y[1:], p.heading[1:], p.curvature[1:], p.chord_bound, eps)
-                         for p in parts[1:]]
+    keep = [parts[0]] + [
+        ToolPath(p.s[1:], p.x[1:], p.y[1:], p.heading[1:], p.curvature[1:], p.chord_bound, eps) for p in parts[1:]
+    ]
     seg = np.concatenate([np.full(len(p.s), k) for k, p in enumerate(keep)])
-    cat = [np.concatenate([getattr(p, name) for p in keep]) for name in ("s", "x", "y", "heading", "curvature",
-                                                                         "chord_bound")]
+    cat = [
+        np.concatenate([getattr(p, name) for p in keep])
+        for name in ("s", "x", "y", "heading", "curvature", "chord_bound")
+    ]
     return ToolPath(*cat, max_chord_error=eps), seg
 
 
@@ -103,16 +120,26 @@ def tool_path(contour: Curve, job: BladeJob, max_step: float = DEFAULT_MAX_STEP)
     segs: list[int] = []
     if job.lead_in > 0:
         start = np.array([contour.x[0], contour.y[0]]) - job.lead_in * np.array([math.cos(h0), math.sin(h0)])
-        parts.append(_lead(start, h0, job.lead_in, 0.0, max_step,
-                           lambda d: lead_heading(d - job.lead_in, h0, k0, job.lead_in)))
+        parts.append(
+            _lead(start, h0, job.lead_in, 0.0, max_step, lambda d: lead_heading(d - job.lead_in, h0, k0, job.lead_in))
+        )
         segs.append(0)
-    parts.append(ToolPath(on.s - on.s[0] + job.lead_in, on.x, on.y, on.heading, on.curvature, on.chord_bound,
-                          on.max_chord_error))
+    parts.append(
+        ToolPath(on.s - on.s[0] + job.lead_in, on.x, on.y, on.heading, on.curvature, on.chord_bound, on.max_chord_error)
+    )
     segs.append(1)
     if job.lead_out > 0:
         end = np.array([contour.x[-1], contour.y[-1]])
-        parts.append(_lead(end, h1, job.lead_out, job.lead_in + on.length, max_step,
-                           lambda d: lead_heading(d, h1, k1, job.lead_out)))
+        parts.append(
+            _lead(
+                end,
+                h1,
+                job.lead_out,
+                job.lead_in + on.length,
+                max_step,
+                lambda d: lead_heading(d, h1, k1, job.lead_out),
+            )
+        )
         segs.append(2)
     path, seg = _join(parts, job.max_chord_error)
     return path, np.array(segs)[seg]
@@ -139,13 +166,20 @@ def _intended_heading(contour: Curve, job: BladeJob, s: FloatArray) -> FloatArra
     if np.any(before):
         h[before] = lead_heading(sigma[before], float(contour.heading[0]), float(contour.curvature[0]), job.lead_in)
     if np.any(after):
-        h[after] = lead_heading(sigma[after] - contour.length, float(contour.heading[-1]),
-                                float(contour.curvature[-1]), job.lead_out)
+        h[after] = lead_heading(
+            sigma[after] - contour.length, float(contour.heading[-1]), float(contour.curvature[-1]), job.lead_out
+        )
     return h
 
 
-def _followed_deviation(arm: PlanarArm, path: ToolPath, q: FloatArray, reference: FloatArray,
-                        heading_at: Callable[[FloatArray], FloatArray], per_interval: int = 8) -> tuple[float, float]:
+def _followed_deviation(
+    arm: PlanarArm,
+    path: ToolPath,
+    q: FloatArray,
+    reference: FloatArray,
+    heading_at: Callable[[FloatArray], FloatArray],
+    per_interval: int = 8,
+) -> tuple[float, float]:
     """Largest distance (mm) of the tool point from the intended path, and largest heading error
     (rad) against the intended heading, along the joint spline the trajectory follows."""
     spline = path_spline(q, path.s)
@@ -159,12 +193,17 @@ def _followed_deviation(arm: PlanarArm, path: ToolPath, q: FloatArray, reference
 
 def _check_blade_cell(config: CellConfig) -> tuple[BladeJob, PlanarArm]:
     if config.job_kind != "blade" or not isinstance(config.job, BladeJob):
-        raise ConfigError(f"this is a {config.job_kind} cell; the blade planner needs job = \"blade\"",
-                          file=config.path, key="cell.job")
+        raise ConfigError(
+            f'this is a {config.job_kind} cell; the blade planner needs job = "blade"', file=config.path, key="cell.job"
+        )
     arm = PlanarArm.from_spec(config.arms[0])
     if arm.dof < 3:
-        raise ConfigError(f"arm '{arm.name}' has {arm.dof} joints; keeping the blade tangent to the contour "
-                          "needs at least 3 (position and heading)", file=config.path, key="arm[0].joint")
+        raise ConfigError(
+            f"arm '{arm.name}' has {arm.dof} joints; keeping the blade tangent to the contour "
+            "needs at least 3 (position and heading)",
+            file=config.path,
+            key="arm[0].joint",
+        )
     return config.job, arm
 
 
@@ -174,12 +213,18 @@ def _ik(arm: PlanarArm, path: ToolPath, seg: FloatArray) -> FloatArray:
     except UnreachableError as exc:
         i = exc.index if exc.index is not None else 0
         where = f"on the {SEGMENTS[int(seg[i])]} at arc length {path.s[i]:.2f} mm of the tool path"
-        raise UnreachableError(f"{exc.detail}; the pose lies {where}", index=exc.index, pose=exc.pose,
-                               reason=exc.reason) from None
+        raise UnreachableError(
+            f"{exc.detail}; the pose lies {where}", index=exc.index, pose=exc.pose, reason=exc.reason
+        ) from None
 
 
-def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step: float = DEFAULT_MAX_STEP,
-               max_heading_error: float | None = None) -> BladePlan:
+def plan_blade(
+    config: CellConfig,
+    progress: Progress | None = None,
+    *,
+    max_step: float = DEFAULT_MAX_STEP,
+    max_heading_error: float | None = None,
+) -> BladePlan:
     """Plan the cut of a blade cell (see the module docstring); ``progress(stage, fraction)``.
 
     ``max_step`` (mm) caps the spacing of the tool poses. The tool path the arm follows (the
@@ -198,8 +243,11 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
     max_step = validate.number("max_step", max_step, positive=True, kind="length")
     for key, lead in (("lead_in", job.lead_in), ("lead_out", job.lead_out)):
         if lead / max_step > MAX_POSES:
-            raise ConfigError(f"{lead:g} mm is too long: with poses every {max_step:g} mm it would take more than "
-                              f"{MAX_POSES} poses", file=config.path, key=f"job.{key}")
+            raise ConfigError(
+                f"{lead:g} mm is too long: with poses every {max_step:g} mm it would take more than {MAX_POSES} poses",
+                file=config.path,
+                key=f"job.{key}",
+            )
     spec = config.arms[0]
     if max_heading_error is None:
         blade_length = config.blade.length if config.blade is not None else 100.0
@@ -208,15 +256,18 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
     clock: dict[str, float] = {}
     t0 = time.perf_counter()
     say("contour (CBS)", 0.0)
-    with kernels.compiling(say, kernels.CBS_MODULES):   # the first CBS solve
+    with kernels.compiling(say, kernels.CBS_MODULES):  # the first CBS solve
         contour = cbs.solve(np.array(job.points), start_heading=job.start_heading, end_heading=job.end_heading)
     clock["contour"] = time.perf_counter() - t0
     floor = REFERENCE_FACTOR * smallest_chord_error(contour)
     if job.max_chord_error < floor:
-        raise ConfigError(f"{job.max_chord_error:g} mm is too small for this contour ({contour.length:.1f} mm "
-                          f"long): at least {floor:.3g} mm (the path check discretises the contour to a "
-                          f"{REFERENCE_FACTOR:g}th of it, within planner.motion.path's limits)",
-                          file=config.path, key="job.max_chord_error")
+        raise ConfigError(
+            f"{job.max_chord_error:g} mm is too small for this contour ({contour.length:.1f} mm "
+            f"long): at least {floor:.3g} mm (the path check discretises the contour to a "
+            f"{REFERENCE_FACTOR:g}th of it, within planner.motion.path's limits)",
+            file=config.path,
+            key="job.max_chord_error",
+        )
 
     def heading_at(s: FloatArray) -> FloatArray:
         return _intended_heading(contour, job, s)
@@ -243,26 +294,43 @@ def plan_blade(config: CellConfig, progress: Progress | None = None, *, max_step
                 f"the arm's joint path strays {deviation:.4f} mm and {math.degrees(heading_error):.3f} deg from the "
                 f"contour even with poses every {step:.3g} mm; "
                 f"allowed: max_chord_error = {job.max_chord_error:g} mm, "
-                f"{math.degrees(max_heading_error):.3f} deg")
+                f"{math.degrees(max_heading_error):.3f} deg"
+            )
         step /= 2.0
     t4 = time.perf_counter()
     say("time parametrisation", 0.5)
-    traj = parametrize(q, spec.max_velocity, spec.max_acceleration, rate_hz=job.rate_hz,
-                       path_s=path.s, tool_speed=job.feed_speed, tool_speed_of=arm.tool_speed,
-                       joint_names=arm.joint_names,
-                       qmin=arm.lower, qmax=arm.upper)
+    traj = parametrize(
+        q,
+        spec.max_velocity,
+        spec.max_acceleration,
+        rate_hz=job.rate_hz,
+        path_s=path.s,
+        tool_speed=job.feed_speed,
+        tool_speed_of=arm.tool_speed,
+        joint_names=arm.joint_names,
+        qmin=arm.lower,
+        qmax=arm.upper,
+    )
     clock["time_parametrisation"] = time.perf_counter() - t4
     clock["total"] = time.perf_counter() - t0
     say("done", 1.0)
-    report = _report(config, contour, path, seg, traj, (deviation, heading_error, max_heading_error),
-                     step, clock, q)
-    return BladePlan(config=config, arm=arm, contour=contour, poses=path, segment=seg, waypoints=q,
-                     trajectory=traj, report=report)
+    report = _report(config, contour, path, seg, traj, (deviation, heading_error, max_heading_error), step, clock, q)
+    return BladePlan(
+        config=config, arm=arm, contour=contour, poses=path, segment=seg, waypoints=q, trajectory=traj, report=report
+    )
 
 
-def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray, traj: JointTrajectory,
-            errors: tuple[float, float, float], step: float, clock: dict[str, float],
-            q: FloatArray) -> dict[str, Any]:
+def _report(
+    config: CellConfig,
+    contour: Curve,
+    path: ToolPath,
+    seg: FloatArray,
+    traj: JointTrajectory,
+    errors: tuple[float, float, float],
+    step: float,
+    clock: dict[str, float],
+    q: FloatArray,
+) -> dict[str, Any]:
     deviation, heading_error, heading_tol = errors
     job = config.job
     assert isinstance(job, BladeJob)
@@ -273,20 +341,33 @@ def _report(config: CellConfig, contour: Curve, path: ToolPath, seg: FloatArray,
     at_feed = speed[on] >= job.feed_speed * (1 - FEED_TOLERANCE)
     info = getattr(contour, "info", {}) or {}
     return {
-        "contour": {"length_mm": contour.length, "design_points": len(job.points),
-                    "max_abs_curvature_per_mm": float(np.max(np.abs(contour.curvature))),
-                    "bending_energy": float(info.get("bending_energy", np.nan)),
-                    "cbs_iterations": int(getattr(contour, "iterations", 0))},
-        "poses": {"count": len(path), "lead_in": int(np.sum(seg == 0)), "contour": int(np.sum(seg == 1)),
-                  "lead_out": int(np.sum(seg == 2)), "max_step_mm": step,
-                  "max_chord_bound_mm": float(np.max(path.chord_bound, initial=0.0)),
-                  "max_chord_error_mm": job.max_chord_error},
-        "followed_path": {"max_deviation_mm": deviation, "max_heading_error_deg": math.degrees(heading_error),
-                          "allowed_heading_error_deg": math.degrees(heading_tol),
-                          "elbow_branch": int(np.sign(q[0, 1])) if q.shape[1] > 1 else 0},
-        "feed": {"feed_speed_mm_s": job.feed_speed,
-                 "fraction_of_contour_samples_at_feed": float(np.mean(at_feed)) if at_feed.size else 0.0,
-                 "min_speed_on_contour_mm_s": float(np.min(speed[on])) if np.any(on) else 0.0,
-                 "max_tool_speed_mm_s": float(np.max(speed))},
+        "contour": {
+            "length_mm": contour.length,
+            "design_points": len(job.points),
+            "max_abs_curvature_per_mm": float(np.max(np.abs(contour.curvature))),
+            "bending_energy": float(info.get("bending_energy", np.nan)),
+            "cbs_iterations": int(getattr(contour, "iterations", 0)),
+        },
+        "poses": {
+            "count": len(path),
+            "lead_in": int(np.sum(seg == 0)),
+            "contour": int(np.sum(seg == 1)),
+            "lead_out": int(np.sum(seg == 2)),
+            "max_step_mm": step,
+            "max_chord_bound_mm": float(np.max(path.chord_bound, initial=0.0)),
+            "max_chord_error_mm": job.max_chord_error,
+        },
+        "followed_path": {
+            "max_deviation_mm": deviation,
+            "max_heading_error_deg": math.degrees(heading_error),
+            "allowed_heading_error_deg": math.degrees(heading_tol),
+            "elbow_branch": int(np.sign(q[0, 1])) if q.shape[1] > 1 else 0,
+        },
+        "feed": {
+            "feed_speed_mm_s": job.feed_speed,
+            "fraction_of_contour_samples_at_feed": float(np.mean(at_feed)) if at_feed.size else 0.0,
+            "min_speed_on_contour_mm_s": float(np.min(speed[on])) if np.any(on) else 0.0,
+            "max_tool_speed_mm_s": float(np.max(speed)),
+        },
         "timing_s": clock,
     }

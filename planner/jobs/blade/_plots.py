@@ -9,12 +9,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from planner.config import BladeJob
-from planner.jobs._output import trajectory_limits, plot_joints, save_figure
+from planner.jobs._output import plot_joints, save_figure, trajectory_limits
 from planner.jobs.blade._types import BladePlan
 
 
 def plot_plan(plan: BladePlan, out: Path) -> list[Path]:
     """path.png (contour, leads, tool poses, arm), curvature.png, joints.png (limits dashed)."""
+
     def save(fig: Figure, name: str) -> Path:
         return save_figure(fig, out / name, dpi=120)
 
@@ -34,13 +35,28 @@ def plot_plan(plan: BladePlan, out: Path) -> list[Path]:
     every = max(1, len(p) // 60)
     for i in range(0, len(p), every):
         dx, dy = 0.5 * blade * math.cos(p.heading[i]), 0.5 * blade * math.sin(p.heading[i])
-        ax.plot([p.x[i] - dx, p.x[i] + dx], [p.y[i] - dy, p.y[i] + dy], "-", color="tab:orange", lw=0.8,
-                alpha=0.7, label="blade at tool poses" if i == 0 else None)
+        ax.plot(
+            [p.x[i] - dx, p.x[i] + dx],
+            [p.y[i] - dy, p.y[i] + dy],
+            "-",
+            color="tab:orange",
+            lw=0.8,
+            alpha=0.7,
+            label="blade at tool poses" if i == 0 else None,
+        )
     ax.plot(p.x, p.y, ".", color="k", ms=2, label=f"tool poses ({len(p)})")
     for k, i in enumerate((0, len(p) // 2, len(p) - 1)):
         joints = np.vstack([arm.joint_points(plan.waypoints[i]), arm.fk(plan.waypoints[i])[:2]])  # + tool point
-        ax.plot(joints[:, 0], joints[:, 1], "-o", color="tab:green", lw=2, ms=4, alpha=0.5 + 0.2 * k,
-                label="arm (start, middle, end)" if k == 0 else None)
+        ax.plot(
+            joints[:, 0],
+            joints[:, 1],
+            "-o",
+            color="tab:green",
+            lw=2,
+            ms=4,
+            alpha=0.5 + 0.2 * k,
+            label="arm (start, middle, end)" if k == 0 else None,
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
@@ -52,8 +68,14 @@ def plot_plan(plan: BladePlan, out: Path) -> list[Path]:
     fig = Figure(figsize=(9, 4), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(c.s, c.curvature, "-", color="tab:blue", label="contour curvature")
-    ax.plot(p.s[plan.segment == 1] - job.lead_in, p.curvature[plan.segment == 1], ".", color="k", ms=3,
-            label="at tool poses")
+    ax.plot(
+        p.s[plan.segment == 1] - job.lead_in,
+        p.curvature[plan.segment == 1],
+        ".",
+        color="k",
+        ms=3,
+        label="at tool poses",
+    )
     real = getattr(c, "real_indices", None)
     if real is not None and len(real):
         for r in np.asarray(real, dtype=int):

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -46,9 +46,16 @@ from planner.motion.servo_dynamics import servo_dynamics
 from planner.motion.trajectory import JointTrajectory
 from planner.types import FloatArray
 
-__all__ = ["joint_stiffness", "servo_lag", "command_lead", "clamp_poses", "wire_joint_torques",
-           "load_corrections", "held_equilibrium", "hold_at_end"]
-
+__all__ = [
+    "joint_stiffness",
+    "servo_lag",
+    "command_lead",
+    "clamp_poses",
+    "wire_joint_torques",
+    "load_corrections",
+    "held_equilibrium",
+    "hold_at_end",
+]
 
 
 def joint_stiffness(joints: Sequence[JointSpec]) -> FloatArray:
@@ -87,13 +94,16 @@ def wire_joint_torques(arms: Sequence[PlanarArm], q: FloatArray, shape: GNBResul
     """Joint torques (N·m, both arms' joints in order) that the wire of equilibrium ``shape``
     exerts on the arms at joint angles ``q`` (rad): ``Jᵀ w`` per arm, ``w`` = minus the
     gripper's reaction (force N, moment N·mm; ``J`` maps rad to mm, so ``Jᵀ w`` is N·mm)."""
-    loads = (np.array([-shape.force[0], -shape.force[1], -shape.moment]),
-             np.array([-shape.end_force[0], -shape.end_force[1], -shape.end_moment]))
+    loads = (
+        np.array([-shape.force[0], -shape.force[1], -shape.moment]),
+        np.array([-shape.end_force[0], -shape.end_force[1], -shape.end_moment]),
+    )
     return np.concatenate([1e-3 * (arm.jacobian(part).T @ w) for arm, part, w in zip(arms, _split(arms, q), loads)])
 
 
-def load_corrections(arms: Sequence[PlanarArm], stiffness: FloatArray, q: FloatArray,
-                     shapes: Sequence[GNBResult]) -> FloatArray:
+def load_corrections(
+    arms: Sequence[PlanarArm], stiffness: FloatArray, q: FloatArray, shapes: Sequence[GNBResult]
+) -> FloatArray:
     """The servos' give ``τ_ext / kp`` (rad, shape of ``q`` (N, dof)) at every planned joint
     position ``q[k]`` holding the wire of equilibrium ``shapes[k]``; command ``q − give``
     to hold the arms at ``q``. ``stiffness``: ``kp`` per joint (N·m/rad)."""
@@ -103,8 +113,9 @@ def load_corrections(arms: Sequence[PlanarArm], stiffness: FloatArray, q: FloatA
     return np.array([wire_joint_torques(arms, qk, w) for qk, w in zip(q, shapes)]) / np.asarray(stiffness, float)
 
 
-def held_equilibrium(config: CellConfig, q_goal: FloatArray, guess: GNBResult, *, tol: float = 1e-12,
-                     max_iterations: int = 30) -> tuple[FloatArray, GNBResult]:
+def held_equilibrium(
+    config: CellConfig, q_goal: FloatArray, guess: GNBResult, *, tol: float = 1e-12, max_iterations: int = 30
+) -> tuple[FloatArray, GNBResult]:
     """Joint angles (rad) and wire shape at rest when the servos hold the goal ``q_goal``
     (rad) against the wire of ``config``; ``guess`` is the wire's shape near there (e.g. the
     planned one). Raises :class:`ConvergenceError` if the joint update does not fall below
@@ -117,8 +128,7 @@ def held_equilibrium(config: CellConfig, q_goal: FloatArray, guess: GNBResult, *
 
     def wire_at(q: FloatArray, near: GNBResult) -> GNBResult:
         a, b = clamp_poses(arms, q)
-        return gnb.solve(a, b, length=config.wire.length, EI=config.wire.bending_stiffness, guess=near,
-                         stability=False)
+        return gnb.solve(a, b, length=config.wire.length, EI=config.wire.bending_stiffness, guess=near, stability=False)
 
     q, shape, step = q_goal.copy(), guess, math.inf
     for _ in range(max_iterations):
@@ -127,8 +137,11 @@ def held_equilibrium(config: CellConfig, q_goal: FloatArray, guess: GNBResult, *
         step, q = float(np.max(np.abs(q_new - q))), q_new
         if step < tol:
             return q, wire_at(q, shape)
-    raise ConvergenceError(f"the arm-wire equilibrium did not converge: last joint update {step:.3g} rad",
-                           iterations=max_iterations, residual=step)
+    raise ConvergenceError(
+        f"the arm-wire equilibrium did not converge: last joint update {step:.3g} rad",
+        iterations=max_iterations,
+        residual=step,
+    )
 
 
 def hold_at_end(trajectory: JointTrajectory, seconds: float) -> JointTrajectory:
@@ -145,7 +158,9 @@ def hold_at_end(trajectory: JointTrajectory, seconds: float) -> JointTrajectory:
     def pad(a: FloatArray) -> FloatArray:
         return np.concatenate([a, np.repeat(a[-1:], extra, axis=0)])
 
-    info = {k: pad(v) if isinstance(v, np.ndarray) and len(v) == len(trajectory) else v
-            for k, v in trajectory.info.items()}
-    return dataclasses.replace(trajectory, t=t, q=pad(trajectory.q), qd=pad(trajectory.qd), qdd=pad(trajectory.qdd),
-                               info=info)
+    info = {
+        k: pad(v) if isinstance(v, np.ndarray) and len(v) == len(trajectory) else v for k, v in trajectory.info.items()
+    }
+    return dataclasses.replace(
+        trajectory, t=t, q=pad(trajectory.q), qd=pad(trajectory.qd), qdd=pad(trajectory.qdd), info=info
+    )

@@ -19,7 +19,8 @@ All distances are millimetres, times seconds.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -70,8 +71,11 @@ def wire_model_errors(plan: WirePlan, samples: Sequence[SimSample]) -> FloatArra
 def errors(plan: WirePlan, samples: Sequence[SimSample]) -> dict[str, FloatArray]:
     """Per planned step: ``time_s``, ``wire_shape_error_mm`` (:func:`wire_shape_errors`),
     ``wire_model_error_mm`` (:func:`wire_model_errors`)."""
-    return {"time_s": np.array([st.time for st in plan.steps]), "wire_shape_error_mm": wire_shape_errors(plan, samples),
-            "wire_model_error_mm": wire_model_errors(plan, samples)}
+    return {
+        "time_s": np.array([st.time for st in plan.steps]),
+        "wire_shape_error_mm": wire_shape_errors(plan, samples),
+        "wire_model_error_mm": wire_model_errors(plan, samples),
+    }
 
 
 def evaluation(plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
@@ -80,27 +84,47 @@ def evaluation(plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, Flo
     planned clamp poses at the steps), ``simulated_time_s`` and ``samples``."""
     out = statistics(errs, samples)
     picked = nearest_samples(errs["time_s"], samples)
-    out["clamp_position_error_max_mm"] = float(max(
-        max(sm.clamps[0].distance_to(st.left), sm.clamps[1].distance_to(st.right))  # type: ignore[index]
-        for sm, st in zip(picked, plan.steps)))
+    out["clamp_position_error_max_mm"] = float(
+        max(
+            max(sm.clamps[0].distance_to(st.left), sm.clamps[1].distance_to(st.right))  # type: ignore[index]
+            for sm, st in zip(picked, plan.steps)
+        )
+    )
     return out
 
 
-def plot_evaluation(plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray],
-                    geometry: Axes, error_axes: Axes) -> None:
+def plot_evaluation(
+    plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, error_axes: Axes
+) -> None:
     """Planned and simulated wire at the start, middle and goal steps; both errors against time."""
     steps = plan.steps
     picked = nearest_samples(errs["time_s"], samples)
     for k in sorted({0, len(steps) // 2, len(steps) - 1}):
-        geometry.plot(steps[k].shape.x, steps[k].shape.y, "-", color="tab:blue", lw=1.5,
-                      label="planned GNB shape" if k == 0 else None)
+        geometry.plot(
+            steps[k].shape.x,
+            steps[k].shape.y,
+            "-",
+            color="tab:blue",
+            lw=1.5,
+            label="planned GNB shape" if k == 0 else None,
+        )
         wire = picked[k].wire
         assert wire is not None
-        geometry.plot(wire[:, 0], wire[:, 1], "o", color="tab:red", ms=2.5,
-                      label="simulated wire (MuJoCo flexcomp)" if k == 0 else None)
+        geometry.plot(
+            wire[:, 0],
+            wire[:, 1],
+            "o",
+            color="tab:red",
+            ms=2.5,
+            label="simulated wire (MuJoCo flexcomp)" if k == 0 else None,
+        )
     error_axes.plot(errs["time_s"], errs["wire_shape_error_mm"], color="tab:red", label="wire vs planned shape")
-    error_axes.plot(errs["time_s"], errs["wire_model_error_mm"], color="tab:gray",
-                    label="wire vs GNB between the clamps reached (the wire model)")
+    error_axes.plot(
+        errs["time_s"],
+        errs["wire_model_error_mm"],
+        color="tab:gray",
+        label="wire vs GNB between the clamps reached (the wire model)",
+    )
     geometry.set_title("wire at start, middle and goal")
 
 
@@ -108,12 +132,21 @@ def format_evaluation(shape: dict[str, Any], plan_summary: dict[str, Any]) -> li
     """The simulated wire against the planned shapes, in words (mm and % of the length)."""
     length = plan_summary.get("wire", {}).get("length_mm")
     share = f" ({100.0 * shape['wire_shape_error_max_mm'] / length:.3f} % of the length)" if length else ""
-    return [f"  simulated wire vs planned GNB shapes: max {shape['wire_shape_error_max_mm']:.3f} mm{share}, "
-            f"median {shape['wire_shape_error_median_mm']:.3f} mm",
-            f"  of which the wire model (vs GNB between the clamp poses reached): max "
-            f"{shape['wire_model_error_max_mm']:.3f} mm; clamps off their planned positions by at most "
-            f"{shape['clamp_position_error_max_mm']:.3f} mm"]
+    return [
+        f"  simulated wire vs planned GNB shapes: max {shape['wire_shape_error_max_mm']:.3f} mm{share}, "
+        f"median {shape['wire_shape_error_median_mm']:.3f} mm",
+        f"  of which the wire model (vs GNB between the clamp poses reached): max "
+        f"{shape['wire_model_error_max_mm']:.3f} mm; clamps off their planned positions by at most "
+        f"{shape['clamp_position_error_max_mm']:.3f} mm",
+    ]
 
 
-__all__ = ["errors", "evaluation", "format_evaluation", "plot_evaluation", "wire_distance", "wire_model_errors",
-           "wire_shape_errors"]
+__all__ = [
+    "errors",
+    "evaluation",
+    "format_evaluation",
+    "plot_evaluation",
+    "wire_distance",
+    "wire_model_errors",
+    "wire_shape_errors",
+]

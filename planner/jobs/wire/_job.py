@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from matplotlib.axes import Axes
 
@@ -44,8 +45,9 @@ class WireJobType:
     def evaluation(self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
         return _evaluate.evaluation(plan, samples, errs)
 
-    def plot_evaluation(self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray],
-                        geometry: Axes, errors: Axes) -> None:
+    def plot_evaluation(
+        self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, errors: Axes
+    ) -> None:
         _evaluate.plot_evaluation(plan, samples, errs, geometry, errors)
 
     def format_evaluation(self, evaluation: dict[str, Any], summary: dict[str, Any]) -> list[str]:

@@ -21,17 +21,17 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from planner.types import FloatArray
-from planner.jobs._output import trajectory_limits, joint_peaks, write_csv
-from planner.outputs import Staging, staged
-
+from planner.jobs._output import joint_peaks, trajectory_limits, write_csv
 from planner.jobs.wire._plots import plot_plan
 from planner.jobs.wire._types import WirePlan
+from planner.outputs import Staging, staged
+from planner.types import FloatArray
 
 
 def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
@@ -44,25 +44,51 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     wire = plan.config.wire
     assert wire is not None
     strain = max(s.max_strain for s in plan.steps)
-    facts = {"steps": len(plan.steps) - 1, "method": plan.method, "alternative_search": bool(plan.attempts),
-             "length_mm": wire.length, "max_strain": strain, "yield_strain": wire.yield_strain,
-             "strain_ratio": strain / wire.yield_strain,
-             "min_stability_margin": min(s.stability_margin for s in plan.steps),
-             "max_elastic_energy_Nmm": max(s.energy for s in plan.steps)}
+    facts = {
+        "steps": len(plan.steps) - 1,
+        "method": plan.method,
+        "alternative_search": bool(plan.attempts),
+        "length_mm": wire.length,
+        "max_strain": strain,
+        "yield_strain": wire.yield_strain,
+        "strain_ratio": strain / wire.yield_strain,
+        "min_stability_margin": min(s.stability_margin for s in plan.steps),
+        "max_elastic_energy_Nmm": max(s.energy for s in plan.steps),
+    }
     servo = plan.info["servo_compensation"]
-    facts.update(servo_compensation=servo["compensated"],
-                 servo_correction_max_deg=math.degrees(servo["max_correction_rad"]),
-                 servo_lead_ms=1e3 * servo["lead_s"])
-    return {"job": "wire", "cell": plan.config.name, "duration_s": traj.duration, "samples": len(traj),
-            "rate_hz": traj.rate_hz, "wire": facts, "joints": joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config)),
-            "files": [str(f) for f in files]}
+    facts.update(
+        servo_compensation=servo["compensated"],
+        servo_correction_max_deg=math.degrees(servo["max_correction_rad"]),
+        servo_lead_ms=1e3 * servo["lead_s"],
+    )
+    return {
+        "job": "wire",
+        "cell": plan.config.name,
+        "duration_s": traj.duration,
+        "samples": len(traj),
+        "rate_hz": traj.rate_hz,
+        "wire": facts,
+        "joints": joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config)),
+        "files": [str(f) for f in files],
+    }
 
 
 def shapes_table(plan: WirePlan) -> FloatArray:
     """Rows (step, time_s, s, x, y, heading, curvature) of every step's wire shape (mm, rad, 1/mm)."""
-    rows = [np.column_stack([np.full(len(st.shape.s), st.index), np.full(len(st.shape.s), st.time),
-                             st.shape.s, st.shape.x, st.shape.y, st.shape.heading, st.shape.curvature])
-            for st in plan.steps]
+    rows = [
+        np.column_stack(
+            [
+                np.full(len(st.shape.s), st.index),
+                np.full(len(st.shape.s), st.time),
+                st.shape.s,
+                st.shape.x,
+                st.shape.y,
+                st.shape.heading,
+                st.shape.curvature,
+            ]
+        )
+        for st in plan.steps
+    ]
     return np.vstack(rows)
 
 
@@ -70,11 +96,41 @@ def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
     """Header and rows of ``grippers.csv`` (one row per step)."""
     names = [f"q_{n}_rad" for n in plan.trajectory.joint_names]
     commands = [f"command_{n}_rad" for n in plan.trajectory.joint_names]
-    header = ["step", "time_s", "left_x_mm", "left_y_mm", "left_heading_rad", "right_x_mm", "right_y_mm",
-              "right_heading_rad", *names, *commands, "energy_Nmm", "max_strain", "stability_margin"]
-    rows = np.array([[st.index, st.time, st.left.x, st.left.y, st.left.heading, st.right.x, st.right.y,
-                      st.right.heading, *st.q, *st.command, st.energy, st.max_strain, st.stability_margin]
-                     for st in plan.steps])
+    header = [
+        "step",
+        "time_s",
+        "left_x_mm",
+        "left_y_mm",
+        "left_heading_rad",
+        "right_x_mm",
+        "right_y_mm",
+        "right_heading_rad",
+        *names,
+        *commands,
+        "energy_Nmm",
+        "max_strain",
+        "stability_margin",
+    ]
+    rows = np.array(
+        [
+            [
+                st.index,
+                st.time,
+                st.left.x,
+                st.left.y,
+                st.left.heading,
+                st.right.x,
+                st.right.y,
+                st.right.heading,
+                *st.q,
+                *st.command,
+                st.energy,
+                st.max_strain,
+                st.stability_margin,
+            ]
+            for st in plan.steps
+        ]
+    )
     return header, rows
 
 
@@ -87,8 +143,13 @@ def write_plan(plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
     with staged(out_dir) as staging:
         out = staging.path
         files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
-        files.append(write_csv(out / "wire_shapes.csv", ["step", "time_s", "s_mm", "x_mm", "y_mm", "heading_rad",
-                                                          "curvature_per_mm"], shapes_table(plan)))
+        files.append(
+            write_csv(
+                out / "wire_shapes.csv",
+                ["step", "time_s", "s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
+                shapes_table(plan),
+            )
+        )
         files.append(write_csv(out / "grippers.csv", *grippers_table(plan)))
         files += plot_plan(plan, out)
         path = out / "summary.json"
@@ -102,13 +163,17 @@ def format_lines(s: dict[str, Any]) -> list[str]:
     """The wire facts of a wire-job summary (:func:`summary`) in words."""
     w = s["wire"]
     how = "straight interpolation of the gripper poses" if not w["alternative_search"] else w["method"]
-    lines = [f"  wire {w['length_mm']:g} mm, {w['steps']} quasi-static steps ({how})",
-             f"  max bending strain {w['max_strain']:.5f} = {100.0 * w['strain_ratio']:.0f} % of the yield strain "
-             f"{w['yield_strain']:g}; every step stable (smallest margin {w['min_stability_margin']:.3g}); "
-             f"max elastic energy {w['max_elastic_energy_Nmm']:.4g} N·mm"]
+    lines = [
+        f"  wire {w['length_mm']:g} mm, {w['steps']} quasi-static steps ({how})",
+        f"  max bending strain {w['max_strain']:.5f} = {100.0 * w['strain_ratio']:.0f} % of the yield strain "
+        f"{w['yield_strain']:g}; every step stable (smallest margin {w['min_stability_margin']:.3g}); "
+        f"max elastic energy {w['max_elastic_energy_Nmm']:.4g} N·mm",
+    ]
     if w.get("servo_compensation"):
-        lines.append(f"  servo-load compensation on: commands up to {w['servo_correction_max_deg']:.2f} deg off the "
-                     f"arm angles, {w['servo_lead_ms']:.0f} ms ahead")
+        lines.append(
+            f"  servo-load compensation on: commands up to {w['servo_correction_max_deg']:.2f} deg off the "
+            f"arm angles, {w['servo_lead_ms']:.0f} ms ahead"
+        )
     else:
         lines.append("  servo-load compensation off")
     return lines

@@ -18,26 +18,26 @@ Derivation: ``docs/wire_job.md``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import gnb, kernels, ties
-from planner.motion import timing
 from planner import crossings as wire_checks
-from planner.jobs.wire import _compensation as wire_compensation
+from planner import gnb, kernels, ties
+from planner.clamps import tool_poses
 from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
-from planner.motion.kinematics import PlanarArm, UnreachableError
-from planner.clamps import tool_poses
+from planner.jobs.wire import _compensation as wire_compensation
 from planner.jobs.wire._reach import check_reach
 from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
-from planner.progress import Progress
+from planner.motion import timing
+from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.motion.trajectory import JointTrajectory
+from planner.progress import Progress
 from planner.rod import RodShapes, costates_from_shape, integrate
 from planner.types import FloatArray
 
@@ -77,10 +77,13 @@ class _Cell:
     steps: int
 
     @classmethod
-    def from_config(cls, config: CellConfig) -> "_Cell":
+    def from_config(cls, config: CellConfig) -> _Cell:
         if config.job_kind != "wire" or config.wire is None or not isinstance(config.job, WireJob):
-            raise ConfigError(f"this is a {config.job_kind} cell; the wire planner needs job = \"wire\"",
-                              file=config.path, key="cell.job")
+            raise ConfigError(
+                f'this is a {config.job_kind} cell; the wire planner needs job = "wire"',
+                file=config.path,
+                key="cell.job",
+            )
         left, right = (PlanarArm.from_spec(a) for a in config.arms)
         return cls((left, right), config.wire, config.wire.bending_stiffness, config.job.steps)
 
@@ -94,11 +97,21 @@ def interpolate_poses(a: Pose, b: Pose, u: FloatArray) -> list[Pose]:
 
 def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index: int) -> GNBResult:
     try:
-        return gnb.solve(left, right, cell.wire.length, EI=cell.EI, guess=guess,
-                         radius=cell.wire.radius, yield_strain=cell.wire.yield_strain)
+        return gnb.solve(
+            left,
+            right,
+            cell.wire.length,
+            EI=cell.EI,
+            guess=guess,
+            radius=cell.wire.radius,
+            yield_strain=cell.wire.yield_strain,
+        )
     except (ConvergenceError, InfeasibleError) as exc:
-        near = (" near the previous step's (a fold: the wire would snap through)"
-                if guess is not None and isinstance(exc, ConvergenceError) else "")
+        near = (
+            " near the previous step's (a fold: the wire would snap through)"
+            if guess is not None and isinstance(exc, ConvergenceError)
+            else ""
+        )
         raise StepFailure(index, cell.steps, f"no wire equilibrium{near}: {exc}") from exc
 
 
@@ -111,14 +124,25 @@ def _check_samples(w: GNBResult) -> NDArray[np.intp]:
 def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
     n = cell.steps
     if not w.stable:
-        why = ("a conjugate point, it would snap" if w.stability_verdict == "unstable" else
-               "within its error estimate of zero: it may snap")
-        raise StepFailure(index, n, f"the wire equilibrium is {w.stability_verdict} (stability margin "
-                                    f"{w.stability_margin:.3g} ± {w.stability_error:.2g}: {why})")
+        why = (
+            "a conjugate point, it would snap"
+            if w.stability_verdict == "unstable"
+            else "within its error estimate of zero: it may snap"
+        )
+        raise StepFailure(
+            index,
+            n,
+            f"the wire equilibrium is {w.stability_verdict} (stability margin "
+            f"{w.stability_margin:.3g} ± {w.stability_error:.2g}: {why})",
+        )
     if not w.elastic:
-        raise StepFailure(index, n, f"bending strain {w.max_strain:.4g} exceeds the yield strain "
-                                    f"{cell.wire.yield_strain:g} (max curvature {w.max_curvature:.4g}/mm, "
-                                    f"radius {cell.wire.radius:g} mm): the wire would be bent permanently")
+        raise StepFailure(
+            index,
+            n,
+            f"bending strain {w.max_strain:.4g} exceeds the yield strain "
+            f"{cell.wire.yield_strain:g} (max curvature {w.max_curvature:.4g}/mm, "
+            f"radius {cell.wire.radius:g} mm): the wire would be bent permanently",
+        )
     idx = _check_samples(w)
     hit = wire_checks.self_crossing(w.points[idx], w.heading[idx])
     if hit is not None:
@@ -127,12 +151,22 @@ def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) 
     if prev is not None:
         jump = float(np.max(np.hypot(w.x - prev.x, w.y - prev.y)))
         if jump > MAX_JUMP * cell.wire.length:
-            raise StepFailure(index, n, f"the wire jumps {jump:.1f} mm from the previous step (snap-through "
-                                        f"to another equilibrium); the previous shape is at a fold")
+            raise StepFailure(
+                index,
+                n,
+                f"the wire jumps {jump:.1f} mm from the previous step (snap-through "
+                f"to another equilibrium); the previous shape is at a fold",
+            )
 
 
-def follow(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose], progress: Progress | None = None,
-           label: str = "", expected: FloatArray | None = None) -> tuple[list[GNBResult], FloatArray]:
+def follow(
+    cell: _Cell,
+    left: Sequence[Pose],
+    right: Sequence[Pose],
+    progress: Progress | None = None,
+    label: str = "",
+    expected: FloatArray | None = None,
+) -> tuple[list[GNBResult], FloatArray]:
     """Continue the equilibrium along the gripper poses and check every step.
 
     ``expected`` (N, M, 2): the planned wire points at M equally spaced arc lengths (from
@@ -175,12 +209,12 @@ def _check_planned(cell: _Cell, w: GNBResult, planned: FloatArray, index: int) -
     x, y, _, _ = w.at(np.linspace(0.0, w.length, len(planned)))
     dev = float(np.max(np.hypot(x - planned[:, 0], y - planned[:, 1])))
     if dev > BRANCH_TOL * cell.wire.length:
-        raise StepFailure(index, cell.steps, f"the GNB continuation left the planned equilibrium "
-                                             f"(deviation {dev:.3g} mm)")
+        raise StepFailure(
+            index, cell.steps, f"the GNB continuation left the planned equilibrium (deviation {dev:.3g} mm)"
+        )
 
 
-def _joint_path(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
-                shapes: Sequence[GNBResult]) -> FloatArray:
+def _joint_path(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose], shapes: Sequence[GNBResult]) -> FloatArray:
     """Joint path of both arms on the elbow branches that keep the links off the wire."""
     lt, rt = tool_poses(left, right)
     per_arm: list[list[FloatArray]] = []
@@ -207,8 +241,7 @@ def _joint_path(cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
     raise failure
 
 
-def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray,
-                     shapes: Sequence[GNBResult]) -> StepFailure | None:
+def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray, shapes: Sequence[GNBResult]) -> StepFailure | None:
     left_pts = cell.arms[0].joint_points(ql)
     right_pts = cell.arms[1].joint_points(qr)
     names = (cell.arms[0].name, cell.arms[1].name)
@@ -218,12 +251,16 @@ def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray,
         hit = wire_checks.wire_link_crossing(w.points[idx], arms)
         if hit is not None:
             i, a, j = int(idx[hit[0]]), hit[1], hit[2]
-            return StepFailure(k, cell.steps, f"the wire (near s = {w.s[i]:.1f} mm) crosses link {j + 1} "
-                                              f"of the {names[a]} arm")
+            return StepFailure(
+                k, cell.steps, f"the wire (near s = {w.s[i]:.1f} mm) crosses link {j + 1} of the {names[a]} arm"
+            )
         cross = wire_checks.arm_arm_crossing(arms)
         if cross is not None:
-            return StepFailure(k, cell.steps, f"link {cross[0] + 1} of the {names[0]} arm crosses link "
-                                              f"{cross[1] + 1} of the {names[1]} arm")
+            return StepFailure(
+                k,
+                cell.steps,
+                f"link {cross[0] + 1} of the {names[0]} arm crosses link {cross[1] + 1} of the {names[1]} arm",
+            )
     return None
 
 
@@ -275,8 +312,9 @@ def _compose(left: FloatArray, r: RodShapes) -> tuple[FloatArray, FloatArray]:
     return right, np.stack([px, py], axis=-1)
 
 
-def _uniform_in_motion(cell: _Cell, ends: tuple[Pose, Pose], a0: FloatArray, a1: FloatArray,
-                       vias: Sequence[FloatArray | None], n: int) -> tuple[FloatArray, FloatArray]:
+def _uniform_in_motion(
+    cell: _Cell, ends: tuple[Pose, Pose], a0: FloatArray, a1: FloatArray, vias: Sequence[FloatArray | None], n: int
+) -> tuple[FloatArray, FloatArray]:
     """Path fractions (V, n + 1) of ``n + 1`` steps with equal gripper motion (mm, heading
     weighted by L/4) along each costate path (one per via point), and each path's total
     gripper motion (V,)."""
@@ -308,9 +346,9 @@ def _attempt_order(via: Sequence[bool], motion: Sequence[float]) -> list[int]:
     return straight + [vias[k] for k in ties.rank([motion[i] for i in vias], tol)]
 
 
-def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal: GNBResult,
-                   progress: Progress | None = None
-                   ) -> tuple[list[GNBResult], FloatArray, list[Pose], list[Pose], str]:
+def costate_search(
+    cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal: GNBResult, progress: Progress | None = None
+) -> tuple[list[GNBResult], FloatArray, list[Pose], list[Pose], str]:
     """Plan in the base-costate chart from the start shape to the goal shape.
 
     ``ends``: the left gripper's start and goal wire poses (it moves straight between
@@ -326,8 +364,9 @@ def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal:
     rng = np.random.default_rng(20140101)
     spread = max(float(np.linalg.norm(a1 - a0)), 1.0)
     mid = 0.5 * (a0 + a1)
-    vias: list[FloatArray | None] = [None] + [mid + 0.5 * spread * rng.standard_normal(3)
-                                              for _ in range(VIA_CANDIDATES)]
+    vias: list[FloatArray | None] = [None] + [
+        mid + 0.5 * spread * rng.standard_normal(3) for _ in range(VIA_CANDIDATES)
+    ]
     lams, motion = _uniform_in_motion(cell, ends, a0, a1, vias, n)
     paths = np.concatenate([_costate_path(a0, a1, via, lam) for via, lam in zip(vias, lams)])
     shapes_all = integrate(Pose(0.0, 0.0, 0.0), paths, cell.wire.length, steps=SCREEN_STEPS)
@@ -336,8 +375,11 @@ def costate_search(cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal:
     for v, via in enumerate(vias):
         r = shapes_all.select(np.arange(v * (n + 1), (v + 1) * (n + 1)))
         _, problem = _screen(cell, r)
-        what = "the straight costate path" if via is None else (
-            "the costate path via (m0, nx, ny) = (" + ", ".join(f"{c:.3g}" for c in via) + ")")
+        what = (
+            "the straight costate path"
+            if via is None
+            else ("the costate path via (m0, nx, ny) = (" + ", ".join(f"{c:.3g}" for c in via) + ")")
+        )
         if problem is None:
             screened.append((via is not None, float(motion[v]), what, lams[v], r))
         elif via is None:
@@ -384,7 +426,7 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
     say("end states", 0.0)
     for which, a, b in (("start", left[0], right[0]), ("goal", left[-1], right[-1])):
         _check_end_poses(cell, a, b, which)
-    with kernels.compiling(say, kernels.GNB_MODULES):   # the first GNB solve
+    with kernels.compiling(say, kernels.GNB_MODULES):  # the first GNB solve
         start = _admissible_end(cell, left[0], right[0], None, 0, "start")
     attempts: tuple[str, ...] = ()
     try:
@@ -397,8 +439,10 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
         try:
             shapes, q, left, right, method = costate_search(cell, (left[0], left[-1]), start, goal, say)
         except InfeasibleError as exc:
-            raise InfeasibleError(f"no admissible wire motion: {failed}; the search in the wire's base "
-                                  f"costates found no alternative: {exc}") from exc
+            raise InfeasibleError(
+                f"no admissible wire motion: {failed}; the search in the wire's base "
+                f"costates found no alternative: {exc}"
+            ) from exc
     clock["equilibria"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     say("time parametrisation", 0.0)
@@ -406,8 +450,14 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
     clock["time_parametrisation"] = time.perf_counter() - t1
     clock["total"] = time.perf_counter() - t0
     say("done", 1.0)
-    return WirePlan(config=plan.config, steps=plan.steps, trajectory=plan.trajectory, method=plan.method,
-                    attempts=plan.attempts, info={**plan.info, "timing_s": clock})
+    return WirePlan(
+        config=plan.config,
+        steps=plan.steps,
+        trajectory=plan.trajectory,
+        method=plan.method,
+        attempts=plan.attempts,
+        info={**plan.info, "timing_s": clock},
+    )
 
 
 def _check_end_poses(cell: _Cell, left: Pose, right: Pose, which: str) -> None:
@@ -415,13 +465,16 @@ def _check_end_poses(cell: _Cell, left: Pose, right: Pose, which: str) -> None:
     arm cannot take its tool pose, at the start or goal."""
     d = left.distance_to(right)
     if d >= cell.wire.length:
-        raise InfeasibleError(f"the {which} state is not admissible: the grippers are {d:.1f} mm apart but the "
-                              f"wire is {cell.wire.length:g} mm long (it must be longer than the distance)")
+        raise InfeasibleError(
+            f"the {which} state is not admissible: the grippers are {d:.1f} mm apart but the "
+            f"wire is {cell.wire.length:g} mm long (it must be longer than the distance)"
+        )
     check_reach(cell.arms, left, right, f"the {which} state is not admissible: ", "its gripper there")
 
 
-def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | None, index: int, which: str,
-                    context: str = "") -> GNBResult:
+def _admissible_end(
+    cell: _Cell, left: Pose, right: Pose, other: GNBResult | None, index: int, which: str, context: str = ""
+) -> GNBResult:
     """The equilibrium at the start or goal poses (cold start, else warm from ``other``), checked."""
     extra = f" ({context})" if context else ""
     try:
@@ -437,8 +490,16 @@ def _admissible_end(cell: _Cell, left: Pose, right: Pose, other: GNBResult | Non
     return w
 
 
-def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequence[Pose],
-              shapes: Sequence[GNBResult], q: FloatArray, method: str, attempts: tuple[str, ...]) -> WirePlan:
+def _assemble(
+    config: CellConfig,
+    cell: _Cell,
+    left: Sequence[Pose],
+    right: Sequence[Pose],
+    shapes: Sequence[GNBResult],
+    q: FloatArray,
+    method: str,
+    attempts: tuple[str, ...],
+) -> WirePlan:
     """Steps and the trajectory to stream: with ``compensate_servo_load`` the commands are
     ``q − τ_ext/kp`` (:mod:`planner.jobs.wire._compensation`), time-parametrised together with the
     joint path the arms will follow (both within the joint limits, all four grippers —
@@ -449,8 +510,9 @@ def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequ
     assert isinstance(job, WireJob)
     joints = config.joints
     if job.compensate_servo_load:
-        command = q - wire_compensation.load_corrections(cell.arms, wire_compensation.joint_stiffness(joints),
-                                                         q, shapes)
+        command = q - wire_compensation.load_corrections(
+            cell.arms, wire_compensation.joint_stiffness(joints), q, shapes
+        )
         lead = wire_compensation.command_lead(joints, job.rate_hz)
         path = np.hstack([command, q])
     else:
@@ -458,14 +520,34 @@ def _assemble(config: CellConfig, cell: _Cell, left: Sequence[Pose], right: Sequ
     both = _parametrize(config, cell, path)
     times = step_times(both, path) + lead
     traj = wire_compensation.hold_at_end(_columns(both, len(joints), tuple(j.name for j in joints)), lead)
-    steps = tuple(WireStep(index=k, time=float(times[k]), left=left[k], right=right[k], shape=w, q=q[k],
-                           command=command[k], energy=float(w.elastic_energy), max_strain=float(w.max_strain or 0.0),
-                           stability_margin=float(w.stability_margin))
-                  for k, w in enumerate(shapes))
-    servo = {"compensated": job.compensate_servo_load, "lead_s": lead,
-             "max_correction_rad": float(np.max(np.abs(command - q)))}
-    return WirePlan(config=config, steps=steps, trajectory=traj, method=method, attempts=attempts,
-                    info={"EI": cell.EI, "length": cell.wire.length, "servo_compensation": servo})
+    steps = tuple(
+        WireStep(
+            index=k,
+            time=float(times[k]),
+            left=left[k],
+            right=right[k],
+            shape=w,
+            q=q[k],
+            command=command[k],
+            energy=float(w.elastic_energy),
+            max_strain=float(w.max_strain or 0.0),
+            stability_margin=float(w.stability_margin),
+        )
+        for k, w in enumerate(shapes)
+    )
+    servo = {
+        "compensated": job.compensate_servo_load,
+        "lead_s": lead,
+        "max_correction_rad": float(np.max(np.abs(command - q))),
+    }
+    return WirePlan(
+        config=config,
+        steps=steps,
+        trajectory=traj,
+        method=method,
+        attempts=attempts,
+        info={"EI": cell.EI, "length": cell.wire.length, "servo_compensation": servo},
+    )
 
 
 def _parametrize(config: CellConfig, cell: _Cell, path: FloatArray) -> JointTrajectory:
@@ -481,20 +563,26 @@ def _parametrize(config: CellConfig, cell: _Cell, path: FloatArray) -> JointTraj
 
     def fastest_gripper(qq: FloatArray, qd: FloatArray) -> FloatArray:
         """The fastest gripper (mm/s)."""
-        return np.max([arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])],
-                      axis=0)
+        return np.max(
+            [arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])], axis=0
+        )
 
     gripper_speed = None if job.max_gripper_speed is None else fastest_gripper
 
     def per_joint(values: Sequence[float]) -> FloatArray:
         return np.tile(np.asarray(values, dtype=float), copies)
 
-    return timing.parametrize(path, per_joint([j.max_velocity for j in joints]),
-                              per_joint([j.max_acceleration for j in joints]), rate_hz=job.rate_hz,
-                              joint_names=tuple(j.name if c == 0 else f"{j.name} (arm)"
-                                                for c in range(copies) for j in joints),
-                              qmin=per_joint([j.lower for j in joints]), qmax=per_joint([j.upper for j in joints]),
-                              tool_speed=job.max_gripper_speed, tool_speed_of=gripper_speed)
+    return timing.parametrize(
+        path,
+        per_joint([j.max_velocity for j in joints]),
+        per_joint([j.max_acceleration for j in joints]),
+        rate_hz=job.rate_hz,
+        joint_names=tuple(j.name if c == 0 else f"{j.name} (arm)" for c in range(copies) for j in joints),
+        qmin=per_joint([j.lower for j in joints]),
+        qmax=per_joint([j.upper for j in joints]),
+        tool_speed=job.max_gripper_speed,
+        tool_speed_of=gripper_speed,
+    )
 
 
 def _columns(traj: JointTrajectory, dof: int, names: tuple[str, ...]) -> JointTrajectory:

@@ -14,18 +14,16 @@ Units on the axes: mm, 1/mm, s, degrees (the labels say so).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from planner.jobs._output import trajectory_limits, plot_joints, save_figure
+from planner.jobs._output import plot_joints, save_figure, trajectory_limits
+from planner.jobs.wire._types import TargetFit, WirePlan
 from planner.motion.kinematics import PlanarArm
-
-from planner.jobs.wire._types import WirePlan
-from planner.jobs.wire._types import TargetFit
 
 SHOWN_SHAPES = 12
 
@@ -41,10 +39,18 @@ def _draw_arms(ax: Axes, plan: WirePlan, shown: Sequence[int]) -> None:
         q = plan.steps[i].q
         offset = 0
         for arm in arms:
-            pts = arm.joint_points(q[offset:offset + arm.dof])
+            pts = arm.joint_points(q[offset : offset + arm.dof])
             offset += arm.dof
-            ax.plot(pts[:, 0], pts[:, 1], "-o", color="0.35", lw=2.5, ms=4, alpha=0.25 + 0.3 * k,
-                    label="arms (start, middle, goal)" if k == 0 and arm is arms[0] else None)
+            ax.plot(
+                pts[:, 0],
+                pts[:, 1],
+                "-o",
+                color="0.35",
+                lw=2.5,
+                ms=4,
+                alpha=0.25 + 0.3 * k,
+                label="arms (start, middle, goal)" if k == 0 and arm is arms[0] else None,
+            )
 
 
 def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
@@ -59,12 +65,15 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     _draw_arms(ax, plan, shown)
     for c, i in zip(cmap, shown):
         w = plan.steps[i].shape
-        ax.plot(w.x, w.y, "-", color=(c, 0.2, 1.0 - c), lw=1.4, label=f"step {i}" if i in (shown[0], shown[-1]) else None)
+        ax.plot(
+            w.x, w.y, "-", color=(c, 0.2, 1.0 - c), lw=1.4, label=f"step {i}" if i in (shown[0], shown[-1]) else None
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
-    ax.set_title(f"{plan.config.name}: wire shapes (blue: start → red: goal), {len(plan.steps) - 1} steps\n"
-                 f"{plan.method}")
+    ax.set_title(
+        f"{plan.config.name}: wire shapes (blue: start → red: goal), {len(plan.steps) - 1} steps\n{plan.method}"
+    )
     ax.legend(fontsize=8, loc="best")
     files = [save_figure(fig, out / "shapes.png")]
 
@@ -72,7 +81,14 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     ax = fig.add_subplot()
     for c, i in zip(cmap, shown):
         w = plan.steps[i].shape
-        ax.plot(w.s, w.curvature, "-", color=(c, 0.2, 1.0 - c), lw=1.2, label=f"step {i}" if i in (shown[0], shown[-1]) else None)
+        ax.plot(
+            w.s,
+            w.curvature,
+            "-",
+            color=(c, 0.2, 1.0 - c),
+            lw=1.2,
+            label=f"step {i}" if i in (shown[0], shown[-1]) else None,
+        )
     k_yield = wire.yield_strain / wire.radius
     ax.axhline(k_yield, color="k", ls="--", lw=0.8, label=f"yield curvature ±{k_yield:.3g}/mm")
     ax.axhline(-k_yield, color="k", ls="--", lw=0.8)
@@ -81,8 +97,14 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     ax.set_title("curvature profiles of the wire along the motion")
     ax.legend(fontsize=8)
     files.append(save_figure(fig, out / "curvature.png"))
-    files.append(plot_joints(plan.trajectory, trajectory_limits(plan.trajectory, plan.config), out / "joints.png",
-                             "joint trajectory of both arms, synchronised (dashed: limits)"))
+    files.append(
+        plot_joints(
+            plan.trajectory,
+            trajectory_limits(plan.trajectory, plan.config),
+            out / "joints.png",
+            "joint trajectory of both arms, synchronised (dashed: limits)",
+        )
+    )
     return files
 
 
@@ -96,13 +118,20 @@ def plot_target_fit(fit: TargetFit, path: Path) -> Path:
     top.plot(w.x, w.y, "--", color="tab:red", lw=1.4, label=f"GNB fit (L = {w.length:.2f} mm)")
     for p in (w.start, w.end):
         d = 0.06 * w.length
-        top.plot([p.x - d * math.cos(p.heading), p.x + d * math.cos(p.heading)],
-                 [p.y - d * math.sin(p.heading), p.y + d * math.sin(p.heading)], "-", color="k", lw=3)
+        top.plot(
+            [p.x - d * math.cos(p.heading), p.x + d * math.cos(p.heading)],
+            [p.y - d * math.sin(p.heading), p.y + d * math.sin(p.heading)],
+            "-",
+            color="k",
+            lw=3,
+        )
     top.set_aspect("equal")
     top.set_xlabel("x [mm]")
     top.set_ylabel("y [mm]")
-    top.set_title(f"target shape fit: max deviation {fit.max_deviation:.3g} mm, rms {fit.rms_deviation:.3g} mm "
-                  f"(black: gripper poses)")
+    top.set_title(
+        f"target shape fit: max deviation {fit.max_deviation:.3g} mm, rms {fit.rms_deviation:.3g} mm "
+        f"(black: gripper poses)"
+    )
     top.legend(fontsize=8)
     bottom.plot(t.s / t.length, t.curvature, "-", color="tab:blue", label="target")
     bottom.plot(w.s / w.length, w.curvature, "--", color="tab:red", label="GNB fit")

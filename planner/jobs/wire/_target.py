@@ -53,7 +53,6 @@ from planner.outputs import Staging, staged
 from planner.rod import costates_from_shape, integrate
 from planner.types import FloatArray
 
-
 #: Matched points along the curves in the least-squares problem.
 DEFAULT_SAMPLES = 201
 #: RK4 steps of the chart integration in the fit (error ≲ 1e-7·L, see planner.rod._costate_chart).
@@ -83,13 +82,13 @@ def _model(p: FloatArray, u_index: FloatArray, length: float | None) -> tuple[Fl
     a = p[3:6]
     L = float(p[6]) if length is None else length
     r = integrate(Pose(0.0, 0.0, 0.0), a, 1.0, steps=FIT_STEPS)
-    xi = np.column_stack([r.x[0], r.y[0]])[u_index]              # (M, 2), dimensionless, base frame
-    jac = r.jac[0][u_index][:, :2, :]                            # (M, 2, 3) ∂ξ/∂a
+    xi = np.column_stack([r.x[0], r.y[0]])[u_index]  # (M, 2), dimensionless, base frame
+    jac = r.jac[0][u_index][:, :2, :]  # (M, 2, 3) ∂ξ/∂a
     R = _rotation(th0)
-    dR = np.array([[-R[1, 0], -R[0, 0]], [R[0, 0], -R[1, 0]]])   # ∂R/∂θ
+    dR = np.array([[-R[1, 0], -R[0, 0]], [R[0, 0], -R[1, 0]]])  # ∂R/∂θ
     pts = np.array([x0, y0]) + L * xi @ R.T
     cols = [np.tile([1.0, 0.0], len(xi)), np.tile([0.0, 1.0], len(xi)), (L * xi @ dR.T).ravel()]
-    da = L * np.einsum("ij,mjk->mik", R, jac)                    # (M, 2, 3)
+    da = L * np.einsum("ij,mjk->mik", R, jac)  # (M, 2, 3)
     cols += [da[:, :, k].ravel() for k in range(3)]
     if length is None:
         cols.append((xi @ R.T).ravel())
@@ -112,9 +111,16 @@ def _turning_winding(start: Pose, end: Pose, turning: float) -> int:
     return int(round((turning - gnb.chord_turning(start, end)) / (2.0 * math.pi)))
 
 
-def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, samples: int = DEFAULT_SAMPLES,
-               radius: float | None = None, yield_strain: float | None = None,
-               max_iterations: int = 200) -> TargetFit:
+def fit_target(
+    target: Curve,
+    length: float | None = None,
+    *,
+    EI: float = 1.0,
+    samples: int = DEFAULT_SAMPLES,
+    radius: float | None = None,
+    yield_strain: float | None = None,
+    max_iterations: int = 200,
+) -> TargetFit:
     """The clamp poses (and length, when ``length`` is None) whose wire equilibrium best fits
     ``target`` in least squares (see the module docstring).
 
@@ -144,8 +150,10 @@ def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, s
         length = validate.number("length", length, positive=True, kind="length")
         ends = math.hypot(target.x[-1] - target.x[0], target.y[-1] - target.y[0])
         if length <= ends:
-            raise InfeasibleError(f"the wire ({length:g} long) is too short for the target: the fit matches the "
-                                  f"wire's ends to the target's, which are {ends:g} apart")
+            raise InfeasibleError(
+                f"the wire ({length:g} long) is too short for the target: the fit matches the "
+                f"wire's ends to the target's, which are {ends:g} apart"
+            )
     u = np.linspace(0.0, 1.0, samples)
     u_index = np.round(u * FIT_STEPS).astype(int)
     u = u_index / FIT_STEPS
@@ -170,11 +178,15 @@ def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, s
     def jac(p: FloatArray) -> FloatArray:
         return model(p)[1]
 
-    sol = least_squares(fun, p0, jac=jac, method="lm", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14,
-                        max_nfev=max_iterations)
+    sol = least_squares(
+        fun, p0, jac=jac, method="lm", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=max_iterations
+    )
     if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
-        raise ConvergenceError(f"target-shape least squares failed: {sol.message}", iterations=int(sol.nfev),
-                               residual=float(np.max(np.abs(sol.fun))) if np.all(np.isfinite(sol.fun)) else math.inf)
+        raise ConvergenceError(
+            f"target-shape least squares failed: {sol.message}",
+            iterations=int(sol.nfev),
+            residual=float(np.max(np.abs(sol.fun))) if np.all(np.isfinite(sol.fun)) else math.inf,
+        )
     p = sol.x
     L = float(p[6]) if length is None else float(length)
     if not L > 0:
@@ -183,24 +195,45 @@ def fit_target(target: Curve, length: float | None = None, *, EI: float = 1.0, s
     P0, P1 = chart.base, chart.end_poses[0]
     turning = float(chart.heading[0, -1] - chart.heading[0, 0])
     try:
-        w = gnb.solve(P0, P1, L, EI=EI, winding=_turning_winding(P0, P1, turning),
-                      radius=radius, yield_strain=yield_strain, label="GNB fit")
+        w = gnb.solve(
+            P0,
+            P1,
+            L,
+            EI=EI,
+            winding=_turning_winding(P0, P1, turning),
+            radius=radius,
+            yield_strain=yield_strain,
+            label="GNB fit",
+        )
     except InfeasibleError as exc:
         raise InfeasibleError(f"the best-fitting equilibrium cannot be held by grippers: {exc}") from exc
     xw, yw, _, _ = w.at(chart.u * L)
     branch_dev = float(np.max(np.hypot(xw - chart.x[0], yw - chart.y[0])))
     if branch_dev > BRANCH_TOL * L:
-        raise InfeasibleError(f"GNB between the fitted poses finds another equilibrium ({branch_dev:.3g} mm from "
-                              f"the fitted one): the fit is not the wire's shape for these grip poses")
+        raise InfeasibleError(
+            f"GNB between the fitted poses finds another equilibrium ({branch_dev:.3g} mm from "
+            f"the fitted one): the fit is not the wire's shape for these grip poses"
+        )
     resid = sol.fun.reshape(-1, 2)
     return TargetFit(
-        target=target, shape=w, start=P0, end=P1, length=L, length_free=length is None, costates=p[3:6].copy(),
+        target=target,
+        shape=w,
+        start=P0,
+        end=P1,
+        length=L,
+        length_free=length is None,
+        costates=p[3:6].copy(),
         max_deviation=_hausdorff(_dense(target), _dense(w)),
         rms_deviation=float(np.sqrt(np.mean(np.sum(resid**2, axis=1)))),
-        info={"method": "Levenberg-Marquardt on base costates and start pose (scipy least_squares)",
-              "evaluations": int(sol.nfev), "samples": samples, "max_matched_deviation":
-              float(np.max(np.hypot(*resid.T))), "gnb_vs_chart_mm": branch_dev,
-              "optimality": float(sol.optimality)})
+        info={
+            "method": "Levenberg-Marquardt on base costates and start pose (scipy least_squares)",
+            "evaluations": int(sol.nfev),
+            "samples": samples,
+            "max_matched_deviation": float(np.max(np.hypot(*resid.T))),
+            "gnb_vs_chart_mm": branch_dev,
+            "optimality": float(sol.optimality),
+        },
+    )
 
 
 def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False) -> TargetFit:
@@ -214,16 +247,24 @@ def fit_for_cell(config: CellConfig, target: Curve, *, free_length: bool = False
 
     spec = config.wire
     if config.job_kind != "wire" or spec is None:
-        raise ConfigError(f"this is a {config.job_kind} cell; fitting a wire shape needs a [wire]",
-                          file=config.path, key="cell.job")
-    fit = fit_target(target, None if free_length else spec.length, EI=spec.bending_stiffness,
-                     radius=spec.radius, yield_strain=spec.yield_strain)
+        raise ConfigError(
+            f"this is a {config.job_kind} cell; fitting a wire shape needs a [wire]", file=config.path, key="cell.job"
+        )
+    fit = fit_target(
+        target,
+        None if free_length else spec.length,
+        EI=spec.bending_stiffness,
+        radius=spec.radius,
+        yield_strain=spec.yield_strain,
+    )
     w = fit.shape
     if not w.stable:
         raise InfeasibleError(f"the best-fitting wire shape is {w.stability_report}")
     if not w.elastic:
-        raise InfeasibleError(f"the best-fitting wire shape bends the wire beyond its yield strain "
-                              f"({w.max_strain:.4g} > {spec.yield_strain:g})")
+        raise InfeasibleError(
+            f"the best-fitting wire shape bends the wire beyond its yield strain "
+            f"({w.max_strain:.4g} > {spec.yield_strain:g})"
+        )
     check_reach([PlanarArm.from_spec(a) for a in config.arms], fit.start, fit.end, "", "the fitted gripper pose")
     return fit
 
@@ -237,15 +278,27 @@ def write_fit(fit: TargetFit, out_dir: str | Path | Staging) -> list[Path]:
     with staged(out_dir) as staging:
         out = staging.path
         w = fit.shape
-        csv = write_csv(out / "target_fit.csv", ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
-                        np.column_stack([w.s, w.x, w.y, w.heading, w.curvature]))
+        csv = write_csv(
+            out / "target_fit.csv",
+            ["s_mm", "x_mm", "y_mm", "heading_rad", "curvature_per_mm"],
+            np.column_stack([w.s, w.x, w.y, w.heading, w.curvature]),
+        )
         files = [csv, plot_target_fit(fit, out / "target_fit.png")]
-        report = {"start": [fit.start.x, fit.start.y, math.degrees(fit.start.heading)],
-                  "end": [fit.end.x, fit.end.y, math.degrees(fit.end.heading)],
-                  "length_mm": fit.length, "length_free": fit.length_free, "target_length_mm": fit.target.length,
-                  "max_deviation_mm": fit.max_deviation, "rms_deviation_mm": fit.rms_deviation,
-                  "stable": w.stable, "stability_margin": w.stability_margin, "max_strain": w.max_strain,
-                  "elastic": w.elastic, "costates": fit.costates.tolist(), **dict(fit.info)}
+        report = {
+            "start": [fit.start.x, fit.start.y, math.degrees(fit.start.heading)],
+            "end": [fit.end.x, fit.end.y, math.degrees(fit.end.heading)],
+            "length_mm": fit.length,
+            "length_free": fit.length_free,
+            "target_length_mm": fit.target.length,
+            "max_deviation_mm": fit.max_deviation,
+            "rms_deviation_mm": fit.rms_deviation,
+            "stable": w.stable,
+            "stability_margin": w.stability_margin,
+            "max_strain": w.max_strain,
+            "elastic": w.elastic,
+            "costates": fit.costates.tolist(),
+            **dict(fit.info),
+        }
         path = out / "target_fit.json"
         path.write_text(json.dumps(report, indent=2), encoding="utf-8")
         final = [staging.final(f) for f in [*files, path]]

@@ -6,8 +6,9 @@ Units: mm, rad, s; energies in N·mm (½∫EIκ²ds). Wire poses and tool poses 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from planner.config import CellConfig
 from planner.errors import InfeasibleError
@@ -23,15 +24,15 @@ class WireStep:
     """One quasi-static step: wire poses at both clamps, the equilibrium, the joints."""
 
     index: int
-    time: float                 # s, when the arms pass this step
-    left: Pose                  # wire pose at the left clamp
-    right: Pose                 # wire pose at the right clamp
+    time: float  # s, when the arms pass this step
+    left: Pose  # wire pose at the left clamp
+    right: Pose  # wire pose at the right clamp
     shape: GNBResult
-    q: FloatArray               # (6,) joint positions, rad, in config order: where the arms are
-    command: FloatArray         # (6,) servo goals (rad) that hold the arms at q against the wire
-    energy: float               # N·mm, ½∫EIκ²ds
-    max_strain: float           # max |κ|·r
-    stability_margin: float     # GNB's dimensionless criterion (> 0: stable)
+    q: FloatArray  # (6,) joint positions, rad, in config order: where the arms are
+    command: FloatArray  # (6,) servo goals (rad) that hold the arms at q against the wire
+    energy: float  # N·mm, ½∫EIκ²ds
+    max_strain: float  # max |κ|·r
+    stability_margin: float  # GNB's dimensionless criterion (> 0: stable)
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +56,6 @@ class StepFailure(InfeasibleError):
         super().__init__(f"step {index} of {steps}: {reason}")
         self.index = index
         self.reason = reason
-
 
 
 @dataclass(frozen=True, eq=False)
