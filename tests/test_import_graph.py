@@ -35,7 +35,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "planner.polyline",
             "planner.banded",
             "planner.crossings",
-            "planner",
         ),
     ),
     ("configuration", ("planner.servos", "planner.calibration", "planner.config", "planner.configs")),
@@ -46,6 +45,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("jobs", ("planner.jobs",)),
     ("orchestration", ("planner.run",)),
     ("command line", ("planner.cli",)),
+    # the package itself: only its version and the lazy name ``planner.fairness`` (the README's tour)
+    ("the planner package", ("planner",)),
 )
 
 
@@ -90,11 +91,11 @@ def imports(module: str, path: Path, known: dict[str, Path]) -> set[str]:
 
 
 def layer_of(module: str) -> int:
-    for index, (_, prefixes) in enumerate(LAYERS):
-        if any(module == p or module.startswith(p + ".") for p in prefixes if p != "planner"):
-            return index
     if module == "planner":
-        return 0
+        return len(LAYERS) - 1
+    for index, (_, prefixes) in enumerate(LAYERS):
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return index
     raise AssertionError(f"{module} is in no layer: place it in LAYERS (and in docs/architecture.md)")
 
 
