@@ -35,7 +35,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, Self, runtime_checkable
 
 import numpy as np
 
@@ -104,7 +104,7 @@ class DriverBase:
     def close(self) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         self.open()
         return self
 
@@ -441,8 +441,8 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
         except Exception as exc:  # noqa: BLE001 - reported on the primary failure or returned
             errors.append((step.__name__, exc))
     if failure is not None:
-        for name, exc in errors:
-            failure.add_note(f"during the controlled stop, {name}() also failed: {exc}")
+        for name, error in errors:
+            failure.add_note(f"during the controlled stop, {name}() also failed: {error}")
         return None
     return errors[0][1] if errors else None
 

@@ -35,7 +35,7 @@ import os
 import select
 import termios
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +82,7 @@ class StuffingPacketHandler(Protocol2PacketHandler):
     sending - ``txRxPacket`` reads its ID and instruction - see the packet that was sent).
     """
 
-    def txPacket(self, port, txpacket):  # noqa: N802 - SDK naming
+    def txPacket(self, port: PortHandler, txpacket: list[int]) -> int:  # noqa: N802 - SDK naming
         if port.is_using:
             return COMM_PORT_BUSY
         port.is_using = True
@@ -103,7 +103,7 @@ class StuffingPacketHandler(Protocol2PacketHandler):
             return COMM_TX_FAIL
         return COMM_SUCCESS
 
-    def readRxChecked(self, port, dxl_id: int, length: int) -> tuple[list[int], int, int]:  # noqa: N802
+    def readRxChecked(self, port: PortHandler, dxl_id: int, length: int) -> tuple[list[int], int, int]:  # noqa: N802
         """``readRx`` that also checks the reply's length, skipping status packets that are not
         the answer (a late reply to an earlier request can still be in flight: ``readRx``
         would take the first bytes of, say, a 4-byte position reply as a 1-byte register).
@@ -283,13 +283,13 @@ class DynamixelDriver(DriverBase):
             text = (text + " " + self._ph.getRxPacketError(error)).strip()
         return text or f"result {result}"
 
-    def _guard(self):
+    def _guard(self) -> MonotonicPortHandler:
         if self._port is None:
             raise DriverError(f"the Dynamixel driver on {self.port_name} is not open; call open() first")
         self._port.is_using = False  # the port is ours alone; a transaction aborted by an exception left it set
         return self._port
 
-    def _io(self, what: str, fn, *args):
+    def _io(self, what: str, fn: Callable[..., Any], *args: Any) -> Any:
         """Run an SDK call, turning a lost port (OSError, incl. SerialException) into DriverError."""
         try:
             return fn(*args)
@@ -426,6 +426,7 @@ class DynamixelDriver(DriverBase):
                 model, result, error = self._io("ping", self._ph.ping, port, servo_id)
                 if result == COMM_SUCCESS:
                     break
+            assert result is not None  # bus.retries >= 0: pinged at least once
             expected = joint.servo.model
             if result != COMM_SUCCESS:
                 problems.append(

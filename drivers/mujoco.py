@@ -108,7 +108,7 @@ class MujocoDriver(DriverBase):
         data.time = 0.0
         self.model, self.data, self.handles = model, data, handles
         self._warnings = np.zeros(len(data.warning), dtype=int)
-        self._check_warnings()
+        self._check_warnings(data)
 
     def enable(self) -> None:
         self._require_open("enable")
@@ -116,26 +116,25 @@ class MujocoDriver(DriverBase):
         self._wall0 = time.perf_counter()
 
     def send(self, q: FloatArray) -> None:
-        self._require_open("send")
+        _, data, handles = self._require_open("send")
         if not self._enabled:
             raise DriverError("send() before enable(): the simulated servos are not powered")
         q = np.asarray(q, dtype=float)
         if q.shape != (len(self.joint_names),) or not np.all(np.isfinite(q)):
             raise DriverError(f"command must be {len(self.joint_names)} finite joint angles (rad), got {q!r}")
         self.calibration.to_ticks(q)  # what the real servos would refuse, the simulated ones refuse too
-        self.data.ctrl[self.handles.actuator_ids] = q
+        data.ctrl[handles.actuator_ids] = q
 
     def advance(self, dt: float) -> None:
         """Step the physics by ``dt`` seconds (rounded to whole timesteps, at least one)."""
-        self._require_open("advance")
+        model, data, _ = self._require_open("advance")
         if not dt > 0:
             raise ValueError(f"dt must be positive, got {dt!r}")
-        model, data = self.model, self.data
         for _ in range(max(1, round(dt / model.opt.timestep))):
             mujoco.mj_step(model, data)
             if self._video is not None:
                 self._video.capture(data)
-        self._check_warnings()
+        self._check_warnings(data)
         if self.record:
             self.samples.append(self.sample())
         if self.realtime:
@@ -144,12 +143,12 @@ class MujocoDriver(DriverBase):
                 time.sleep(lag)
 
     def read(self) -> FloatArray:
-        self._require_open("read")
-        return sc.joint_positions(self.data, self.handles)
+        _, data, handles = self._require_open("read")
+        return sc.joint_positions(data, handles)
 
     def stop(self) -> None:
         """Hold the current position (targets := measured angles)."""
-        if self.data is not None and not self._closed:
+        if self.data is not None and self.handles is not None and not self._closed:
             self.data.ctrl[self.handles.actuator_ids] = self.read()
 
     def close(self) -> None:
@@ -167,13 +166,13 @@ class MujocoDriver(DriverBase):
         """Record the run to ``path`` (.gif or .mp4). Raises ``sim.render.RenderUnavailable``
         without an offscreen OpenGL context (the run can go on without video)."""
         self.open()
-        self._video = VideoRecorder(self.model, path, fps=fps, width=width, height=height)
-        self._video.capture(self.data)
+        model, data, _ = self._require_open("start_video")
+        self._video = VideoRecorder(model, path, fps=fps, width=width, height=height)
+        self._video.capture(data)
 
     def sample(self) -> SimSample:
         """The current state as a :class:`SimSample`."""
-        self._require_open("sample")
-        data, handles = self.data, self.handles
+        _, data, handles = self._require_open("sample")
         tools = tuple(sc.tool_pose(data, handles, k) for k in range(len(handles.arms)))
         if handles.wire is None:
             return SimSample(t=float(data.time), q=self.read(), tools=tools)
@@ -186,18 +185,21 @@ class MujocoDriver(DriverBase):
             clamps=(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1)),
         )
 
-    def _require_open(self, what: str) -> None:
+    def _require_open(self, what: str) -> tuple[mujoco.MjModel, mujoco.MjData, sc.CellHandles]:
+        """The open cell's model, data and handles; ``DriverError`` when it is not open."""
         if self.model is None or self._closed:
             raise DriverError(f"{what}() on a MujocoDriver that is not open")
+        assert self.data is not None and self.handles is not None  # open() sets all three together
+        return self.model, self.data, self.handles
 
-    def _check_warnings(self) -> None:
-        counts = np.array([w.number for w in self.data.warning])
+    def _check_warnings(self, data: mujoco.MjData) -> None:
+        counts = np.array([w.number for w in data.warning])
         new = np.flatnonzero(counts > self._warnings)
         self._warnings = counts
         if new.size:
             kind = mujoco.mjtWarning(int(new[0])).name
             raise DriverError(
-                f"MuJoCo warned {kind} at t = {self.data.time:.4f} s: the simulation is not trustworthy", result=kind
+                f"MuJoCo warned {kind} at t = {data.time:.4f} s: the simulation is not trustworthy", result=kind
             )
 
 
