@@ -38,7 +38,7 @@ import contextlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numba
 import numpy as np
@@ -190,7 +190,7 @@ def solve(
         start, ends, k, springs, theta_max, tol * scale, max_iter, max_points, runaway=10.0 * total
     )
     cbs_curve = _cbs_samples(poly, step, h0 if conds[0] == "clamped" else None)
-    report = dict(
+    report: dict[str, Any] = dict(
         iterations=iterations,
         imaginary_points=len(poly.real) - int(poly.real.sum()),
         max_w=max_w,
@@ -232,23 +232,25 @@ def solve(
     )
 
 
-def _parse_points(points, start_heading, end_heading, closed):
+def _parse_points(
+    points: Sequence[Pose] | ArrayLike, start_heading: float | None, end_heading: float | None, closed: bool
+) -> tuple[FloatArray, float | None, float | None]:
     pts = list(points) if isinstance(points, (list, tuple)) else points
     h0 = None if start_heading is None else validate.number("start_heading", start_heading, kind="angle")
     h1 = None if end_heading is None else validate.number("end_heading", end_heading, kind="angle")
     if isinstance(pts, list) and pts and all(isinstance(p, Pose) for p in pts):
         if closed:
             raise InputError("a closed contour takes no headings: pass (x, y) points, not Poses")
-        xy = np.array([[p.x, p.y] for p in pts], dtype=float)
+        given: object = np.array([[p.x, p.y] for p in pts], dtype=float)
         h0 = pts[0].heading if h0 is None else h0
         h1 = pts[-1].heading if h1 is None else h1
     elif isinstance(pts, list) and any(isinstance(p, Pose) for p in pts):
         raise InputError("points must be all Poses or all (x, y) pairs, not a mixture")
     else:
-        xy = pts
+        given = pts
     if closed and (h0 is not None or h1 is not None):
         raise InputError("a closed contour takes no start_heading/end_heading (it is periodic)")
-    xy = validate.points("points", xy, min_points=3 if closed else 2, closed=closed)
+    xy = validate.points("points", given, min_points=3 if closed else 2, closed=closed)
     return xy, h0, h1
 
 
@@ -261,7 +263,7 @@ def _condition(which: str, given: str | None, heading: float | None) -> str:
     return given
 
 
-def _stiffness(stiffness, n: int) -> FloatArray:
+def _stiffness(stiffness: float | ArrayLike | None, n: int) -> FloatArray:
     if stiffness is None:
         return np.full(n, np.inf)
     k = validate.array("stiffness", stiffness, positive=True, allow="+inf")
@@ -272,7 +274,17 @@ def _stiffness(stiffness, n: int) -> FloatArray:
     return k
 
 
-def _iterate(poly: Polygon, ends, k, springs_on: bool, theta_max, tol, max_iter, max_points, runaway):
+def _iterate(
+    poly: Polygon,
+    ends: EndSpec | None,
+    k: FloatArray,
+    springs_on: bool,
+    theta_max: float,
+    tol: float,
+    max_iter: int,
+    max_points: int,
+    runaway: float,
+) -> tuple[Polygon, StepResult, int, float]:
     """The seed's iteration: move imaginary points by W, insert where |theta| > theta_max
     (``springs_on``: some real point is on an elastic support, ``k`` finite).
 
@@ -338,7 +350,7 @@ def _assess(
     length: FloatArray,
     closed: bool,
     theta_max: float,
-):
+) -> tuple[float, float, bool, float, np.ndarray, int]:
     """One step's verdict: max |W| over all vertices and over the movable ones (NaN if any is
     NaN), whether those and the section end angles are finite, the damping factor gamma, the
     number of parts each section is to be cut into and the number of points that adds.
@@ -414,7 +426,7 @@ def _spring_offsets(poly: Polygon, measured: FloatArray) -> FloatArray:
     return np.einsum("ij,ij->i", poly.xy[poly.real] - measured, nrm)
 
 
-def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None):
+def _cbs_samples(poly: Polygon, step: StepResult, h0: float | None) -> tuple[FloatArray, ...]:
     """The seed's CBS curve sampled at the polygon vertices (closing vertex repeated).
 
     Arc length of a section: that of its deformed local beam, ``l_arc = int_0^l
@@ -454,7 +466,7 @@ def _cbs_arrays(
     direction: FloatArray,
     closed: bool,
     h0: float,
-):
+) -> tuple[FloatArray, ...]:
     """s, x, y, heading (unwrapped; the turn nearest ``h0`` at the start unless that is NaN),
     curvature at the vertices and the real vertices' indices (see :func:`_cbs_samples`; the
     closing vertex of a closed polygon repeated)."""
@@ -506,7 +518,14 @@ def _cbs_arrays(
 
 
 def _clothoid_limit(
-    poly: Polygon, cbs_curve, conds, h0, h1, closed: bool, measured: FloatArray, k: FloatArray | None
+    poly: Polygon,
+    cbs_curve: tuple[FloatArray, ...],
+    conds: tuple[str, str],
+    h0: float | None,
+    h1: float | None,
+    closed: bool,
+    measured: FloatArray,
+    k: FloatArray | None,
 ) -> cbs_clothoid.ClothoidSpline:
     """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid; with
     elastic supports, stiffness ``k`` not None, the real points' normal offsets are unknowns too)."""
