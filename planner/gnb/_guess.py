@@ -371,5 +371,5 @@ def guess_states(
     lin = dtheta if fixed_end_heading else 0.0
     theta = theta0 + lin * sigma + phi @ c
     m = EI_nodes * (lin + dphi @ c)
-    n = lam[None, :] + (1.0 - sigma)[:, None] * f[None, :]
-    return theta, m, n
+    forces = lam[None, :] + (1.0 - sigma)[:, None] * f[None, :]
+    return theta, m, forces

@@ -178,7 +178,7 @@ def newton(
         try:
             if factor is None or g < 1.0:  # chord steps only in the full-step phase
                 J = jacobian(X, el)
-                factor, fresh = factorize(J, ends), True  # type: ignore[arg-type]
+                factor, fresh = factorize(J, ends), True
             dz = factor.step(F)
         except np.linalg.LinAlgError as exc:
             raise ConvergenceError(f"GNB Newton system is singular ({exc})", iterations=it, residual=norm) from exc

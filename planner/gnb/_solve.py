@@ -317,7 +317,7 @@ def solve(
     ``MAX_ELEMENTS``, ``accuracy`` at least ``MIN_ACCURACY``), :class:`ConvergenceError` if
     the iteration fails (with iterations and residual) or ``accuracy`` is not reached.
     """
-    options = dict(
+    options: dict[str, Any] = dict(
         end_condition=end_condition,
         start_condition=start_condition,
         EF=EF,
@@ -348,12 +348,12 @@ def solve(
         )
     ends: Ends = (start_condition, end_condition)
     pinned_start = start_condition == "pinned"
-    warm = isinstance(guess, GNBResult)
+    warm = guess if isinstance(guess, GNBResult) else None  # a previous result (not a plain curve)
     n = (
         validate.integer("elements", elements, low=2, high=MAX_ELEMENTS)
         if elements is not None
-        else (len(guess.nodes) - 1 if warm else DEFAULT_ELEMENTS)
-    )  # type: ignore[union-attr]
+        else (len(warm.nodes) - 1 if warm is not None else DEFAULT_ELEMENTS)
+    )
     EIe = _stiffness(EI, n)
     compliance = 0.0 if EF is None else 1.0 / validate.number("EF", EF, positive=True, kind="axial stiffness")
     f = np.zeros(2) if gravity is None else validate.array("gravity", gravity, shape=(2,))
@@ -387,13 +387,16 @@ def solve(
     th0 = start.heading
     positioned = False
     if guess is not None:
-        if warm and guess.nodes.shape[0] < 2:
+        if warm is not None and warm.nodes.shape[0] < 2:
             raise InputError("guess has no node states (not a GNBResult from gnb.solve)")
-        chord = None if not pinned_start else np.array([end.x - start.x, end.y - start.y])  # type: ignore[union-attr]
+        chord = None
+        if pinned_start:
+            assert end is not None  # a pinned start needs a held end (checked above)
+            chord = np.array([end.x - start.x, end.y - start.y])
         X, positioned = _warm_states(guess, start, n, L, chord)
         X[:, 3] *= L / EIr
         X[:, 4:] *= L**2 / EIr
-        if not warm:  # a plain curve: m = EI κ
+        if warm is None:  # a plain curve: m = EI κ
             X[:, 3] *= np.concatenate([EIe, EIe[-1:]])
     if end_condition == "free":
         bc = np.array([0.0, 0.0, th0, 0.0, 0.0, 0.0])
@@ -424,11 +427,11 @@ def solve(
         X = np.column_stack([np.zeros(n + 1), np.zeros(n + 1), theta, m, nn])
     if not positioned:
         X[:, :2] = chord_positions(X[:, 2], X[:, 3], el).T
-    factor = guess._factor if isinstance(guess, GNBResult) else None
+    factor = warm._factor if warm is not None else None
     if factor is not None and (factor.elements != n or factor.ends != ends):
         factor = None
     unloaded = not (el.loaded or el.P or el.compliance)
-    held = guess._unloaded_stiffness if positioned and unloaded else None  # type: ignore[union-attr]
+    held = warm._unloaded_stiffness if warm is not None and positioned and unloaded else None  # positioned: warm
     elements_hold = held is not None and held[0] == EIr and np.array_equal(held[1], el.EI)
     try:
         X, iterations, resid, factor = newton(
@@ -439,9 +442,9 @@ def solve(
             raise
         # short wire (tight boundary layers): solve at an easier length, follow the branch
         kwargs = dict(options, EI=EI, elements=n)
-        easy = solve(start, end, EASY_SLACK * d, **kwargs)  # type: ignore[arg-type]
+        easy = solve(start, end, EASY_SLACK * d, **kwargs)
         return _twin_by_rule(_continue(easy, start, end, L, kwargs), start, end, el, kwargs)
-    prior = guess.stability_margin if warm else math.nan  # type: ignore[union-attr]
+    prior = warm.stability_margin if warm is not None else math.nan
     w = _result(
         X,
         el,
@@ -584,7 +587,8 @@ def _result(
         stable = bool(margin - error > STABILITY_THRESHOLD)
     kmax = float(np.abs(kap_d).max())
     max_strain = None if radius is None else kmax * float(radius)
-    elastic = None if max_strain is None else bool(max_strain <= float(yield_strain))  # type: ignore[arg-type]
+    # radius and yield_strain come together (checked by solve)
+    elastic = None if max_strain is None or yield_strain is None else bool(max_strain <= float(yield_strain))
     return GNBResult(
         s=s,
         x=x,

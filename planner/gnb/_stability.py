@@ -505,10 +505,21 @@ def stability_margin(
         if x is None or y is None:
             raise ValueError("the pressure term of the stability check needs the positions x, y")
         step = max(1, math.ceil((points - 1) / PRESSURE_INTERVALS))
-        args = (s, theta, axial, EI_elem)
-        flags = (hold_start_heading, hold_end_heading, x, y, pressure)
-        coarse = _dense_value(*args, _grid_nodes(points, 2 * step), *flags)
-        fine = _dense_value(*args, _grid_nodes(points, step), *flags)
+        coarse, fine = (
+            _dense_value(
+                s,
+                theta,
+                axial,
+                EI_elem,
+                _grid_nodes(points, k * step),
+                hold_start_heading,
+                hold_end_heading,
+                x,
+                y,
+                pressure,
+            )
+            for k in (2, 1)
+        )
         coarse_width = fine_width = 0.0
     else:
         coarse, coarse_width, fine, fine_width = _margins(
