@@ -96,7 +96,16 @@ class ParametricBase:
     (the :class:`planner.geometry.ParametricCurve` protocol).
     """
 
-    domain: tuple[float, float]
+    @property
+    def domain(self) -> tuple[float, float]:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    @property
+    def breakpoints(self) -> FloatArray:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:  # pragma: no cover - protocol
+        raise NotImplementedError
 
     def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:  # pragma: no cover - protocol
         raise NotImplementedError
@@ -117,4 +126,4 @@ class ParametricBase:
 
     def to_curve(self, samples: int = 401, *, label: str = "") -> Curve:
         """Sample into a :class:`planner.geometry.Curve` that keeps this curve as ``source``."""
-        return curve_from_parametric(self, samples, label=label, closed=self.closed)  # type: ignore[arg-type]
+        return curve_from_parametric(self, samples, label=label, closed=self.closed)

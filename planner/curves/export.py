@@ -22,6 +22,7 @@ import csv
 import io
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from types import ModuleType
 from typing import NamedTuple
 from xml.sax.saxutils import escape
 
@@ -78,8 +79,8 @@ def read_csv(path: str | Path, *, closed: bool = False, label: str = "") -> Curv
                 raise ValueError(f"{p}:{lineno}: not a number in {row!r}") from exc
             if len(row) != len(CSV_COLUMNS):
                 raise ValueError(f"{p}:{lineno}: expected {len(CSV_COLUMNS)} values, got {len(row)}")
-    data = np.array(rows, dtype=float).reshape(-1, len(CSV_COLUMNS))
-    return Curve(*data.T, closed=closed, label=label or p.stem)
+    s, x, y, heading, curvature = np.array(rows, dtype=float).reshape(-1, len(CSV_COLUMNS)).T
+    return Curve(s, x, y, heading, curvature, closed=closed, label=label or p.stem)
 
 
 def _svg_path(curve: Curve, y_top: float) -> str:
@@ -139,7 +140,7 @@ def to_svg(
     return text
 
 
-def _ezdxf():
+def _ezdxf() -> ModuleType:
     try:
         import ezdxf
     except ImportError as exc:

@@ -142,11 +142,11 @@ def _adaptive(f: Callable[[FloatArray], FloatArray], edges: FloatArray, rtol: fl
     )
 
 
-def _source_range(c: Curve | ParametricCurve) -> tuple[ParametricCurve | None, FloatArray | None]:
-    """The exact parametric curve behind ``c`` and its smooth pieces, or (None, None)."""
+def _source_range(c: Curve | ParametricCurve) -> tuple[ParametricCurve, FloatArray] | None:
+    """The exact parametric curve behind ``c`` and its smooth pieces, or None (samples only)."""
     if isinstance(c, Curve):
         if c.source is None:
-            return None, None
+            return None
         pc = c.source
         if c.parameter is not None:
             lo, hi = float(c.parameter[0]), float(c.parameter[-1])
@@ -246,28 +246,31 @@ def bending_energy(c: Curve | ParametricCurve, *, rule: str | None = None) -> fl
     Exact derivatives are used whenever available (relative accuracy 1e-10); ``rule``
     ("cubic"/"linear") chooses the rule for a Curve without ``source`` (module docstring).
     """
-    pc, edges = _source_range(c)
-    if pc is None:
+    exact = _source_range(c)
+    if exact is None:
         assert isinstance(c, Curve)
         return _sampled(c, _rule(c, rule), variation=False)
+    pc, edges = exact
     return _adaptive(_energy_integrand(pc), edges, RTOL, 1e-15 / _floor_length(pc, edges))
 
 
 def curvature_variation(c: Curve | ParametricCurve, *, rule: str | None = None) -> float:
     """int (d kappa/ds)^2 ds within smooth pieces, in 1/length^3 units (see the module docstring)."""
-    pc, edges = _source_range(c)
-    if pc is None:
+    exact = _source_range(c)
+    if exact is None:
         assert isinstance(c, Curve)
         return _sampled(c, _rule(c, rule), variation=True)
+    pc, edges = exact
     return _adaptive(_variation_integrand(pc), edges, RTOL, 1e-15 / _floor_length(pc, edges) ** 3)
 
 
 def curve_length(c: Curve | ParametricCurve) -> float:
     """Arc length (exact quadrature for parametric curves, ``c.length`` for samples)."""
-    pc, edges = _source_range(c)
-    if pc is None:
+    exact = _source_range(c)
+    if exact is None:
         assert isinstance(c, Curve)
         return c.length
+    pc, edges = exact
     return _length_exact(pc, edges)
 
 
@@ -315,11 +318,12 @@ def stiffness_functional(c: ParametricCurve | Curve, alpha: float, beta: float) 
     """
     alpha = validate.number("alpha", alpha, low=0.0)
     beta = validate.number("beta", beta, low=0.0)
-    pc, edges = _source_range(c)
-    if pc is None:
+    exact = _source_range(c)
+    if exact is None:
         raise InputError(
             "stiffness_functional needs exact derivatives: pass a parametric curve or a Curve with a source"
         )
+    pc, edges = exact
 
     def f(t: FloatArray) -> FloatArray:
         _, d2, d3 = _derivs(pc, t, 3)

@@ -34,7 +34,7 @@ import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg as la
@@ -389,14 +389,14 @@ def polar_parametrisation(
     n, m = len(entries), len(phi)
     if n < 3:
         raise InputError(f"these angles and symmetry give only {n} supporting points; at least 3 are needed")
-    ang = np.array([e[0] for e in entries])
+    support_angles = np.array([e[0] for e in entries])
     owner = np.array([e[1] for e in entries])
     v = np.zeros((n, m))
     w = np.zeros((n, m))
-    v[np.arange(n), owner] = np.cos(ang)
-    w[np.arange(n), owner] = np.sin(ang)
-    rows = tuple(int(np.flatnonzero(np.abs(wrap_angle(ang - p)) < 1e-9)[0]) for p in phi)
-    return Parametrisation(v=v, w=w, a=np.full(n, cx), b=np.full(n, cy), rows=rows, angles=ang)
+    v[np.arange(n), owner] = np.cos(support_angles)
+    w[np.arange(n), owner] = np.sin(support_angles)
+    rows = tuple(int(np.flatnonzero(np.abs(wrap_angle(support_angles - p)) < 1e-9)[0]) for p in phi)
+    return Parametrisation(v=v, w=w, a=np.full(n, cx), b=np.full(n, cy), rows=rows, angles=support_angles)
 
 
 def ellipse_radii(angles: ArrayLike, a: float, b: float) -> FloatArray:
@@ -560,7 +560,7 @@ def synthesize(
     f, jac = evaluate(z, 0)
     last = float(np.max(np.abs(f)))
     for it in range(max_iterations):
-        full = -np.linalg.solve(jac, f)
+        full = -cast(FloatArray, np.linalg.solve(jac, f))  # numpy's stubs: NDArray[floating] for any real input
         scale = 1.0
         while True:
             try:

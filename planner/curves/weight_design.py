@@ -33,7 +33,7 @@ span's weights, reporting the bending energy and the deviation from the path bef
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -177,7 +177,7 @@ class WeightDesign:
     curve: RationalBezier
 
 
-def _log_derivatives(f, u: FloatArray, h: float = 1e-4) -> tuple[FloatArray, FloatArray]:
+def _log_derivatives(f: Callable[[FloatArray], float], u: FloatArray, h: float = 1e-4) -> tuple[FloatArray, FloatArray]:
     """Central-difference gradient and Hessian of f at u (2-D)."""
     e = np.eye(2) * h
     g = np.array([(f(u + e[i]) - f(u - e[i])) / (2 * h) for i in range(2)])
@@ -351,7 +351,8 @@ def _fit_spans(path: Curve, idx: FloatArray, tolerance: float | None) -> tuple[l
     middle sample (by arc length) until its polynomial fit deviates by at most ``tolerance``."""
     pts, s, heading = path.points, path.s, path.heading
     todo = [(int(i), int(j)) for i, j in zip(idx[:-1], idx[1:])][::-1]
-    breaks, ctrls = [int(idx[0])], []
+    breaks = [int(idx[0])]
+    ctrls: list[FloatArray] = []
     while todo:
         i, j = todo.pop()
         ctrl = _fit_span(pts[i : j + 1], s[i : j + 1], heading[i], heading[j])
