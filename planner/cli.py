@@ -419,7 +419,8 @@ DEFAULT_BAUDRATE = 1000000
 def _cmd_emulate(args: argparse.Namespace) -> None:
     from drivers import emulator
 
-    ids, models, baudrate = args.ids or DEFAULT_EMULATOR_IDS, "XM430-W350", args.baudrate or DEFAULT_BAUDRATE
+    ids, baudrate = args.ids or DEFAULT_EMULATOR_IDS, args.baudrate or DEFAULT_BAUDRATE
+    models: str | dict[int, str] = "XM430-W350"  # one model for every servo, or a model per id
     if args.config is not None:  # "" is a (bad) config name, not "none given"
         from planner.config import load_config
 
@@ -471,7 +472,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(handler=handler, parser=p)
         # values like "-20,5" or "-90" are coordinates and angles, not options
-        p._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
+        p._negative_number_matcher = _NEGATIVE_VALUE
         return p
 
     def outputs(p: argparse.ArgumentParser, csv: bool = True) -> None:

@@ -431,7 +431,8 @@ def _blade_job(t: _Table) -> BladeJob:
     if not isinstance(raw, list) or len(raw) < 2:
         raise t.error("points", f"must be at least two [x, y] points, got {raw!r}")
     holder = _Table({str(i): p for i, p in enumerate(raw)}, t.file, t._path("points"))
-    points = tuple(holder.vector(str(i), 2) for i in range(len(raw)))
+    pairs = (holder.vector(str(i), 2) for i in range(len(raw)))  # each checked to be 2 numbers
+    points = tuple((x, y) for x, y in pairs)
     for i in range(1, len(points)):
         if points[i] == points[i - 1]:
             raise t.error(
@@ -488,7 +489,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
         return CellConfig(
             name=cell.string("name"),
             path=source,
-            job_kind=kind,
+            job_kind="wire",
             bus=_bus(top.table("bus")),
             arms=arms,
             job=_wire_job(job_table),
@@ -499,7 +500,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
     return CellConfig(
         name=cell.string("name"),
         path=source,
-        job_kind=kind,
+        job_kind="blade",  # the only other choice
         bus=_bus(top.table("bus")),
         arms=arms,
         job=_blade_job(job_table),
