@@ -36,10 +36,11 @@ def wire_pose(tool: Pose, clamp: Clamp) -> Pose:
 
 def tool_poses(left: Sequence[Pose], right: Sequence[Pose]) -> tuple[FloatArray, FloatArray]:
     """Tool poses (N, 3) of the first and second arm for wire poses at the two clamps."""
-    return tuple(
-        np.array([[p.x, p.y, p.heading + TOOL_YAW[k]] for p in poses]).reshape(-1, 3)  # type: ignore[return-value]
+    first, second = (
+        np.array([[p.x, p.y, p.heading + TOOL_YAW[k]] for p in poses]).reshape(-1, 3)
         for k, poses in enumerate((left, right))
     )
+    return first, second
 
 
 __all__ = ["TOOL_YAW", "Clamp", "tool_pose", "tool_poses", "wire_pose"]

@@ -6,6 +6,7 @@ Units: mm, rad, s in the data (degrees only in columns and labels that say so).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ from planner.jobs.blade._types import BladePlan
 from planner.outputs import Staging, staged
 
 
-def summary(plan: BladePlan, files: list[Path] | tuple[Path, ...] = ()) -> dict[str, Any]:
+def summary(plan: BladePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples and per-joint peaks against the limits (rad, rad/s, rad/s²), files written."""
     traj = plan.trajectory
     joints = joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config))

@@ -100,11 +100,11 @@ def _join(parts: list[ToolPath], eps: float) -> tuple[ToolPath, FloatArray]:
         ToolPath(p.s[1:], p.x[1:], p.y[1:], p.heading[1:], p.curvature[1:], p.chord_bound, eps) for p in parts[1:]
     ]
     seg = np.concatenate([np.full(len(p.s), k) for k, p in enumerate(keep)])
-    cat = [
+    s, x, y, heading, curvature, chord_bound = (
         np.concatenate([getattr(p, name) for p in keep])
         for name in ("s", "x", "y", "heading", "curvature", "chord_bound")
-    ]
-    return ToolPath(*cat, max_chord_error=eps), seg
+    )
+    return ToolPath(s, x, y, heading, curvature, chord_bound, max_chord_error=eps), seg
 
 
 def tool_path(contour: Curve, job: BladeJob, max_step: float = DEFAULT_MAX_STEP) -> tuple[ToolPath, FloatArray]:

@@ -120,7 +120,8 @@ def held_equilibrium(
     (rad) against the wire of ``config``; ``guess`` is the wire's shape near there (e.g. the
     planned one). Raises :class:`ConvergenceError` if the joint update does not fall below
     ``tol`` rad within ``max_iterations``."""
-    if config.wire is None:
+    wire = config.wire
+    if wire is None:
         raise ValueError(f"the cell {config.name!r} holds no wire")
     arms = [PlanarArm.from_spec(a) for a in config.arms]
     k = joint_stiffness(config.joints)
@@ -128,7 +129,7 @@ def held_equilibrium(
 
     def wire_at(q: FloatArray, near: GNBResult) -> GNBResult:
         a, b = clamp_poses(arms, q)
-        return gnb.solve(a, b, length=config.wire.length, EI=config.wire.bending_stiffness, guess=near, stability=False)
+        return gnb.solve(a, b, length=wire.length, EI=wire.bending_stiffness, guess=near, stability=False)
 
     q, shape, step = q_goal.copy(), guess, math.inf
     for _ in range(max_iterations):

@@ -26,7 +26,7 @@ import numpy as np
 from matplotlib.axes import Axes
 
 from planner import gnb
-from planner.geometry import Curve
+from planner.geometry import Curve, Pose
 from planner.jobs._evaluation import nearest_samples, statistics
 from planner.jobs.wire._types import WirePlan
 from planner.types import FloatArray
@@ -41,6 +41,13 @@ def wire_distance(sample: SimSample, curve: Curve) -> float:
     s = sample.wire_s * (curve.length / float(sample.wire_s[-1]))
     x, y, _, _ = curve.at(curve.s[0] + s)
     return float(np.max(np.hypot(sample.wire[:, 0] - x, sample.wire[:, 1] - y)))
+
+
+def _clamps(sample: SimSample) -> tuple[Pose, Pose]:
+    """The wire's end poses held by the two clamps in ``sample``."""
+    if sample.clamps is None:
+        raise ValueError("the sample has no clamp poses (a blade cell?)")
+    return sample.clamps
 
 
 def _step_samples(plan: WirePlan, samples: Sequence[SimSample]) -> list[SimSample]:
@@ -61,9 +68,8 @@ def wire_model_errors(plan: WirePlan, samples: Sequence[SimSample]) -> FloatArra
     EI = float(plan.info.get("EI", plan.config.wire.bending_stiffness if plan.config.wire else np.nan))
     out = []
     for sm, st in zip(_step_samples(plan, samples), plan.steps):
-        if sm.clamps is None:
-            raise ValueError("the sample has no clamp poses (a blade cell?)")
-        w = gnb.solve(sm.clamps[0], sm.clamps[1], length=st.shape.length, EI=EI, guess=st.shape, stability=False)
+        a, b = _clamps(sm)
+        w = gnb.solve(a, b, length=st.shape.length, EI=EI, guess=st.shape, stability=False)
         out.append(wire_distance(sm, w))
     return np.array(out)
 
@@ -86,8 +92,7 @@ def evaluation(plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, Flo
     picked = nearest_samples(errs["time_s"], samples)
     out["clamp_position_error_max_mm"] = float(
         max(
-            max(sm.clamps[0].distance_to(st.left), sm.clamps[1].distance_to(st.right))  # type: ignore[index]
-            for sm, st in zip(picked, plan.steps)
+            max(a.distance_to(st.left), b.distance_to(st.right)) for (a, b), st in zip(map(_clamps, picked), plan.steps)
         )
     )
     return out

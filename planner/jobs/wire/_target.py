@@ -37,6 +37,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
@@ -161,7 +162,10 @@ def fit_target(
     start = target.start
     L0 = target.length if length is None else float(length)
     a0 = costates_from_shape(start, target.s - target.s[0], target.x, target.y, target.curvature, target.length)
-    p0 = np.concatenate([[start.x, start.y, start.heading], a0] + ([[L0]] if length is None else []))
+    parts: list[ArrayLike] = [[start.x, start.y, start.heading], a0]
+    if length is None:  # the length is fitted too
+        parts.append([L0])
+    p0 = np.concatenate(parts)
 
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
