@@ -35,7 +35,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, Self, runtime_checkable
+from typing import Any, Protocol, Self, cast, runtime_checkable
 
 import numpy as np
 
@@ -85,6 +85,16 @@ class Driver(Protocol):
     def stop(self) -> None: ...
 
     def close(self) -> None: ...
+
+
+class SimulatedDriver(Driver, Protocol):
+    """A :class:`Driver` whose time is simulated (``simulated_time = True``): the streaming loop
+    advances it by one period (s) per cycle."""
+
+    simulated_time: bool
+
+    def advance(self, dt: float) -> None:
+        """Advance the simulation by ``dt`` seconds."""
 
 
 class DriverBase:
@@ -379,7 +389,7 @@ def stream(
                     check_command(q, previous, lim)
                     driver.send(q)
                     if simulated:
-                        driver.advance(period)  # type: ignore[attr-defined]
+                        cast(SimulatedDriver, driver).advance(period)  # simulated_time: it has advance
                     measured[k] = driver.read()
                     commanded[k] = q
                     previous = q
@@ -412,7 +422,7 @@ def stream(
     )
     if failure is not None:
         try:
-            failure.stream_log = log  # type: ignore[attr-defined]
+            failure.stream_log = log  # type: ignore[attr-defined]  # the log rides on whatever was raised
         except AttributeError:  # pragma: no cover - exceptions with __slots__
             pass
         raise failure
@@ -450,6 +460,7 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
 __all__ = [
     "Driver",
     "DriverBase",
+    "SimulatedDriver",
     "StreamLog",
     "check_command",
     "check_trajectory",

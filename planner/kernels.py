@@ -54,10 +54,10 @@ def will_compile(kernel: CPUDispatcher) -> bool:
     """
     if kernel.signatures or kernel.targetoptions.get("inline") == "always":
         return False
-    cache = kernel._cache
+    cache = kernel._cache  # type: ignore[attr-defined]  # numba's stubs omit the dispatcher's cache
     if not isinstance(cache, FunctionCache):
         return False
-    codegen = kernel.targetctx.codegen()
+    codegen = kernel.targetctx.codegen()  # type: ignore[attr-defined]  # on CPUContext, not the BaseContext typed
     index = cache._cache_file._load_index()  # {} when missing, stale or of another numba
     return not any(key == cache._index_key(key[0], codegen) for key in index)
 

@@ -331,12 +331,13 @@ def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
     arms = [PlanarArm.from_spec(arm) for arm in config.arms]
     for shift in sorted(np.linspace(-config.wire.length, config.wire.length, 49), key=abs):
         c = mid + shift * n
-        ends = (Pose(*(c - half * t), heading + TOOL_YAW[0]), Pose(*(c + half * t), heading + TOOL_YAW[1]))
+        (x0, y0), (x1, y1) = c - half * t, c + half * t
+        ends = (Pose(x0, y0, heading + TOOL_YAW[0]), Pose(x1, y1, heading + TOOL_YAW[1]))
         try:
             q = np.concatenate([arm.ik(pose) for arm, pose in zip(arms, ends)])
         except InfeasibleError:
             continue
-        return Pose(*(c - half * t), heading), q
+        return Pose(x0, y0, heading), q
     raise InfeasibleError(
         f"no straight layout of the {config.wire.length:g} mm wire near the start clamps "
         f"{a} and {b} is reachable by both arms; the wire must be straight in the model's rest state"

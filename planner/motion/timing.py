@@ -359,8 +359,8 @@ def _sample(
     ds = np.diff(grid)
     speed_sum = v[:-1] + v[1:]
     if np.any(speed_sum <= 0):
-        i = int(np.flatnonzero(speed_sum <= 0)[0])
-        raise LimitError(f"the path cannot be traversed: the speed profile is zero on [{grid[i]:g}, {grid[i + 1]:g}]")
+        k = int(np.flatnonzero(speed_sum <= 0)[0])
+        raise LimitError(f"the path cannot be traversed: the speed profile is zero on [{grid[k]:g}, {grid[k + 1]:g}]")
     dt = 2.0 * ds / speed_sum
     u = (x[1:] - x[:-1]) / (2.0 * ds)
     T = np.concatenate([[0.0], np.cumsum(dt)])
