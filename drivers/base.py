@@ -35,7 +35,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, Self, cast, runtime_checkable
 
 import numpy as np
 
@@ -87,6 +87,16 @@ class Driver(Protocol):
     def close(self) -> None: ...
 
 
+class SimulatedDriver(Driver, Protocol):
+    """A :class:`Driver` whose time is simulated (``simulated_time = True``): the streaming loop
+    advances it by one period (s) per cycle."""
+
+    simulated_time: bool
+
+    def advance(self, dt: float) -> None:
+        """Advance the simulation by ``dt`` seconds."""
+
+
 class DriverBase:
     """Mix-in giving a driver the context-manager protocol (``with`` opens and closes it)
     and the defaults ``simulated_time = False``, ``name`` = class name."""
@@ -104,7 +114,7 @@ class DriverBase:
     def close(self) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         self.open()
         return self
 
@@ -379,7 +389,7 @@ def stream(
                     check_command(q, previous, lim)
                     driver.send(q)
                     if simulated:
-                        driver.advance(period)  # type: ignore[attr-defined]
+                        cast(SimulatedDriver, driver).advance(period)  # simulated_time: it has advance
                     measured[k] = driver.read()
                     commanded[k] = q
                     previous = q
@@ -412,7 +422,7 @@ def stream(
     )
     if failure is not None:
         try:
-            failure.stream_log = log  # type: ignore[attr-defined]
+            failure.stream_log = log  # type: ignore[attr-defined]  # the log rides on whatever was raised
         except AttributeError:  # pragma: no cover - exceptions with __slots__
             pass
         raise failure
@@ -441,8 +451,8 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
         except Exception as exc:  # noqa: BLE001 - reported on the primary failure or returned
             errors.append((step.__name__, exc))
     if failure is not None:
-        for name, exc in errors:
-            failure.add_note(f"during the controlled stop, {name}() also failed: {exc}")
+        for name, error in errors:
+            failure.add_note(f"during the controlled stop, {name}() also failed: {error}")
         return None
     return errors[0][1] if errors else None
 
@@ -450,6 +460,7 @@ def _controlled_stop(driver: Driver, failure: BaseException | None) -> Exception
 __all__ = [
     "Driver",
     "DriverBase",
+    "SimulatedDriver",
     "StreamLog",
     "check_command",
     "check_trajectory",
