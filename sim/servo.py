@@ -26,7 +26,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from planner.motion import servo_dynamics as servo_model
+from planner.motion import servo_dynamics as data_sheet  # the planner's servo, from its data sheet
 from planner.servos import ServoModel
 
 ROTOR_INERTIA = 1.0e-7  # kg·m², estimate (see module docstring)
@@ -38,7 +38,7 @@ SERVO_SIZE = (0.0465, 0.0285, 0.034)  # m, along the link, across, height (X-ser
 
 
 @dataclass(frozen=True)
-class ServoDynamics(servo_model.ServoDynamics):
+class ServoDynamics(data_sheet.ServoDynamics):
     """The data-sheet servo of :mod:`planner.motion.servo_dynamics` plus what only the simulation needs."""
 
     @property
@@ -49,8 +49,8 @@ class ServoDynamics(servo_model.ServoDynamics):
 
 def servo_dynamics(model: ServoModel) -> ServoDynamics:
     """The simulation parameters of a configured servo model (see
-    :func:`planner.motion.servo_dynamics.servo_dynamics`; ``ValueError`` for a model without data)."""
-    return ServoDynamics(**dataclasses.asdict(servo_model.servo_dynamics(model)))
+    :func:`planner.motion.servo_dynamics.servo_dynamics`)."""
+    return ServoDynamics(**dataclasses.asdict(data_sheet.servo_dynamics(model)))
 
 
 def tube_mass(length: float) -> float:

@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner import validate
-from planner.cbs import _clothoid as cbs_clothoid
+from planner.cbs import _clothoid
 from planner.cbs._initial_placement import initial_polygon
 from planner.cbs._tmm import (
     END_CONDITIONS,
@@ -205,7 +205,7 @@ def solve(
         info = dict(report, bending_energy=energy)
     else:
         spline = _clothoid_limit(poly, cbs_curve, conds, h0, h1, closed, xy, k if springs else None)
-        s, x, y, heading, kappa, ridx = cbs_clothoid.sample(spline, max_turn)
+        s, x, y, heading, kappa, ridx = _clothoid.sample(spline, max_turn)
         ridx = ridx[:n]
         report["fitted_points"] = spline.points  # a new array (the real vertices or the fit's)
         energy = spline.bending_energy
@@ -526,7 +526,7 @@ def _clothoid_limit(
     closed: bool,
     measured: FloatArray,
     k: FloatArray | None,
-) -> cbs_clothoid.ClothoidSpline:
+) -> _clothoid.ClothoidSpline:
     """Newton-polish the converged CBS into its exact limit (G2 piecewise clothoid; with
     elastic supports, stiffness ``k`` not None, the real points' normal offsets are unknowns too)."""
     s, _, _, heading, kappa, ridx = cbs_curve
@@ -543,7 +543,7 @@ def _clothoid_limit(
         springs = dict(stiffness=k, offsets0=np.einsum("ij,ij->i", pts - measured, normal))
         pts = measured
     kappa0, lengths0 = _span_line_kappa(s, kappa, ridx, closed)
-    return cbs_clothoid.fit(
+    return _clothoid.fit(
         pts, phi0, kappa0, lengths0, closed=closed, start=conds[0], end=conds[1], turning=turning, **springs
     )
 

@@ -22,7 +22,6 @@ per point; for a closed curve one more, for the closing point).
 from __future__ import annotations
 
 import math
-from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -98,7 +97,7 @@ def _periodic_tangents(pts: FloatArray, t: FloatArray) -> FloatArray:
     a[idx, (idx + 1) % m] += inv
     slope = np.diff(pts, axis=0) / (h**2)[:, None]
     rhs = 3.0 * (np.roll(slope, 1, axis=0) + slope)
-    return cast(FloatArray, np.linalg.solve(a, rhs))  # numpy's stubs: NDArray[floating] for any real input
+    return np.asarray(np.linalg.solve(a, rhs), dtype=np.float64)  # float64 already: no copy; typed for mypy
 
 
 def cubic_spline(

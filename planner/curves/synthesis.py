@@ -34,7 +34,7 @@ import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import scipy.linalg as la
@@ -560,7 +560,7 @@ def synthesize(
     f, jac = evaluate(z, 0)
     last = float(np.max(np.abs(f)))
     for it in range(max_iterations):
-        full = -cast(FloatArray, np.linalg.solve(jac, f))  # numpy's stubs: NDArray[floating] for any real input
+        full = -np.asarray(np.linalg.solve(jac, f), dtype=np.float64)  # float64 already: no copy; typed for mypy
         scale = 1.0
         while True:
             try:

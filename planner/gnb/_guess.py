@@ -22,8 +22,7 @@ import numba
 import numpy as np
 
 from planner import ties
-from planner.gnb import _jacobi as jacobi
-from planner.gnb import _twins as gnb_twins
+from planner.gnb import _jacobi, _twins
 from planner.types import FloatArray
 
 MODES = 8
@@ -165,7 +164,7 @@ def _restore(
                 for i in range(MODES):
                     acc += A[i, a] * HA[i, b]
                 M[a, b] = acc
-        mu = jacobi.lstsq(M, rhs, 1e-12)
+        mu = _jacobi.lstsq(M, rhs, 1e-12)
         for i in range(MODES):
             c[i] = HA[i, 0] * mu[0, 0] + HA[i, 1] * mu[1, 0]
     return c
@@ -214,7 +213,7 @@ def _ritz_from(
             rhs[i, 0] = -F[i]
             for j in range(size):
                 Ks[i, j] = K[i, j]
-        step = jacobi.lstsq(Ks, rhs, 1e-12)
+        step = _jacobi.lstsq(Ks, rhs, 1e-12)
         g = 1.0
         while True:
             for i in range(MODES):
@@ -240,7 +239,7 @@ def _ritz_from(
         for i in range(MODES):
             for j in range(MODES):
                 AAt[i, j] = A[i, 0] * A[j, 0] + A[i, 1] * A[j, 1]
-        Z = jacobi.eigh(AAt)[1]  # ascending: the first MODES − 2 span the null space of Aᵀ
+        Z = _jacobi.eigh(AAt)[1]  # ascending: the first MODES − 2 span the null space of Aᵀ
     R = np.empty((m, m))  # Zᵀ H Z
     for a in range(m):
         for b in range(m):
@@ -249,7 +248,7 @@ def _ritz_from(
                 for j in range(MODES):
                     acc += Z[i, a] * K[i, j] * Z[j, b]
             R[a, b] = acc
-    return True, c, lam, jacobi.eigh(R)[0][0]
+    return True, c, lam, _jacobi.eigh(R)[0][0]
 
 
 def _descend(
@@ -324,7 +323,7 @@ def ritz_guess(
     if dr is not None:
         chord = np.arctan2(dr[1], dr[0])
         mean = theta0 + 0.5 * lin
-        base[0] = 0.5 * np.pi * gnb_twins.from_chord(chord - mean)
+        base[0] = 0.5 * np.pi * _twins.from_chord(chord - mean)
         slack = max(0.0, 1.0 - float(np.hypot(dr[0], dr[1])))
         bump = np.zeros(MODES)
         bump[1] = 2.0 * np.sqrt(slack)
@@ -332,7 +331,7 @@ def ritz_guess(
     if dr is None:
         starts = iter([_descend(theta0, lin, EI_q, f, H0, phi, dphi, max_iterations)])
     else:
-        H0_inv = jacobi.lstsq(H0, np.eye(MODES), 1e-12)
+        H0_inv = _jacobi.lstsq(H0, np.eye(MODES), 1e-12)
         starts = (_restore(c, theta0, lin, closure, EI_q, f, H0, H0_inv, phi, dphi) for c in [base, *bumps])
     fallback: tuple[FloatArray, FloatArray] | None = None
     minima: list[tuple[float, FloatArray, FloatArray]] = []

@@ -37,11 +37,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import crossings as wire_checks
-from planner import validate
+from planner import crossings, validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
-from planner.gnb import _twins as gnb_twins
+from planner.gnb import _twins
 from planner.gnb._element_sampling import ROWS, sample
 from planner.gnb._elements import NSTATE, ElementData, chord_positions
 from planner.gnb._guess import guess_states
@@ -162,11 +161,11 @@ class GNBResult(Curve):
         max|κ|·h²/8 (h its longest segment) plus 1e-9·L of rounding — closer than that
         the wire itself may touch. The wire's radius is not included.
         """
-        idx = wire_checks.sample_indices(len(self.s), CONTACT_SEGMENTS)
+        idx = crossings.sample_indices(len(self.s), CONTACT_SEGMENTS)
         pts = self.points[idx]
         h = float(np.max(np.hypot(*np.diff(pts, axis=0).T)))
         gap = self.max_curvature * h * h / 4.0 + 1e-9 * self.length
-        hit = wire_checks.self_crossing(pts, self.heading[idx], gap=gap)
+        hit = crossings.self_crossing(pts, self.heading[idx], gap=gap)
         if hit is None:
             return None
         i, j = hit
@@ -190,12 +189,12 @@ def _stiffness(EI: float | ArrayLike, elements: int) -> FloatArray:
 
 def chord_turning(start: Pose, end: Pose) -> float:
     """Default total turning (rad): end minus start heading, both measured from the chord in
-    (−π, π]; a heading within ``gnb_twins.OPPOSITE_TOL`` of −π from the chord counts as +π
+    (−π, π]; a heading within ``_twins.OPPOSITE_TOL`` of −π from the chord counts as +π
     (:func:`planner.gnb._twins.from_chord`), so rounding cannot flip a wire that must turn
     back between its mirror branches (turning ±π). Coincident grippers measure from the start
     heading (:func:`planner.gnb._twins.chord_direction`)."""
-    chord = math.atan2(*gnb_twins.chord_direction(start, end)[::-1])
-    return gnb_twins.from_chord(end.heading - chord) - gnb_twins.from_chord(start.heading - chord)
+    chord = math.atan2(*_twins.chord_direction(start, end)[::-1])
+    return _twins.from_chord(end.heading - chord) - _twins.from_chord(start.heading - chord)
 
 
 def _curve_states(guess: Curve, sigma: FloatArray, L: float) -> FloatArray:
@@ -472,16 +471,16 @@ def _twin_by_rule(w: GNBResult, start: Pose, end: Pose | None, el: ElementData, 
     :func:`solve`) from the image of its node states."""
     if end is None:
         return w
-    kinds = gnb_twins.symmetries(
+    kinds = _twins.symmetries(
         start, end, float(w.heading[-1] - w.heading[0]), el.EI, el.f, el.P, w.start_condition, w.end_condition
     )
     if not kinds:
         return w
-    best = gnb_twins.pick(np.column_stack([w.x, w.y]), start, end, kinds, w.reference_length)
+    best = _twins.pick(np.column_stack([w.x, w.y]), start, end, kinds, w.reference_length)
     if best == 0:
         return w
     twin = dataclasses.replace(
-        w, nodes=gnb_twins.image_nodes(w.nodes, start, end, kinds[best - 1]), _factor=None, _unloaded_stiffness=None
+        w, nodes=_twins.image_nodes(w.nodes, start, end, kinds[best - 1]), _factor=None, _unloaded_stiffness=None
     )
     return solve(start, end, w.reference_length, guess=twin, **kwargs)
 

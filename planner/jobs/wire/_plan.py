@@ -24,14 +24,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner import crossings as wire_checks
-from planner import gnb, kernels, ties
+from planner import crossings, gnb, kernels, ties
 from planner.clamps import tool_poses
 from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
-from planner.jobs.wire import _compensation as wire_compensation
+from planner.jobs.wire import _compensation
 from planner.jobs.wire._reach import check_reach
 from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
 from planner.motion import timing
@@ -118,7 +117,7 @@ def _solve(cell: _Cell, left: Pose, right: Pose, guess: GNBResult | None, index:
 def _check_samples(w: GNBResult) -> NDArray[np.intp]:
     """Indices of the samples of the polyline the crossing tests use (at most
     ``CHECK_SEGMENTS`` segments, both ends included)."""
-    return wire_checks.sample_indices(len(w.s), CHECK_SEGMENTS)
+    return crossings.sample_indices(len(w.s), CHECK_SEGMENTS)
 
 
 def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
@@ -144,7 +143,7 @@ def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) 
             f"radius {cell.wire.radius:g} mm): the wire would be bent permanently",
         )
     idx = _check_samples(w)
-    hit = wire_checks.self_crossing(w.points[idx], w.heading[idx])
+    hit = crossings.self_crossing(w.points[idx], w.heading[idx])
     if hit is not None:
         i, j = idx[hit[0]], idx[hit[1]]
         raise StepFailure(index, n, f"the wire crosses itself (near s = {w.s[i]:.1f} and {w.s[j]:.1f} mm)")
@@ -248,13 +247,13 @@ def _first_collision(cell: _Cell, ql: FloatArray, qr: FloatArray, shapes: Sequen
     for k, w in enumerate(shapes):
         arms = (left_pts[k], right_pts[k])
         idx = _check_samples(w)
-        hit = wire_checks.wire_link_crossing(w.points[idx], arms)
+        hit = crossings.wire_link_crossing(w.points[idx], arms)
         if hit is not None:
             i, a, j = int(idx[hit[0]]), hit[1], hit[2]
             return StepFailure(
                 k, cell.steps, f"the wire (near s = {w.s[i]:.1f} mm) crosses link {j + 1} of the {names[a]} arm"
             )
-        cross = wire_checks.arm_arm_crossing(arms)
+        cross = crossings.arm_arm_crossing(arms)
         if cross is not None:
             return StepFailure(
                 k,
@@ -281,7 +280,7 @@ def _screen(cell: _Cell, r: RodShapes) -> tuple[float, str | None]:
         k = int(bad_strain[0])
         return float(np.min(margin)), f"step {k} exceeds the yield strain ({strain[k]:.4g})"
     for k in range(len(strain)):
-        if wire_checks.self_crossing(np.column_stack([r.x[k], r.y[k]]), r.heading[k]) is not None:
+        if crossings.self_crossing(np.column_stack([r.x[k], r.y[k]]), r.heading[k]) is not None:
             return float(np.min(margin)), f"step {k}: the wire crosses itself"
     return float(np.min(margin)), None
 
@@ -510,16 +509,14 @@ def _assemble(
     assert isinstance(job, WireJob)
     joints = config.joints
     if job.compensate_servo_load:
-        command = q - wire_compensation.load_corrections(
-            cell.arms, wire_compensation.joint_stiffness(joints), q, shapes
-        )
-        lead = wire_compensation.command_lead(joints, job.rate_hz)
+        command = q - _compensation.load_corrections(cell.arms, _compensation.joint_stiffness(joints), q, shapes)
+        lead = _compensation.command_lead(joints, job.rate_hz)
         path = np.hstack([command, q])
     else:
         command, lead, path = q, 0.0, q
     both = _parametrize(config, cell, path)
     times = step_times(both, path) + lead
-    traj = wire_compensation.hold_at_end(_columns(both, len(joints), tuple(j.name for j in joints)), lead)
+    traj = _compensation.hold_at_end(_columns(both, len(joints), tuple(j.name for j in joints)), lead)
     steps = tuple(
         WireStep(
             index=k,
