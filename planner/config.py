@@ -9,10 +9,11 @@ A cell has a ``[cell]`` table (``name``, ``job`` = ``"wire"``, ``"blade"`` or
 ``"hotblade"``), a ``[bus]`` table (serial port of the Dynamixel bus), one or more
 ``[[arm]]`` tables with ``[[arm.joint]]`` sub-tables (one per revolute joint, with its
 servo), and either ``[wire]`` + ``[job]`` (wire job) or ``[blade]`` + ``[job]`` (blade job).
-See ``configs/wire_cell.toml`` and ``configs/blade_cell.toml``. A hot-blade cell has two
-arms and a ``[feed]`` table: the linear axis that moves the foam block through the cutting
-plane (:class:`FeedSpec`); its ``[hotblade]``, ``[block]`` and ``[job]`` tables are not read
-yet, so a hot-blade cell is validated up to its feed and then refused. Every table is
+See ``configs/wire_cell.toml`` and ``configs/blade_cell.toml``. A hot-blade cell
+(``configs/hotblade_cell.toml``) has two arms, a ``[feed]`` table (the linear axis that moves
+the foam block through the cutting plane, :class:`FeedSpec`), ``[hotblade]`` (the blade,
+:class:`HotBladeSpec`), ``[block]`` (the foam block, :class:`BlockSpec`) and ``[job]``
+(:class:`HotBladeJob`). Every table is
 checked whole: a key it does not know (a typo) and a table the job does not use (``[blade]``
 in a wire cell, ``[feed]`` anywhere but in a hot-blade cell) are refused, not ignored. Files
 must be UTF-8 text, as TOML requires.
@@ -216,6 +217,91 @@ class BladeSpec:
 
 
 @dataclass(frozen=True)
+class HotBladeSpec:
+    """The hot blade: a thin heated steel strip held at both ends, standing on its edge in the
+    cutting plane. Length, width, thickness and kerf in mm, Young's modulus in MPa (N/mm²),
+    yield strain dimensionless, density kg/m³.
+
+    The blade bends in the cutting plane about its weak axis, EI = E·w·t³/12
+    (:attr:`bending_stiffness`); its width is perpendicular to the plane, so its own weight
+    loads its stiff axis, (w/t)² times stiffer (:attr:`stiff_axis_ratio`). The kerf is the
+    width of foam the hot blade melts: the blade's centre line runs half a kerf from the cut
+    surface, on the waste side."""
+
+    length: float
+    width: float
+    thickness: float
+    youngs_modulus: float
+    yield_strain: float
+    density: float
+    kerf: float
+
+    @property
+    def bending_stiffness(self) -> float:
+        """Weak-axis EI (N·mm²) = E·w·t³/12."""
+        return self.youngs_modulus * self.width * self.thickness**3 / 12.0
+
+    @property
+    def stiff_axis_ratio(self) -> float:
+        """Stiff-axis over weak-axis bending stiffness, (w/t)²."""
+        return (self.width / self.thickness) ** 2
+
+    @property
+    def strain_radius(self) -> float:
+        """Half the thickness (mm): the bending strain is |κ|·t/2."""
+        return self.thickness / 2.0
+
+    @property
+    def mass(self) -> float:
+        """The blade's mass (kg)."""
+        return self.density * self.length * self.width * self.thickness * 1e-9
+
+
+@dataclass(frozen=True)
+class BlockSpec:
+    """The foam block: an axis-aligned box of ``size`` (Bx, By, Bz) mm in its own frame,
+    x ∈ [0, Bx], y ∈ [0, By], z ∈ [0, Bz], with its x-y footprint at world ``origin`` (mm) in
+    the cutting plane and moved along its z axis by the feed: at slide position ``f`` (mm) the
+    cutting plane meets the block at z = f. ``part_side`` (``"left"`` or ``"right"``) is the
+    side of the part (the piece kept) of a section profile walked from its end of smaller x to
+    its end of larger x; the other side is waste."""
+
+    size: tuple[float, float, float]
+    origin: tuple[float, float]
+    part_side: Literal["left", "right"]
+
+    @property
+    def footprint(self) -> tuple[float, float, float, float]:
+        """The footprint in the world's cutting plane: (x_min, y_min, x_max, y_max), mm."""
+        x0, y0 = self.origin
+        return (x0, y0, x0 + self.size[0], y0 + self.size[1])
+
+
+@dataclass(frozen=True)
+class HotBladeJob:
+    """Cut the design surface: a triangle mesh file ``design`` (STL, OBJ or PLY, block frame,
+    mm) or ``stations`` of design points ((feed, ((x, y), ...)), ..., block frame, mm).
+
+    The blade is fitted at stations every ``feed_step`` mm through the block
+    (``tolerance``: the largest deviation of the cut from the design the job accepts, mm;
+    ``clearance``: the least blade length beyond each end of a section, mm). The foam moves at
+    most ``feed_speed`` mm/s, starting ``approach`` mm before the block and ending as far past
+    it, with the blade held at the first and last station's shape there. ``max_gripper_speed``
+    (mm/s or None), ``compensate_servo_load`` and ``rate_hz`` as in the wire job."""
+
+    design: Path | None
+    stations: tuple[tuple[float, tuple[tuple[float, float], ...]], ...] | None
+    feed_step: float
+    tolerance: float
+    clearance: float
+    feed_speed: float
+    approach: float
+    rate_hz: float
+    max_gripper_speed: float | None = None
+    compensate_servo_load: bool = True
+
+
+@dataclass(frozen=True)
 class WireJob:
     """Move the two grippers from ``start`` to ``goal`` (pairs of poses, mm and rad) in ``steps``
     quasi-static equilibrium steps; stream at ``rate_hz``. ``max_gripper_speed`` (mm/s, or
@@ -259,10 +345,12 @@ class CellConfig:
     job_kind: Literal["wire", "blade", "hotblade"]
     bus: BusSpec
     arms: tuple[ArmSpec, ...]
-    job: WireJob | BladeJob
+    job: WireJob | BladeJob | HotBladeJob
     wire: WireSpec | None = None
     blade: BladeSpec | None = None
     feed: FeedSpec | None = None
+    hotblade: HotBladeSpec | None = None
+    block: BlockSpec | None = None
 
     @property
     def joints(self) -> tuple[JointSpec, ...]:
@@ -650,7 +738,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
     if len(set(ids)) != len(ids):
         raise top.error("arm", f"servo IDs must be unique on the bus, got {ids}")
     if kind == "hotblade":
-        return _hotblade_cell(top, cell, arms, joint_names, ids)
+        return _hotblade_cell(top, cell, arms, joint_names, ids, source)
     job_table = top.table("job")
     if kind == "wire":
         if len(arms) != 2:
@@ -678,11 +766,10 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> CellConfig:
 
 
 def _hotblade_cell(
-    top: _Table, cell: _Table, arms: tuple[ArmSpec, ...], joint_names: list[str], ids: list[int]
+    top: _Table, cell: _Table, arms: tuple[ArmSpec, ...], joint_names: list[str], ids: list[int], source: str
 ) -> CellConfig:
     """A hot-blade cell: two arms holding the blade's ends (their ``joint_names`` and servo
-    ``ids``) and the feed axis, validated; then refused, as its job (the ``[hotblade]``,
-    ``[block]`` and ``[job]`` tables) is not read yet."""
+    ``ids``), the feed axis, the blade, the block and the job."""
     if len(arms) != 2:
         raise top.error("arm", f"a hotblade cell needs exactly two arms (one per end of the blade), got {len(arms)}")
     feed_table = top.table("feed")
@@ -694,12 +781,121 @@ def _hotblade_cell(
             "servo_id",
             f"{feed.servo.id} is also the servo of an arm joint ({ids}); servo IDs must be unique on the bus",
         )
-    cell.string("name")
-    _bus(top.table("bus"))
-    raise cell.error(
-        "job",
-        "'hotblade': the hot-blade job is not available yet (this cell's arms, bus and [feed] are valid; "
-        "its [hotblade], [block] and [job] tables are not read)",
+    blade = _hotblade(top.table("hotblade"))
+    block = _block(top.table("block"))
+    job_table = top.table("job")
+    job = _hotblade_job(job_table, block, source)
+    lowest, highest = -job.approach, block.size[2] + job.approach
+    if feed.lower > lowest or feed.upper < highest:
+        raise feed_table.error(
+            "min" if feed.lower > lowest else "max",
+            f"the slide range [{feed.lower:g}, {feed.upper:g}] mm must cover the cut with its approach, "
+            f"[{lowest:g}, {highest:g}] mm (block depth {block.size[2]:g} mm, job.approach {job.approach:g} mm)",
+        )
+    if job.feed_speed > feed.max_velocity:
+        raise job_table.error(
+            "feed_speed", f"{job.feed_speed:g} mm/s is beyond the feed axis's max_velocity {feed.max_velocity:g} mm/s"
+        )
+    return CellConfig(
+        name=cell.string("name"),
+        path=source,
+        job_kind="hotblade",
+        bus=_bus(top.table("bus")),
+        arms=arms,
+        job=job,
+        feed=feed,
+        hotblade=blade,
+        block=block,
+    )
+
+
+def _hotblade(t: _Table) -> HotBladeSpec:
+    t.reject_unknown({"length", "width", "thickness", "youngs_modulus", "yield_strain", "density", "kerf"})
+    width, thickness = t.number("width", positive=True), t.number("thickness", positive=True)
+    if not thickness < width:
+        raise t.error("thickness", f"must be less than the width ({width:g} mm), got {thickness:g} mm")
+    return HotBladeSpec(
+        length=t.number("length", positive=True),
+        width=width,
+        thickness=thickness,
+        youngs_modulus=t.number("youngs_modulus", positive=True),
+        yield_strain=t.number("yield_strain", positive=True, high=0.2),
+        density=t.number("density", 7850.0, positive=True),
+        kerf=t.number("kerf", low=0.0),
+    )
+
+
+def _block(t: _Table) -> BlockSpec:
+    t.reject_unknown({"size", "origin", "part_side"})
+    bx, by, bz = t.vector("size", 3, positive=True)
+    x0, y0 = t.vector("origin", 2)
+    side = t.string("part_side", choices=("left", "right"))
+    return BlockSpec(size=(bx, by, bz), origin=(x0, y0), part_side="left" if side == "left" else "right")
+
+
+def _design_path(t: _Table, source: str) -> Path:
+    """``job.design``: a mesh file, relative to the config's folder (to the working folder for a
+    config that is not a file)."""
+    name = t.string("design")
+    path = Path(name)
+    if not path.is_absolute() and not source.startswith("<"):
+        path = Path(source).parent / path
+    if path.suffix.lower() not in (".stl", ".obj", ".ply"):
+        raise t.error("design", f"must be a triangle mesh file (.stl, .obj or .ply), got {name!r}")
+    if not path.is_file():
+        raise t.error("design", f"{name!r}: no such file ({path})")
+    return path
+
+
+def _stations(t: _Table, block: BlockSpec) -> tuple[tuple[float, tuple[tuple[float, float], ...]], ...]:
+    """``[[job.station]]`` tables: ``feed`` (mm, increasing, within the block) and ``points``
+    (at least two [x, y], mm, block frame)."""
+    out = []
+    for st in t.tables("station"):
+        st.reject_unknown({"feed", "points"})
+        feed = st.number("feed", low=0.0, high=block.size[2])
+        if out and not feed > out[-1][0]:
+            raise st.error("feed", f"must be greater than the previous station's feed ({out[-1][0]:g} mm), got {feed:g}")
+        raw = st.raw("points")
+        if not isinstance(raw, list) or len(raw) < 2:
+            raise st.error("points", f"must be at least two [x, y] points, got {show(raw, 80)}")
+        holder = _Table({str(i): p for i, p in enumerate(raw)}, st.file, st._path("points"))
+        points = tuple((x, y) for x, y in (holder.vector(str(i), 2) for i in range(len(raw))))
+        out.append((feed, points))
+    if len(out) < 2:
+        raise t.error("station", f"needs at least two stations along the feed, got {len(out)}")
+    return tuple(out)
+
+
+def _hotblade_job(t: _Table, block: BlockSpec, source: str) -> HotBladeJob:
+    t.reject_unknown(
+        {
+            "design",
+            "station",
+            "feed_step",
+            "tolerance",
+            "clearance",
+            "feed_speed",
+            "approach",
+            "rate_hz",
+            "max_gripper_speed",
+            "compensate_servo_load",
+        }
+    )
+    if t.has("design") == t.has("station"):
+        raise t.error("design", "give the design as either a mesh file (design = ...) or [[job.station]] tables")
+    speed = t.number("max_gripper_speed", positive=True) if t.has("max_gripper_speed") else None
+    return HotBladeJob(
+        design=_design_path(t, source) if t.has("design") else None,
+        stations=_stations(t, block) if t.has("station") else None,
+        feed_step=t.number("feed_step", 1.0, positive=True, high=block.size[2]),
+        tolerance=t.number("tolerance", positive=True),
+        clearance=t.number("clearance", 10.0, positive=True),
+        feed_speed=t.number("feed_speed", positive=True),
+        approach=t.number("approach", 10.0, low=0.0),
+        rate_hz=t.number("rate_hz", 100.0, positive=True, high=2000.0),
+        max_gripper_speed=speed,
+        compensate_servo_load=t.boolean("compensate_servo_load", True),
     )
 
 

@@ -31,6 +31,7 @@ from planner.servos import SERVO_MODELS
 CONFIGS = builtin_config_dir()
 WIRE_TEXT = (CONFIGS / "wire_cell.toml").read_text()
 BLADE_TEXT = (CONFIGS / "blade_cell.toml").read_text()
+HOTBLADE_TEXT = (CONFIGS / "hotblade_cell.toml").read_text()
 WIRE_CELL = load_config(CONFIGS / "wire_cell.toml")
 
 FEED_TABLE = """
@@ -49,14 +50,14 @@ direction = -1
 
 
 def hotblade_text(feed: str = FEED_TABLE) -> str:
-    """A minimal hot-blade cell: the wire cell's [cell], [bus] and two arms, and ``feed``."""
-    text = WIRE_TEXT.replace('job = "wire"', 'job = "hotblade"')
-    return text[: text.index("[wire]")] + feed
+    """The shipped hot-blade cell with ``feed`` for its [feed] table (and a slower cut with a shorter
+    approach, within FEED_TABLE's slide)."""
+    text = HOTBLADE_TEXT.replace("approach = 20.0", "approach = 10.0").replace("feed_speed = 8.0", "feed_speed = 4.0")
+    return text[: text.index("[feed]")] + feed.strip() + "\n\n" + text[text.index("[hotblade]") :]
 
 
 def feed_of(table: str = FEED_TABLE) -> FeedSpec:
-    """The FeedSpec of a [feed] table, read by the config loader's own reader of that table (a
-    hot-blade cell is refused after its feed is validated, until its job's tables are read)."""
+    """The FeedSpec of a [feed] table, read by the config loader's own reader of that table."""
     data = tomllib.loads(table)["feed"]
     return config_module._feed(config_module._Table(data, "cell.toml", "feed"))
 
@@ -73,11 +74,10 @@ def closed_form_ticks(x: np.ndarray, pitch: float, offset: float, direction: int
 # --------------------------------------------------------------------------- the [feed] table
 
 
-def test_a_hotblade_cell_is_validated_up_to_its_feed_then_refused():
-    with pytest.raises(ConfigError) as info:
-        load_config_text(hotblade_text(), "cell.toml")
-    assert info.value.key == "cell.job" and "hot-blade job is not available yet" in str(info.value)
-    assert "[feed] are valid" in str(info.value) and "\n" not in str(info.value)
+def test_a_hotblade_cell_reads_its_feed_after_the_arms():
+    cell = load_config_text(hotblade_text(), str(CONFIGS / "hotblade_cell.toml"))
+    assert cell.job_kind == "hotblade" and cell.feed == feed_of()
+    assert [j.name for j in cell.joints][-1] == "feed" and len(cell.joints) == 7
 
 
 def test_the_feed_is_a_joint_in_motor_units():
