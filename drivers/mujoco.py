@@ -3,16 +3,18 @@
 ``send(q)`` sets the position actuators' targets (rad), ``advance(dt)`` steps the physics
 by ``dt`` seconds of simulated time (``simulated_time = True``: the streaming loop runs as
 fast as the machine allows unless it paces to the wall clock), ``read()`` returns the
-simulated joint angles (rad). The servo model (gain, torque limit, back-EMF damping) is
+simulated joint angles (rad; a hot-blade cell's feed axis in motor radians, after the
+arms' joints, as in the config). The servo model (gain, torque limit, back-EMF damping) is
 the one of :mod:`sim.servo`, so the simulated arms lag and give under load the way the
 real servos do.
 
-On ``open`` the cell is built, the arms are put at ``initial_q`` (default: the model's
-rest posture) and, in a wire cell, the wire is laid on ``initial_wire`` (e.g. the GNB shape
-the planner predicts at the start; default: a Hermite curve between the clamps) and
-settled; simulated time then starts at 0. Every advance appends a :class:`SimSample` to
-:attr:`MujocoDriver.samples` (joint angles, tool poses, the wire's centreline) when
-``record`` is on. A MuJoCo warning during stepping (e.g. diverging physics) raises
+On ``open`` the cell is built, the joints are put at ``initial_q`` (default: the model's
+rest posture) and, in a wire or hot-blade cell, the wire (the hot blade) is laid on
+``initial_wire`` (e.g. the GNB shape the planner predicts at the start; default: a Hermite
+curve between the clamps) and settled; simulated time then starts at 0. Every advance
+appends a :class:`SimSample` to :attr:`MujocoDriver.samples` (joint angles, tool poses, the
+wire's centreline, the slide position of a hot-blade cell's feed) when ``record`` is on.
+A MuJoCo warning during stepping (e.g. diverging physics) raises
 ``DriverError``. Like the real servos, ``send`` refuses with ``LimitError`` a command that
 the joints' calibration (:class:`planner.calibration.Calibration`) cannot map to a tick;
 the simulated servos themselves are continuous (not quantised to ticks).
@@ -34,6 +36,7 @@ from planner.errors import LimitError
 from planner.geometry import Curve
 from planner.types import FloatArray
 from sim import cell as sc
+from sim import hotblade as hb
 from sim import wire as sw
 from sim.render import VideoRecorder
 from sim.sample import SimSample
@@ -174,8 +177,9 @@ class MujocoDriver(DriverBase):
         """The current state as a :class:`SimSample`."""
         _, data, handles = self._require_open("sample")
         tools = tuple(sc.tool_pose(data, handles, k) for k in range(len(handles.arms)))
+        feed_mm = None if handles.feed is None else hb.slide_position(data, handles.feed)
         if handles.wire is None:
-            return SimSample(t=float(data.time), q=self.read(), tools=tools)
+            return SimSample(t=float(data.time), q=self.read(), tools=tools, feed_mm=feed_mm)
         return SimSample(
             t=float(data.time),
             q=self.read(),
@@ -183,6 +187,7 @@ class MujocoDriver(DriverBase):
             wire=sw.wire_centreline(data, handles.wire).copy(),
             wire_s=handles.wire.mesh.s,
             clamps=(sc.clamp_pose(data, handles, 0), sc.clamp_pose(data, handles, 1)),
+            feed_mm=feed_mm,
         )
 
     def _require_open(self, what: str) -> tuple[mujoco.MjModel, mujoco.MjData, sc.CellHandles]:

@@ -25,6 +25,15 @@ table top (z = 0): hinge joints about z, so gravity (−z, kept on) loads only t
   their joints' ``ref`` are those angles, so ``qpos`` still equals the config's joint angle.
 * Blade cell: the blade hangs below the tool point (its width along the tool heading, i.e.
   tangent to the cut), ``length × width × thickness`` from the config.
+* Hot-blade cell: the arms and grippers of the wire cell hold the hot blade (the cell's
+  "wire", flex ``wire``) in the cutting plane ``z = PLANE_HEIGHT``, a 1D flex with the
+  blade's weak-axis stiffness and mass whose out-of-plane mode is held
+  (:mod:`sim.hotblade`, which says why). The foam block rides the feed slide along world −z
+  (:mod:`sim.hotblade`): joint and actuator named as the config's feed, after the arms' in
+  the config's joint order; its joint angle is the feed *motor's* (rad), its ``qpos`` the
+  slide position (m), :attr:`CellHandles.qpos_scale` converts. The straight rest layout of
+  the blade runs along +x through the middle of the block's footprint; the work table has
+  an opening the block passes through.
 * No contacts are simulated (the planner checks collisions); geoms are for rendering.
 """
 
@@ -44,8 +53,11 @@ from planner.errors import InfeasibleError
 from planner.geometry import Pose
 from planner.motion.kinematics import PlanarArm
 from planner.types import FloatArray
+from sim import hotblade as hb
 from sim import servo as sv
 from sim import wire as wr
+from sim.mjcf import numbers as _f
+from sim.mjcf import quat_z as _quat_z
 
 MM = wr.MM
 PLANE_HEIGHT = 0.08  # m above the table top
@@ -55,6 +67,8 @@ TABLE_HEIGHT = 0.75  # m, floor to table top
 GRIPPER_MASS = 0.05  # kg, a small two-jaw gripper (estimate)
 STEEL_DENSITY = 7850.0  # kg/m³, the blade
 WIRE_NAME = "wire"
+#: Margin (mm) of the table's opening around the block's footprint (hot-blade cell).
+TABLE_OPENING_MARGIN = 20.0
 
 
 @dataclass(frozen=True)
@@ -89,9 +103,13 @@ class ArmHandles:
 
 @dataclass(frozen=True)
 class CellHandles:
-    """Indices of the compiled cell: all arm joints in config order (``joint_names``,
-    ``qpos_adr``, ``dof_adr``, ``actuator_ids``), the arms, ``rest_q`` (rad, the joints'
-    ``ref`` posture) and the wire (None in a blade cell)."""
+    """Indices of the compiled cell: all joints in config order (``joint_names``,
+    ``qpos_adr``, ``dof_adr``, ``actuator_ids``: the arms', then the feed axis's in a
+    hot-blade cell), the arms, ``rest_q`` (rad, config order: the arms' ``ref`` posture, the
+    feed's motor angle at rest), ``qpos_scale`` (the joints' ``qpos`` per radian of joint
+    angle: 1 for the arms' hinges, metres of slide per motor radian for the feed), the wire
+    (the hot blade in a hot-blade cell; None in a blade cell) and the feed axis (None but in
+    a hot-blade cell)."""
 
     joint_names: tuple[str, ...]
     qpos_adr: NDArray[np.int64]
@@ -99,16 +117,10 @@ class CellHandles:
     actuator_ids: NDArray[np.int64]
     arms: tuple[ArmHandles, ...]
     rest_q: FloatArray
+    qpos_scale: FloatArray
     wire: wr.WireHandles | None = None
+    feed: hb.FeedHandles | None = None
     info: dict = field(default_factory=dict)
-
-
-def _f(*values: float) -> str:
-    return " ".join(f"{v:.17g}" for v in values)
-
-
-def _quat_z(angle: float) -> str:
-    return _f(math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
 
 
 def _add_defaults(root: ET.Element, config: CellConfig) -> None:
@@ -127,6 +139,8 @@ def _add_defaults(root: ET.Element, config: CellConfig) -> None:
             "position",
             {"kp": _f(dyn.kp), "forcerange": _f(-dyn.stall_torque, dyn.stall_torque), "inheritrange": "1"},
         )
+        if config.feed is not None and config.feed.servo.model.name == name:
+            hb.add_feed_class(cls, config.feed)
     for cls_name, attrs in {
         "tube": {"type": "capsule", "size": _f(sv.TUBE_OUTER_RADIUS), "material": "aluminium"},
         "servo": {"type": "box", "size": _f(*(0.5 * np.array(sv.SERVO_SIZE))), "material": "servo"},
@@ -157,6 +171,7 @@ def _add_assets(root: ET.Element) -> None:
         "servo": "0.12 0.12 0.14 1",
         "gripper": "0.9 0.45 0.1 1",
         "blade": "0.85 0.2 0.15 1",
+        "foam": "0.55 0.75 0.95 0.35",
     }.items():
         ET.SubElement(asset, "material", {"name": name, "rgba": rgba})
 
@@ -264,9 +279,12 @@ def _add_blade(link: ET.Element, arm: ArmSpec, config: CellConfig) -> None:
     )
 
 
-def _add_table(world: ET.Element) -> None:
+def _add_table(world: ET.Element, opening: tuple[float, float, float, float] | None = None) -> None:
     """The work table: a top of ``TABLE_SIZE`` whose upper face is z = 0 (the config's
-    plane), centred on ``TABLE_CENTRE``, on four legs, standing on a floor."""
+    plane), centred on ``TABLE_CENTRE``, on four legs, standing on a floor. With an
+    ``opening`` (x_min, y_min, x_max, y_max in m, inside the top) the top is four boxes
+    around it: ``table`` (in front, y below the opening), ``table_back``, ``table_left``,
+    ``table_right``."""
     hx, hy, hz = 0.5 * np.array(TABLE_SIZE)
     cx, cy = TABLE_CENTRE
     ET.SubElement(
@@ -282,19 +300,33 @@ def _add_table(world: ET.Element) -> None:
             "conaffinity": "0",
         },
     )
-    ET.SubElement(
-        world,
-        "geom",
-        {
-            "name": "table",
-            "type": "box",
-            "size": _f(hx, hy, hz),
-            "pos": _f(cx, cy, -hz),
-            "material": "table",
-            "contype": "0",
-            "conaffinity": "0",
-        },
-    )
+    x0, y0, x1, y1 = cx - hx, cy - hy, cx + hx, cy + hy
+    if opening is None:
+        pieces = {"table": (x0, y0, x1, y1)}
+    else:
+        ox0, oy0, ox1, oy1 = opening
+        if not (x0 < ox0 < ox1 < x1 and y0 < oy0 < oy1 < y1):
+            raise ValueError(f"the table's opening {opening} m is not inside its top {(x0, y0, x1, y1)}")
+        pieces = {
+            "table": (x0, y0, x1, oy0),
+            "table_back": (x0, oy1, x1, y1),
+            "table_left": (x0, oy0, ox0, oy1),
+            "table_right": (ox1, oy0, x1, oy1),
+        }
+    for name, (a, b, c, d) in pieces.items():
+        ET.SubElement(
+            world,
+            "geom",
+            {
+                "name": name,
+                "type": "box",
+                "size": _f(0.5 * (c - a), 0.5 * (d - b), hz),
+                "pos": _f(0.5 * (a + c), 0.5 * (b + d), -hz),
+                "material": "table",
+                "contype": "0",
+                "conaffinity": "0",
+            },
+        )
     leg = 0.5 * (TABLE_HEIGHT - 2 * hz)
     for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (1, 1), (-1, 1))):
         ET.SubElement(
@@ -312,24 +344,50 @@ def _add_table(world: ET.Element) -> None:
         )
 
 
-def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
-    """Where the wire lies straight in ``qpos0``: its first point (mm, rad) and the arms'
-    joint angles (rad, config order) holding it there.
+def _flex_rod(config: CellConfig) -> wr.FlexRod | None:
+    """The cell's flex: the wire of a wire cell, the hot blade of a hot-blade cell, None in a blade cell."""
+    if config.job_kind == "wire":
+        assert config.wire is not None
+        return wr.wire_rod(config.wire)
+    if config.job_kind == "hotblade":
+        assert config.hotblade is not None
+        return hb.blade_rod(config.hotblade)
+    return None
 
-    The straight wire is centred on the midpoint of the job's start clamps, along their
-    chord, shifted across the chord by up to ± the wire length until both arms reach it
-    within their joint limits. Raises ``InfeasibleError`` if no such layout exists.
+
+def _rest_anchors(config: CellConfig) -> tuple[Pose, Pose]:
+    """Two poses whose chord the straight rest layout follows: the wire job's start clamps; in a
+    hot-blade cell, the ends of the blade laid along +x through the middle of the block's footprint."""
+    if isinstance(config.job, WireJob):
+        return config.job.start
+    assert config.block is not None and config.hotblade is not None
+    x0, y0, x1, y1 = config.block.footprint
+    half = 0.5 * config.hotblade.length
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    return Pose(cx - half, cy, 0.0), Pose(cx + half, cy, 0.0)
+
+
+def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
+    """Where the wire (or hot blade) lies straight in ``qpos0``: its first point (mm, rad) and
+    the arms' joint angles (rad, config order; the arms' joints only) holding it there.
+
+    The straight wire is centred on the midpoint of two anchor poses (the wire job's start
+    clamps; in a hot-blade cell the ends of the blade laid along +x through the middle of the
+    block's footprint), along their chord, shifted across the chord by up to ± the wire length
+    until both arms reach it within their joint limits. Raises ``InfeasibleError`` if no such
+    layout exists.
     """
-    assert config.wire is not None and isinstance(config.job, WireJob)
-    a, b = config.job.start
+    rod = _flex_rod(config)
+    assert rod is not None
+    a, b = _rest_anchors(config)
     mid = 0.5 * (a.xy + b.xy)
     chord = b.xy - a.xy
     heading = math.atan2(chord[1], chord[0]) if np.hypot(*chord) > 0 else a.heading
     t = np.array([math.cos(heading), math.sin(heading)])
     n = np.array([-t[1], t[0]])
-    half = 0.5 * config.wire.length
+    half = 0.5 * rod.length
     arms = [PlanarArm.from_spec(arm) for arm in config.arms]
-    for shift in sorted(np.linspace(-config.wire.length, config.wire.length, 49), key=abs):
+    for shift in sorted(np.linspace(-rod.length, rod.length, 49), key=abs):
         c = mid + shift * n
         (x0, y0), (x1, y1) = c - half * t, c + half * t
         ends = (Pose(x0, y0, heading + TOOL_YAW[0]), Pose(x1, y1, heading + TOOL_YAW[1]))
@@ -339,14 +397,14 @@ def straight_rest(config: CellConfig) -> tuple[Pose, FloatArray]:
             continue
         return Pose(x0, y0, heading), q
     raise InfeasibleError(
-        f"no straight layout of the {config.wire.length:g} mm wire near the start clamps "
+        f"no straight layout of the {rod.length:g} mm wire near the start clamps "
         f"{a} and {b} is reachable by both arms; the wire must be straight in the model's rest state"
     )
 
 
 def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[str, FloatArray, Pose | None]:
     """The cell as MJCF text (before the wire's far edge is moved to its clamp), the rest
-    joint angles (rad) and the wire's straight rest pose (None in a blade cell)."""
+    joint angles (rad, config order) and the wire's straight rest pose (None in a blade cell)."""
     root = ET.Element("mujoco", {"model": config.name})
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
     ET.SubElement(
@@ -377,28 +435,44 @@ def build_mjcf(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
             "specular": "0.1 0.1 0.1",
         },
     )
-    _add_table(world)
+    opening = None
+    if config.block is not None:
+        x0, y0, x1, y1 = config.block.footprint
+        m = TABLE_OPENING_MARGIN
+        opening = ((x0 - m) * MM, (y0 - m) * MM, (x1 + m) * MM, (y1 + m) * MM)
+    _add_table(world, opening)
     ET.SubElement(world, "camera", {"name": "top", "pos": _f(0.05, -0.05, 1.1), "quat": "1 0 0 0", "fovy": "55"})
+    rod = _flex_rod(config)
     rest_pose: Pose | None = None
-    if config.job_kind == "wire":
+    if rod is not None:
         rest_pose, rest_q = straight_rest(config)
     else:
-        rest_q = np.zeros(len(config.joints))
+        rest_q = np.zeros(sum(arm.dof for arm in config.arms))
     col = 0
     for k, arm in enumerate(config.arms):
         link = _add_arm(world, arm, rest_q[col : col + arm.dof])
         col += arm.dof
-        if config.job_kind == "wire":
+        if rod is not None:
             _add_gripper(link, arm, TOOL_YAW[k])
         else:
             _add_blade(link, arm, config)
-    if config.job_kind == "wire":
-        assert config.wire is not None and rest_pose is not None
-        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
-        wr.add_flexcomp(world, WIRE_NAME, config.wire, mesh, rest_pose, PLANE_HEIGHT, options.wire_damping)
+    if rod is not None:
+        assert rest_pose is not None
+        mesh = wr.WireMesh(rod.length, options.wire_edges, options.wire_end_fraction)
+        wr.add_flexcomp(world, WIRE_NAME, rod, mesh, rest_pose, PLANE_HEIGHT, options.wire_damping)
+    if config.feed is not None:
+        assert config.block is not None
+        hb.add_block(world, config.feed, config.block, PLANE_HEIGHT)
+        rest_feed = float(np.clip(0.0, config.feed.lower, config.feed.upper))
+        rest_q = np.append(rest_q, config.feed.to_motor(rest_feed))
     actuator = ET.SubElement(root, "actuator")
-    for joint in config.joints:
-        ET.SubElement(actuator, "position", {"name": joint.name, "joint": joint.name, "class": joint.servo.model.name})
+    for arm in config.arms:
+        for joint in arm.joints:
+            ET.SubElement(
+                actuator, "position", {"name": joint.name, "joint": joint.name, "class": joint.servo.model.name}
+            )
+    if config.feed is not None:
+        hb.add_feed_actuator(actuator, config.feed)
     return ET.tostring(root, encoding="unicode"), rest_q, rest_pose
 
 
@@ -406,11 +480,16 @@ def build_spec(config: CellConfig, options: SimOptions = SimOptions()) -> tuple[
     """The edited spec of the cell (ready to compile) and the rest joint angles (rad)."""
     xml, rest_q, _ = build_mjcf(config, options)
     spec = mujoco.MjSpec.from_string(xml)
-    if config.job_kind == "wire":
-        assert config.wire is not None
-        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
+    mesh = _mesh(config, options)
+    if mesh is not None:
         wr.clamp_ends(spec, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp", f"{config.arms[1].name}_clamp")
     return spec, rest_q
+
+
+def _mesh(config: CellConfig, options: SimOptions) -> wr.WireMesh | None:
+    """The mesh of the cell's flex (None in a blade cell)."""
+    rod = _flex_rod(config)
+    return None if rod is None else wr.WireMesh(rod.length, options.wire_edges, options.wire_end_fraction)
 
 
 def build_model(
@@ -435,40 +514,54 @@ def build_model(
                 tool_site=model.site(f"{arm.name}_tool").id,
             )
         )
+    mesh = _mesh(config, options)
     wire = None
-    if config.job_kind == "wire":
-        assert config.wire is not None
-        mesh = wr.WireMesh(config.wire.length, options.wire_edges, options.wire_end_fraction)
+    if mesh is not None:
         wire = wr.wire_handles(model, WIRE_NAME, mesh, f"{config.arms[0].name}_clamp", f"{config.arms[1].name}_clamp")
+    names = tuple(n for a in arms for n in a.joint_names)
+    qpos_adr = [int(i) for a in arms for i in a.qpos_adr]
+    dof_adr = [int(i) for a in arms for i in a.dof_adr]
+    actuator_ids = [int(i) for a in arms for i in a.actuator_ids]
+    scale = [1.0] * len(names)
+    feed = None
+    if config.feed is not None:
+        feed = hb.feed_handles(model, config.feed)
+        names += (config.feed.name,)
+        qpos_adr.append(feed.qpos_adr)
+        dof_adr.append(feed.dof_adr)
+        actuator_ids.append(feed.actuator_id)
+        scale.append(feed.metres_per_rad)
     handles = CellHandles(
-        joint_names=tuple(n for a in arms for n in a.joint_names),
-        qpos_adr=np.concatenate([a.qpos_adr for a in arms]),
-        dof_adr=np.concatenate([a.dof_adr for a in arms]),
-        actuator_ids=np.concatenate([a.actuator_ids for a in arms]),
+        joint_names=names,
+        qpos_adr=np.array(qpos_adr),
+        dof_adr=np.array(dof_adr),
+        actuator_ids=np.array(actuator_ids),
         arms=tuple(arms),
         rest_q=rest_q,
+        qpos_scale=np.array(scale),
         wire=wire,
+        feed=feed,
     )
-    data.ctrl[handles.actuator_ids] = rest_q
-    mujoco.mj_forward(model, data)
+    set_joint_positions(model, data, handles, rest_q)
     return model, data, handles
 
 
 def set_joint_positions(model: mujoco.MjModel, data: mujoco.MjData, handles: CellHandles, q: FloatArray) -> None:
-    """Put the arms at ``q`` (rad, config joint order) at rest, with the actuator targets
-    there, and run ``mj_forward``. The wire's free vertices are not moved."""
+    """Put the joints at ``q`` (rad, config joint order; the feed's in motor radians) at rest,
+    with the actuator targets there, and run ``mj_forward``. The wire's free vertices are not
+    moved."""
     q = np.asarray(q, dtype=float)
     if q.shape != (len(handles.joint_names),) or not np.all(np.isfinite(q)):
         raise ValueError(f"q must be {len(handles.joint_names)} finite joint angles (rad), got {q!r}")
-    data.qpos[handles.qpos_adr] = q
+    data.qpos[handles.qpos_adr] = q * handles.qpos_scale
     data.qvel[handles.dof_adr] = 0.0
     data.ctrl[handles.actuator_ids] = q
     mujoco.mj_forward(model, data)
 
 
 def joint_positions(data: mujoco.MjData, handles: CellHandles) -> FloatArray:
-    """The arms' joint angles (rad, config joint order)."""
-    return data.qpos[handles.qpos_adr].copy()
+    """The joint angles (rad, config joint order; the feed's in motor radians)."""
+    return np.asarray(data.qpos[handles.qpos_adr] / handles.qpos_scale)
 
 
 def tool_pose(data: mujoco.MjData, handles: CellHandles, arm: int = 0) -> Pose:
@@ -480,7 +573,7 @@ def tool_pose(data: mujoco.MjData, handles: CellHandles, arm: int = 0) -> Pose:
 
 
 def clamp_pose(data: mujoco.MjData, handles: CellHandles, end: int) -> Pose:
-    """The wire's end pose held by clamp ``end`` (0: first, 1: second), mm and rad."""
+    """The wire's (or hot blade's) end pose held by clamp ``end`` (0: first, 1: second), mm and rad."""
     if handles.wire is None:
         raise ValueError("this cell has no wire")
     body = handles.wire.clamp_bodies[end]

@@ -10,10 +10,13 @@ from planner.types import FloatArray
 
 @dataclass(frozen=True)
 class SimSample:
-    """The simulated cell after one advance: time (s), joint angles (rad, config order),
-    tool pose of every arm (mm, rad), the wire's points (mm, (edges + 1, 2)) and their arc
-    lengths along the unstretched wire (mm, (edges + 1,)), and the wire's end poses held by
-    the two clamps (mm, rad; heading = wire tangent); the wire fields are None in a blade cell."""
+    """The simulated cell after one advance: time (s), joint angles (rad, config order: the
+    arms', then in a hot-blade cell the feed's in motor radians), tool pose of every arm (mm,
+    rad), the wire's points (mm, (edges + 1, 2), world x-y) and their arc lengths along the
+    unstretched wire (mm, (edges + 1,)), and the wire's end poses held by the two clamps (mm,
+    rad; heading = wire tangent); the wire fields are None in a blade cell. In a hot-blade
+    cell the "wire" is the hot blade and ``feed_mm`` the slide position f (mm: the cutting
+    plane meets the block at block-frame z = f; None in the other cells)."""
 
     t: float
     q: FloatArray
@@ -21,3 +24,4 @@ class SimSample:
     wire: FloatArray | None = None
     wire_s: FloatArray | None = None
     clamps: tuple[Pose, Pose] | None = None
+    feed_mm: float | None = None

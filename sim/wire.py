@@ -6,6 +6,13 @@ returns positions — the planner's unit):
 * A ``flexcomp type="direct" dim="1"`` of ``edges`` capsules with ``<elasticity young=E>``
   (discrete elastic rod: bending energy ``E I |κb − κb₀|² / (ℓ₀ + ℓ₁)`` per interior vertex,
   ``I = π r⁴/4`` from the flex radius) and ``<edge equality="true">`` (inextensible edges).
+  What the flex needs of a rod is a :class:`FlexRod` (length, radius, E, mass):
+  :func:`wire_rod` for a round wire; a rod of another section gives the flex the radius of
+  the same ``I`` (the hot blade: :func:`sim.hotblade.blade_rod`).
+* **Mass.** MuJoCo gives every vertex of a flexcomp the same mass, ``mass / (edges + 1)``;
+  the clamped vertices' share is lost. The flex's ``mass`` is therefore set so that every
+  vertex carries the mass of one interior edge, ``μ h`` (``μ`` the rod's mass per length):
+  the lumped mass of a free vertex, whose two edges are interior edges.
 * **Clamping.** A flexcomp pins points only to its parent body. The wire is declared in
   the world body with its first two and last two points pinned; after parsing, the flex's
   vertex bodies of points 0, 1 are moved to the first clamp body and of points n−1, n to
@@ -104,6 +111,35 @@ class WireMesh:
 
 
 @dataclass(frozen=True)
+class FlexRod:
+    """The elastic rod a flexcomp models: ``length`` (mm), ``radius`` (mm) of the flex, whose
+    ``π r⁴/4`` is the rod's second moment of area about its bending axis, Young's modulus
+    ``youngs_modulus`` (MPa = N/mm²) and ``mass`` (kg)."""
+
+    length: float
+    radius: float
+    youngs_modulus: float
+    mass: float
+
+    def __post_init__(self) -> None:
+        for name in ("length", "radius", "youngs_modulus", "mass"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"rod {name} must be positive and finite, got {value!r}")
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI (N·mm²) of the flex: ``E π r⁴/4``."""
+        return self.youngs_modulus * math.pi * self.radius**4 / 4.0
+
+
+def wire_rod(wire: WireSpec) -> FlexRod:
+    """The round wire of ``wire`` as a flex rod (its own radius; mass ``ρ π r² L``)."""
+    mass = wire.density * math.pi * (wire.radius * MM) ** 2 * wire.length * MM
+    return FlexRod(length=wire.length, radius=wire.radius, youngs_modulus=wire.youngs_modulus, mass=mass)
+
+
+@dataclass(frozen=True)
 class WireHandles:
     """Indices of the compiled wire: flex ``flex_id`` with ``nvert`` vertices from
     ``vert_adr``; free vertex i (2 ≤ i ≤ n−2) has its x, y slides at ``qpos_adr[i-2]`` and
@@ -123,22 +159,25 @@ class WireHandles:
 def add_flexcomp(
     parent: ET.Element,
     name: str,
-    wire: WireSpec,
+    rod: FlexRod,
     mesh: WireMesh,
     rest: Pose,
     height: float,
     damping: float = DEFAULT_WIRE_DAMPING,
 ) -> ET.Element:
-    """Append the wire's ``flexcomp`` to the MJCF body element ``parent`` (the world body).
+    """Append the rod's ``flexcomp`` to the MJCF body element ``parent`` (the world body).
 
-    The wire is laid straight from ``rest`` (mm, rad) along its heading at ``height`` (m);
-    its end points are pinned here and moved to the clamps by :func:`clamp_ends`.
+    The rod is laid straight from ``rest`` (mm, rad) along its heading at ``height`` (m);
+    its end points are pinned here and moved to the clamps by :func:`clamp_ends`. Every
+    vertex gets the mass ``μ h`` of an interior edge (see the module docstring).
     """
+    if not math.isclose(rod.length, mesh.length, rel_tol=1e-12):
+        raise ValueError(f"the rod is {rod.length!r} mm long, its mesh {mesh.length!r} mm")
     s = mesh.s * MM
     c, sn = math.cos(rest.heading), math.sin(rest.heading)
     pts = np.column_stack([rest.x * MM + c * s, rest.y * MM + sn * s, np.full_like(s, height)])
     n = mesh.edges
-    mass = wire.density * math.pi * (wire.radius * MM) ** 2 * wire.length * MM
+    mass = rod.mass * mesh.interior_edge / rod.length * (n + 1)
     fc = ET.SubElement(
         parent,
         "flexcomp",
@@ -149,7 +188,7 @@ def add_flexcomp(
             "dof": "2d",
             "point": " ".join(f"{v:.12g}" for v in pts.ravel()),
             "element": " ".join(f"{i} {i + 1}" for i in range(n)),
-            "radius": f"{wire.radius * MM:.12g}",
+            "radius": f"{rod.radius * MM:.12g}",
             "mass": f"{mass:.12g}",
             "rgba": "0.75 0.75 0.8 1",
         },
@@ -158,7 +197,7 @@ def add_flexcomp(
     ET.SubElement(
         fc,
         "elasticity",
-        {"young": f"{wire.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}", "damping": f"{damping:g}"},
+        {"young": f"{rod.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}", "damping": f"{damping:g}"},
     )
     ET.SubElement(fc, "pin", {"id": f"0 1 {n - 1} {n}"})
     ET.SubElement(fc, "contact", {"contype": "0", "conaffinity": "0", "selfcollide": "none"})
@@ -305,7 +344,7 @@ def _pose_quat(heading: float) -> FloatArray:
 
 
 def build_clamped_wire(
-    wire: WireSpec,
+    wire: WireSpec | FlexRod,
     start: Pose,
     end: Pose,
     *,
@@ -313,14 +352,15 @@ def build_clamped_wire(
     end_fraction: float = DEFAULT_END_FRACTION,
     timestep: float = DEFAULT_TIMESTEP,
 ) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
-    """A wire between two fixed clamps at ``start`` and ``end`` (mm, rad), for checking the
-    simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
+    """A wire (or any :class:`FlexRod`) between two fixed clamps at ``start`` and ``end`` (mm,
+    rad), for checking the simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
     straight and the clamps are then moved to their poses. The returned data has the
     clamps in place and the free vertices on :func:`hermite_shape` (not yet settled).
     MuJoCo supports mocap clamps of an elastic rod only without elastic damping, so the rod
     here is undamped; the ``discrete`` integrator's own dissipation settles it.
     """
-    mesh = WireMesh(wire.length, edges, end_fraction)
+    rod = wire if isinstance(wire, FlexRod) else wire_rod(wire)
+    mesh = WireMesh(rod.length, edges, end_fraction)
     root = ET.Element("mujoco", {"model": "clamped_wire"})
     ET.SubElement(
         root,
@@ -334,8 +374,8 @@ def build_clamped_wire(
     )
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "body", {"name": "clamp_a", "mocap": "true"})
-    ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{wire.length * MM:.12g} 0 0"})
-    add_flexcomp(world, "wire", wire, mesh, Pose(0.0, 0.0, 0.0), 0.0, damping=0.0)
+    ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{rod.length * MM:.12g} 0 0"})
+    add_flexcomp(world, "wire", rod, mesh, Pose(0.0, 0.0, 0.0), 0.0, damping=0.0)
     spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
     clamp_ends(spec, "wire", mesh, "clamp_a", "clamp_b")
     model = spec.compile()
@@ -345,5 +385,5 @@ def build_clamped_wire(
         mocap = model.body_mocapid[body]
         data.mocap_pos[mocap] = (pose.x * MM, pose.y * MM, 0.0)
         data.mocap_quat[mocap] = _pose_quat(pose.heading)
-    set_wire_shape(model, data, handles, hermite_shape(start, end, wire.length, mesh.s))
+    set_wire_shape(model, data, handles, hermite_shape(start, end, rod.length, mesh.s))
     return model, data, handles

@@ -56,11 +56,12 @@ def test_every_config_compiles_and_steps_without_warnings(path):
     assert model.geom("table").type == mujoco.mjtGeom.mjGEOM_BOX
     for arm in config.arms:
         assert f"{arm.name}_link{arm.dof}" in names
-        if config.job_kind == "wire":
+        if config.job_kind in ("wire", "hotblade"):
             assert {f"{arm.name}_gripper", f"{arm.name}_clamp"} <= names
         else:
             assert f"{arm.name}_blade" in names
-    assert (model.nflex == 1) == (config.job_kind == "wire")
+    assert (model.nflex == 1) == (config.job_kind in ("wire", "hotblade"))
+    assert ("block" in names) == (config.job_kind == "hotblade")
 
 
 @pytest.mark.parametrize("tool", [None, Pose(12.0, -5.0, 0.4)], ids=["no tool offset", "tool offset"])
