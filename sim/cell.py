@@ -73,9 +73,9 @@ TABLE_OPENING_MARGIN = 20.0
 
 @dataclass(frozen=True)
 class SimOptions:
-    """How the cell is simulated: ``timestep`` (s, see :data:`sim.wire.DEFAULT_TIMESTEP`), wire
-    discretisation (``wire_edges``,
-    ``wire_end_fraction``, see :class:`sim.wire.WireMesh`) and ``wire_damping`` (s)."""
+    """How the cell is simulated: ``timestep`` (s, see :data:`sim.wire.DEFAULT_TIMESTEP`), the
+    discretisation of the wire (or hot blade: ``wire_edges``, ``wire_end_fraction``, see
+    :class:`sim.wire.WireMesh`) and its ``wire_damping`` (s)."""
 
     timestep: float = wr.DEFAULT_TIMESTEP
     wire_edges: int = wr.DEFAULT_EDGES
