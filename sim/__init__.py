@@ -4,7 +4,7 @@
 * :mod:`sim.wire` — the wire as a 1D flexcomp clamped to two bodies; its centreline;
   a fixture with two fixed clamps; settling; deviation from a curve.
 * :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.motion.servo_dynamics`
-  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs.wire._compensation`.
+  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs._compensation`.
 * :mod:`sim.render` — optional offscreen video.
 * :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run (each job
   compares them with its plan: ``planner.jobs.wire._evaluate``, ``planner.jobs.blade._evaluate``).

@@ -2,7 +2,7 @@
 what the jobs' evaluations report about them.
 
 Wire job (configs/wire_cell.toml). The plan streams servo commands that make up for the
-servos' give under the wire's end loads and their ramp lag (planner.jobs.wire._compensation); the
+servos' give under the wire's end loads and their ramp lag (planner.jobs._compensation); the
 simulated wire is compared with two references at every planned step (planner.jobs.wire._evaluate,
 equal-arc-length distance):
 
@@ -37,7 +37,7 @@ from planner.jobs.blade import _evaluate as blade_ev
 from planner.jobs.blade import plan_blade
 from planner.jobs.wire import _evaluate as wire_ev
 from planner.jobs.wire import plan_wire
-from planner.jobs.wire._compensation import held_equilibrium
+from planner.jobs._compensation import held_equilibrium
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 

@@ -1,4 +1,4 @@
-"""planner.motion.servo_dynamics / planner.jobs.wire_plan._compensation: the servo numbers from datasheet arithmetic
+"""planner.motion.servo_dynamics / planner.jobs._compensation: the servo numbers from datasheet arithmetic
 done here, and the wire plan's servo commands checked against an independent statics.
 
 The statics: a position servo is a spring kp towards its goal, and the wire is conservative,
@@ -22,7 +22,7 @@ from planner.config import builtin_config_dir, load_config
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
 from planner.jobs import wire
-from planner.jobs.wire import _compensation as wc
+from planner.jobs import _compensation as wc
 from planner.motion.kinematics import PlanarArm
 from planner.motion.servo_dynamics import servo_dynamics
 from planner.motion.trajectory import JointTrajectory

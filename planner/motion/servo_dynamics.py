@@ -14,7 +14,7 @@ towards its goal with a viscous back-EMF damping:
 * on a ramp of speed ``v`` it trails by ``b v / kp``, i.e. by the time ``b / kp``
   (the steady error of ``kp (q_goal − q) = b q̇``; the inertia adds no steady error).
 
-:mod:`planner.jobs.wire._compensation` uses these to command the wire job; :mod:`sim.servo`
+:mod:`planner.jobs._compensation` uses these to command the wire job; :mod:`sim.servo`
 builds the MuJoCo actuators from the same numbers.
 
 The data-sheet values come from the servo catalogue, :mod:`planner.servos`.

@@ -38,7 +38,7 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
     steps, method, max bending strain against the yield strain, smallest stability margin
     (GNB's μL²/EI, > 0 stable), largest elastic energy (N·mm) and the servo compensation
-    (:mod:`planner.jobs.wire._compensation`): on or off, the largest command correction
+    (:mod:`planner.jobs._compensation`): on or off, the largest command correction
     ``servo_correction_max_deg`` and the commands' lead ``servo_lead_ms``."""
     traj = plan.trajectory
     wire = plan.config.wire

@@ -5,7 +5,7 @@ GNB equilibrium (:func:`planner.gnb.solve`, warm-started by continuation) verifi
 free of crossings and of snap-through jumps, with both tool poses reachable on a continuous elbow
 branch. When the straight interpolation of the gripper poses fails, it searches the chart of the
 wire's base costates (:mod:`planner.rod`). The joint path (with ``compensate_servo_load``, beside it
-the servo commands of :mod:`planner.jobs.wire._compensation`) is time-parametrised as one path by
+the servo commands of :mod:`planner.jobs._compensation`) is time-parametrised as one path by
 :func:`planner.motion.timing.parametrize`.
 
 Conventions: a wire pose is the clamp position and the wire's tangent there, pointing from the left
@@ -30,17 +30,15 @@ from planner.config import CellConfig, WireJob, WireSpec
 from planner.errors import ConfigError, ConvergenceError, InfeasibleError
 from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
-from planner.jobs.wire import _compensation
+from planner.jobs import _compensation, _motion
 from planner.jobs.wire._reach import check_reach
 from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
-from planner.motion import timing
 from planner.motion.kinematics import PlanarArm, UnreachableError
-from planner.motion.trajectory import JointTrajectory
 from planner.progress import Progress
 from planner.rod import RodShapes, costates_from_shape, integrate
 from planner.types import FloatArray
 
-__all__ = ["costate_search", "follow", "interpolate_poses", "plan_wire", "step_times"]
+__all__ = ["costate_search", "follow", "interpolate_poses", "plan_wire"]
 
 
 #: Largest sample displacement between consecutive steps, as a fraction of the length,
@@ -501,10 +499,10 @@ def _assemble(
     attempts: tuple[str, ...],
 ) -> WirePlan:
     """Steps and the trajectory to stream: with ``compensate_servo_load`` the commands are
-    ``q − τ_ext/kp`` (:mod:`planner.jobs.wire._compensation`), time-parametrised together with the
+    ``q − τ_ext/kp`` (:mod:`planner.jobs._compensation`), time-parametrised together with the
     joint path the arms will follow (both within the joint limits, all four grippers —
     commanded and real — within ``max_gripper_speed``), and lead the arms by
-    :func:`~planner.jobs.wire._compensation.command_lead`; the steps' ``time`` is when the arms
+    :func:`~planner.jobs._compensation.command_lead`; the steps' ``time`` is when the arms
     pass them."""
     job = config.job
     assert isinstance(job, WireJob)
@@ -515,9 +513,9 @@ def _assemble(
         path = np.hstack([command, q])
     else:
         command, lead, path = q, 0.0, q
-    both = _parametrize(config, cell, path)
-    times = step_times(both, path) + lead
-    traj = _compensation.hold_at_end(_columns(both, len(joints), tuple(j.name for j in joints)), lead)
+    both = _motion.parametrize(joints, cell.arms, path, rate_hz=job.rate_hz, max_gripper_speed=job.max_gripper_speed)
+    times = _motion.waypoint_times(both, path) + lead
+    traj = _compensation.hold_at_end(_motion.columns(both, len(joints), tuple(j.name for j in joints)), lead)
     steps = tuple(
         WireStep(
             index=k,
@@ -546,55 +544,3 @@ def _assemble(
         attempts=attempts,
         info={"EI": cell.EI, "length": cell.wire.length, "servo_compensation": servo},
     )
-
-
-def _parametrize(config: CellConfig, cell: _Cell, path: FloatArray) -> JointTrajectory:
-    """Time-parametrise ``path`` (N, 6 m): m joint paths of both arms side by side (the
-    commands, then where the arms will be), each within the joint limits and, with
-    ``max_gripper_speed``, each gripper of each within the cap."""
-    job = config.job
-    assert isinstance(job, WireJob)
-    joints = config.joints
-    copies = path.shape[1] // len(joints)
-    split = np.cumsum([0] + [a.dof for a in cell.arms] * copies)
-    arms = cell.arms * copies
-
-    def fastest_gripper(qq: FloatArray, qd: FloatArray) -> FloatArray:
-        """The fastest gripper (mm/s)."""
-        return np.max(
-            [arm.tool_speed(qq[:, a:b], qd[:, a:b]) for arm, a, b in zip(arms, split[:-1], split[1:])], axis=0
-        )
-
-    gripper_speed = None if job.max_gripper_speed is None else fastest_gripper
-
-    def per_joint(values: Sequence[float]) -> FloatArray:
-        return np.tile(np.asarray(values, dtype=float), copies)
-
-    return timing.parametrize(
-        path,
-        per_joint([j.max_velocity for j in joints]),
-        per_joint([j.max_acceleration for j in joints]),
-        rate_hz=job.rate_hz,
-        joint_names=tuple(j.name if c == 0 else f"{j.name} (arm)" for c in range(copies) for j in joints),
-        qmin=per_joint([j.lower for j in joints]),
-        qmax=per_joint([j.upper for j in joints]),
-        tool_speed=job.max_gripper_speed,
-        tool_speed_of=gripper_speed,
-    )
-
-
-def _columns(traj: JointTrajectory, dof: int, names: tuple[str, ...]) -> JointTrajectory:
-    """The first ``dof`` joint columns of ``traj``, named ``names`` (per-joint info sliced)."""
-    info = {k: (v[:dof] if isinstance(v, list) and len(v) == traj.dof else v) for k, v in traj.info.items()}
-    return JointTrajectory(traj.t, traj.q[:, :dof], traj.qd[:, :dof], traj.qdd[:, :dof], names, traj.rate_hz, info)
-
-
-def step_times(traj: JointTrajectory, q: FloatArray) -> FloatArray:
-    """Time (s) at which the trajectory passes each waypoint of the joint path ``q`` (N, dof).
-
-    :func:`planner.motion.timing.parametrize` follows the spline through the waypoints at the
-    cumulative joint-space distance ``path_s``; its ``info["path_s"]`` gives the path
-    parameter of every sample, which is interpolated in time.
-    """
-    s_way = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
-    return np.interp(s_way, np.asarray(traj.info["path_s"]), traj.t)
