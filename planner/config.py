@@ -309,7 +309,7 @@ class WireJob:
     motion keeps the servos' dynamic lag and the wire's inertia out of the shape.
     ``compensate_servo_load`` (default true): stream joint commands that make the servos,
     springs under the wire's end loads and lagging a ramp, hold the planned joint angles
-    (:mod:`planner.jobs.wire._compensation`); false streams the planned joint angles themselves."""
+    (:mod:`planner.jobs._compensation`); false streams the planned joint angles themselves."""
 
     start: tuple[Pose, Pose]
     goal: tuple[Pose, Pose]
@@ -848,14 +848,14 @@ def _design_path(t: _Table, source: str) -> Path:
 
 
 def _stations(t: _Table, block: BlockSpec) -> tuple[tuple[float, tuple[tuple[float, float], ...]], ...]:
-    """``[[job.station]]`` tables: ``feed`` (mm, increasing, within the block) and ``points``
-    (at least two [x, y], mm, block frame)."""
-    out = []
+    """``[[job.station]]`` tables: ``feed`` (mm, increasing, the first at 0 and the last at the
+    block's depth) and ``points`` (at least two [x, y], mm, block frame)."""
+    out: list[tuple[float, tuple[tuple[float, float], ...]]] = []
     for st in t.tables("station"):
         st.reject_unknown({"feed", "points"})
         feed = st.number("feed", low=0.0, high=block.size[2])
         if out and not feed > out[-1][0]:
-            raise st.error("feed", f"must be greater than the previous station's feed ({out[-1][0]:g} mm), got {feed:g}")
+            raise st.error("feed", f"must exceed the previous station's feed ({out[-1][0]:g} mm), got {feed:g}")
         raw = st.raw("points")
         if not isinstance(raw, list) or len(raw) < 2:
             raise st.error("points", f"must be at least two [x, y] points, got {show(raw, 80)}")
@@ -864,6 +864,12 @@ def _stations(t: _Table, block: BlockSpec) -> tuple[tuple[float, tuple[tuple[flo
         out.append((feed, points))
     if len(out) < 2:
         raise t.error("station", f"needs at least two stations along the feed, got {len(out)}")
+    if out[0][0] != 0.0 or out[-1][0] != block.size[2]:
+        raise t.error(
+            "station",
+            f"the stations must span the block, from feed 0 to its depth {block.size[2]:g} mm; "
+            f"they span {out[0][0]:g} to {out[-1][0]:g} mm",
+        )
     return tuple(out)
 
 

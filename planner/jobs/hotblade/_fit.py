@@ -408,7 +408,7 @@ def _station_fit(
             f"{station}: the blade reaches {min(margins):.4g} mm beyond the target's "
             f"{'start' if margins[0] < margins[1] else 'end'}, less than the clearance {clearance:g} mm"
         )
-    s_in, s_out = _crossings(w, footprint, station)
+    s_in, s_out = crossings_of(w, footprint, station)
     jump = math.nan
     if previous is not None:
         px, py, _, _ = previous.shape.at(w.s)
@@ -444,7 +444,7 @@ def _station_fit(
     )
 
 
-def _crossings(w: GNBResult, footprint: Footprint, station: str) -> tuple[float, float]:
+def crossings_of(w: GNBResult, footprint: Footprint, station: str) -> tuple[float, float]:
     """Arc lengths where the blade first enters and last leaves the footprint; its ends must be outside."""
     sd = footprint.signed_distance(w.points)
     if sd[0] <= 0 or sd[-1] <= 0:
@@ -579,4 +579,4 @@ def fit_stations(
     return fits
 
 
-__all__ = ["DEFAULT_CLEARANCE", "Footprint", "StationFit", "fit_station", "fit_stations"]
+__all__ = ["DEFAULT_CLEARANCE", "Footprint", "StationFit", "crossings_of", "fit_station", "fit_stations"]
