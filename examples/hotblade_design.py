@@ -27,7 +27,12 @@ OUT = Path(__file__).resolve().parent.parent / "planner" / "configs" / "hotblade
 def design_height(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """The design's y (mm) at block-frame x and z (mm), the formula of the module docstring."""
     u, v = np.asarray(x) / 200.0, np.asarray(z) / 200.0
-    return 28.0 + (24.0 - 10.0 * v) * np.sin(np.pi * u) + 8.0 * v * (2 * u - 1) + 2.0 * np.sin(np.pi * v) * np.sin(2 * np.pi * u)
+    return (
+        28.0
+        + (24.0 - 10.0 * v) * np.sin(np.pi * u)
+        + 8.0 * v * (2 * u - 1)
+        + 2.0 * np.sin(np.pi * v) * np.sin(2 * np.pi * u)
+    )
 
 
 def design_mesh(step: float = 4.0) -> trimesh.Trimesh:

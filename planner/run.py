@@ -319,6 +319,7 @@ def _stream_and_report(
         job = jobs.job_for(config)
         errs = job.errors(job_plan, samples)
         shape = job.evaluation(job_plan, samples, errs)
+        files += job.write_evaluation(job_plan, samples, stage)
         files.append(stage.final(plot_sim_vs_plan(config, job_plan, samples, errs, stage.path / "sim_vs_plan.png")))
     elif samples:
         notes.append(f"no comparison with the plan: the stream ended early ({log.ended})")
@@ -363,7 +364,7 @@ def format_summary(s: dict[str, Any]) -> str:
             f"p99 {st['jitter_p99_ms']:.3f} ms"
         )
     errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
-    compensated = s["plan"].get("wire", {}).get("servo_compensation")
+    compensated = s["plan"].get(s["plan"]["job"], {}).get("servo_compensation")
     lines.append(
         f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
         f"{errs}"

@@ -21,7 +21,7 @@ from planner.progress import Progress, as_callback
 
 
 def plan(config: CellConfig, progress: bool | Progress | None = False) -> Any:
-    """Plan the job of ``config``; returns its plan (a ``WirePlan`` or ``BladePlan``).
+    """Plan the job of ``config``; returns its plan (a ``WirePlan``, ``BladePlan`` or ``HotBladePlan``).
 
     ``progress``: ``True`` prints progress on stderr, a callable ``(stage, fraction)`` gets it.
     Raises ``InfeasibleError`` (unreachable, unstable, over-strained, ...) before anything

@@ -62,6 +62,9 @@ class Job(Protocol):
     def evaluation(self, plan: Any, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
         """Flat JSON-ready statistics of ``errs`` (and what else the job compares)."""
 
+    def write_evaluation(self, plan: Any, samples: Sequence[SimSample], stage: Staging) -> list[Path]:
+        """Files of the simulated run the job writes into the run's folder ``stage`` (final paths)."""
+
     def plot_evaluation(
         self, plan: Any, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, errors: Axes
     ) -> None:

@@ -10,10 +10,11 @@ from planner.config import CellConfig
 from planner.errors import ConfigError
 from planner.jobs._protocol import Job
 from planner.jobs.blade import BLADE
+from planner.jobs.hotblade import HOTBLADE
 from planner.jobs.wire import WIRE
 
 #: Every job, by kind.
-JOBS: dict[str, Job] = {job.kind: job for job in (WIRE, BLADE)}
+JOBS: dict[str, Job] = {job.kind: job for job in (WIRE, BLADE, HOTBLADE)}
 
 
 def job_of_kind(kind: str) -> Job:

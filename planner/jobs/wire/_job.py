@@ -45,6 +45,9 @@ class WireJobType:
     def evaluation(self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray]) -> dict[str, Any]:
         return _evaluate.evaluation(plan, samples, errs)
 
+    def write_evaluation(self, plan: WirePlan, samples: Sequence[SimSample], stage: Staging) -> list[Path]:
+        return []
+
     def plot_evaluation(
         self, plan: WirePlan, samples: Sequence[SimSample], errs: dict[str, FloatArray], geometry: Axes, errors: Axes
     ) -> None:
