@@ -12,8 +12,9 @@ and, at stations every ``feed_step`` mm through the block:
    each station warm-started from the previous ones, stable, elastic, ends outside the block).
 3. **Joint path.** Both arms' inverse kinematics on the elbow branches whose links stay off the
    blade, off each other and outside the block's footprint, and the feed axis (motor rad);
-   ``approach`` mm of feed before and after the block, with the blade held at the first and last
-   station's shape there.
+   ``approach`` mm of feed before and after the block, along which the joints continue the
+   first and last stations' motion in a straight line (so the path enters and leaves the block
+   without turning), the blade there checked like the stations'.
 4. **The cut between stations.** The joints follow the spline through their waypoints
    (:func:`planner.motion.timing.path_spline`, the path the trajectory follows), so the blade
    between two stations is GNB between the grippers' poses there (forward kinematics), warm
@@ -272,6 +273,44 @@ def _between(
     return out
 
 
+def _extended(
+    cell: _Cell, q_end: FloatArray, f_end: FloatArray, feeds: FloatArray, near: GNBResult, names: Sequence[str]
+) -> tuple[FloatArray, list[GNBResult]]:
+    """The joints at the approach (or exit) ``feeds``: the tangent of the joint path at the
+    first (last) station continued in a straight line to each feed, so the path runs through the
+    block's face without a kink (a waypoint held still, or a chord, would make the path's spline
+    ring into the first stations' cut). ``q_end`` (3, 7): the waypoints of the three stations
+    nearest the face at ``f_end`` (equally spaced, the face first); the tangent is their
+    one-sided second-order difference. The blade there is GNB on the branch of the station
+    ``near``, from the nearest station outward, checked like the stations' (joint limits,
+    stable, elastic, no collision). Returns the waypoints (len(feeds), 7) and the blades."""
+    if not len(feeds):
+        return np.zeros((0, q_end.shape[1])), []
+    if len(q_end) < 3:
+        slope = (q_end[1] - q_end[0]) / (f_end[1] - f_end[0])
+    else:
+        slope = (-3.0 * q_end[0] + 4.0 * q_end[1] - q_end[2]) / (f_end[2] - f_end[0])
+    q = q_end[0] + (feeds - f_end[0])[:, None] * slope
+    q[:, -1] = cell.feed.to_motor(feeds)
+    lower = np.array([j.lower for j in cell.config.joints])
+    upper = np.array([j.upper for j in cell.config.joints])
+    order = np.argsort(np.abs(feeds - f_end[0]))  # from the block outward
+    shapes: list[GNBResult | None] = [None] * len(feeds)
+    for k in order:
+        bad = np.flatnonzero((q[k] < lower) | (q[k] > upper))
+        if len(bad):
+            j = cell.config.joints[int(bad[0])]
+            raise InfeasibleError(f"{names[k]}: joint {j.name!r} leaves its limits continuing the stations' motion")
+        near = _held(cell, *_gripper_poses(cell, q[k]), near, names[k])
+        shapes[k] = near
+    held = [w for w in shapes if w is not None]
+    arm = cell.arms[0].dof
+    hit = _collision(cell, q[:, :arm], q[:, arm : arm + cell.arms[1].dof], held)
+    if hit is not None:
+        raise InfeasibleError(f"{names[hit[0]]}: {hit[1]}")
+    return q, held
+
+
 def _ranges(indices: Sequence[int]) -> str:
     """Indices as ranges: "3, 7–12"."""
     groups: list[list[int]] = []
@@ -331,14 +370,18 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     say("joint path", 0.0)
     before, after = _approach_feeds(cell)
     shapes = [f.shape for f in fits]
-    all_feeds = np.concatenate([before, feeds, after])
-    held = [shapes[0]] * len(before) + shapes + [shapes[-1]] * len(after)
     names = (
         [f"the approach (feed {f:g} mm)" for f in before]
         + [f"station {k} (feed {f:g} mm)" for k, f in enumerate(feeds)]
         + [f"the exit (feed {f:g} mm)" for f in after]
     )
-    q = joint_path(cell, held, all_feeds, names)
+    q_cut = joint_path(cell, shapes, feeds, names[len(before) : len(before) + len(feeds)])
+    q_in, held_in = _extended(cell, q_cut[:3], feeds[:3], before, shapes[0], names[: len(before)])
+    q_out, held_out = _extended(
+        cell, q_cut[::-1][:3], feeds[::-1][:3], after, shapes[-1], names[len(before) + len(feeds) :]
+    )
+    q = np.vstack([q_in, q_cut, q_out])
+    held = held_in + shapes + held_out
     arm_dof = sum(a.dof for a in cell.arms)
     joints = config.joints
     command = q.copy()
