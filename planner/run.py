@@ -90,6 +90,12 @@ def _relative_to(path: Path, folder: Path) -> Path | None:
 
 #: The ``port`` that starts the built-in servo emulator instead of opening a serial port.
 EMULATOR_PORT = "emulator"
+#: Reply allowance (ms per packet) on the emulated bus. The emulator answers from a thread of
+#: this process, so a reply waits until the scheduler runs that thread: on a loaded machine
+#: (2 cores, other jobs) that took over 200 ms in a row, which the allowance of a serial port
+#: (:func:`drivers.dynamixel.port_latency_ms`: 22 ms on a pseudo-terminal) counts as three
+#: failed cycles. The emulator never loses a reply, so the wait costs nothing but a late cycle.
+EMULATOR_TIMEOUT_MS = 250.0
 
 
 @dataclass
@@ -112,11 +118,17 @@ def _connect(config: CellConfig, port: str | None) -> _ServoBus:
     """The Dynamixel driver of ``config`` on ``port``, connected: the port is open and every
     configured servo answered a ping with its model (DriverError otherwise); nothing written.
     ``port`` :data:`EMULATOR_PORT` starts the built-in emulator of the config's servos
-    (:func:`drivers.emulator.emulator_for`) and connects to it."""
+    (:func:`drivers.emulator.emulator_for`) and connects to it, waiting up to
+    :data:`EMULATOR_TIMEOUT_MS` for each reply."""
     emu = servo_emulator.emulator_for(config).start() if port == EMULATOR_PORT else None
     try:
         name = "dynamixel" if emu is None else "dynamixel (emulator)"
-        bus = _ServoBus(DynamixelDriver.from_config(config, port if emu is None else emu.port, name=name), emu)
+        driver = (
+            DynamixelDriver.from_config(config, port, name=name)
+            if emu is None
+            else DynamixelDriver.from_config(config, emu.port, name=name, timeout_ms=EMULATOR_TIMEOUT_MS)
+        )
+        bus = _ServoBus(driver, emu)
     except BaseException:
         if emu is not None:
             emu.close()

@@ -76,3 +76,22 @@ def test_approach_move_joins_at_rest_within_scaled_limits():
     vmax = np.array([j.max_velocity for j in config.joints]) * run_mod.APPROACH_SCALE
     assert np.all(v <= vmax * (1 + 1e-6))
     assert run_mod.with_approach(traj, traj.q[0], config.joints) is traj
+
+
+@pytest.mark.emulator
+def test_the_emulated_bus_waits_for_replies_the_scheduler_delays(tmp_path):
+    # The emulator answers from a thread of this process; on a loaded machine that thread can
+    # wait for the CPU for hundreds of milliseconds. A 240 ms stall (one reply that late, the
+    # emulator answering nothing meanwhile) is three failed cycles on a serial port's allowance
+    # (22 ms a packet on a pseudo-terminal, 3 tries a cycle), not on the emulated bus.
+    config = load_config(builtin_config_dir() / "blade_cell.toml")
+    bus = run_mod._connect(config, run_mod.EMULATOR_PORT)
+    try:
+        assert bus.emulator is not None and bus.driver.timeout_ms == run_mod.EMULATOR_TIMEOUT_MS
+        bus.driver.open()
+        bus.emulator.inject(bus.driver.ids[0], "late", count=1, delay=0.24)
+        for _ in range(4):
+            q = bus.driver.read()
+        assert q.shape == (len(config.joints),) and np.all(np.isfinite(q))
+    finally:
+        bus.close()
