@@ -189,3 +189,23 @@ def test_the_design_must_be_a_mesh_file_or_stations_spanning_the_block(tmp_path)
     short = "".join(f"[[job.station]]\nfeed = {f}\npoints = [[0.0, 30.0], [200.0, 30.0]]\n" for f in (0.0, 5.0))
     with pytest.raises(ConfigError, match=r"\[job.station\] the stations must span the block"):
         load_config_text(hc.cell_text(None, extra_job=short), "cell.toml")
+
+
+@pytest.mark.emulator
+@pytest.mark.slow
+def test_run_streams_seven_servos_to_the_emulator(cuttable, tmp_path, capsys):
+    config, _ = cuttable
+    cell = tmp_path / "cell.toml"
+    cell.write_text(hc.cell_text(config.job.design, depth=DEPTH))
+    out = tmp_path / "run"
+    assert main(["run", str(cell), "--driver", "dynamixel", "--port", "emulator", "--out", str(out), "--json"]) == 0
+    facts = json.loads(capsys.readouterr().out)
+    stream = facts["stream"]
+    assert stream["ended"] == "completed" and set(stream["max_tracking_error_rad"]) == {j.name for j in config.joints}
+    assert facts["plan"]["max_deviation_mm"] <= 1e-3 and (out / "cut_surface.stl").is_file()
+    log = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
+    feed = config.feed
+    # the feed servo (extended position mode) took the block from before its face to past its far side
+    column = (out / "log.csv").read_text().splitlines()[0].split(",").index("meas_feed")
+    measured = feed.to_slide(log[:, column])
+    assert measured.min() < 0.0 and measured.max() > DEPTH
