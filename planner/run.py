@@ -90,6 +90,12 @@ def _relative_to(path: Path, folder: Path) -> Path | None:
 
 #: The ``port`` that starts the built-in servo emulator instead of opening a serial port.
 EMULATOR_PORT = "emulator"
+#: Reply allowance (ms per packet) on the emulated bus. The emulator answers from a thread of
+#: this process, so a reply waits until the scheduler runs that thread: on a loaded machine
+#: (2 cores, other jobs) that took over 200 ms in a row, which the allowance of a serial port
+#: (:func:`drivers.dynamixel.port_latency_ms`: 22 ms on a pseudo-terminal) counts as three
+#: failed cycles. The emulator never loses a reply, so the wait costs nothing but a late cycle.
+EMULATOR_TIMEOUT_MS = 250.0
 
 
 @dataclass
@@ -112,11 +118,17 @@ def _connect(config: CellConfig, port: str | None) -> _ServoBus:
     """The Dynamixel driver of ``config`` on ``port``, connected: the port is open and every
     configured servo answered a ping with its model (DriverError otherwise); nothing written.
     ``port`` :data:`EMULATOR_PORT` starts the built-in emulator of the config's servos
-    (:func:`drivers.emulator.emulator_for`) and connects to it."""
+    (:func:`drivers.emulator.emulator_for`) and connects to it, waiting up to
+    :data:`EMULATOR_TIMEOUT_MS` for each reply."""
     emu = servo_emulator.emulator_for(config).start() if port == EMULATOR_PORT else None
     try:
         name = "dynamixel" if emu is None else "dynamixel (emulator)"
-        bus = _ServoBus(DynamixelDriver.from_config(config, port if emu is None else emu.port, name=name), emu)
+        driver = (
+            DynamixelDriver.from_config(config, port, name=name)
+            if emu is None
+            else DynamixelDriver.from_config(config, emu.port, name=name, timeout_ms=EMULATOR_TIMEOUT_MS)
+        )
+        bus = _ServoBus(driver, emu)
     except BaseException:
         if emu is not None:
             emu.close()
@@ -319,6 +331,7 @@ def _stream_and_report(
         job = jobs.job_for(config)
         errs = job.errors(job_plan, samples)
         shape = job.evaluation(job_plan, samples, errs)
+        files += job.write_evaluation(job_plan, samples, stage)
         files.append(stage.final(plot_sim_vs_plan(config, job_plan, samples, errs, stage.path / "sim_vs_plan.png")))
     elif samples:
         notes.append(f"no comparison with the plan: the stream ended early ({log.ended})")
@@ -363,7 +376,7 @@ def format_summary(s: dict[str, Any]) -> str:
             f"p99 {st['jitter_p99_ms']:.3f} ms"
         )
     errs = ", ".join(f"{k} {math.degrees(v):.3f}" for k, v in st["max_tracking_error_rad"].items())
-    compensated = s["plan"].get("wire", {}).get("servo_compensation")
+    compensated = s["plan"].get(s["plan"]["job"], {}).get("servo_compensation")
     lines.append(
         f"  max |commanded − measured| (deg{', includes the intended servo-load correction' if compensated else ''}): "
         f"{errs}"

@@ -7,7 +7,7 @@
   out-of-plane mode held), the foam block on the feed slide and its servo.
 * :mod:`sim.mjcf` — number formatting for the MJCF text.
 * :mod:`sim.servo` — the MuJoCo side of the servos (armature) on top of :mod:`planner.motion.servo_dynamics`
-  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs.wire._compensation`.
+  (datasheet gains); the servo-load compensation of the commands is in :mod:`planner.jobs._compensation`.
 * :mod:`sim.render` — optional offscreen video.
 * :mod:`sim.sample` — :class:`~sim.sample.SimSample`, one recorded state of a run (each job
   compares them with its plan: ``planner.jobs.wire._evaluate``, ``planner.jobs.blade._evaluate``).
