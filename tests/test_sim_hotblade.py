@@ -6,7 +6,7 @@
 * Blade: settled between the two grippers it is the GNB elastica (planner.gnb.solve) between the
   clamp poses the arms come to rest at (EI = E w t³/12, the shipped blade); the end loads it puts
   on the servos are the GNB's end wrench through the arms' Jacobians
-  (planner.jobs.wire._compensation.wire_joint_torques); every vertex stays in the cutting plane.
+  (planner.jobs._compensation.wire_joint_torques); every vertex stays in the cutting plane.
 * Feed: the block's frame meets the cutting plane at z = f for slide position f; the feed servo
   trails a ramp by ``b v / kp`` (a position servo with back-EMF damping b; inertia adds no steady
   error) less the block's weight over the stiffness.
@@ -28,7 +28,7 @@ from planner import gnb
 from planner.clamps import tool_pose, wire_pose
 from planner.config import load_config
 from planner.geometry import Curve, Pose
-from planner.jobs.wire._compensation import wire_joint_torques
+from planner.jobs._compensation import wire_joint_torques
 from planner.jobs.wire._evaluate import wire_distance
 from planner.motion.kinematics import PlanarArm
 from planner.motion.trajectory import JointTrajectory
