@@ -108,7 +108,8 @@ def point_arg(text: str) -> tuple[float, float, float | None]:
 
 
 def _config_path(text: str) -> Path:
-    """A config path as given, or the name of a built-in cell (``wire_cell``, ``blade_cell.toml``)."""
+    """A config path as given, or the name of a built-in cell (``wire_cell``, ``blade_cell.toml``,
+    ``hotblade_cell``)."""
     from planner.config import builtin_config_dir
 
     path = Path(text)

@@ -945,7 +945,8 @@ def load_config_text(text: str, source: str = "<string>") -> CellConfig:
 
 
 def builtin_config_dir() -> Path:
-    """The folder of the example cells shipped with wireplan (``wire_cell.toml``, ``blade_cell.toml``).
+    """The folder of the example cells shipped with wireplan (``wire_cell.toml``, ``blade_cell.toml``,
+    ``hotblade_cell.toml`` with its design mesh ``hotblade_design.stl``).
 
     They are package data (``planner/configs``, found through :mod:`importlib.resources`), so
     they are there in a wheel install as in a checkout, whose ``configs/`` links to them.

@@ -20,10 +20,12 @@ SETUPTOOLS = PYPROJECT["tool"]["setuptools"]
 def test_builtin_configs_are_package_data_found_through_importlib_resources() -> None:
     folder = resources.files("planner").joinpath("configs")
     names = sorted(entry.name for entry in folder.iterdir() if entry.name.endswith(".toml"))
-    assert names == ["blade_cell.toml", "wire_cell.toml"]
+    assert names == ["blade_cell.toml", "hotblade_cell.toml", "wire_cell.toml"]
     assert Path(str(folder)) == builtin_config_dir()
-    for name, job in (("wire_cell", "wire"), ("blade_cell", "blade")):
+    for name, job in (("wire_cell", "wire"), ("blade_cell", "blade"), ("hotblade_cell", "hotblade")):
         assert load_config(builtin_config_dir() / f"{name}.toml").job_kind == job
+    # the hot-blade cell's design mesh is package data too, next to its config
+    assert folder.joinpath("hotblade_design.stl").is_file()
 
 
 def test_checkout_configs_folder_is_the_package_data_not_a_copy() -> None:
