@@ -257,18 +257,20 @@ def test_transient_fault_is_retried_within_the_cycle(fault, kw):
 
 
 @pytest.mark.parametrize(
-    "fault, kw, result, blamed",
+    "fault, kw, servo, result, blamed",
     [
-        ("silent", {}, COMM_RX_TIMEOUT, {4}),
-        ("drop", {"count": 1000}, COMM_RX_TIMEOUT, {4}),
-        ("corrupt_crc", {"count": 1000}, COMM_RX_CORRUPT, {4}),
-        # a servo answering late holds up the replies queued behind it on the bus (in the
-        # emulator as on a real half-duplex bus), so servos 5 and 6 time out as well
-        ("late", {"count": 1000, "delay": 0.1}, COMM_RX_TIMEOUT, {4, 5, 6}),
+        ("silent", {}, 4, COMM_RX_TIMEOUT, {4}),
+        ("drop", {"count": 1000}, 4, COMM_RX_TIMEOUT, {4}),
+        ("corrupt_crc", {"count": 1000}, 4, COMM_RX_CORRUPT, {4}),
+        # the last servo on the bus, late by more than the cycle's three 40 ms tries: no reply
+        # arrives within the cycle. (A servo answering late also holds up the replies queued
+        # behind it, as on a real half-duplex bus: those timeouts use up the cycle's budget, and
+        # whether its third try still fits depends on the machine's timing.)
+        ("late", {"count": 1000, "delay": 0.3}, 6, COMM_RX_TIMEOUT, {6}),
     ],
 )
-def test_persistent_fault_aborts_within_one_cycle(fault, kw, result, blamed):
-    emu, drv, log, exc = run_with_fault(fault, at=5, servo=4, **kw)
+def test_persistent_fault_aborts_within_one_cycle(fault, kw, servo, result, blamed):
+    emu, drv, log, exc = run_with_fault(fault, at=5, servo=servo, **kw)
     assert isinstance(exc, DriverError)
     assert exc.servo_id in blamed and exc.address == 132 and exc.result == result
     assert f"servo {exc.servo_id} ({NAMES[exc.servo_id - 1]}) failed 3 consecutive reads" in str(exc)
