@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from planner.config import CellConfig
+from planner.geometry import Curve
 from planner.motion.limits import Limits, joint_limits
 from planner.motion.trajectory import JointTrajectory
 from planner.outputs import writing
@@ -30,6 +31,19 @@ def write_csv(path: Path, header: Sequence[str], data: FloatArray) -> Path:
     with writing(path):
         np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
     return path
+
+
+def shape_rows(keyed: Sequence[tuple[Sequence[float], Curve]]) -> FloatArray:
+    """Rows (keys…, s, x, y, heading, curvature) of every sample of every keyed curve: a table of
+    shapes, one block of rows per curve, its keys (e.g. step and time) repeated on each row."""
+    return np.vstack(
+        [
+            np.column_stack(
+                [np.tile(np.asarray(keys, dtype=float), (len(c.s), 1)), c.s, c.x, c.y, c.heading, c.curvature]
+            )
+            for keys, c in keyed
+        ]
+    )
 
 
 def trajectory_limits(traj: JointTrajectory, config: CellConfig) -> Limits:

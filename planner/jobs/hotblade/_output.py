@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.jobs._output import joint_peaks, trajectory_limits, write_csv
+from planner.jobs._output import joint_peaks, shape_rows, trajectory_limits, write_csv
 from planner.jobs.hotblade._plots import plot_plan
 from planner.jobs.hotblade._surface import write_stl
 from planner.jobs.hotblade._types import HotBladePlan
@@ -141,22 +141,7 @@ def stations_table(plan: HotBladePlan) -> tuple[list[str], FloatArray]:
 
 def shapes_table(plan: HotBladePlan) -> FloatArray:
     """Rows (station, feed, s, x, y, heading, curvature) of every station's blade."""
-    return np.vstack(
-        [
-            np.column_stack(
-                [
-                    np.full(len(st.shape.s), st.index),
-                    np.full(len(st.shape.s), st.feed),
-                    st.shape.s,
-                    st.shape.x,
-                    st.shape.y,
-                    st.shape.heading,
-                    st.shape.curvature,
-                ]
-            )
-            for st in plan.stations
-        ]
-    )
+    return shape_rows([((st.index, st.feed), st.shape) for st in plan.stations])
 
 
 def sections_table(plan: HotBladePlan) -> FloatArray:

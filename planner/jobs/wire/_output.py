@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.jobs._output import joint_peaks, trajectory_limits, write_csv
+from planner.jobs._output import joint_peaks, shape_rows, trajectory_limits, write_csv
 from planner.jobs.wire._plots import plot_plan
 from planner.jobs.wire._types import WirePlan
 from planner.outputs import Staging, staged
@@ -75,21 +75,7 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
 
 def shapes_table(plan: WirePlan) -> FloatArray:
     """Rows (step, time_s, s, x, y, heading, curvature) of every step's wire shape (mm, rad, 1/mm)."""
-    rows = [
-        np.column_stack(
-            [
-                np.full(len(st.shape.s), st.index),
-                np.full(len(st.shape.s), st.time),
-                st.shape.s,
-                st.shape.x,
-                st.shape.y,
-                st.shape.heading,
-                st.shape.curvature,
-            ]
-        )
-        for st in plan.steps
-    ]
-    return np.vstack(rows)
+    return shape_rows([((st.index, st.time), st.shape) for st in plan.steps])
 
 
 def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
