@@ -6,7 +6,8 @@ holds a build of it for this source, numba version and CPU; then it loads in mil
 So the first solve after an install (or an upgrade of numba, or an edit of a kernel's
 module) compiles - about 10 s for the GNB kernels on a 2-core machine - and every later
 process loads the cache (the CBS kernels, :data:`CBS_MODULES`, compile in about as long, the
-chart integrator of :mod:`planner.rod`, :data:`ROD_MODULES`, in about 5 s).
+chart integrator of :mod:`planner.rod`, :data:`ROD_MODULES`, in about 5 s, the hot blade's
+point-triangle kernel, :data:`HOTBLADE_MODULES`, in about 3 s).
 :func:`compiling` reports that pause as a progress stage.
 """
 
@@ -42,6 +43,9 @@ CBS_MODULES = (
 )
 #: The modules whose kernels a chart integration (:func:`planner.rod.integrate`) runs.
 ROD_MODULES = ("planner.rod._costate_chart",)
+#: The modules whose kernels the hot-blade job's deviation of the cut from the design
+#: (:func:`planner.jobs.hotblade._surface.deviation`) runs.
+HOTBLADE_MODULES = ("planner.jobs.hotblade._closest",)
 #: The progress stage reported while kernels compile.
 STAGE = "compiling kernels, once per install"
 

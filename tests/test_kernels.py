@@ -77,6 +77,12 @@ print(" ".join(sorted({{name for name, module in list(sys.modules.items()) if na
             "CBS_MODULES",
         ),
         ("rod", "rod.integrate(Pose(0.0, 0.0, 0.0), [1.0, -2.0, 3.0], 100.0)", "ROD_MODULES"),
+        (
+            "jobs",
+            "import trimesh; from planner.jobs.hotblade._surface import surface_distance; "
+            "surface_distance(trimesh.creation.box(), [[0.0, 0.0, 2.0]])",
+            "HOTBLADE_MODULES",
+        ),
     ],
 )
 def test_module_lists_name_every_module_whose_kernels_a_solve_compiles(module: str, call: str, listed: str) -> None:

@@ -15,15 +15,16 @@ section is cut (HB conventions: at feed f the cutting plane meets the block at z
 * :func:`deviation` measures the distance from the cut surface to the design mesh at its vertices
   and edge midpoints: the maximum over all of them, where it is, and the RMS
   over the surface's area by the edge-midpoint rule (exact for a squared distance that is quadratic
-  on each face; ``δ`` everywhere gives RMS = δ).
+  on each face; ``δ`` everywhere gives RMS = δ). The midpoints start from the candidate triangles of
+  an end of their edge (no k-d tree query of their own where that provably suffices).
 * :func:`write_stl` and :func:`plot_deviation` write the mesh and the figure of the deviation.
 
 The point-to-mesh distance (:func:`surface_distance`) is exact: the nearest point of the nearest
-triangle (``trimesh.triangles.closest_point``, the point-triangle step of
-``trimesh.proximity.closest_point``), with the candidate triangles taken from a k-d tree of their
+triangle (Ericson's point-triangle step, as ``trimesh.triangles.closest_point``, compiled:
+:mod:`planner.jobs.hotblade._closest`), with the candidate triangles taken from a k-d tree of their
 centroids (scipy) and a bound proving no other is closer, instead of the R-tree trimesh would need
-(the ``rtree`` package). About 8 point-triangle pairs a point (1 µs each) while the distances are
-below the triangles' size; the cost grows with (distance / triangle size)² beyond.
+(the ``rtree`` package). About 8 point-triangle pairs a point (tens of ns each) while the distances
+are below the triangles' size; the cost grows with (distance / triangle size)² beyond.
 """
 
 from __future__ import annotations
@@ -44,19 +45,17 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 from trimesh.exchange.stl import export_stl
-from trimesh.triangles import closest_point
 
 from planner import validate
 from planner.errors import InputError, InputTypeError, OutputError
 from planner.geometry import MAX_SAMPLES, Curve
+from planner.jobs.hotblade._closest import lower_distances
 from planner.outputs import check_output_file, writing
 from planner.plots import check_figure_path, save_figure
 from planner.types import FloatArray, IndexArray
 
 #: Nearest centroids searched per point, round by round, until no other triangle can be closer.
 _ROUNDS = (8, 32, 128)
-#: Point-triangle pairs computed at once (bounds the memory of a distance query, ~0.5 kB a pair).
-_CHUNK = 200_000
 
 
 def _polyline(name: str, section: Curve | ArrayLike) -> FloatArray:
@@ -164,46 +163,69 @@ def surface_distance(design: trimesh.Trimesh, points: ArrayLike) -> tuple[FloatA
     (r the largest centroid-to-vertex distance of the mesh): a point whose best distance is at most
     that is done.
     """
-    design = check_mesh("design", design)
+    search = _Search(check_mesh("design", design))
     p = validate.array("points", points, shape=(None, 3))
-    tri = np.asarray(design.triangles, dtype=np.float64)
-    centroid = tri.mean(axis=1)
-    reach = float(np.linalg.norm(tri - centroid[:, None, :], axis=2).max())
-    tree = cKDTree(centroid)
-    best = np.full(len(p), np.inf)
-    near = np.zeros((len(p), 3))
-    todo, done_k = np.arange(len(p)), 0
-    for k in _ROUNDS:
-        k = min(k, len(tri))
-        far, idx = tree.query(p[todo], k=k)
-        idx = np.asarray(idx, dtype=np.intp).reshape(len(todo), k)[:, done_k:]
-        far = np.asarray(far, dtype=np.float64).reshape(len(todo), k)[:, -1]
-        for rows in np.array_split(np.arange(len(todo)), max(1, idx.size // _CHUNK)):
-            _lower(tri, p, todo[rows], idx[rows], best, near)
-        if k == len(tri):
-            return best, near
-        todo, done_k = todo[far - reach < best[todo]], k
-        if not todo.size:
-            return best, near
-    # the last few: every triangle that may be closer, point by point
-    for i, faces in zip(todo.tolist(), tree.query_ball_point(p[todo], best[todo] + reach)):
-        _lower(tri, p, np.array([i]), np.asarray(faces, dtype=np.intp)[None, :], best, near)
+    best, near = np.full(len(p), np.inf), np.zeros((len(p), 3))
+    search.run(p, np.arange(len(p)), best, near)
     return best, near
 
 
-def _lower(
-    tri: FloatArray, p: FloatArray, owners: IndexArray, faces: IndexArray, best: FloatArray, near: FloatArray
-) -> None:
-    """Lower ``best[i]`` (setting ``near[i]``) to the distance from p[i] to its triangles ``faces`` (a row
-    per owner i) where one is closer."""
-    m = faces.shape[1]
-    q = closest_point(tri[faces.ravel()], np.repeat(p[owners], m, axis=0)).reshape(len(owners), m, 3)
-    d = np.linalg.norm(q - p[owners][:, None, :], axis=2)
-    j = np.argmin(d, axis=1)
-    rows = np.arange(len(owners))
-    closer = d[rows, j] < best[owners]
-    best[owners[closer]] = d[rows, j][closer]
-    near[owners[closer]] = q[rows, j][closer]
+class _Search:
+    """The nearest-triangle search of :func:`surface_distance` over one mesh: its triangles (F, 3, 3),
+    the k-d tree of their centroids and the largest centroid-to-vertex distance ``reach``."""
+
+    def __init__(self, mesh: trimesh.Trimesh):
+        self.tri = np.ascontiguousarray(mesh.triangles, dtype=np.float64)
+        centroid = self.tri.mean(axis=1)
+        self.reach = float(np.linalg.norm(self.tri - centroid[:, None, :], axis=2).max())
+        self.tree = cKDTree(centroid)
+
+    def run(self, p: FloatArray, todo: IndexArray, best: FloatArray, near: FloatArray) -> tuple[IndexArray, FloatArray]:
+        """Lower ``best`` and ``near`` at the points ``p[todo]`` to their exact distance and nearest point
+        (see :func:`surface_distance`). Returns the first round's candidates (len(todo), k) and the k-th
+        centroid's distance (len(todo),): every triangle not among those candidates has its centroid
+        at least that far from the point."""
+        if not len(todo):
+            return np.zeros((0, 0), dtype=np.intp), np.zeros(0)
+        first: tuple[IndexArray, FloatArray] | None = None
+        for k in _ROUNDS:
+            k = min(k, len(self.tri))
+            far, idx = self.tree.query(p[todo], k=k)
+            idx = np.asarray(idx, dtype=np.intp).reshape(len(todo), k)
+            far = np.asarray(far, dtype=np.float64).reshape(len(todo), k)[:, -1]
+            if first is None:
+                first = (idx, far)
+            lower_distances(self.tri, p, todo, np.arange(len(todo))[:, None], idx, best, near)
+            if k == len(self.tri):
+                return first
+            todo = todo[far - self.reach < best[todo]]
+            if not todo.size:
+                return first
+        # the last few: every triangle that may be closer
+        balls = self.tree.query_ball_point(p[todo], best[todo] + self.reach)
+        faces = np.full((len(todo), max(len(b) for b in balls)), -1, dtype=np.intp)
+        for row, ball in zip(faces, balls):
+            row[: len(ball)] = ball
+        lower_distances(self.tri, p, todo, np.arange(len(todo))[:, None], faces, best, near)
+        assert first is not None
+        return first
+
+
+def _vertices_and_midpoints(search: _Search, points: FloatArray, edges: IndexArray) -> FloatArray:
+    """Distances from ``points`` to the mesh: the vertices (the first N rows), then the midpoints of
+    the ``edges`` (E, 2) between them (the last E rows). The vertices are searched; a midpoint m of
+    the edge (u, v) first takes the candidates of u: a triangle not among them has its centroid at
+    least D_u (u's k-th centroid distance) from u, so at least D_u − |m − u| from m, and is at least
+    D_u − |m − u| − r away (r the search's reach), proving m done where its best distance is at most
+    that; the others are searched."""
+    nv = len(points) - len(edges)
+    best, near = np.full(len(points), np.inf), np.zeros((len(points), 3))
+    idx, far = search.run(points, np.arange(nv), best, near)
+    mids = np.arange(nv, len(points))
+    lower_distances(search.tri, points, mids, edges[:, :1], idx, best, near)
+    half = 0.5 * np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    search.run(points, mids[far[edges[:, 0]] - half - search.reach < best[mids]], best, near)
+    return best
 
 
 @dataclass(frozen=True)
@@ -227,7 +249,7 @@ def deviation(cut: trimesh.Trimesh, design: trimesh.Trimesh) -> Deviation:
     vertices = np.asarray(cut.vertices, dtype=np.float64)
     edges = np.asarray(cut.edges_unique, dtype=np.intp)
     points = np.concatenate([vertices, vertices[edges].mean(axis=1)])
-    d, _ = surface_distance(design, points)
+    d = _vertices_and_midpoints(_Search(check_mesh("design", design)), points, edges)
     nv = len(vertices)
     at_edges = d[nv:][np.asarray(cut.faces_unique_edges, dtype=np.intp)]  # (F, 3)
     area = np.asarray(cut.area_faces, dtype=np.float64)
