@@ -7,7 +7,7 @@ So the first solve after an install (or an upgrade of numba, or an edit of a ker
 module) compiles - about 10 s for the GNB kernels on a 2-core machine - and every later
 process loads the cache (the CBS kernels, :data:`CBS_MODULES`, compile in about as long, the
 chart integrator of :mod:`planner.rod`, :data:`ROD_MODULES`, in about 5 s, the hot blade's
-point-triangle kernel, :data:`HOTBLADE_MODULES`, in about 3 s).
+curves and point-triangle distances, :data:`HOTBLADE_MODULES`, in about 5 s).
 :func:`compiling` reports that pause as a progress stage.
 """
 
@@ -43,9 +43,9 @@ CBS_MODULES = (
 )
 #: The modules whose kernels a chart integration (:func:`planner.rod.integrate`) runs.
 ROD_MODULES = ("planner.rod._costate_chart",)
-#: The modules whose kernels the hot-blade job's deviation of the cut from the design
-#: (:func:`planner.jobs.hotblade._surface.deviation`) runs.
-HOTBLADE_MODULES = ("planner.jobs.hotblade._closest",)
+#: The modules whose kernels the hot-blade job runs beside GNB's and the chart's: the blade fit's
+#: curves and foot points, the deviation of the cut from the design.
+HOTBLADE_MODULES = ("planner.jobs.hotblade._hermite", "planner.jobs.hotblade._closest")
 #: The progress stage reported while kernels compile.
 STAGE = "compiling kernels, once per install"
 

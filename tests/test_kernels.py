@@ -79,8 +79,10 @@ print(" ".join(sorted({{name for name, module in list(sys.modules.items()) if na
         ("rod", "rod.integrate(Pose(0.0, 0.0, 0.0), [1.0, -2.0, 3.0], 100.0)", "ROD_MODULES"),
         (
             "jobs",
-            "import trimesh; from planner.jobs.hotblade._surface import surface_distance; "
-            "surface_distance(trimesh.creation.box(), [[0.0, 0.0, 2.0]])",
+            "import numpy as np, trimesh; from planner.jobs.hotblade import _fit, _surface; "
+            "_surface.surface_distance(trimesh.creation.box(), [[0.0, 0.0, 2.0]]); "
+            "c = _fit._Hermite(np.arange(3.0), np.eye(3)[:, :2], np.ones((3, 2))); c(np.zeros(2), 2); "
+            "c.feet(np.zeros((2, 2)))",
             "HOTBLADE_MODULES",
         ),
     ],

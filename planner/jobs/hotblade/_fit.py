@@ -71,12 +71,12 @@ from typing import Any
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 from scipy.optimize import OptimizeResult, brentq, least_squares
-from scipy.spatial import cKDTree
 
 from planner import validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import GNBResult
+from planner.jobs.hotblade._hermite import foot_points, hermite
 from planner.progress import Progress, as_callback
 from planner.rod import RodShapes, integrate, place, resolve
 from planner.types import FloatArray
@@ -169,44 +169,25 @@ class StationFit:
 
 class _Hermite:
     """The piecewise cubic Hermite interpolant of ``values`` with ``slopes`` (d/ds) at the
-    increasing ``knots`` (values and slopes (N, ...)), in power form per interval."""
+    increasing ``knots`` (values and slopes (N, ...)): :mod:`planner.jobs.hotblade._hermite`."""
 
     def __init__(self, knots: FloatArray, values: FloatArray, slopes: FloatArray):
-        h = np.diff(knots).reshape((-1,) + (1,) * (values.ndim - 1))
-        v0, v1, t0, t1 = values[:-1], values[1:], h * slopes[:-1], h * slopes[1:]
-        self.knots, self.h = knots, h
-        self.coeffs = (v0, t0, 3.0 * (v1 - v0) - 2.0 * t0 - t1, 2.0 * (v0 - v1) + t0 + t1)
+        self.knots, self.shape = np.ascontiguousarray(knots, dtype=np.float64), values.shape[1:]
+        self.values = np.ascontiguousarray(values, dtype=np.float64).reshape(len(knots), -1)
+        self.slopes = np.ascontiguousarray(slopes, dtype=np.float64).reshape(len(knots), -1)
 
     def __call__(self, s: FloatArray, order: int) -> list[FloatArray]:
         """The interpolant and its first ``order`` derivatives in s, at ``s`` (M,)."""
-        i = np.clip(np.searchsorted(self.knots, s, side="right") - 1, 0, len(self.knots) - 2)
-        h = self.h[i]
-        u = (s - self.knots[i]).reshape(h.shape) / h
-        c0, c1, c2, c3 = (c[i] for c in self.coeffs)
-        out = [c0 + u * (c1 + u * (c2 + u * c3))]
-        if order >= 1:
-            out.append((c1 + u * (2.0 * c2 + 3.0 * u * c3)) / h)
-        if order >= 2:
-            out.append((2.0 * c2 + 6.0 * u * c3) / (h * h))
-        return out
+        out = hermite(self.knots, self.values, self.slopes, np.ascontiguousarray(s, dtype=np.float64), order)
+        return [v.reshape((len(s),) + self.shape) for v in out]
 
-
-def _foot_points(curve: _Hermite, points: FloatArray, goal: FloatArray) -> FloatArray:
-    """Arc lengths of the foot points of ``goal`` (M, 2) on the Hermite ``curve`` through
-    ``points`` (at its knots): Newton on B'(s)·(B(s) − t) = 0 from the nearest knot (within
-    half a knot spacing of the foot point: in Newton's quadratic range), kept on the curve."""
-    knots = curve.knots
-    s = knots[cKDTree(points).query(goal)[1]]
-    tol = FOOT_TOL * (knots[-1] - knots[0])
-    for _ in range(FOOT_NEWTON):
-        q, q1, q2 = curve(s, 2)
-        r = q - goal
-        slope = np.einsum("ij,ij->i", q2, r) + np.einsum("ij,ij->i", q1, q1)
-        step = np.einsum("ij,ij->i", q1, r) / np.maximum(slope, 0.5)
-        s = np.clip(s - step, knots[0], knots[-1])
-        if np.max(np.abs(step)) < tol:
-            break
-    return s
+    def feet(self, goal: FloatArray) -> FloatArray:
+        """Arc lengths of the foot points of ``goal`` (M, 2) on this planar curve (values the
+        points, slopes the unit tangents): Newton on B'(s)·(B(s) − t) = 0 from the nearest knot
+        (within half a knot spacing of the foot point: in Newton's quadratic range), kept on the
+        curve (:func:`~planner.jobs.hotblade._hermite.foot_points`)."""
+        tol = FOOT_TOL * (self.knots[-1] - self.knots[0])
+        return foot_points(self.knots, self.values, self.slopes, np.ascontiguousarray(goal), tol, FOOT_NEWTON)
 
 
 def _tangents(heading: FloatArray) -> FloatArray:
@@ -216,7 +197,7 @@ def _tangents(heading: FloatArray) -> FloatArray:
 def _deviations(shape: Curve, goal: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Distances (M,) from ``goal`` (M, 2) to ``shape`` and the arc lengths of the foot points."""
     curve = _Hermite(shape.s, shape.points, _tangents(shape.heading))
-    s = _foot_points(curve, shape.points, goal)
+    s = curve.feet(goal)
     return np.hypot(*(curve(s, 0)[0] - goal).T), s
 
 
@@ -231,7 +212,7 @@ def _model(p: FloatArray, length: float, goal: FloatArray) -> tuple[FloatArray, 
     d_curve = _Hermite(
         knots, chart.jacobian[:, :2, :], np.column_stack([-sn, c])[:, :, None] * chart.jacobian[:, None, 2, :]
     )
-    s = _foot_points(curve, chart.points, goal)
+    s = curve.feet(goal)
     q, q1, q2 = curve(s, 2)
     dq, dq1 = d_curve(s, 1)
     r = q - goal
