@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from planner.geometry import Curve
-from planner.jobs.hotblade._hermite import _nearest_knot, foot_points, hermite
+from planner.jobs.hotblade._hermite import _nearest_knot, box_crossing, box_distances, foot_points, hermite
 
 
 def test_a_cubic_is_reproduced_with_its_derivatives():
@@ -101,3 +101,38 @@ def test_foot_points_beyond_the_ends_stay_on_the_curve():
     tangents = np.tile([1.0, 0.0], (11, 1))
     feet = foot_points(s, pts, tangents, np.array([[-3.0, 1.0], [4.25, -2.0], [12.0, 0.5]]), 1e-12, 8)
     np.testing.assert_allclose(feet, [0.0, 4.25, 10.0], atol=1e-12)
+
+
+def test_box_distances_inside_outside_and_beyond_a_corner():
+    box = (10.0, -5.0, 30.0, 15.0)
+    points = np.array([[20.0, 5.0], [12.0, 5.0], [20.0, 14.0], [0.0, 5.0], [20.0, 20.0], [33.0, 19.0], [10.0, 0.0]])
+    expected = [-10.0, -2.0, -1.0, 10.0, 5.0, 5.0, 0.0]  # centre, near sides, outside, 3-4-5 beyond a corner
+    np.testing.assert_allclose(box_distances(points, *box), expected, rtol=0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("angle", [0.3, 1.2, -0.8])
+def test_box_crossing_of_a_line_is_where_it_meets_the_side(angle):
+    """A straight line from (0, 5) at ``angle`` from +x meets the side x = 10 of the box [10, 30] × [-50, 50]
+    at s = 10 / cos(angle); sampled every 0.7 (its Hermite interpolant is the line itself)."""
+    s = np.arange(0.0, 40.0, 0.7)
+    direction = np.array([math.cos(angle), math.sin(angle)])
+    pts = np.array([0.0, 5.0]) + s[:, None] * direction
+    tangents = np.tile(direction, (len(s), 1))
+    i = int(np.flatnonzero(box_distances(pts, 10.0, -50.0, 30.0, 50.0) < 0)[0])
+    found = box_crossing(s, pts, tangents, s[i - 1], s[i], (10.0, -50.0, 30.0, 50.0), 1e-9)
+    assert found == pytest.approx(10.0 / math.cos(angle), abs=1e-9)
+
+
+def test_box_crossing_of_an_arc_cutting_a_corner_is_the_dense_sign_change():
+    theta = np.linspace(0.0, math.pi / 2, 60)  # a quarter circle of radius 10 about (0, 0)
+    pts = 10.0 * np.column_stack([np.cos(theta), np.sin(theta)])
+    tangents = np.column_stack([-np.sin(theta), np.cos(theta)])
+    s = 10.0 * theta
+    box = (6.5, 6.5, 20.0, 20.0)  # its corner (6.5, 6.5) is inside the circle: the arc cuts it
+    inside = np.flatnonzero(box_distances(pts, *box) < 0)
+    dense = np.linspace(s[inside[0] - 1], s[inside[0]], 100_001)
+    d = box_distances(hermite(s, pts, tangents, dense, 0)[0], *box)
+    root = dense[np.flatnonzero(d < 0)[0]]
+    assert box_crossing(s, pts, tangents, s[inside[0] - 1], s[inside[0]], box, 1e-10) == pytest.approx(
+        root, abs=dense[1] - dense[0]
+    )

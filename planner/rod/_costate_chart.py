@@ -165,6 +165,28 @@ def _rk4(z0: FloatArray, a2: FloatArray, a3: FloatArray, steps: int) -> FloatArr
     return hist
 
 
+def history(costates: ArrayLike, steps: int, *, jacobian: bool = True) -> tuple[FloatArray, FloatArray]:
+    """The costates (K, 3) and the RK4 states of their unit rods clamped at the origin heading +x,
+    (K, steps + 1, 16) with the variational equations (else 4): per step x, y, θ, μ and the three
+    columns of (δx, δy, δθ, δμ) (:func:`variations` gathers them into J)."""
+    a = np.atleast_2d(np.asarray(costates, dtype=float))
+    if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
+        raise ValueError(f"costates must be finite (m0, nx, ny) triples, got shape {np.shape(costates)}")
+    if steps < 8:
+        raise ValueError(f"steps must be at least 8, got {steps}")
+    z = np.zeros((16 if jacobian else 4, a.shape[0]))
+    z[3] = a[:, 0]
+    if jacobian:
+        z[7] = 1.0  # δμ(0)/δa1
+    hist = _rk4(z, np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(a[:, 2]), steps)
+    return a, np.moveaxis(hist, 2, 0)
+
+
+def variations(hist: FloatArray) -> FloatArray:
+    """J = ∂(x, y, θ)/∂a (..., 3, 3) from states with the variational equations (..., 16)."""
+    return np.stack([hist[..., [4 + 4 * j, 5 + 4 * j, 6 + 4 * j]] for j in range(3)], axis=-1)
+
+
 def integrate(
     base: Pose, costates: ArrayLike, length: float, steps: int = DEFAULT_STEPS, *, jacobian: bool = True
 ) -> RodShapes:
@@ -174,22 +196,12 @@ def integrate(
     With ``jacobian=False`` the variational equations are skipped (``jac`` and ``det_j``
     are then NaN; the shapes are the same).
     """
-    a = np.atleast_2d(np.asarray(costates, dtype=float))
-    if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
-        raise ValueError(f"costates must be finite (m0, nx, ny) triples, got shape {np.shape(costates)}")
     if not length > 0:
         raise ValueError(f"length must be positive, got {length!r}")
-    if steps < 8:
-        raise ValueError(f"steps must be at least 8, got {steps}")
-    z = np.zeros((16 if jacobian else 4, a.shape[0]))
-    z[3] = a[:, 0]
-    if jacobian:
-        z[7] = 1.0  # δμ(0)/δa1
-    hist = _rk4(z, np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(a[:, 2]), steps)
-    hist = np.moveaxis(hist, 2, 0)  # (K, steps+1, 16)
+    a, hist = history(costates, steps, jacobian=jacobian)
     px, py, th, mu = hist[..., 0], hist[..., 1], hist[..., 2], hist[..., 3]
     if jacobian:
-        jac = np.stack([hist[..., [4 + 4 * j, 5 + 4 * j, 6 + 4 * j]] for j in range(3)], axis=-1)
+        jac = variations(hist)
         det_j = np.linalg.det(jac)
     else:
         jac = np.full(px.shape + (3, 3), np.nan)

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.geometry import Pose
-from planner.rod._costate_chart import DEFAULT_STEPS, integrate
+from planner.rod._costate_chart import DEFAULT_STEPS, history, variations
 from planner.types import FloatArray
 
 
@@ -54,10 +53,10 @@ def place(
     p = np.asarray(params, dtype=float)
     x0, y0, th0 = p[:3]
     L = float(p[6]) if length is None else length
-    r = integrate(Pose(0.0, 0.0, 0.0), p[3:6], 1.0, steps=steps)
-    idx = np.arange(steps + 1) if rows is None else np.asarray(rows)
-    xi = np.column_stack([r.x[0], r.y[0]])[idx]  # (M, 2), dimensionless, base frame
-    jac = r.jac[0][idx]  # (M, 3, 3) ∂(ξ, η, θ)/∂a
+    _, hist = history(p[3:6], steps)  # the unit rod at the origin, heading +x
+    state = hist[0] if rows is None else hist[0][np.asarray(rows)]
+    xi = state[:, :2]  # (M, 2), dimensionless, base frame
+    jac = variations(state)  # (M, 3, 3) ∂(ξ, η, θ)/∂a
     R = np.array([[math.cos(th0), -math.sin(th0)], [math.sin(th0), math.cos(th0)]])
     dR = np.array([[-R[1, 0], -R[0, 0]], [R[0, 0], -R[1, 0]]])  # ∂R/∂θ
     m = len(xi)
@@ -70,10 +69,11 @@ def place(
     out[:, 2, 3:6] = jac[:, 2, :]
     if length is None:
         out[:, :2, 6] = xi @ R.T
+    u = np.linspace(0.0, 1.0, steps + 1)
     return PlacedShape(
-        u=r.u[idx],
+        u=u if rows is None else u[np.asarray(rows)],
         points=np.array([x0, y0]) + L * xi @ R.T,
-        heading=th0 + r.heading[0][idx],
-        curvature=r.curvature[0][idx] / L,
+        heading=th0 + state[:, 2],
+        curvature=state[:, 3] / L,
         jacobian=out,
     )

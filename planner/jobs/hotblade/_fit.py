@@ -70,13 +70,13 @@ from typing import Any
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
-from scipy.optimize import OptimizeResult, brentq, least_squares
+from scipy.optimize import OptimizeResult, leastsq
 
 from planner import validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import GNBResult
-from planner.jobs.hotblade._hermite import foot_points, hermite
+from planner.jobs.hotblade._hermite import box_crossing, box_distances, foot_points, hermite
 from planner.progress import Progress, as_callback
 from planner.rod import RodShapes, integrate, place, resolve
 from planner.types import FloatArray
@@ -93,6 +93,8 @@ FOOT_TOL = 1e-10
 #: Tolerances of the least squares (MINPACK's xtol, ftol, gtol): the fit's residual floor is
 #: GNB's and the chart's discretisation (~1e-7·L), reached in 3 to 5 evaluations from a warm start.
 LSQ_TOL = 1e-10
+#: MINPACK's lmder results that are failures: improper input, the evaluations exhausted.
+_LM_FAILED = (0, 5)
 #: Largest deviation (fraction of L) of GNB's re-solved shape from the chart's fit.
 BRANCH_TOL = 1e-4
 #: Precision (mm) of the arc lengths where the blade enters and leaves the footprint.
@@ -129,11 +131,13 @@ class Footprint:
     def signed_distance(self, points: FloatArray) -> FloatArray:
         """Distance (mm) of each point (M, 2) from the rectangle's boundary: positive
         outside, negative inside."""
-        p = np.atleast_2d(points)
-        centre = np.array([self.x_min + self.x_max, self.y_min + self.y_max]) / 2.0
-        half = np.array([self.x_max - self.x_min, self.y_max - self.y_min]) / 2.0
-        q = np.abs(p - centre) - half
-        return np.hypot(*np.maximum(q, 0.0).T) + np.minimum(np.max(q, axis=1), 0.0)
+        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+        return box_distances(p, *self.box)
+
+    @property
+    def box(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max), mm."""
+        return (self.x_min, self.y_min, self.x_max, self.y_max)
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,6 +192,12 @@ class _Hermite:
         curve (:func:`~planner.jobs.hotblade._hermite.foot_points`)."""
         tol = FOOT_TOL * (self.knots[-1] - self.knots[0])
         return foot_points(self.knots, self.values, self.slopes, np.ascontiguousarray(goal), tol, FOOT_NEWTON)
+
+    def crossing(self, lo: float, hi: float, footprint: Footprint) -> float:
+        """An arc length in [lo, hi] where this planar curve crosses the boundary of ``footprint``,
+        given one end inside and the other not: bisection to ``CROSSING_TOL``
+        (:func:`~planner.jobs.hotblade._hermite.box_crossing`)."""
+        return float(box_crossing(self.knots, self.values, self.slopes, lo, hi, footprint.box, CROSSING_TOL))
 
 
 def _tangents(heading: FloatArray) -> FloatArray:
@@ -279,7 +289,10 @@ def _check_inputs(
 def _least_squares(
     target: Curve, length: float, samples: int, start: FloatArray, max_evaluations: int, station: str
 ) -> OptimizeResult:
-    """Levenberg–Marquardt on the reduced problem (:func:`_model`) from the parameters ``start``."""
+    """Levenberg–Marquardt on the reduced problem (:func:`_model`) from the parameters ``start``:
+    MINPACK's ``lmder`` (:func:`scipy.optimize.leastsq`, the routine and settings
+    ``least_squares(method="lm", x_scale="jac")`` runs, without its per-call wrapping), the
+    variables scaled by the Jacobian's column norms. ``optimality``: the gradient's largest entry."""
     goal = np.column_stack(target.at(np.linspace(target.s[0], target.s[-1], samples))[:2])
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
@@ -291,24 +304,24 @@ def _least_squares(
             cache[key] = _model(p, length, goal)
         return cache[key]
 
-    sol = least_squares(
+    x, _, info, message, status = leastsq(
         lambda p: model(p)[0],
         start,
-        jac=lambda p: model(p)[1],
-        method="lm",
-        x_scale="jac",
+        Dfun=lambda p: model(p)[1],
+        full_output=True,
         xtol=LSQ_TOL,
         ftol=LSQ_TOL,
         gtol=LSQ_TOL,
-        max_nfev=max_evaluations,
+        maxfev=max_evaluations,
     )
-    if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
+    f, nfev = info["fvec"], int(info["nfev"])
+    if status in _LM_FAILED or not np.all(np.isfinite(x)):
         raise ConvergenceError(
-            f"{station}: the blade fit failed: {sol.message}",
-            iterations=int(sol.nfev),
-            residual=float(np.max(np.abs(sol.fun))) if np.all(np.isfinite(sol.fun)) else math.inf,
+            f"{station}: the blade fit failed: {message}",
+            iterations=nfev,
+            residual=float(np.max(np.abs(f))) if np.all(np.isfinite(f)) else math.inf,
         )
-    return sol
+    return OptimizeResult(x=x, fun=f, nfev=nfev, optimality=float(np.max(np.abs(model(x)[1].T @ f))))
 
 
 def _held_blade(
@@ -426,7 +439,8 @@ def _station_fit(
 
 
 def crossings_of(w: GNBResult, footprint: Footprint, station: str) -> tuple[float, float]:
-    """Arc lengths where the blade first enters and last leaves the footprint; its ends must be outside."""
+    """Arc lengths where the blade first enters and last leaves the footprint (to ``CROSSING_TOL``, on
+    the Hermite interpolant of its samples); its ends must be outside."""
     sd = footprint.signed_distance(w.points)
     if sd[0] <= 0 or sd[-1] <= 0:
         which = "start" if sd[0] <= 0 else "end"
@@ -435,14 +449,8 @@ def crossings_of(w: GNBResult, footprint: Footprint, station: str) -> tuple[floa
     if not len(inside):
         raise InfeasibleError(f"{station}: the blade does not pass through the block's footprint")
     curve = _Hermite(w.s, w.points, _tangents(w.heading))
-
-    def f(s: float) -> float:
-        return float(footprint.signed_distance(curve(np.array([s]), 0)[0])[0])
-
     first, last = inside[0], inside[-1]
-    s_in = brentq(f, w.s[first - 1], w.s[first], xtol=CROSSING_TOL)
-    s_out = brentq(f, w.s[last], w.s[last + 1], xtol=CROSSING_TOL)
-    return float(s_in), float(s_out)
+    return curve.crossing(w.s[first - 1], w.s[first], footprint), curve.crossing(w.s[last], w.s[last + 1], footprint)
 
 
 def fit_station(

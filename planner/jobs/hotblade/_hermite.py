@@ -123,3 +123,48 @@ def foot_points(
         if largest < tol:
             break
     return s
+
+
+@numba.njit(cache=True)
+def _box_distance(x: float, y: float, x_min: float, y_min: float, x_max: float, y_max: float) -> float:
+    """Distance of (x, y) from the boundary of the rectangle [x_min, x_max] × [y_min, y_max]: positive
+    outside, negative inside."""
+    qx = abs(x - (x_min + x_max) / 2.0) - (x_max - x_min) / 2.0
+    qy = abs(y - (y_min + y_max) / 2.0) - (y_max - y_min) / 2.0
+    return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0)
+
+
+@numba.njit(cache=True)
+def box_distances(points: FloatArray, x_min: float, y_min: float, x_max: float, y_max: float) -> FloatArray:
+    """:func:`_box_distance` of each of ``points`` (M, 2): (M,)."""
+    out = np.empty(len(points))
+    for m in range(len(points)):
+        out[m] = _box_distance(points[m, 0], points[m, 1], x_min, y_min, x_max, y_max)
+    return out
+
+
+@numba.njit(cache=True)
+def box_crossing(
+    knots: FloatArray,
+    points: FloatArray,
+    tangents: FloatArray,
+    lo: float,
+    hi: float,
+    box: tuple[float, float, float, float],
+    tol: float,
+) -> float:
+    """An arc length in [lo, hi] where the planar Hermite curve (``points`` (N, 2) with ``tangents`` at
+    the ``knots``) crosses the boundary of the rectangle ``box`` = (x_min, y_min, x_max, y_max), to
+    within ``tol``: bisection on the sign of :func:`_box_distance` (inside: negative), whose sign at
+    ``lo`` differs from that at ``hi``."""
+    q = np.empty((1, 1, 2))
+    _at(knots, points, tangents, lo, q, 0)
+    inside_lo = _box_distance(q[0, 0, 0], q[0, 0, 1], box[0], box[1], box[2], box[3]) < 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        _at(knots, points, tangents, mid, q, 0)
+        if (_box_distance(q[0, 0, 0], q[0, 0, 1], box[0], box[1], box[2], box[3]) < 0.0) == inside_lo:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
