@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from planner.curves.rational import circular_arc
 from planner.errors import InfeasibleError, InputError
-from planner.geometry import curve_from_parametric
+from planner.geometry import arc_length_parametric, curve_from_parametric, parametric_curvature
 from planner.jobs.hotblade._design import (
     Station,
     load_design_mesh,
@@ -88,6 +88,19 @@ def test_sections_of_a_sheet_are_its_closed_form_profile_within_the_chord_error(
         gxx = -A * K**2 * np.sin(K * prof.x + M * f)
         np.testing.assert_allclose(np.tan(prof.heading), gx, atol=1e-3)
         np.testing.assert_allclose(prof.curvature, gxx / (1 + gx**2) ** 1.5, atol=5e-4)
+
+
+def test_a_profile_is_its_source_spline_sampled_with_its_arc_length():
+    """The samples, headings, curvatures and arc lengths of a profile are those of its source spline (the
+    planner's :class:`BSpline`, evaluated independently of the compiled evaluation the profile uses)."""
+    prof = section_profiles(sheet(), [37.3], (BX, BY), spacing=0.5)[0]
+    spline, t = prof.source, prof.parameter
+    np.testing.assert_allclose(spline.evaluate(t), prof.points, rtol=0.0, atol=1e-10)
+    d1, d2 = spline.derivative(t, 1), spline.derivative(t, 2)
+    np.testing.assert_allclose(np.arctan2(d1[:, 1], d1[:, 0]), prof.heading, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(parametric_curvature(d1, d2), prof.curvature, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(arc_length_parametric(spline, t), prof.s, rtol=0.0, atol=1e-10)
+    assert (t[0], t[-1]) == spline.domain
 
 
 def test_orientation_does_not_depend_on_how_the_mesh_is_triangulated():

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
+from scipy.interpolate import BSpline as ScipyBSpline
 from scipy.interpolate import CubicSpline, make_lsq_spline
 
 from planner import cbs, validate
@@ -188,21 +189,48 @@ def _profile(points: FloatArray, step: float, knot_step: float | None, label: st
     u = np.linspace(0.0, length, len(data))
     inner = np.linspace(0.0, length, max(2, math.ceil(length / knots_every) + 1))[2:-2]  # end spans: 2 steps
     knots = np.concatenate([[0.0] * 4, inner, [length] * 4])
-    spline = BSpline(make_lsq_spline(u, data, knots, k=3).c, order=4, knots=knots)
-    table = _normalised(spline, u)
+    fit = make_lsq_spline(u, data, knots, k=3)
+    fast = _Compiled(fit)
+    table = _normalised(fast, u)
     t = np.interp(np.linspace(0.0, 1.0, max(2, math.ceil(length / step) + 1)), *table)
-    d1, d2 = spline.derivative(t, 1), spline.derivative(t, 2)
-    xy = spline.evaluate(t)
+    d1, d2 = fast.derivative(t, 1), fast.derivative(t, 2)
+    xy = fast.evaluate(t)
     return Curve(
-        s=arc_length_parametric(spline, t),
+        s=arc_length_parametric(fast, t),
         x=xy[:, 0],
         y=xy[:, 1],
         heading=np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])),
         curvature=parametric_curvature(d1, d2),
         label=label,
-        source=spline,
+        source=BSpline(fit.c, order=4, knots=knots),
         parameter=t,
     )
+
+
+class _Compiled:
+    """A profile's cubic B-spline (scipy's, from the least squares) as a
+    :class:`~planner.geometry.ParametricCurve` evaluated by scipy's compiled de Boor recursion: the
+    arc-length tables of a profile evaluate its derivative at thousands of Gauss nodes. The same
+    spline as the profile's :class:`~planner.curves.bspline.BSpline` source (its control points and
+    knots), to rounding."""
+
+    def __init__(self, spline: ScipyBSpline):
+        self.spline = spline
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        k, knots = self.spline.k, self.spline.t
+        return (float(knots[k]), float(knots[-k - 1]))
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        return np.unique(self.spline.t)
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        return np.asarray(self.spline(np.asarray(t, dtype=np.float64)), dtype=np.float64)
+
+    def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
+        return np.asarray(self.spline(np.asarray(t, dtype=np.float64), nu=order), dtype=np.float64)
 
 
 def _normalised(spline: ParametricCurve, t: FloatArray) -> tuple[FloatArray, FloatArray]:
