@@ -20,6 +20,8 @@ from trimesh.triangles import closest_point
 
 from planner.errors import InputError, OutputError
 from planner.jobs.hotblade._surface import (
+    _areas,
+    _unique_edges,
     cut_surface,
     deviation,
     plot_deviation,
@@ -211,6 +213,25 @@ def test_rms_is_over_the_area_however_the_sections_are_spaced():
     dev = deviation(cut, design)
     assert dev.rms_mm == pytest.approx(math.sqrt(7.0 / 3.0), rel=1e-12)
     assert dev.max_mm == pytest.approx(2.0, abs=1e-12) and dev.where[1:] == pytest.approx((2.0, 100.0), abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["icosphere", "strip", "shuffled"])
+def test_unique_edges_and_areas_are_trimesh_s(kind):
+    """The deviation's own edges and areas (one sort of edge keys; cross products) against trimesh's
+    edges_unique, faces_unique_edges and area_faces, as sets of edges (trimesh orders them otherwise)."""
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=7.0) if kind == "icosphere" else small_cut()
+    if kind == "shuffled":  # faces in random order, each rotated, and one degenerate face (an edge i–i)
+        rng = np.random.default_rng(2)
+        faces = np.roll(mesh.faces[rng.permutation(len(mesh.faces))], 1, axis=1)
+        mesh = trimesh.Trimesh(mesh.vertices, np.vstack([faces, [[3, 3, 4]]]), process=False)
+    edges, face_edges = _unique_edges(np.asarray(mesh.faces))
+    ours = {tuple(e) for e in edges.tolist()}
+    theirs = {tuple(sorted(e)) for e in mesh.edges_unique.tolist()}
+    assert ours == theirs and len(edges) == len(ours)
+    for f, mine, their in zip(mesh.faces, face_edges, mesh.faces_unique_edges):
+        assert [tuple(edges[k]) for k in mine] == [tuple(sorted(mesh.edges_unique[k])) for k in their]
+        assert [tuple(edges[k]) for k in mine] == [tuple(sorted((f[i], f[(i + 1) % 3]))) for i in range(3)]
+    np.testing.assert_allclose(_areas(np.asarray(mesh.vertices), np.asarray(mesh.faces)), mesh.area_faces, atol=1e-12)
 
 
 def test_strip_mesh_layout_and_winding():

@@ -223,9 +223,34 @@ def _vertices_and_midpoints(search: _Search, points: FloatArray, edges: IndexArr
     idx, far = search.run(points, np.arange(nv), best, near)
     mids = np.arange(nv, len(points))
     lower_distances(search.tri, points, mids, edges[:, :1], idx, best, near)
-    half = 0.5 * np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    half = 0.5 * np.sqrt(np.sum((points[edges[:, 0]] - points[edges[:, 1]]) ** 2, axis=1))
     search.run(points, mids[far[edges[:, 0]] - half - search.reach < best[mids]], best, near)
     return best
+
+
+def _unique_edges(faces: IndexArray) -> tuple[IndexArray, IndexArray]:
+    """The edges of the triangles ``faces`` (F, 3), each once, as vertex pairs (E, 2) (smaller index
+    first, in increasing order), and the three edges of each face (F, 3): its vertices 0–1, 1–2, 2–0
+    (as trimesh's ``edges_unique`` and ``faces_unique_edges``, by one sort of the pairs' keys)."""
+    a, b = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * (int(faces.max()) + 1) + hi
+    order = np.argsort(key, kind="stable")
+    ordered = key[order]
+    first = np.concatenate([[True], ordered[1:] != ordered[:-1]])
+    face_edges = np.empty(len(key), dtype=np.intp)
+    face_edges[order] = np.cumsum(first) - 1
+    return np.column_stack([lo[order][first], hi[order][first]]), face_edges.reshape(-1, 3)
+
+
+def _areas(vertices: FloatArray, faces: IndexArray) -> FloatArray:
+    """The area of each triangle (F,): half the norm of the cross product of two edges."""
+    a = vertices[faces[:, 0]]
+    ab, ac = vertices[faces[:, 1]] - a, vertices[faces[:, 2]] - a
+    x = ab[:, 1] * ac[:, 2] - ab[:, 2] * ac[:, 1]
+    y = ab[:, 2] * ac[:, 0] - ab[:, 0] * ac[:, 2]
+    z = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
+    return 0.5 * np.sqrt(x * x + y * y + z * z)
 
 
 @dataclass(frozen=True)
@@ -247,12 +272,13 @@ def deviation(cut: trimesh.Trimesh, design: trimesh.Trimesh) -> Deviation:
     """The deviation of the ``cut`` surface from the ``design`` mesh (see :class:`Deviation`)."""
     cut = check_mesh("cut", cut)
     vertices = np.asarray(cut.vertices, dtype=np.float64)
-    edges = np.asarray(cut.edges_unique, dtype=np.intp)
-    points = np.concatenate([vertices, vertices[edges].mean(axis=1)])
+    faces = np.asarray(cut.faces, dtype=np.intp)
+    edges, face_edges = _unique_edges(faces)
+    points = np.concatenate([vertices, 0.5 * (vertices[edges[:, 0]] + vertices[edges[:, 1]])])
     d = _vertices_and_midpoints(_Search(check_mesh("design", design)), points, edges)
     nv = len(vertices)
-    at_edges = d[nv:][np.asarray(cut.faces_unique_edges, dtype=np.intp)]  # (F, 3)
-    area = np.asarray(cut.area_faces, dtype=np.float64)
+    at_edges = d[nv:][face_edges]  # (F, 3)
+    area = _areas(vertices, faces)
     if not area.sum() > 0.0:
         raise InputError("cut has zero area: every triangle is degenerate")
     worst = int(np.argmax(d))
