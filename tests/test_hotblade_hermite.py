@@ -14,7 +14,14 @@ import numpy as np
 import pytest
 
 from planner.geometry import Curve
-from planner.jobs.hotblade._hermite import _nearest_knot, box_crossing, box_distances, foot_points, hermite
+from planner.jobs.hotblade._hermite import (
+    _nearest_knot,
+    box_crossing,
+    box_distances,
+    foot_distances,
+    foot_points,
+    hermite,
+)
 
 
 def test_a_cubic_is_reproduced_with_its_derivatives():
@@ -136,3 +143,30 @@ def test_box_crossing_of_an_arc_cutting_a_corner_is_the_dense_sign_change():
     assert box_crossing(s, pts, tangents, s[inside[0] - 1], s[inside[0]], box, 1e-10) == pytest.approx(
         root, abs=dense[1] - dense[0]
     )
+
+
+def test_foot_distance_derivatives_are_the_finite_differences():
+    """The parabolas B(s; p) = (s, p0 + p1 s² / 100) (a cubic Hermite interpolant reproduces them): the
+    signed distances of points off them and the foot arc lengths, differentiated in p by central
+    differences, against the kernel's exact derivatives."""
+    s = np.linspace(-40.0, 40.0, 81)
+
+    def curve(p):
+        return np.column_stack([s, p[0] + p[1] * s**2 / 100]), np.column_stack([np.ones_like(s), p[1] * s / 50])
+
+    d_points = np.stack([np.column_stack([0 * s, 1 + 0 * s]), np.column_stack([0 * s, s**2 / 100])], axis=2)
+    d_slopes = np.stack([np.zeros((81, 2)), np.column_stack([0 * s, s / 50])], axis=2)
+    goal = np.array([[-20.0, 3.0], [-3.0, -2.0], [5.0, 4.0], [25.0, 2.0]])
+    p = np.array([1.0, 0.7])
+    points, tangents = curve(p)
+    feet, dist, d_dist, d_s = foot_distances(s, points, tangents, d_points, d_slopes, goal, 1e-13, 20)
+    q = hermite(s, points, tangents, feet, 1)
+    normal = np.column_stack([-q[1][:, 1], q[1][:, 0]]) / np.linalg.norm(q[1], axis=1)[:, None]
+    np.testing.assert_allclose(dist, np.einsum("ij,ij->i", normal, q[0] - goal), atol=1e-12)
+    h = 1e-6
+    for k in range(2):
+        e = np.eye(2)[k] * h
+        plus = foot_distances(s, *curve(p + e), d_points, d_slopes, goal, 1e-13, 20)
+        minus = foot_distances(s, *curve(p - e), d_points, d_slopes, goal, 1e-13, 20)
+        np.testing.assert_allclose(d_dist[:, k], (plus[1] - minus[1]) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(d_s[:, k], (plus[0] - minus[0]) / (2 * h), atol=1e-5)

@@ -76,7 +76,7 @@ from planner import validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import GNBResult
-from planner.jobs.hotblade._hermite import box_crossing, box_distances, foot_points, hermite
+from planner.jobs.hotblade._hermite import box_crossing, box_distances, foot_distances, foot_points, hermite
 from planner.progress import Progress, as_callback
 from planner.rod import RodShapes, integrate, place, resolve
 from planner.types import FloatArray
@@ -217,25 +217,20 @@ def _model(p: FloatArray, length: float, goal: FloatArray) -> tuple[FloatArray, 
     chart = place(p, length, steps=FIT_STEPS)
     knots = chart.u * length
     c, sn = np.cos(chart.heading), np.sin(chart.heading)
-    curve = _Hermite(knots, chart.points, np.column_stack([c, sn]))
     # ∂B/∂p at the knots and its s-slope ∂B'/∂p = (−sin θ, cos θ) ∂θ/∂p: interpolated alike
-    d_curve = _Hermite(
-        knots, chart.jacobian[:, :2, :], np.column_stack([-sn, c])[:, :, None] * chart.jacobian[:, None, 2, :]
+    d_slopes = np.column_stack([-sn, c])[:, :, None] * chart.jacobian[:, None, 2, :]
+    s, dist, j_dist, ds = foot_distances(
+        knots,
+        chart.points,
+        np.column_stack([c, sn]),
+        np.ascontiguousarray(chart.jacobian[:, :2, :]),
+        d_slopes,
+        goal,
+        FOOT_TOL * length,
+        FOOT_NEWTON,
     )
-    s = curve.feet(goal)
-    q, q1, q2 = curve(s, 2)
-    dq, dq1 = d_curve(s, 1)
-    r = q - goal
-    normal = np.column_stack([-q1[:, 1], q1[:, 0]]) / np.hypot(*q1.T)[:, None]
-    dist = np.einsum("ij,ij->i", normal, r)
-    j_dist = np.einsum("mi,mik->mk", normal, dq)
-    # foot-point condition F(s, p) = B'·(B − t) = 0: ds/dp = −F_p / F_s at the two end samples
-    ends = [0, len(goal) - 1]
-    f_s = np.einsum("ij,ij->i", q2[ends], r[ends]) + np.einsum("ij,ij->i", q1[ends], q1[ends])
-    f_p = np.einsum("mi,mik->mk", r[ends], dq1[ends]) + np.einsum("mi,mik->mk", q1[ends], dq[ends])
-    ds = -f_p / f_s[:, None]
-    gauge = 0.5 * (s[0] + s[-1] - length)
-    return np.append(dist, gauge), np.vstack([j_dist, 0.5 * (ds[0] + ds[1])])
+    gauge = 0.5 * (s[0] + s[-1] - length)  # its derivative from the end samples' ds/dp
+    return np.append(dist, gauge), np.vstack([j_dist, 0.5 * (ds[0] + ds[-1])])
 
 
 def _cold_start(target: Curve, length: float) -> FloatArray:

@@ -126,6 +126,47 @@ def foot_points(
 
 
 @numba.njit(cache=True)
+def foot_distances(
+    knots: FloatArray,
+    points: FloatArray,
+    tangents: FloatArray,
+    d_points: FloatArray,
+    d_slopes: FloatArray,
+    goal: FloatArray,
+    tol: float,
+    iterations: int,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The foot points of ``goal`` (M, 2) on the planar Hermite curve B (``points``, ``tangents`` at the
+    ``knots``, as :func:`foot_points`) and their derivatives with respect to the curve's P parameters,
+    given ∂B/∂p as the Hermite interpolant of ``d_points`` (N, 2, P) with s-slopes ``d_slopes`` (N, 2, P).
+
+    Returns the foot arc lengths s (M,), the signed distances d = ν·(B(s) − t) (M,) (ν the unit left
+    normal), their derivatives ∂d/∂p = ν·∂B/∂p(s) (M, P) (the terms through s and ν vanish at a foot
+    point), and ds/dp = −F_p / F_s (M, P) by implicit differentiation of the foot-point condition
+    F(s, p) = B'·(B − t) = 0: F_s = B''·(B − t) + B'·B', F_p = (B − t)·∂B'/∂p + B'·∂B/∂p."""
+    count, n_p = len(goal), d_points.shape[2]
+    s = foot_points(knots, points, tangents, goal, tol, iterations)
+    flat, flat_slopes = d_points.reshape(len(knots), -1), d_slopes.reshape(len(knots), -1)
+    q = np.empty((3, 1, 2))
+    dq = np.empty((2, 1, 2 * n_p))
+    dist, d_dist, d_s = np.empty(count), np.empty((count, n_p)), np.empty((count, n_p))
+    for m in range(count):
+        _at(knots, points, tangents, s[m], q, 0)
+        _at(knots, flat, flat_slopes, s[m], dq, 0)
+        rx, ry = q[0, 0, 0] - goal[m, 0], q[0, 0, 1] - goal[m, 1]
+        tx, ty = q[1, 0, 0], q[1, 0, 1]
+        speed = math.hypot(tx, ty)
+        nx, ny = -ty / speed, tx / speed
+        dist[m] = nx * rx + ny * ry
+        f_s = (q[2, 0, 0] * rx + q[2, 0, 1] * ry) + (tx * tx + ty * ty)
+        for k in range(n_p):  # d_points' row-major flattening: x derivatives first, then y
+            bx, by, b1x, b1y = dq[0, 0, k], dq[0, 0, n_p + k], dq[1, 0, k], dq[1, 0, n_p + k]
+            d_dist[m, k] = nx * bx + ny * by
+            d_s[m, k] = -((rx * b1x + ry * b1y) + (tx * bx + ty * by)) / f_s
+    return s, dist, d_dist, d_s
+
+
+@numba.njit(cache=True)
 def _box_distance(x: float, y: float, x_min: float, y_min: float, x_max: float, y_max: float) -> float:
     """Distance of (x, y) from the boundary of the rectangle [x_min, x_max] × [y_min, y_max]: positive
     outside, negative inside."""
