@@ -13,6 +13,12 @@ previous station along the same secant; one sweep. Both minimise the same object
 samples and the centring of the target on the blade); the deviation of each is measured at 1001
 target points. Prints the median per-station times, their ratio and the deviations.
 Target: the peer takes at least 20 x wireplan's time per station, at the same deviation.
+
+Then the whole plan of the shipped example (configs/hotblade_cell.toml: 201 stations 1 mm apart,
+the cut between them, the deviation of the predicted cut surface from the design, the joint path
+and its time parametrisation), :func:`planner.jobs.hotblade._plan.plan_hotblade`: wall time, median
+of PLAN_RUNS runs after a warm-up (which loads the compiled kernels), with the median of each
+stage (the plan's ``info["timing_s"]``). Target: at most 3 s.
 """
 
 from __future__ import annotations
@@ -25,8 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from planner import gnb
+from planner.config import load_config
 from planner.geometry import Curve
 from planner.jobs.hotblade._fit import Footprint, fit_stations
+from planner.jobs.hotblade._plan import plan_hotblade
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 import hotblade_peer as peer  # noqa: E402
@@ -39,6 +47,10 @@ FEEDS = np.arange(0.0, 11.0, 1.0)
 SWEEPS = 5
 SAMPLES = 101
 DENSE = 1001
+#: The shipped example and the target of its whole plan (s, median wall time).
+SHIPPED = Path(__file__).resolve().parent.parent / "configs" / "hotblade_cell.toml"
+PLAN_TARGET_S = 3.0
+PLAN_RUNS = 5
 
 
 def cuttable(length: float) -> list[Curve]:
@@ -91,6 +103,36 @@ def the_peer(targets: list[Curve], length: float) -> tuple[list[float], list[flo
     return times[1:], devs, times[0]
 
 
+def whole_plan() -> None:
+    """The shipped example planned PLAN_RUNS times after a warm-up: the median wall time and stages."""
+    config = load_config(SHIPPED)
+    plan = plan_hotblade(config)  # the warm-up: the kernels' caches loaded (or compiled)
+    walls: list[float] = []
+    stages: dict[str, list[float]] = {}
+    for _ in range(PLAN_RUNS):
+        t0 = time.perf_counter()
+        plan = plan_hotblade(config)
+        walls.append(time.perf_counter() - t0)
+        for stage, seconds in plan.info["timing_s"].items():
+            stages.setdefault(stage, []).append(seconds)
+    wall = statistics.median(walls)
+    print(
+        f"\nwhole plan of {SHIPPED.name} ({len(plan.stations)} stations every "
+        f"{plan.stations[1].feed - plan.stations[0].feed:g} mm, "
+        f"{len(plan.sections)} sections checked; max deviation {plan.deviation.max_mm:.3g} mm): "
+        f"median of {PLAN_RUNS} runs after a warm-up\n"
+    )
+    print("| stage | median [s] |")
+    print("|---|---:|")
+    for stage, seconds in stages.items():
+        if stage != "total":
+            print(f"| {stage} | {statistics.median(seconds):.3f} |")
+    print(f"| **whole plan (wall)** | **{wall:.3f}** |")
+    verdict = "met" if wall <= PLAN_TARGET_S else "NOT met"
+    spread = f"runs {min(walls):.2f}–{max(walls):.2f} s"
+    print(f"\ntarget: the whole plan in <= {PLAN_TARGET_S:g} s: {verdict} ({wall:.2f} s; {spread})")
+
+
 def main() -> None:
     cases = [("cuttable design, L = 380 mm", cuttable(380.0), 380.0), ("elliptical dome, L = 290 mm", dome(), 290.0)]
     fit_stations(cases[0][1][:2], 380.0, FOOTPRINT)  # compile and load the kernels
@@ -113,6 +155,7 @@ def main() -> None:
         )
     verdict = "met" if min(ratios) >= TARGET_RATIO else "NOT met"
     print(f"\ntarget: peer / wireplan >= {TARGET_RATIO:g} per station: {verdict} (least {min(ratios):.0f})")
+    whole_plan()
 
 
 if __name__ == "__main__":
