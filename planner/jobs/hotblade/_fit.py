@@ -387,7 +387,7 @@ def _station_fit(
     p0 = _cold_start(target, L) if start is None else start
     sol = _least_squares(target, L, samples, p0, max_evaluations, station)
     p = sol.x
-    chart = integrate(Pose(float(p[0]), float(p[1]), float(p[2])), p[3:6], L, steps=FIT_STEPS)
+    chart = integrate(Pose(float(p[0]), float(p[1]), float(p[2])), p[3:6], L, steps=FIT_STEPS, jacobian=False)
     w, branch_dev = _held_blade(chart, EI, radius, yield_strain, previous, station)
     s_t = np.linspace(0.0, target.length, DENSE_SAMPLES)
     dist, foot = _deviations(w, np.column_stack(target.at(target.s[0] + s_t)[:2]))
@@ -400,7 +400,8 @@ def _station_fit(
     s_in, s_out = crossings_of(w, footprint, station)
     jump = math.nan
     if previous is not None:
-        px, py, _, _ = previous.shape.at(w.s)
+        same = np.array_equal(previous.shape.s, w.s)  # the same samples: at() would return its points exactly
+        px, py = (previous.shape.x, previous.shape.y) if same else previous.shape.at(w.s)[:2]
         jump = float(np.max(np.hypot(w.x - px, w.y - py)))
         bound = JUMP_FRACTION * L if max_jump is None else max_jump
         if jump > bound:
