@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from trimesh.triangles import closest_point
 
-from planner.jobs.hotblade._closest import lower_distances
+from planner.jobs.hotblade._closest import bounding_balls, lower_distances
 from planner.jobs.hotblade._surface import _Search, _vertices_and_midpoints, cut_surface
 
 RTOL = 1e-12
@@ -24,7 +24,7 @@ def kernel(triangles, points):
     tri, p = np.ascontiguousarray(triangles, dtype=float), np.ascontiguousarray(points, dtype=float)
     index = np.arange(len(p))
     best, near = np.full(len(p), np.inf), np.zeros((len(p), 3))
-    lower_distances(tri, p, index, index[:, None], index[:, None], best, near)
+    lower_distances(tri, bounding_balls(tri), p, index, index[:, None], index[:, None], best, near)
     return near, best
 
 
@@ -126,7 +126,8 @@ def test_negative_candidates_are_skipped_and_only_a_nearer_triangle_lowers():
     tri = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[0.0, 0.0, 5.0], [1, 0, 5], [0, 1, 5]]])
     p = np.array([[0.2, 0.2, 1.0], [0.2, 0.2, 4.5]])
     best, near = np.array([np.inf, 0.1]), np.zeros((2, 3))
-    lower_distances(tri, p, np.array([0, 1]), np.array([[0], [1]]), np.array([[-1, 1, 0], [0, 1, -1]]), best, near)
+    candidates = np.array([[-1, 1, 0], [0, 1, -1]])
+    lower_distances(tri, bounding_balls(tri), p, np.array([0, 1]), np.array([[0], [1]]), candidates, best, near)
     assert best[0] == pytest.approx(1.0, abs=1e-15)
     np.testing.assert_allclose(near[0], [0.2, 0.2, 0.0], atol=1e-15)
     assert best[1] == 0.1 and near[1].tolist() == [0.0, 0.0, 0.0]  # 0.5 away is not nearer than 0.1

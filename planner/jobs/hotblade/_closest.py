@@ -11,8 +11,9 @@ its nearest point the nearest of theirs (trimesh handles only two coincident ver
 coordinates lose their precision to rounding: the nearer of that projection (kept inside the
 triangle) and the edges' nearest point is taken, both points of the triangle.
 
-:func:`lower_distances` runs it over candidate triangles per point and keeps the nearest; the
-search that chooses the candidates, and proves no other triangle is nearer, is
+:func:`lower_distances` runs it over candidate triangles per point and keeps the nearest (skipping
+the triangles whose bounding ball is no nearer than the best so far); the search that chooses the
+candidates, and proves no other triangle is nearer, is
 :func:`planner.jobs.hotblade._surface.surface_distance`'s.
 
 Units: those of the inputs (mm in the job); arrays of float64.
@@ -23,6 +24,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from planner.types import FloatArray, IndexArray
 
@@ -112,9 +114,18 @@ def closest_on_triangle(tri: FloatArray, px: float, py: float, pz: float) -> tup
     return ex, ey, ez
 
 
+def bounding_balls(tri: FloatArray) -> FloatArray:
+    """Each triangle's (F, 3, 3) centroid and the distance from it to its farthest vertex, (F, 4): every
+    point of the triangle is within that radius of its centroid (the farthest point of a triangle from
+    any point is a vertex)."""
+    centroid = tri.mean(axis=1)
+    return np.column_stack([centroid, np.linalg.norm(tri - centroid[:, None, :], axis=2).max(axis=1)])
+
+
 @numba.njit(cache=True)
 def lower_distances(
     tri: FloatArray,
+    balls: FloatArray,
     points: FloatArray,
     owners: IndexArray,
     groups: IndexArray,
@@ -124,8 +135,9 @@ def lower_distances(
 ) -> None:
     """For each r: lower ``best[i]`` (setting ``near[i]``, (3,)) to the distance from point i =
     ``owners[r]`` (a row of ``points``, (P, 3)) to the triangles ``candidates[g]`` (rows of ``tri``,
-    (F, 3, 3)) for each g in ``groups[r]``, where one of them is nearer (strictly; the first of equals
-    wins). Negative candidates are skipped."""
+    (F, 3, 3), with their :func:`bounding_balls` ``balls``) for each g in ``groups[r]``, where one of
+    them is nearer (strictly; the first of equals wins). Negative candidates are skipped, and so is a
+    triangle whose ball is no nearer than the best distance so far (it cannot hold a nearer point)."""
     for r in range(len(owners)):
         i = owners[r]
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
@@ -135,6 +147,10 @@ def lower_distances(
         for g in groups[r]:
             for f in candidates[g]:
                 if f < 0:
+                    continue
+                centre = (balls[f, 0] - px) ** 2 + (balls[f, 1] - py) ** 2 + (balls[f, 2] - pz) ** 2
+                gap = math.sqrt(centre) - balls[f, 3]
+                if gap > 0.0 and gap * gap >= d_best:
                     continue
                 x, y, z = closest_on_triangle(tri[f], px, py, pz)
                 d = (x - px) ** 2 + (y - py) ** 2 + (z - pz) ** 2

@@ -49,7 +49,7 @@ from trimesh.exchange.stl import export_stl
 from planner import validate
 from planner.errors import InputError, InputTypeError, OutputError
 from planner.geometry import MAX_SAMPLES, Curve
-from planner.jobs.hotblade._closest import lower_distances
+from planner.jobs.hotblade._closest import bounding_balls, lower_distances
 from planner.outputs import check_output_file, writing
 from planner.plots import check_figure_path, save_figure
 from planner.types import FloatArray, IndexArray
@@ -172,13 +172,14 @@ def surface_distance(design: trimesh.Trimesh, points: ArrayLike) -> tuple[FloatA
 
 class _Search:
     """The nearest-triangle search of :func:`surface_distance` over one mesh: its triangles (F, 3, 3),
-    the k-d tree of their centroids and the largest centroid-to-vertex distance ``reach``."""
+    their bounding balls (centroid and radius, :func:`~planner.jobs.hotblade._closest.bounding_balls`),
+    the k-d tree of the centroids and the largest radius ``reach``."""
 
     def __init__(self, mesh: trimesh.Trimesh):
         self.tri = np.ascontiguousarray(mesh.triangles, dtype=np.float64)
-        centroid = self.tri.mean(axis=1)
-        self.reach = float(np.linalg.norm(self.tri - centroid[:, None, :], axis=2).max())
-        self.tree = cKDTree(centroid)
+        self.balls = bounding_balls(self.tri)
+        self.reach = float(self.balls[:, 3].max())
+        self.tree = cKDTree(self.balls[:, :3])
 
     def run(self, p: FloatArray, todo: IndexArray, best: FloatArray, near: FloatArray) -> tuple[IndexArray, FloatArray]:
         """Lower ``best`` and ``near`` at the points ``p[todo]`` to their exact distance and nearest point
@@ -195,7 +196,7 @@ class _Search:
             far = np.asarray(far, dtype=np.float64).reshape(len(todo), k)[:, -1]
             if first is None:
                 first = (idx, far)
-            lower_distances(self.tri, p, todo, np.arange(len(todo))[:, None], idx, best, near)
+            lower_distances(self.tri, self.balls, p, todo, np.arange(len(todo))[:, None], idx, best, near)
             if k == len(self.tri):
                 return first
             todo = todo[far - self.reach < best[todo]]
@@ -206,7 +207,7 @@ class _Search:
         faces = np.full((len(todo), max(len(b) for b in balls)), -1, dtype=np.intp)
         for row, ball in zip(faces, balls):
             row[: len(ball)] = ball
-        lower_distances(self.tri, p, todo, np.arange(len(todo))[:, None], faces, best, near)
+        lower_distances(self.tri, self.balls, p, todo, np.arange(len(todo))[:, None], faces, best, near)
         assert first is not None
         return first
 
@@ -222,7 +223,7 @@ def _vertices_and_midpoints(search: _Search, points: FloatArray, edges: IndexArr
     best, near = np.full(len(points), np.inf), np.zeros((len(points), 3))
     idx, far = search.run(points, np.arange(nv), best, near)
     mids = np.arange(nv, len(points))
-    lower_distances(search.tri, points, mids, edges[:, :1], idx, best, near)
+    lower_distances(search.tri, search.balls, points, mids, edges[:, :1], idx, best, near)
     half = 0.5 * np.sqrt(np.sum((points[edges[:, 0]] - points[edges[:, 1]]) ** 2, axis=1))
     search.run(points, mids[far[edges[:, 0]] - half - search.reach < best[mids]], best, near)
     return best
