@@ -30,7 +30,9 @@ along its own (infinitely continued) elastica changes no foot distance. That dir
 fixed by one more residual, ``g = (s_1 − (L − s_m)) / 2``: the target is centred on the blade
 (equal margins at both ends; ``∂g/∂p`` by implicit differentiation of the foot-point
 condition). Because the slide is an exact symmetry of the distances, ``g`` is met exactly and
-biases nothing. ``scipy.optimize.least_squares`` (Levenberg–Marquardt) solves the problem.
+biases nothing. MINPACK's Levenberg–Marquardt (``lmder``, through :func:`scipy.optimize.leastsq`)
+solves the problem. The foot points, the residuals and their Jacobian are compiled
+(:mod:`planner.jobs.hotblade._hermite`), as are the blade's crossings of the footprint.
 
 *Start.* A first station starts from the target's own elastica: the heading of an elastica
 satisfies ``θ(s) = θ_a + c1 s + c2 ∫(y − y_a) − c3 ∫(x − x_a)`` (curvature linear in position),
