@@ -139,10 +139,10 @@ def brute(design, points):
     return np.array([np.linalg.norm(closest_point(tri, np.repeat(p[None], n, 0)) - p, axis=1).min() for p in points])
 
 
-@pytest.mark.parametrize("spacing, searched", [(1.0, (0.0, 0.2)), (40.0, (1.0, 1.0))])
-def test_edge_midpoints_seeded_from_a_vertex_get_the_brute_force_distance(spacing, searched):
-    """A wavy design of 4 mm triangles and a cut near it whose edges are short (the seed's bound proves
-    most midpoints done) or long (it proves none: they are searched)."""
+@pytest.mark.parametrize("spacing, searched", [(0.5, (0.0, 0.2)), (40.0, (0.45, 1.0))])
+def test_points_seeded_from_an_anchor_get_the_brute_force_distance(spacing, searched):
+    """A wavy design of 4 mm triangles and a cut near it whose edges are short (the anchors' bound proves
+    most points done) or long (it proves hardly any: they are searched)."""
     x = np.linspace(0.0, 100.0, 26)
     rows = np.stack(np.broadcast_arrays(x[None, :], 3.0 * np.sin(0.2 * x[None, :] + 0.1 * x[:, None])), axis=-1)
     design = cut_surface(x, list(rows))
@@ -153,9 +153,10 @@ def test_edge_midpoints_seeded_from_a_vertex_get_the_brute_force_distance(spacin
     vertices, edges = np.asarray(cut.vertices), np.asarray(cut.edges_unique)
     points = np.concatenate([vertices, vertices[edges].mean(axis=1)])
     search = _Search(design)
+    asked = []
+    run = search.run
+    search.run = lambda p, todo, best, near: asked.append(len(todo)) or run(p, todo, best, near)
     d = _vertices_and_midpoints(search, points, edges)
     np.testing.assert_allclose(d, brute(design, points), rtol=0.0, atol=1e-12)
-    idx, far = search.run(vertices, np.arange(len(vertices)), np.full(len(vertices), np.inf), np.zeros_like(vertices))
-    half = 0.5 * np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
-    fraction = np.mean(far[edges[:, 0]] - half - search.reach < d[len(vertices) :])  # of the midpoints searched
-    assert searched[0] <= fraction <= searched[1]
+    assert asked[0] == (len(vertices) + 1) // 2  # the anchors, then the points their bound leaves open
+    assert searched[0] <= asked[1] / len(points) <= searched[1]

@@ -15,8 +15,9 @@ section is cut (HB conventions: at feed f the cutting plane meets the block at z
 * :func:`deviation` measures the distance from the cut surface to the design mesh at its vertices
   and edge midpoints: the maximum over all of them, where it is, and the RMS
   over the surface's area by the edge-midpoint rule (exact for a squared distance that is quadratic
-  on each face; ``δ`` everywhere gives RMS = δ). The midpoints start from the candidate triangles of
-  an end of their edge (no k-d tree query of their own where that provably suffices).
+  on each face; ``δ`` everywhere gives RMS = δ). Only every other vertex queries the k-d tree; the
+  other points start from the candidate triangles of an anchor near them (no query of their own
+  where that provably suffices).
 * :func:`write_stl` and :func:`plot_deviation` write the mesh and the figure of the deviation.
 
 The point-to-mesh distance (:func:`surface_distance`) is exact: the nearest point of the nearest
@@ -214,18 +215,20 @@ class _Search:
 
 def _vertices_and_midpoints(search: _Search, points: FloatArray, edges: IndexArray) -> FloatArray:
     """Distances from ``points`` to the mesh: the vertices (the first N rows), then the midpoints of
-    the ``edges`` (E, 2) between them (the last E rows). The vertices are searched; a midpoint m of
-    the edge (u, v) first takes the candidates of u: a triangle not among them has its centroid at
-    least D_u (u's k-th centroid distance) from u, so at least D_u − |m − u| from m, and is at least
-    D_u − |m − u| − r away (r the search's reach), proving m done where its best distance is at most
-    that; the others are searched."""
+    the ``edges`` (E, 2) between them (the last E rows). Only every other vertex (an anchor a: 0, 2,
+    4, …) is searched; every point p first takes the candidates of an anchor near it (a vertex: the
+    anchor just before it; a midpoint: its edge's first vertex's): a triangle not among them has its
+    centroid at least D_a (a's k-th centroid distance) from a, so at least D_a − |p − a| from p, and is
+    at least D_a − |p − a| − r away (r the search's reach), proving p done where its best distance is
+    at most that; the others are searched. (Consecutive vertices of a cut are neighbours along its
+    sections: the bound holds for nearly all.)"""
     nv = len(points) - len(edges)
     best, near = np.full(len(points), np.inf), np.zeros((len(points), 3))
-    idx, far = search.run(points, np.arange(nv), best, near)
-    mids = np.arange(nv, len(points))
-    lower_distances(search.tri, search.balls, points, mids, edges[:, :1], idx, best, near)
-    half = 0.5 * np.sqrt(np.sum((points[edges[:, 0]] - points[edges[:, 1]]) ** 2, axis=1))
-    search.run(points, mids[far[edges[:, 0]] - half - search.reach < best[mids]], best, near)
+    idx, far = search.run(points, np.arange(0, nv, 2), best, near)
+    anchor = np.concatenate([np.arange(nv) // 2, edges[:, 0] // 2])  # a row of idx per point
+    lower_distances(search.tri, search.balls, points, np.arange(len(points)), anchor[:, None], idx, best, near)
+    gap = np.sqrt(np.sum((points - points[2 * anchor]) ** 2, axis=1))
+    search.run(points, np.flatnonzero(far[anchor] - gap - search.reach < best), best, near)
     return best
 
 
