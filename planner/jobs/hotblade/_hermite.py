@@ -9,7 +9,14 @@ to a thousand points), many times per station, where numpy's per-call overhead w
 On the interval [s_i, s_i+1] (h = s_i+1 − s_i, u = (s − s_i) / h) of values v and slopes m, the
 interpolant is c0 + u (c1 + u (c2 + u c3)) with c0 = v_i, c1 = h m_i, c2 = 3 (v_i+1 − v_i) −
 2 h m_i − h m_i+1, c3 = 2 (v_i − v_i+1) + h m_i + h m_i+1 (the power form); an s beyond the
-knots is on the end interval's cubic, continued.
+knots is on the end interval's cubic, continued. The knots must increase strictly.
+
+* :func:`hermite`: the interpolant and its first two s-derivatives at given arc lengths.
+* :func:`foot_points`: the foot points of points on a planar curve (Newton from the nearest knot);
+  :func:`foot_distances`: with the signed distances and their derivatives with respect to the
+  curve's parameters (the fit's residuals and exact Jacobian).
+* :func:`box_distances`, :func:`box_crossing`: the signed distance from a rectangle's boundary (the
+  block's footprint) and where a planar curve crosses it.
 
 Units: those of the inputs (mm and rad in the job).
 """
