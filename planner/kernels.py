@@ -7,7 +7,7 @@ So the first solve after an install (or an upgrade of numba, or an edit of a ker
 module) compiles - about 10 s for the GNB kernels on a 2-core machine - and every later
 process loads the cache (the CBS kernels, :data:`CBS_MODULES`, compile in about as long, the
 chart integrator of :mod:`planner.rod`, :data:`ROD_MODULES`, in about 5 s, the hot blade's
-curves and point-triangle distances, :data:`HOTBLADE_MODULES`, in about 5 s).
+curves and point-triangle distances, :data:`HOTBLADE_MODULES`, in about 12 s).
 :func:`compiling` reports that pause as a progress stage.
 """
 
