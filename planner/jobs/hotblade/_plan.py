@@ -239,7 +239,7 @@ def _held(cell: _Cell, left: Pose, right: Pose, near: GNBResult, where: str) -> 
         raise InfeasibleError(f"{where}: the blade is {w.stability_report}")
     if w.elastic is False:
         raise InfeasibleError(f"{where}: the blade bends beyond its yield strain ({w.max_strain:.4g})")
-    px, py, _, _ = near.at(w.s)
+    px, py = (near.x, near.y) if np.array_equal(near.s, w.s) else near.at(w.s)[:2]
     jump = float(np.max(np.hypot(w.x - px, w.y - py)))
     if jump > MAX_JUMP * b.length:
         raise InfeasibleError(f"{where}: the blade jumps {jump:.3g} mm from the station before (a snap-through)")
@@ -353,7 +353,7 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     goals = targets(cell, profiles)
     clock["sections"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    with kernels.compiling(say, kernels.GNB_MODULES + kernels.ROD_MODULES):
+    with kernels.compiling(say, kernels.GNB_MODULES + kernels.ROD_MODULES + kernels.HOTBLADE_MODULES):
         fits = fit_stations(
             goals,
             blade.length,
@@ -394,7 +394,8 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     clock["joint_path_and_between"] = time.perf_counter() - t2
     t3 = time.perf_counter()
     say("cut surface", 0.0)
-    sections = _cut_sections(cell, fits, between, design)
+    with kernels.compiling(say, kernels.HOTBLADE_MODULES):
+        sections = _cut_sections(cell, fits, between, design)
     clock["cut_surface"] = time.perf_counter() - t3
     t4 = time.perf_counter()
     say("time parametrisation", 0.0)
