@@ -22,6 +22,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "foundations",
         (
             "planner.types",
+            "planner.version",
             "planner.errors",
             "planner.ties",
             "planner.progress",
@@ -43,7 +44,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("the simulated cell", ("sim",)),
     ("drivers", ("drivers",)),
     ("jobs", ("planner.jobs",)),
-    ("orchestration", ("planner.run",)),
+    ("orchestration", ("planner.run", "planner.batch")),
     ("command line", ("planner.cli",)),
     # the package itself: only its version and the lazy name ``planner.fairness`` (the README's tour)
     ("the planner package", ("planner",)),
