@@ -412,6 +412,35 @@ def _cmd_run(args: argparse.Namespace) -> None:
         raise KeyboardInterrupt  # status 130 like any interrupted command; the report is written
 
 
+def _cmd_batch(args: argparse.Namespace) -> None:
+    from planner import batch
+
+    if args.scheduler is not None and args.workers is not None:
+        raise _Fail("--workers sizes the local pool; the Dask cluster of --scheduler has its own workers")
+    batch.check_batch_dir(args.out)  # before connecting to a scheduler
+    client = batch.dask_client(args.scheduler) if args.scheduler is not None else None
+    try:
+        result = batch.plan_batch(
+            _config_path(args.config),
+            args.designs,
+            args.out,
+            executor=client,
+            workers=args.workers,
+            progress=not args.json,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    report = result.report()
+    _emit(args, report, lambda: print(batch.format_table(report)))
+    if not result.ok:  # exit status 2, as for any error: the table is written
+        n, c = len(result.rows), result.counts
+        raise batch.BatchError(
+            f"{n - c['planned'] - c['reused']} of {n} pieces did not plan ({c['failed']} failed, "
+            f"{c['crashed']} crashed, {c['pending']} pending); see {result.files[0]}"
+        )
+
+
 #: ``wireplan emulate`` without ``--config``: the servo IDs and the baud rate of the bus.
 DEFAULT_EMULATOR_IDS = [1, 2, 3]
 DEFAULT_BAUDRATE = 1000000
@@ -590,6 +619,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="--driver sim only: render the simulated run to a .gif or .mp4 (needs offscreen OpenGL)",
     )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+    p = add(
+        "batch",
+        _cmd_batch,
+        "Plan many pieces: one cell config, many designs (meshes for a hot-blade cell, TOML job tables or "
+        "configs for any cell), each in a worker process; resumable (docs/batch.md).",
+    )
+    p.add_argument("config", help="cell config (TOML; mm, degrees), or a built-in cell name")
+    p.add_argument("designs", nargs="+", metavar="DESIGN", help="design files (.stl/.obj/.ply, or .toml)")
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="batch folder: DIR/<piece>-<hash>/, batch.csv, batch.json"
+    )
+    p.add_argument("--workers", type=int, metavar="N", help="processes of the local pool (default: the cores)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="plan on the Dask cluster of this scheduler, e.g. tcp://host:8786 (pip install 'wireplan[cluster]')",
+    )
+    p.add_argument("--json", action="store_true", help="print batch.json on stdout")
 
     p = add("emulate", _cmd_emulate, "Run a Dynamixel Protocol 2.0 servo bus emulator on a pseudo-terminal.")
     p.add_argument("--ids", type=_ids_arg, metavar="1,2,3", help="servo IDs (default 1,2,3; not with --config)")
