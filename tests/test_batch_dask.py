@@ -1,0 +1,84 @@
+"""A batch on a Dask cluster (``distributed.LocalCluster``, two worker processes) against the same
+batch on the local process pool: piece by piece, the same folders (content hashes), the same
+files' trajectories to the bit and the same key figures, on this machine (the same code, the
+same compiled kernels). Four hot-blade pieces of a 10 mm block (meshes) and a piece that fails.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import batch_designs as bd
+import hotblade_cells as hc
+import numpy as np
+import pytest
+
+from planner.batch import plan_batch
+from planner.motion.trajectory import JointTrajectory
+
+distributed = pytest.importorskip("distributed")
+
+pytestmark = pytest.mark.slow
+
+FIGURES = ("status", "job", "duration_s", "samples", "max_deviation_mm", "rms_deviation_mm", "peak_speeds_rad_s")
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[Any]:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
+@pytest.fixture(scope="module")
+def designs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Path]]:
+    folder = tmp_path_factory.mktemp("designs")
+    cell, meshes = bd.hotblade_designs(folder)
+    strict = folder / "too_strict.toml"  # the elliptical sheet to 1 µm: no blade cuts it
+    text = hc.cell_text("elliptical.stl", depth=10.0, tolerance=0.001)
+    strict.write_text(text[text.index("[job]") :])
+    return cell, [*meshes, strict]
+
+
+def test_the_cluster_plans_every_piece_as_the_local_pool_does(
+    client: Any, designs: tuple[Path, list[Path]], tmp_path: Path
+) -> None:
+    cell, files = designs
+    on_dask = plan_batch(cell, files, tmp_path / "dask", executor=client)
+    local = plan_batch(cell, files, tmp_path / "local", workers=2)
+    assert [r["status"] for r in on_dask.rows] == ["planned"] * 4 + ["failed"]
+    assert "tolerance" in on_dask.rows[-1]["error"] and on_dask.rows[-1]["error"] == local.rows[-1]["error"]
+    pids = {str(pid) for pid in client.run(os.getpid).values()}  # planned in the cluster's processes
+    assert {r["worker"].split(":")[1] for r in on_dask.rows[:4]} <= pids
+    for a, b in zip(on_dask.rows, local.rows):
+        assert a["piece"] == b["piece"] and a["hash"] == b["hash"]
+        assert {k: a.get(k) for k in FIGURES} == {k: b.get(k) for k in FIGURES}
+        if a["status"] != "planned":
+            continue
+        fa, fb = Path(a["folder"]), Path(b["folder"])
+        assert fa.name == fb.name and sorted(p.name for p in fa.iterdir()) == sorted(p.name for p in fb.iterdir())
+        ta, tb = JointTrajectory.from_json(fa / "trajectory.json"), JointTrajectory.from_json(fb / "trajectory.json")
+        for name in ("t", "q", "qd", "qdd"):
+            assert np.array_equal(getattr(ta, name), getattr(tb, name))
+        assert (fa / "cut_surface.stl").read_bytes() == (fb / "cut_surface.stl").read_bytes()
+        sa, sb = (json.loads((f / "summary.json").read_text()) for f in (fa, fb))
+        assert sa["max_deviation_mm"] == sb["max_deviation_mm"] and sa["hotblade"] == {
+            **sb["hotblade"],
+            "plan_time_s": sa["hotblade"]["plan_time_s"],
+        }
+
+
+def test_a_rerun_on_the_cluster_reuses_the_pools_pieces(
+    client: Any, designs: tuple[Path, list[Path]], tmp_path: Path
+) -> None:
+    """The folders are keyed by content, not by engine: the cluster takes up a pool's batch."""
+    cell, files = designs
+    plan_batch(cell, files[:2], tmp_path / "out", workers=1)
+    result = plan_batch(cell, files[:3], tmp_path / "out", executor=client)
+    assert [r["status"] for r in result.rows] == ["reused", "reused", "planned"]
