@@ -67,7 +67,7 @@ def plan_piece(task: PieceTask) -> PieceResult:
             task.name,
             "failed",
             worker=worker_name(),
-            error=f"this worker runs wireplan {__version__} and the batch {task.version}: install the same version",
+            error=f"this worker runs wireplan {__version__}, the batch wireplan {task.version}: install one version",
         )
     with tempfile.TemporaryDirectory(prefix="wireplan-piece-") as scratch:
         mesh = _write_mesh(task, Path(scratch))
