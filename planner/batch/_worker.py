@@ -5,7 +5,10 @@ writes the task's mesh into a scratch folder of the worker's machine, plans the 
 its plan there (the files naming their final paths in the piece's folder) and returns the files'
 bytes, for the batch to write the folder whole. It never raises for a piece that cannot be
 planned: its result says ``"failed"`` with the one-line error (and, for an exception that is not
-a :class:`~planner.errors.WireplanError`, a bug, the traceback).
+a :class:`~planner.errors.WireplanError`, a bug, the traceback). BLAS and OpenMP run on one
+thread while a piece plans (``threadpoolctl``): the pieces are the parallelism, and a thread
+pool per worker only oversubscribes the cores (two workers on two cores each planned 14 % slower
+with OpenBLAS's two threads apiece; alone, a piece plans no slower on one thread).
 
 :func:`plan_alone` plans a task in a new process and waits: a process that dies (a segfault,
 ``os._exit``, the out-of-memory killer) gives a ``"crashed"`` result naming its exit status or
@@ -25,6 +28,8 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any, Literal
+
+from threadpoolctl import threadpool_limits
 
 from planner import jobs
 from planner.batch._pieces import PieceTask, one_line
@@ -72,7 +77,8 @@ def plan_piece(task: PieceTask) -> PieceResult:
     with tempfile.TemporaryDirectory(prefix="wireplan-piece-") as scratch:
         mesh = _write_mesh(task, Path(scratch))
         try:
-            return _plan(task, mesh, Path(scratch) / "plan")
+            with threadpool_limits(limits=1):  # the pieces are the parallelism (module docstring)
+                return _plan(task, mesh, Path(scratch) / "plan")
         except Exception as exc:  # the piece's failure is its row, not the batch's end
             message = one_line(str(exc))
             if mesh is not None and task.mesh_path is not None:
