@@ -155,11 +155,14 @@ def test_a_toml_design_that_names_a_mesh_is_hashed_with_the_mesh(tmp_path: Path)
     cell.write_text(hc.cell_text("own.stl", depth=4.0))
     cell_bytes = cell.read_bytes()
     (piece,) = read_pieces(cell, cell_bytes, [design], tmp_path / "out")
-    assert piece.error is None and piece.task is not None
-    assert piece.task.mesh_path == str(mesh.resolve()) and piece.task.mesh == mesh.read_bytes()
+    assert piece.error is None
+    task = piece.task()
+    assert task.mesh_path == str(mesh.resolve()) and task.mesh == mesh.read_bytes()
     mesh.write_bytes(mesh.read_bytes()[:-50] + bytes(50))  # the mesh changed, the design did not
     (changed,) = read_pieces(cell, cell_bytes, [design], tmp_path / "out")
     assert changed.digest != piece.digest
+    with pytest.raises(InputError, match="changed while the batch ran"):  # its folder would be another's
+        piece.task()
 
 
 def test_pieces_that_cannot_be_planned_are_rows_not_the_end_of_the_batch(tmp_path: Path) -> None:
@@ -190,8 +193,7 @@ def test_pieces_that_cannot_be_planned_are_rows_not_the_end_of_the_batch(tmp_pat
 def test_a_worker_of_another_version_refuses_its_piece(tmp_path: Path) -> None:
     design = bd.write_wire_designs(tmp_path, (60.0,))[0]
     (piece,) = read_pieces(bd.WIRE_CELL, bd.WIRE_CELL.read_bytes(), [design], tmp_path / "out")
-    assert piece.task is not None
-    other = PieceTask(**{**piece.task.__dict__, "version": "0.0.1"})
+    other = PieceTask(**{**piece.task().__dict__, "version": "0.0.1"})
     result = plan_piece(other)
     assert result.status == "failed" and "wireplan 0.0.1" in (result.error or "") and not result.files
 

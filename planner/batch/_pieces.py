@@ -27,7 +27,7 @@ import copy
 import hashlib
 import tomllib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -63,16 +63,57 @@ class PieceTask:
 
 @dataclass(frozen=True)
 class Piece:
-    """One design of a batch: its ``name``, ``design`` file and, when it could be read and its
-    config is valid, its content hash ``digest`` (64 hex digits), ``folder`` and ``task``;
-    otherwise the one-line ``error`` saying why it cannot be planned."""
+    """One design of a batch: its ``name`` and ``design`` file and, when it could be read and its
+    config is valid, its content hash ``digest`` (64 hex digits), ``folder``, its config as parsed
+    TOML (``data``, named ``source`` in errors) and the mesh its job reads (``mesh_path``), with
+    the cell config's bytes and the ``version`` it was hashed with; otherwise the one-line
+    ``error`` saying why it cannot be planned. The files' bytes are read again for the task
+    (:meth:`task`), so that a batch of thousands of meshes holds only those in flight."""
 
     name: str
     design: Path
     digest: str | None = None
     folder: Path | None = None
-    task: PieceTask | None = None
+    data: dict[str, Any] | None = None
+    source: str = ""
+    mesh_path: Path | None = None
+    cell_bytes: bytes = field(default=b"", repr=False)
+    version: str = __version__
     error: str | None = None
+
+    def task(self) -> PieceTask:
+        """The worker's task, its files read again; :class:`~planner.errors.InputError` when they
+        cannot be read or changed since the piece was hashed (its folder would be another)."""
+        assert self.data is not None and self.folder is not None and self.digest is not None
+        raw, mesh = _read(self.design, self.mesh_path)
+        if content_hash(self.version, self.cell_bytes, raw, None if mesh is raw else mesh) != self.digest:
+            raise InputError(f"the design {str(self.design)!r} or its mesh changed while the batch ran: run it again")
+        return PieceTask(
+            name=self.name,
+            data=self.data,
+            source=self.source,
+            target=str(self.folder),
+            version=self.version,
+            mesh=mesh,
+            mesh_path=None if self.mesh_path is None else str(self.mesh_path),
+        )
+
+
+def _read(design: Path, mesh_path: Path | None) -> tuple[bytes, bytes | None]:
+    """The design's bytes and those of the mesh its piece reads (the same object when the design is
+    the mesh); :class:`~planner.errors.InputError` naming a file that cannot be read."""
+    try:
+        raw = design.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read the design {str(design)!r}: {exc.strerror or exc}") from exc
+    if mesh_path is None:
+        return raw, None
+    if mesh_path.resolve() == design.resolve():
+        return raw, raw
+    try:
+        return raw, mesh_path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read the mesh {str(mesh_path)!r}: {exc.strerror or exc}") from exc
 
 
 def one_line(message: str) -> str:
@@ -124,35 +165,18 @@ def read_pieces(
 def _piece(
     name: str, design: Path, cell: Path, cell_data: dict[str, Any], cell_bytes: bytes, out: Path, version: str
 ) -> Piece:
-    try:
-        raw = design.read_bytes()
-    except OSError as exc:
-        return Piece(name, design, error=f"cannot read the design {str(design)!r}: {exc.strerror or exc}")
     source = f"{cell} with {design}"
     try:
+        raw, _ = _read(design, None)
         data = _piece_data(cell_data, design, raw)
         config = parse_config(data, source)
+        mesh_path = config.job.design if isinstance(config.job, HotBladeJob) else None
+        raw, mesh = _read(design, mesh_path)
     except WireplanError as exc:
         return Piece(name, design, error=one_line(str(exc)))
-    mesh_path = config.job.design if isinstance(config.job, HotBladeJob) else None
-    mesh = None
-    if mesh_path is not None:
-        try:
-            mesh = raw if mesh_path.resolve() == design.resolve() else mesh_path.read_bytes()
-        except OSError as exc:
-            return Piece(name, design, error=f"cannot read the mesh {str(mesh_path)!r}: {exc.strerror or exc}")
     digest = content_hash(version, cell_bytes, raw, None if mesh is raw else mesh)
     folder = out / f"{name}-{digest[:HASH_DIGITS]}"
-    task = PieceTask(
-        name=name,
-        data=data,
-        source=source,
-        target=str(folder),
-        version=version,
-        mesh=mesh,
-        mesh_path=None if mesh_path is None else str(mesh_path),
-    )
-    return Piece(name, design, digest, folder, task)
+    return Piece(name, design, digest, folder, data, source, mesh_path, cell_bytes, version)
 
 
 def _piece_data(cell_data: dict[str, Any], design: Path, raw: bytes) -> dict[str, Any]:

@@ -3,11 +3,12 @@ piece's folder whole as it comes back, and keeps the table (``batch.csv``, ``bat
 
 **Engines.** Anything with ``submit(fn, *args)`` returning a future with ``result()`` and
 ``add_done_callback(fn)``: a :class:`concurrent.futures.ProcessPoolExecutor` (the default, the
-batch's own, ``workers`` processes started by ``spawn``: numba's and BLAS's threads do not
-survive a fork), a ``dask.distributed`` ``Client``, any other ``concurrent.futures`` executor.
-At most ``in_flight`` pieces are handed to the engine at once (default: the own pool's
-``workers``; twice a Dask cluster's threads; else the machine's cores), so a batch of thousands
-holds only a few tasks' meshes in memory, and a pool that breaks had only those in flight.
+batch's own, ``workers`` processes started by ``spawn``: a forked child would inherit numba's
+and BLAS's threads in whatever state the parent left them), a ``dask.distributed`` ``Client``,
+any other ``concurrent.futures`` executor. At most ``in_flight`` pieces are handed to the engine
+at once (default: the own pool's ``workers``; twice a Dask cluster's threads; else the machine's
+cores), their files read as they are handed over, so a batch of thousands holds only a few
+pieces' meshes in memory, and a pool that breaks had only those in flight.
 
 **A process that dies** (a segfault, ``os._exit``, the out-of-memory killer) breaks a
 ``concurrent.futures`` process pool: every piece then in flight fails with it. Each of those is
@@ -38,11 +39,11 @@ from pathlib import Path
 from typing import Any
 
 from planner.batch._engines import Engine, default_workers, local_pool
-from planner.batch._pieces import Piece, PieceTask, one_line, read_pieces
+from planner.batch._pieces import Piece, one_line, read_pieces
 from planner.batch._table import SUCCEEDED, counts, csv_text, json_text, replace_file, result_row
 from planner.batch._worker import PieceResult, plan_alone, plan_piece
 from planner.config import load_config
-from planner.errors import ConfigError, OutputError
+from planner.errors import ConfigError, OutputError, WireplanError
 from planner.outputs import MARKER, staged_dir, writing
 from planner.progress import Progress, as_callback
 from planner.validate import integer
@@ -278,7 +279,7 @@ class _Engine:
                 while pending and len(self.flying) < self.window and not broken:
                     piece = pending.popleft()
                     try:
-                        self._submit(piece)
+                        self._submit(piece, finish)
                     except BrokenExecutor:
                         broken.append((piece, time.perf_counter()))
                 if not broken:
@@ -291,9 +292,12 @@ class _Engine:
         finally:
             self.executor_shutdown()
 
-    def _submit(self, piece: Piece) -> None:
-        task: PieceTask | None = piece.task
-        assert task is not None
+    def _submit(self, piece: Piece, finish: Callable[[Piece, PieceResult, float], None]) -> None:
+        try:
+            task = piece.task()
+        except WireplanError as exc:  # its files went, or changed
+            finish(piece, PieceResult(piece.name, "failed", error=one_line(str(exc))), 0.0)
+            return
         future = self.executor.submit(plan_piece, task)
         self.flying[id(future)] = (future, piece, time.perf_counter())
         future.add_done_callback(self.done.put)
@@ -347,8 +351,11 @@ class _Engine:
         """Plan each piece of a broken pool alone, then go on in a new pool of the batch's own."""
         self.executor_shutdown()
         for piece, started in broken:
-            assert piece.task is not None
-            finish(piece, plan_alone(piece.task), time.perf_counter() - started)
+            try:
+                result = plan_alone(piece.task())
+            except WireplanError as exc:
+                result = PieceResult(piece.name, "failed", error=one_line(str(exc)))
+            finish(piece, result, time.perf_counter() - started)
         self.executor, self.own = local_pool(self.workers), True
         self.window = self.workers
 
