@@ -1,0 +1,39 @@
+"""The Kirchhoff rod in space: equilibria of a wire between two gripper poses in 3D, with
+twist, anisotropic bending, gravity, natural curvature and stability.
+
+Public: :class:`Pose3` (a gripper pose: position and rotation), :func:`solve` (one
+equilibrium between two clamped poses, with reactions, energy, strain, self-contact and a
+stability margin), :func:`sweep` (continuation along a path of end poses),
+:class:`Rod3DResult`, and the limits and defaults below. The method (multiple shooting with
+exact transfer matrices and a banded Newton, the 3D form of :mod:`planner.gnb`) is private;
+its derivation is in ``docs/rod3d.md``.
+"""
+
+from planner.errors import ConvergenceError
+from planner.rod3d._pose3 import ORTHONORMAL_TOL, Pose3
+from planner.rod3d._solve import (
+    DEFAULT_SEGMENTS,
+    DEFAULT_STEPS,
+    MAX_SEGMENTS,
+    MAX_STEPS,
+    MIN_ACCURACY,
+    STABILITY_THRESHOLD,
+    Rod3DResult,
+    solve,
+    sweep,
+)
+
+__all__ = [
+    "DEFAULT_SEGMENTS",
+    "DEFAULT_STEPS",
+    "MAX_SEGMENTS",
+    "MAX_STEPS",
+    "MIN_ACCURACY",
+    "ORTHONORMAL_TOL",
+    "STABILITY_THRESHOLD",
+    "ConvergenceError",
+    "Pose3",
+    "Rod3DResult",
+    "solve",
+    "sweep",
+]

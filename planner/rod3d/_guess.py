@@ -1,0 +1,198 @@
+"""Cold start of the 3D rod: the planar GNB equilibrium in the plane that best holds both
+grippers, lifted to space, and, when Newton does not converge from it, a homotopy from the
+exactly planar problem it solves.
+
+*The plane.* It contains the chord c = p_B − p_A (through p_A); its normal ν is the unit
+vector across the chord that is most nearly perpendicular to both gripper tangents (the
+eigenvector of the smallest eigenvalue of Σ (t̃ t̃ᵀ) over the tangents' components across
+the chord). When that is not unique (both tangents along the chord, or a tie within 1e-9),
+ν is the direction across the chord nearest the grippers' z-axes (the largest eigenvalue of
+Σ z̃ z̃ᵀ). Its sign makes ν·(z_A + z_B) ≥ 0. A planar configuration (both frames turned
+about one axis ν, the chord across it) gets exactly its own plane.
+
+*The planar problem.* Headings are the tangents' directions in the plane; GNB
+(:func:`planner.gnb.solve`) solves it with the bending stiffness about ν at the start
+(1/(ν̃ᵀK⁻¹ν̃), ν̃ the body y–z components of ν) and the in-plane part of the load.
+
+*The lift.* Along the planar shape (tangent d1, in-plane frame F = [d1, ν × d1, ν]) the
+material frame is F rolled about d1 by φ(s), linear from the start gripper's roll φ_A to
+the end gripper's φ_B (the difference taken in (−π, π]); its curvature is
+u = (φ', κ sin φ, κ cos φ) with κ GNB's, the moment m = R K (u − u0), the force GNB's plus
+the out-of-plane load shared by the two grippers. For a planar configuration (rolls zero)
+this is GNB's equilibrium itself.
+
+*The homotopy.* If Newton fails from the lift, the problem P(0) whose exact solution the
+lift is when the twist is left out — both grippers' frames F rolled by the start gripper's
+roll (a round wire) or by none (EI_y ≠ EI_z: bending about z), the in-plane load, no natural
+curvature — is solved and continued to the real problem P(1) (:mod:`planner.rod3d._follow`):
+both gripper rotations move along the geodesics from P(0)'s to the real ones, the load and
+the natural curvature grow linearly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import gnb
+from planner.geometry import Pose
+from planner.pose import wrap_angle
+from planner.rod3d._flow import NODE
+from planner.rod3d._model import Rod
+from planner.rod3d._pose3 import Pose3
+from planner.rod3d._rotation import quaternion_of
+from planner.types import FloatArray
+
+#: Eigenvalues of the tangents' matrix within this (relative) tie, and the plane is chosen
+#: by the z-axes.
+PLANE_TIE = 1e-9
+#: About this many GNB elements in the planar start (a multiple of the segments).
+PLANAR_ELEMENTS = 128
+#: The cold start's lifts, in order: (extra planar turns of GNB's ``winding``, extra full
+#: turns of twist). The first is the default planar equilibrium with the least twist.
+CANDIDATES = ((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1), (-1, -1), (-1, 1), (1, -1), (1, 1))
+
+
+@dataclass(frozen=True)
+class Plane:
+    """Origin (the start position), in-plane axes ``ex`` (along the chord) and ``ey``, and the normal."""
+
+    origin: FloatArray
+    ex: FloatArray
+    ey: FloatArray
+    normal: FloatArray
+
+
+def _across(v: FloatArray, ex: FloatArray) -> FloatArray:
+    return v - (v @ ex) * ex
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    return v / math.sqrt(float(v @ v))
+
+
+def best_plane(start: Pose3, end: Pose3, length: float) -> Plane:
+    """The plane of the planar start (see the module)."""
+    ta, tb = start.rotation[:, 0], end.rotation[:, 0]
+    za, zb = start.rotation[:, 2], end.rotation[:, 2]
+    chord = end.position - start.position
+    if math.sqrt(float(chord @ chord)) > 1e-12 * length:
+        ex = _unit(chord)
+    else:  # coincident grippers: the mean tangent stands in for the chord
+        mean = ta + tb
+        ex = _unit(mean) if float(mean @ mean) > 1e-12 else ta
+    # an orthonormal basis (a1, a2) across ex, from the world axis least along ex
+    helper = np.eye(3)[int(np.argmin(np.abs(ex)))]
+    a1 = _unit(_across(helper, ex))
+    a2 = np.cross(ex, a1)
+    basis = np.stack([a1, a2])
+    tt = sum(np.outer(basis @ t, basis @ t) for t in (ta, tb))
+    w, v = np.linalg.eigh(tt)
+    if w[1] - w[0] > PLANE_TIE * max(1.0, float(w[1])):
+        normal = basis.T @ v[:, 0]
+    else:
+        zz = sum(np.outer(basis @ z, basis @ z) for z in (za, zb))
+        normal = basis.T @ np.linalg.eigh(zz)[1][:, 1]
+    normal = _unit(normal)
+    if float(normal @ (za + zb)) < 0.0:
+        normal = -normal
+    return Plane(start.position, ex, np.cross(normal, ex), normal)
+
+
+def _heading(plane: Plane, t: FloatArray) -> float:
+    x, y = float(t @ plane.ex), float(t @ plane.ey)
+    return math.atan2(y, x) if math.hypot(x, y) > 1e-12 else 0.0
+
+
+def _in_plane_frame(plane: Plane, heading: float) -> FloatArray:
+    """F = [d1, ν × d1, ν] for the in-plane tangent of ``heading``."""
+    d1 = math.cos(heading) * plane.ex + math.sin(heading) * plane.ey
+    return np.column_stack([d1, np.cross(plane.normal, d1), plane.normal])
+
+
+def _roll(F: FloatArray, R: FloatArray) -> float:
+    """The roll about F's x-axis that best turns F onto R (from R's y-axis)."""
+    y = R[:, 1]
+    return math.atan2(float(y @ F[:, 2]), float(y @ F[:, 1]))
+
+
+def _roll_x(phi: float) -> FloatArray:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@dataclass(frozen=True)
+class PlanarStart:
+    """The planar equilibrium and what the lift needs: the plane, the bending stiffness
+    used, the grippers' headings in the plane and their rolls about their tangents."""
+
+    plane: Plane
+    shape: gnb.GNBResult
+    EI: float
+    rolls: tuple[float, float]
+
+    def frames(self, roll: float) -> tuple[Pose3, Pose3]:
+        """The grippers of the planar problem P(0), both frames rolled by ``roll``."""
+        g = self.shape
+        a = _in_plane_frame(self.plane, float(g.heading[0])) @ _roll_x(roll)
+        b = _in_plane_frame(self.plane, float(g.heading[-1])) @ _roll_x(roll)
+        end = self.plane.origin + g.x[-1] * self.plane.ex + g.y[-1] * self.plane.ey
+        return Pose3(self.plane.origin, a), Pose3(end, b)
+
+
+def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int = 0) -> PlanarStart:
+    """GNB's equilibrium in :func:`best_plane`, with ``winding`` extra turns (raises what
+    :func:`planner.gnb.solve` raises: an :class:`~planner.errors.InfeasibleError` when the
+    grippers are the length apart)."""
+    plane = best_plane(start, end, rod.length)
+    ha, hb = _heading(plane, start.rotation[:, 0]), _heading(plane, end.rotation[:, 0])
+    chord = float((end.position - start.position) @ plane.ex)
+    nu = start.rotation.T @ plane.normal
+    across = nu[1] ** 2 + nu[2] ** 2
+    K = rod.stiffness
+    EI = across / (nu[1] ** 2 / K[1] + nu[2] ** 2 / K[2]) if across > 1e-12 else float(K[2])
+    f = rod.gravity
+    shape = gnb.solve(
+        Pose(0.0, 0.0, ha),
+        Pose(chord, 0.0, hb),
+        rod.length,
+        EI=EI,
+        gravity=(float(f @ plane.ex), float(f @ plane.ey)),
+        elements=elements,
+        winding=winding,
+        stability=False,
+    )
+    Fa, Fb = _in_plane_frame(plane, float(shape.heading[0])), _in_plane_frame(plane, float(shape.heading[-1]))
+    return PlanarStart(plane, shape, EI, (_roll(Fa, start.rotation), _roll(Fb, end.rotation)))
+
+
+def lift(
+    planar: PlanarStart, rod: Rod, segments: int, roll: float, twist: float, out_of_plane: bool, natural: bool
+) -> FloatArray:
+    """Nondimensional node states (segments + 1, NODE) of the planar shape with the
+    material frame rolled by ``roll`` + ``twist``·s/L, the out-of-plane load shared by the
+    grippers if ``out_of_plane`` and the natural curvature in the moment if ``natural``.
+    ``segments`` must divide the planar shape's elements."""
+    L, K, EIr = rod.length, rod.stiffness, rod.EI_ref
+    plane, nodes = planar.plane, planar.shape.nodes[:: planar.shape.elements // segments]
+    f_out = (rod.gravity @ plane.normal) * plane.normal if out_of_plane else np.zeros(3)
+    u0 = rod.u0 if natural else np.zeros(3)
+    X = np.empty((segments + 1, NODE))
+    for j, (x, y, heading, moment, nx, ny) in enumerate(nodes):
+        s = j / segments
+        phi = roll + twist * s
+        R = _in_plane_frame(plane, heading) @ _roll_x(phi)
+        kappa = moment / planar.EI
+        u = np.array([twist / L, kappa * math.sin(phi), kappa * math.cos(phi)])
+        X[j, 0:3] = (x * plane.ex + y * plane.ey) / L
+        X[j, 3:7] = quaternion_of(R)
+        X[j, 7:10] = (nx * plane.ex + ny * plane.ey + f_out * L * (0.5 - s)) * (L * L / EIr)
+        X[j, 10:13] = R @ (K * (u - u0)) * (L / EIr)
+    return X
+
+
+def twist_between(planar: PlanarStart, turns: int = 0) -> float:
+    """The end gripper's roll minus the start gripper's, in (−π, π], plus ``turns`` full turns."""
+    return float(wrap_angle(planar.rolls[1] - planar.rolls[0])) + 2.0 * math.pi * turns
