@@ -151,20 +151,25 @@ def integrate(
     c: FloatArray,
     samples: FloatArray,
     first: int,
+    columns: FloatArray,
 ) -> None:
     """Integrate the flat state ``y`` (the rod's STATE, then ``cols`` variational columns
     row-major as (9, cols)) in place over ``length`` in ``steps`` steps, from force ``n_a``;
     with ``samples`` non-empty, write the node-layout state (position, quaternion, force,
-    moment) at every step into rows ``first`` … ``first + steps`` (the start included)."""
+    moment) at every step into rows ``first`` … ``first + steps`` (the start included), and
+    with ``columns`` non-empty (steps + 1, 9·cols) the variational columns at every step."""
     stages = len(b)
     size = y.shape[0]
     hs = length / steps
     ks = np.empty((stages, size))
     tmp = np.empty(size)
     record = samples.shape[0] > 0
+    keep = columns.shape[0] > 0
     for i in range(steps):
         if record:
             _record(y, n_a, f, i * hs, samples[first + i])
+        if keep:
+            columns[i] = y[STATE:]
         for st in range(stages):
             for r in range(size):
                 tmp[r] = y[r]
@@ -182,6 +187,8 @@ def integrate(
                     y[r] += coef * ks[st, r]
     if record:
         _record(y, n_a, f, length, samples[first + steps])
+    if keep:
+        columns[steps] = y[STATE:]
 
 
 @numba.njit(cache=True)
@@ -231,7 +238,7 @@ def shoot(
             for k in range(3):
                 y[o + (3 + k) * cols + k] = 1.0  # δθ columns
                 y[o + (6 + k) * cols + 6 + k] = 1.0  # δm columns
-        integrate(y, X[j, 7:10], cols, Vn, h, steps, f, kinv, u0, a, b, c, samples, j * steps)
+        integrate(y, X[j, 7:10], cols, Vn, h, steps, f, kinv, u0, a, b, c, samples, j * steps, np.empty((0, 0)))
         ends[j, 0:7] = y[0:7]
         for r in range(3):
             ends[j, 7 + r] = X[j, 7 + r] - f[r] * h

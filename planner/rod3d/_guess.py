@@ -125,21 +125,36 @@ def _roll_x(phi: float) -> FloatArray:
 
 @dataclass(frozen=True)
 class PlanarStart:
-    """The planar equilibrium and what the lift needs: the plane, the bending stiffness
-    used, the grippers' headings in the plane and their rolls about their tangents."""
+    """A planar equilibrium in the plane's coordinates and what the lift needs: GNB's
+    element-node states (x, y, θ, M, n_x, n_y; the start at the origin), the bending
+    stiffness it was solved with and the grippers' rolls about their tangents."""
 
     plane: Plane
-    shape: gnb.GNBResult
+    nodes: FloatArray
     EI: float
     rolls: tuple[float, float]
 
     def frames(self, roll: float) -> tuple[Pose3, Pose3]:
         """The grippers of the planar problem P(0), both frames rolled by ``roll``."""
-        g = self.shape
-        a = _in_plane_frame(self.plane, float(g.heading[0])) @ _roll_x(roll)
-        b = _in_plane_frame(self.plane, float(g.heading[-1])) @ _roll_x(roll)
-        end = self.plane.origin + g.x[-1] * self.plane.ex + g.y[-1] * self.plane.ey
+        first, last = self.nodes[0], self.nodes[-1]
+        a = _in_plane_frame(self.plane, float(first[2])) @ _roll_x(roll)
+        b = _in_plane_frame(self.plane, float(last[2])) @ _roll_x(roll)
+        end = self.plane.origin + last[0] * self.plane.ex + last[1] * self.plane.ey
         return Pose3(self.plane.origin, a), Pose3(end, b)
+
+
+def _bending_stiffness(start: Pose3, plane: Plane, rod: Rod) -> float:
+    """The start frame's bending stiffness about the plane's normal: 1/(ν̃ᵀK⁻¹ν̃) over the
+    body y–z components ν̃ of the normal."""
+    nu = start.rotation.T @ plane.normal
+    across = nu[1] ** 2 + nu[2] ** 2
+    K = rod.stiffness
+    return float(across / (nu[1] ** 2 / K[1] + nu[2] ** 2 / K[2])) if across > 1e-12 else float(K[2])
+
+
+def _with_rolls(plane: Plane, nodes: FloatArray, EI: float, start: Pose3, end: Pose3) -> PlanarStart:
+    Fa, Fb = _in_plane_frame(plane, float(nodes[0, 2])), _in_plane_frame(plane, float(nodes[-1, 2]))
+    return PlanarStart(plane, nodes, EI, (_roll(Fa, start.rotation), _roll(Fb, end.rotation)))
 
 
 def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int = 0) -> PlanarStart:
@@ -149,10 +164,7 @@ def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int
     plane = best_plane(start, end, rod.length)
     ha, hb = _heading(plane, start.rotation[:, 0]), _heading(plane, end.rotation[:, 0])
     chord = float((end.position - start.position) @ plane.ex)
-    nu = start.rotation.T @ plane.normal
-    across = nu[1] ** 2 + nu[2] ** 2
-    K = rod.stiffness
-    EI = across / (nu[1] ** 2 / K[1] + nu[2] ** 2 / K[2]) if across > 1e-12 else float(K[2])
+    EI = _bending_stiffness(start, plane, rod)
     f = rod.gravity
     shape = gnb.solve(
         Pose(0.0, 0.0, ha),
@@ -164,8 +176,24 @@ def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int
         winding=winding,
         stability=False,
     )
-    Fa, Fb = _in_plane_frame(plane, float(shape.heading[0])), _in_plane_frame(plane, float(shape.heading[-1]))
-    return PlanarStart(plane, shape, EI, (_roll(Fa, start.rotation), _roll(Fb, end.rotation)))
+    return _with_rolls(plane, shape.nodes, EI, start, end)
+
+
+def planar_from(shape: gnb.GNBResult, start: Pose3, end: Pose3, rod: Rod, elements: int) -> PlanarStart:
+    """A given planar equilibrium (a :class:`~planner.gnb.GNBResult`, e.g. of the grippers'
+    planar poses) in :func:`best_plane`: its nodes turned and shifted so that its start is at
+    the origin and its chord along the plane's x-axis, resampled to ``elements``."""
+    plane = best_plane(start, end, rod.length)
+    G = shape.nodes
+    if len(G) != elements + 1:
+        sigma, sg = np.linspace(0.0, 1.0, elements + 1), np.linspace(0.0, 1.0, len(G))
+        G = np.column_stack([np.interp(sigma, sg, G[:, k]) for k in range(G.shape[1])])
+    chord = G[-1, :2] - G[0, :2]
+    turn = -math.atan2(chord[1], chord[0]) if float(chord @ chord) > 0.0 else -float(G[0, 2])
+    c, s = math.cos(turn), math.sin(turn)
+    Rt = np.array([[c, -s], [s, c]]).T
+    nodes = np.column_stack([(G[:, :2] - G[0, :2]) @ Rt, G[:, 2] + turn, G[:, 3], G[:, 4:6] @ Rt])
+    return _with_rolls(plane, nodes, _bending_stiffness(start, plane, rod), start, end)
 
 
 def lift(
@@ -174,9 +202,9 @@ def lift(
     """Nondimensional node states (segments + 1, NODE) of the planar shape with the
     material frame rolled by ``roll`` + ``twist``·s/L, the out-of-plane load shared by the
     grippers if ``out_of_plane`` and the natural curvature in the moment if ``natural``.
-    ``segments`` must divide the planar shape's elements."""
+    ``segments`` must divide the planar shape's element count."""
     L, K, EIr = rod.length, rod.stiffness, rod.EI_ref
-    plane, nodes = planar.plane, planar.shape.nodes[:: planar.shape.elements // segments]
+    plane, nodes = planar.plane, planar.nodes[:: (len(planar.nodes) - 1) // segments]
     f_out = (rod.gravity @ plane.normal) * plane.normal if out_of_plane else np.zeros(3)
     u0 = rod.u0 if natural else np.zeros(3)
     X = np.empty((segments + 1, NODE))

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from planner import validate
 from planner.rod3d._newton import Problem
 from planner.rod3d._pose3 import Pose3
 from planner.rod3d._rotation import from_rotvec, matrix_of, multiply, quaternion_of, rotvec
@@ -51,6 +54,25 @@ class Rod:
             u0=self.u0 * L,
             end=np.concatenate([(end.position - start.position) / L, end.quaternion]),
         )
+
+
+def rod_of(
+    length: Any, EI_y: Any, EI_z: Any, GJ: Any, gravity: ArrayLike | None, natural_curvature: ArrayLike | None
+) -> Rod:
+    """The rod of the public functions' arguments, each checked (:mod:`planner.validate`)."""
+
+    def vector(name: str, value: ArrayLike | None) -> FloatArray:
+        return np.zeros(3) if value is None else validate.array(name, value, shape=(3,))
+
+    stiffness = np.array(
+        [
+            validate.number("GJ", GJ, positive=True, kind="stiffness"),
+            validate.number("EI_y", EI_y, positive=True, kind="stiffness"),
+            validate.number("EI_z", EI_z, positive=True, kind="stiffness"),
+        ]
+    )
+    L = validate.number("length", length, positive=True, kind="length")
+    return Rod(L, stiffness, vector("gravity", gravity), vector("natural_curvature", natural_curvature))
 
 
 def slerp(q0: FloatArray, q1: FloatArray, t: float) -> FloatArray:

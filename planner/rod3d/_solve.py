@@ -33,13 +33,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import ties, validate
+from planner import gnb, ties, validate
 from planner.errors import ConvergenceError, InputError, InputTypeError
 from planner.progress import Progress, as_callback
 from planner.rod3d import _contact, _guess
 from planner.rod3d._flow import NODE, ORDER
 from planner.rod3d._follow import follow
-from planner.rod3d._model import Rod, rotation_between, slerp
+from planner.rod3d._model import Rod, rod_of, rotation_between, slerp
 from planner.rod3d._newton import Evaluation, Factor, Problem, newton
 from planner.rod3d._pose3 import Pose3, require_pose3
 from planner.rod3d._rotation import quaternion_of
@@ -194,10 +194,6 @@ class Rod3DResult:
         return self.contact_distance < max(reach, gap)
 
 
-def _vector(name: str, value: ArrayLike | None) -> FloatArray:
-    return np.zeros(3) if value is None else validate.array(name, value, shape=(3,))
-
-
 def _resampled(states: FloatArray, segments: int) -> FloatArray:
     """Node states for ``segments`` from equally spaced samples (linear interpolation,
     quaternions sign-aligned and renormalised)."""
@@ -222,6 +218,11 @@ def _warm_nodes(guess: Rod3DResult | Any, start: Pose3, segments: int) -> FloatA
     R = np.einsum("ab,ibc->iac", Q, rotations(np.ascontiguousarray(X[:, 3:7])))
     X[:, 3:7] = [quaternion_of(Ri) for Ri in R]
     return X
+
+
+def _planar_elements(segments: int) -> int:
+    """GNB elements of a planar start: about PLANAR_ELEMENTS, a multiple of ``segments``."""
+    return segments * max(1, round(_guess.PLANAR_ELEMENTS / segments))
 
 
 def _stability_of(ev: Evaluation, prob: Problem, rod: Rod, prior: float = math.nan) -> tuple[float, float]:
@@ -262,7 +263,7 @@ def _cold(
     wins), else the least energy one; if none converges, the homotopy from the planar
     problem. Returns the solution, the iterations of all solves, the factors, the margin and
     its error."""
-    elements = segments * max(1, round(_guess.PLANAR_ELEMENTS / segments))
+    elements = _planar_elements(segments)
     prob = rod.problem(start, end, segments, steps)
     planars: dict[int, _guess.PlanarStart | None] = {}
     found: list[tuple[Evaluation, Factor | None, float, float]] = []
@@ -385,16 +386,6 @@ def _result(
     )
 
 
-def _stiffness(EI_y: Any, EI_z: Any, GJ: Any) -> FloatArray:
-    return np.array(
-        [
-            validate.number("GJ", GJ, positive=True, kind="stiffness"),
-            validate.number("EI_y", EI_y, positive=True, kind="stiffness"),
-            validate.number("EI_z", EI_z, positive=True, kind="stiffness"),
-        ]
-    )
-
-
 def solve(
     start: Pose3,
     end: Pose3,
@@ -423,7 +414,9 @@ def solve(
     per length (3,, world, e.g. (0, 0, −w)). ``natural_curvature``: u0 (3,, body: twist,
     about y, about z; 1/length), the curvature of the unloaded wire.
     ``guess``: a previous :class:`Rod3DResult` or a chart shape (:func:`from_costates`) to
-    warm-start from (its branch is followed; it is turned rigidly onto ``start``); without
+    warm-start from (its branch is followed; it is turned rigidly onto ``start``), or a planar
+    :class:`~planner.gnb.GNBResult` (lifted into the grippers' plane, as the cold start lifts
+    its own; e.g. GNB's equilibrium of the planar poses, to follow its branch); without
     it the cold start lifts the planar GNB equilibrium in the plane that best holds both
     grippers and, if Newton does not converge from it, follows a homotopy from that planar
     problem (``docs/rod3d.md``).
@@ -440,10 +433,7 @@ def solve(
     apart, :class:`~planner.errors.ConvergenceError` when no equilibrium is found.
     """
     start, end = require_pose3("start", start), require_pose3("end", end)
-    L = validate.number("length", length, positive=True, kind="length")
-    rod = Rod(
-        L, _stiffness(EI_y, EI_z, GJ), _vector("gravity", gravity), _vector("natural_curvature", natural_curvature)
-    )
+    rod = rod_of(length, EI_y, EI_z, GJ, gravity, natural_curvature)
     M = validate.integer("segments", segments, low=2, high=MAX_SEGMENTS) if segments is not None else DEFAULT_SEGMENTS
     k = validate.integer("steps", steps, low=1, high=MAX_STEPS) if steps is not None else DEFAULT_STEPS
     tol = validate.number("tol", tol, positive=True, kind="tolerance")
@@ -457,8 +447,10 @@ def solve(
             raise InputError("yield_strain needs radius: the strain of a wire is its curvature times its radius")
     if not isinstance(label, str):
         raise InputTypeError(f"label must be a string, got {validate.show(label)}")
-    if guess is not None and not hasattr(guess, "states"):
-        raise InputTypeError(f"guess must be a Rod3DResult or a chart shape, got {validate.show(guess)}")
+    if guess is not None and not (hasattr(guess, "states") or isinstance(guess, gnb.GNBResult)):
+        raise InputTypeError(
+            f"guess must be a Rod3DResult, a chart shape (from_costates) or a GNBResult, got {validate.show(guess)}"
+        )
     if accuracy is not None:
         return _refined(
             start, end, rod, M, k, accuracy, guess, tol, max_iterations, stability, radius, yield_strain, label
@@ -469,6 +461,11 @@ def solve(
     if guess is None:
         ev, iterations, factor, *stab = _cold(start, end, rod, M, k, tol, max_iterations)
         known = (stab[0], stab[1])
+    elif isinstance(guess, gnb.GNBResult):
+        planar = _guess.planar_from(guess, start, end, rod, _planar_elements(M))
+        X = _guess.lift(planar, rod, M, planar.rolls[0], _guess.twist_between(planar), True, True)
+        X[0, 3:7] = start.quaternion
+        ev, iterations, factor = newton(X, prob, tol, max_iterations, polish=_POLISH.get())
     else:
         X = _warm_nodes(guess, start, M)
         X[0, :3] = 0.0
