@@ -33,11 +33,11 @@ from drivers.mujoco import MujocoDriver
 from planner.config import load_config
 from planner.geometry import Pose
 from planner.jobs import job_for
+from planner.jobs._compensation import held_equilibrium
 from planner.jobs.blade import _evaluate as blade_ev
 from planner.jobs.blade import plan_blade
 from planner.jobs.wire import _evaluate as wire_ev
 from planner.jobs.wire import plan_wire
-from planner.jobs._compensation import held_equilibrium
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow]
 

@@ -21,8 +21,8 @@ from planner import gnb
 from planner.config import builtin_config_dir, load_config
 from planner.errors import ConvergenceError
 from planner.geometry import Pose
-from planner.jobs import wire
 from planner.jobs import _compensation as wc
+from planner.jobs import wire
 from planner.motion.kinematics import PlanarArm
 from planner.motion.servo_dynamics import servo_dynamics
 from planner.motion.trajectory import JointTrajectory
