@@ -42,6 +42,17 @@ CBS_MODULES = (
 )
 #: The modules whose kernels a chart integration (:func:`planner.rod.integrate`) runs.
 ROD_MODULES = ("planner.rod._costate_chart",)
+#: The modules whose kernels a 3D rod solve (:func:`planner.rod3d.solve`) runs, its planar
+#: cold start's GNB kernels included (``planner.rod3d._contact``'s runs on first use of the
+#: contact distance only).
+ROD3D_MODULES = (
+    *GNB_MODULES,
+    "planner.rod3d._rotation",
+    "planner.rod3d._flow",
+    "planner.rod3d._newton",
+    "planner.rod3d._sampling",
+    "planner.rod3d._stability",
+)
 #: The progress stage reported while kernels compile.
 STAGE = "compiling kernels, once per install"
 

@@ -38,7 +38,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         ),
     ),
     ("configuration", ("planner.servos", "planner.calibration", "planner.config", "planner.configs")),
-    ("curves and solvers", ("planner.curves", "planner.gnb", "planner.cbs", "planner.rod")),
+    ("curves and solvers", ("planner.curves", "planner.gnb", "planner.cbs", "planner.rod", "planner.rod3d")),
     ("motion", ("planner.motion",)),
     ("the simulated cell", ("sim",)),
     ("drivers", ("drivers",)),

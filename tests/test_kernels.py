@@ -77,6 +77,13 @@ print(" ".join(sorted({{name for name, module in list(sys.modules.items()) if na
             "CBS_MODULES",
         ),
         ("rod", "rod.integrate(Pose(0.0, 0.0, 0.0), [1.0, -2.0, 3.0], 100.0)", "ROD_MODULES"),
+        (
+            "rod3d",
+            "rod3d.solve(rod3d.Pose3.from_planar(Pose(0.0, 0.0, 1.0)), rod3d.Pose3.from_quaternion([90.0, 20.0, 5.0], "
+            "[0.9, 0.1, 0.3, 0.3] / __import__('numpy').linalg.norm([0.9, 0.1, 0.3, 0.3])), 150.0, EI_y=2.0, EI_z=1.0, "
+            "GJ=0.7)",
+            "ROD3D_MODULES",
+        ),
     ],
 )
 def test_module_lists_name_every_module_whose_kernels_a_solve_compiles(module: str, call: str, listed: str) -> None:

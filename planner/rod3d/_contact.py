@@ -24,25 +24,30 @@ def _clamp01(v: float) -> float:
 
 
 @numba.njit(cache=True)
+def _dot(a: FloatArray, b: FloatArray) -> float:
+    return float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+
+
+@numba.njit(cache=True)
 def segment_distance(p1: FloatArray, q1: FloatArray, p2: FloatArray, q2: FloatArray) -> float:
     """The least distance between the segments p1–q1 and p2–q2 (Ericson, *Real-Time
     Collision Detection*, §5.1.9)."""
     d1 = q1 - p1
     d2 = q2 - p2
     r = p1 - p2
-    a = d1 @ d1
-    e = d2 @ d2
-    f = d2 @ r
+    a = _dot(d1, d1)
+    e = _dot(d2, d2)
+    f = _dot(d2, r)
     if a <= 1e-300 and e <= 1e-300:
-        return math.sqrt(r @ r)
+        return math.sqrt(_dot(r, r))
     if a <= 1e-300:
         s, t = 0.0, _clamp01(f / e)
     else:
-        c = d1 @ r
+        c = _dot(d1, r)
         if e <= 1e-300:
             s, t = _clamp01(-c / a), 0.0
         else:
-            b = d1 @ d2
+            b = _dot(d1, d2)
             denom = a * e - b * b
             s = _clamp01((b * f - c * e) / denom) if denom > 0.0 else 0.0
             t = (b * s + f) / e
@@ -51,7 +56,7 @@ def segment_distance(p1: FloatArray, q1: FloatArray, p2: FloatArray, q2: FloatAr
             elif t > 1.0:
                 s, t = _clamp01((b - c) / a), 1.0
     dv = p1 + s * d1 - (p2 + t * d2)
-    return math.sqrt(dv @ dv)
+    return math.sqrt(_dot(dv, dv))
 
 
 @numba.njit(cache=True)

@@ -319,9 +319,9 @@ def blocks(
     mass = 0.0
     eta = np.empty((inner, 3))
     for i in range(inner):
-        w = math.sin(math.pi * (i + 1) * h)
+        bump = math.sin(math.pi * (i + 1) * h)
         for a in range(3):
-            eta[i, a] = w * R[2 * (i + 1) * every, a, 0]
+            eta[i, a] = bump * R[2 * (i + 1) * every, a, 0]
     for i in range(inner):
         for a in range(3):
             mass += eta[i, a] ** 2
