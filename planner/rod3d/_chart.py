@@ -33,7 +33,8 @@ from planner.errors import InputError
 from planner.rod3d._flow import NODE, RK6, STATE, integrate
 from planner.rod3d._model import rod_of
 from planner.rod3d._pose3 import Pose3, require_pose3
-from planner.rod3d._sampling import curvatures, rotations
+from planner.rod3d._rotation import matrices
+from planner.rod3d._sampling import curvatures
 from planner.types import FloatArray
 
 #: Default integration steps of a chart shape (sixth-order Runge–Kutta).
@@ -132,7 +133,7 @@ def from_costates(
     integrate(y, Ra @ costates[3:], cols, Vn, 1.0, steps, prob.f, prob.kinv, prob.u0, a_, b_, c_, samples, 0, columns)
     Vs = columns.reshape(steps + 1, 9, cols)
     jac = np.concatenate([Ra.T @ Vs[:, 0:3], Ra.T @ Vs[:, 3:6]], axis=1)
-    R = rotations(np.ascontiguousarray(samples[:, 3:7]))
+    R = matrices(np.ascontiguousarray(samples[:, 3:7]))
     EI = rod.EI_ref
     if not np.all(np.isfinite(samples)):
         raise InputError(f"the costates {costates} give a shape that is not finite (too large?)")

@@ -42,7 +42,7 @@ from planner.pose import wrap_angle
 from planner.rod3d._flow import NODE
 from planner.rod3d._model import Rod
 from planner.rod3d._pose3 import Pose3
-from planner.rod3d._rotation import quaternion_of
+from planner.rod3d._rotation import quaternions
 from planner.types import FloatArray
 
 #: Eigenvalues of the tangents' matrix within this (relative) tie, and the plane is chosen
@@ -205,19 +205,23 @@ def lift(
     ``segments`` must divide the planar shape's element count."""
     L, K, EIr = rod.length, rod.stiffness, rod.EI_ref
     plane, nodes = planar.plane, planar.nodes[:: (len(planar.nodes) - 1) // segments]
-    f_out = (rod.gravity @ plane.normal) * plane.normal if out_of_plane else np.zeros(3)
+    s = np.linspace(0.0, 1.0, segments + 1)
+    c, sn = np.cos(nodes[:, 2])[:, None], np.sin(nodes[:, 2])[:, None]
+    d1 = c * plane.ex + sn * plane.ey
+    across = c * plane.ey - sn * plane.ex  # ν × d1
+    phi = roll + twist * s
+    cp, sp = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    R = np.stack([d1, cp * across + sp * plane.normal, cp * plane.normal - sp * across], axis=2)
+    kappa = nodes[:, 3] / planar.EI
+    u = np.column_stack([np.full_like(s, twist / L), kappa * sp[:, 0], kappa * cp[:, 0]])
     u0 = rod.u0 if natural else np.zeros(3)
+    f_out = (rod.gravity @ plane.normal) * plane.normal if out_of_plane else np.zeros(3)
     X = np.empty((segments + 1, NODE))
-    for j, (x, y, heading, moment, nx, ny) in enumerate(nodes):
-        s = j / segments
-        phi = roll + twist * s
-        R = _in_plane_frame(plane, heading) @ _roll_x(phi)
-        kappa = moment / planar.EI
-        u = np.array([twist / L, kappa * math.sin(phi), kappa * math.cos(phi)])
-        X[j, 0:3] = (x * plane.ex + y * plane.ey) / L
-        X[j, 3:7] = quaternion_of(R)
-        X[j, 7:10] = (nx * plane.ex + ny * plane.ey + f_out * L * (0.5 - s)) * (L * L / EIr)
-        X[j, 10:13] = R @ (K * (u - u0)) * (L / EIr)
+    X[:, 0:3] = (nodes[:, 0:1] * plane.ex + nodes[:, 1:2] * plane.ey) / L
+    X[:, 3:7] = quaternions(np.ascontiguousarray(R))
+    force = nodes[:, 4:5] * plane.ex + nodes[:, 5:6] * plane.ey + f_out * L * (0.5 - s)[:, None]
+    X[:, 7:10] = force * (L * L / EIr)
+    X[:, 10:13] = np.einsum("iab,ib->ia", R, K * (u - u0)) * (L / EIr)
     return X
 
 

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from planner import validate
 from planner.rod3d._newton import Problem
 from planner.rod3d._pose3 import Pose3
-from planner.rod3d._rotation import from_rotvec, matrix_of, multiply, quaternion_of, rotvec
+from planner.rod3d._rotation import from_rotvec, multiply, rotvec
 from planner.types import FloatArray
 
 
@@ -90,8 +90,3 @@ def slerp(q0: FloatArray, q1: FloatArray, t: float) -> FloatArray:
 def rotation_between(R_from: FloatArray, R_to: FloatArray) -> FloatArray:
     """The rotation Q with Q R_from = R_to."""
     return R_to @ R_from.T
-
-
-def turned(q: FloatArray, Q: FloatArray) -> FloatArray:
-    """The quaternion of Q R(q)."""
-    return quaternion_of(Q @ matrix_of(q))

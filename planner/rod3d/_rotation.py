@@ -123,6 +123,24 @@ def left_jacobian_inverse(phi: FloatArray, out: FloatArray) -> None:
     out[2, 1] -= 0.5 * a
 
 
+@numba.njit(cache=True)
+def matrices(q: FloatArray) -> FloatArray:
+    """Rotation matrices (N, 3, 3) of the quaternions q (N, 4)."""
+    out = np.empty((q.shape[0], 3, 3))
+    for i in range(q.shape[0]):
+        matrix(q[i], out[i])
+    return out
+
+
+@numba.njit(cache=True)
+def quaternions(R: FloatArray) -> FloatArray:
+    """Unit quaternions (N, 4), w ≥ 0, of the rotation matrices R (N, 3, 3)."""
+    out = np.empty((R.shape[0], 4))
+    for i in range(R.shape[0]):
+        from_matrix(R[i], out[i])
+    return out
+
+
 def quaternion_of(R: FloatArray) -> FloatArray:
     """The unit quaternion (w ≥ 0) of a rotation matrix (a new array)."""
     out = np.empty(4)

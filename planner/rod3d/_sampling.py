@@ -15,15 +15,6 @@ from planner.rod3d._rotation import matrix
 from planner.types import FloatArray
 
 
-@numba.njit(cache=True)
-def rotations(q: FloatArray) -> FloatArray:
-    """Rotation matrices (N, 3, 3) of the quaternions q (N, 4)."""
-    out = np.empty((q.shape[0], 3, 3))
-    for i in range(q.shape[0]):
-        matrix(q[i], out[i])
-    return out
-
-
 def curvatures(R: FloatArray, m: FloatArray, kinv: FloatArray, u0: FloatArray) -> FloatArray:
     """Body curvatures u = K⁻¹ Rᵀ m + u0 (N, 3) at rotations R (N, 3, 3) and moments m (N, 3)."""
     return np.einsum("iba,ib->ia", R, m) * kinv + u0
@@ -98,3 +89,41 @@ def refine(
     mf[P - 1] = samples[N, 10:13]
     nf[P - 1] = samples[N, 7:10]
     return Rf, mf, nf
+
+
+@numba.njit(cache=True)
+def dimensional(
+    samples: FloatArray, kinv: FloatArray, u0: FloatArray, L: float, EI: float, g_over_e: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The result arrays of nondimensional samples (N, NODE): the samples with their
+    quaternions made continuous along the wire (q and −q are one rotation), rotations
+    (N, 3, 3), body curvatures (N, 3; 1/length), force and moment (N, 3; force, force·length)
+    and the peaks (max |u⊥|, max |u_x|, then of the strain u − u0 per unit radius: bending
+    max |u⊥ − u0⊥|, torsion max |u_x − u0_x|, von Mises max sqrt(b² + 3 (G/E)² t²))."""
+    N = samples.shape[0]
+    S = samples.copy()
+    for i in range(1, N):
+        dot = S[i, 3] * S[i - 1, 3] + S[i, 4] * S[i - 1, 4] + S[i, 5] * S[i - 1, 5] + S[i, 6] * S[i - 1, 6]
+        if dot < 0.0:
+            for a in range(3, 7):
+                S[i, a] = -S[i, a]
+    R = np.empty((N, 3, 3))
+    u = np.empty((N, 3))
+    force = np.empty((N, 3))
+    moment = np.empty((N, 3))
+    peaks = np.zeros(5)
+    for i in range(N):
+        matrix(S[i, 3:7], R[i])
+        for a in range(3):
+            body = R[i, 0, a] * S[i, 10] + R[i, 1, a] * S[i, 11] + R[i, 2, a] * S[i, 12]
+            u[i, a] = (kinv[a] * body + u0[a]) / L
+            force[i, a] = S[i, 7 + a] * (EI / (L * L))
+            moment[i, a] = S[i, 10 + a] * (EI / L)
+        wx, wy, wz = u[i, 0] - u0[0] / L, u[i, 1] - u0[1] / L, u[i, 2] - u0[2] / L
+        bend = math.sqrt(wy * wy + wz * wz)
+        peaks[0] = max(peaks[0], math.sqrt(u[i, 1] ** 2 + u[i, 2] ** 2))
+        peaks[1] = max(peaks[1], abs(u[i, 0]))
+        peaks[2] = max(peaks[2], bend)
+        peaks[3] = max(peaks[3], abs(wx))
+        peaks[4] = max(peaks[4], math.sqrt(bend * bend + 3.0 * (g_over_e * wx) ** 2))
+    return S, R, u, force, moment, peaks

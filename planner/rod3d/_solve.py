@@ -33,18 +33,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import gnb, ties, validate
+from planner import gnb, validate
 from planner.errors import ConvergenceError, InputError, InputTypeError
 from planner.progress import Progress, as_callback
 from planner.rod3d import _contact, _guess
+from planner.rod3d._cold import cold_start, planar_elements
 from planner.rod3d._flow import NODE, ORDER
-from planner.rod3d._follow import follow
+from planner.rod3d._follow import MAX_SOLVES
 from planner.rod3d._model import Rod, rod_of, rotation_between, slerp
 from planner.rod3d._newton import Evaluation, Factor, Problem, newton
 from planner.rod3d._pose3 import Pose3, require_pose3
-from planner.rod3d._rotation import quaternion_of
-from planner.rod3d._sampling import curvatures, refine, rotations
-from planner.rod3d._stability import margin
+from planner.rod3d._rotation import matrices, quaternions
+from planner.rod3d._sampling import dimensional
+from planner.rod3d._stability import STABILITY_THRESHOLD, stability_of
 from planner.types import FloatArray
 
 #: Default segments (multiple shooting) and integration steps per segment.
@@ -56,10 +57,6 @@ MAX_STEPS = 1024
 #: Smallest ``accuracy``: below it the estimate measures rounding.
 MIN_ACCURACY = 1e-12
 MAX_ITERATIONS = 10_000
-#: Stability threshold on the dimensionless margin μ L²/EI_z (as GNB's).
-STABILITY_THRESHOLD = 1e-6
-#: The stability grids: this many parts of every integration step (fine grid: half as many intervals).
-_STABILITY_REFINE = 4
 #: The progress stage of :func:`sweep`.
 SWEEP_STAGE = "rod3d sweep"
 #: Most end poses in one sweep.
@@ -124,7 +121,8 @@ class Rod3DResult:
     stability_error: float = math.nan
     label: str = ""
     info: dict[str, Any] = field(default_factory=dict)
-    #: Nondimensional states at the samples (NODE layout, positions from the start over L).
+    #: Nondimensional states at the samples (NODE layout, positions from the start over L;
+    #: the quaternions continuous along the wire).
     states: FloatArray = field(default_factory=lambda: np.zeros((0, NODE)), repr=False)
     _nodes: FloatArray = field(default_factory=lambda: np.zeros((0, NODE)), repr=False)
     _factor: Factor | None = field(default=None, repr=False)
@@ -215,98 +213,8 @@ def _warm_nodes(guess: Rod3DResult | Any, start: Pose3, segments: int) -> FloatA
     Q = rotation_between(guess.start.rotation, start.rotation)
     for k in (0, 7, 10):
         X[:, k : k + 3] = X[:, k : k + 3] @ Q.T
-    R = np.einsum("ab,ibc->iac", Q, rotations(np.ascontiguousarray(X[:, 3:7])))
-    X[:, 3:7] = [quaternion_of(Ri) for Ri in R]
+    X[:, 3:7] = quaternions(np.einsum("ab,ibc->iac", Q, matrices(np.ascontiguousarray(X[:, 3:7]))))
     return X
-
-
-def _planar_elements(segments: int) -> int:
-    """GNB elements of a planar start: about PLANAR_ELEMENTS, a multiple of ``segments``."""
-    return segments * max(1, round(_guess.PLANAR_ELEMENTS / segments))
-
-
-def _stability_of(ev: Evaluation, prob: Problem, rod: Rod, prior: float = math.nan) -> tuple[float, float]:
-    """Margin and error estimate of the solution ``ev``."""
-    Rf, mf, nf = refine(ev.samples, prob.kinv, prob.u0, _STABILITY_REFINE)
-    return margin(Rf, mf, nf, rod.stiffness / rod.EI_ref, prior)
-
-
-def _homotopy(
-    planar: _guess.PlanarStart, start: Pose3, end: Pose3, rod: Rod, segments: int, steps: int, tol: float, its: int
-) -> tuple[Evaluation, int, Factor | None]:
-    """The homotopy from the planar problem P(0) (:mod:`planner.rod3d._guess`) to the real one."""
-    roll = planar.rolls[0] if rod.isotropic else 0.0
-    A0, B0 = planar.frames(roll)
-    f_plane = rod.gravity - (rod.gravity @ planar.plane.normal) * planar.plane.normal
-    flat = Rod(rod.length, rod.stiffness, f_plane, np.zeros(3))
-    X0 = _guess.lift(planar, flat, segments, roll, 0.0, False, False)
-    X0[0, 3:7] = A0.quaternion
-    ev, it0, factor = newton(X0, flat.problem(A0, B0, segments, steps), tol, its)
-    qa0, qa1, qb0, qb1 = A0.quaternion, start.quaternion, B0.quaternion, end.quaternion
-
-    def family(t: float) -> tuple[FloatArray, Problem]:
-        rod_t = Rod(rod.length, rod.stiffness, f_plane + t * (rod.gravity - f_plane), t * rod.u0)
-        end_t = Pose3.from_quaternion(end.position, slerp(qb0, qb1, t))
-        return slerp(qa0, qa1, t), rod_t.problem(start, end_t, segments, steps)
-
-    ev, it1, factor = follow(ev, family, tol, its, factor)
-    return ev, it0 + it1, factor
-
-
-def _cold(
-    start: Pose3, end: Pose3, rod: Rod, segments: int, steps: int, tol: float, its: int
-) -> tuple[Evaluation, int, Factor | None, float, float]:
-    """The equilibrium of a cold start (see ``docs/rod3d.md``): Newton from the lifted planar
-    equilibrium, kept if it is verified stable; otherwise from each lift of
-    :data:`_guess.CANDIDATES` (other planar windings, the twist ± a turn), of which the least
-    energy verified-stable one wins (energies within 1e-9 relative tie, the earlier candidate
-    wins), else the least energy one; if none converges, the homotopy from the planar
-    problem. Returns the solution, the iterations of all solves, the factors, the margin and
-    its error."""
-    elements = _planar_elements(segments)
-    prob = rod.problem(start, end, segments, steps)
-    planars: dict[int, _guess.PlanarStart | None] = {}
-    found: list[tuple[Evaluation, Factor | None, float, float]] = []
-    total = 0
-    for index, (winding, turns) in enumerate(_guess.CANDIDATES):
-        if winding not in planars:
-            try:
-                planars[winding] = _guess.planar_start(start, end, rod, elements, winding)
-            except ConvergenceError:
-                planars[winding] = None
-        planar = planars[winding]
-        if planar is None:
-            continue
-        X = _guess.lift(planar, rod, segments, planar.rolls[0], _guess.twist_between(planar, turns), True, True)
-        X[0, 3:7] = start.quaternion
-        try:
-            ev, it, factor = newton(X, prob, tol, its, polish=_POLISH.get())
-        except ConvergenceError as exc:
-            total += exc.iterations
-            continue
-        total += it
-        mu, err = _stability_of(ev, prob, rod)
-        if index == 0 and mu - err > STABILITY_THRESHOLD:
-            return ev, total, factor, mu, err
-        found.append((ev, factor, mu, err))
-    if found:
-        energies = [float(ev.ends[:, 13].sum()) for ev, *_ in found]
-        tie = 1e-9 * max(energies)
-        stable = [i for i, (_, _, mu, err) in enumerate(found) if mu - err > STABILITY_THRESHOLD]
-        pool = stable or list(range(len(found)))
-        best = pool[ties.rank([energies[i] for i in pool], tie)[0]]
-        ev, factor, mu, err = found[best]
-        return ev, total, factor, mu, err
-    planar = planars.get(0)
-    if planar is None:
-        raise ConvergenceError(
-            "rod3d cold start: the planar start did not converge", iterations=total, residual=math.nan
-        )
-    ev, it, factor = _homotopy(planar, start, end, rod, segments, steps, tol, its)
-    if _POLISH.get():
-        ev, extra, factor = newton(ev.X, prob, tol, its, factor, polish=True)
-        it += extra
-    return ev, total + it, factor, *_stability_of(ev, prob, rod)
 
 
 def _result(
@@ -325,35 +233,27 @@ def _result(
     known: tuple[float, float] | None = None,
 ) -> Rod3DResult:
     L, EI = rod.length, rod.EI_ref
-    S = ev.samples
+    g_over_e = float(rod.stiffness[0] / (rod.stiffness[1] + rod.stiffness[2]))
+    S, R, u, force, moment, peaks = dimensional(ev.samples, prob.kinv, prob.u0, L, EI, g_over_e)
     X = ev.X.copy()
     X[-1, :7] = prob.end  # the end node: the end pose, the last segment's force and moment
     X[-1, 7:] = ev.ends[-1, 7:13]
-    R = rotations(np.ascontiguousarray(S[:, 3:7]))
-    u = curvatures(R, S[:, 10:13], prob.kinv, prob.u0) / L
-    strain = u - rod.u0
-    bending = np.hypot(strain[:, 1], strain[:, 2])
-    twist = np.abs(strain[:, 0])
-    force, moment = S[:, 7:10] * (EI / L**2), S[:, 10:13] * (EI / L)
-    kappa = float(np.hypot(u[:, 1], u[:, 2]).max())
     margin_, error = math.nan, math.nan
     stable = None
     if stability:
-        margin_, error = known if known is not None else _stability_of(ev, prob, rod, prior)
+        margin_, error = known if known is not None else stability_of(ev.samples, prob, rod, prior)
         stable = bool(margin_ - error > STABILITY_THRESHOLD)
     eb = et = eq = None
     elastic = None
     if radius is not None:
-        g_over_e = rod.stiffness[0] / (rod.stiffness[1] + rod.stiffness[2])
-        eb, et = float(bending.max()) * radius, float(twist.max()) * radius
-        eq = float(np.sqrt(bending**2 + 3.0 * (g_over_e * twist) ** 2).max()) * radius
+        eb, et, eq = float(peaks[2]) * radius, float(peaks[3]) * radius, float(peaks[4]) * radius
         elastic = None if yield_strain is None else bool(eq <= yield_strain)
     return Rod3DResult(
         start=start,
         end=end,
         length=L,
         stiffness=rod.stiffness,
-        s=np.linspace(0.0, L, len(S)),
+        s=np.arange(len(S), dtype=float) * (L / (len(S) - 1)),
         positions=start.position + L * S[:, 0:3],
         rotations=R,
         internal_force=force,
@@ -364,8 +264,8 @@ def _result(
         end_force=force[-1].copy(),
         end_moment=moment[-1].copy(),
         elastic_energy=float(ev.ends[:, 13].sum()) * EI / L,
-        max_curvature=kappa,
-        max_twist=float(np.abs(u[:, 0]).max()),
+        max_curvature=float(peaks[0]),
+        max_twist=float(peaks[1]),
         iterations=iterations,
         residual=ev.norm,
         segments=prob.segments,
@@ -459,10 +359,10 @@ def solve(
     prior = math.nan
     known = None
     if guess is None:
-        ev, iterations, factor, *stab = _cold(start, end, rod, M, k, tol, max_iterations)
+        ev, iterations, factor, *stab = cold_start(start, end, rod, M, k, tol, max_iterations, _POLISH.get())
         known = (stab[0], stab[1])
     elif isinstance(guess, gnb.GNBResult):
-        planar = _guess.planar_from(guess, start, end, rod, _planar_elements(M))
+        planar = _guess.planar_from(guess, start, end, rod, planar_elements(M))
         X = _guess.lift(planar, rod, M, planar.rolls[0], _guess.twist_between(planar), True, True)
         X[0, 3:7] = start.quaternion
         ev, iterations, factor = newton(X, prob, tol, max_iterations, polish=_POLISH.get())
@@ -580,7 +480,7 @@ def _step(prev: Rod3DResult, start: Pose3, target: Pose3, length: float, kwargs:
     """From ``prev`` to the end pose ``target`` by warm solves, halving failed steps."""
     current, t, step = prev, 0.0, 1.0
     last: ConvergenceError | None = None
-    for _ in range(60):
+    for _ in range(MAX_SOLVES):
         if t >= 1.0:
             return current
         step = min(step, 1.0 - t)
@@ -595,6 +495,6 @@ def _step(prev: Rod3DResult, start: Pose3, target: Pose3, length: float, kwargs:
         return current
     raise ConvergenceError(
         f"rod3d sweep stalled at {t:.3g} of the step to the next end pose",
-        iterations=60,
+        iterations=MAX_SOLVES,
         residual=math.nan if last is None else last.residual,
     )

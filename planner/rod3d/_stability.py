@@ -38,8 +38,17 @@ import math
 import numba
 import numpy as np
 
+from planner.rod3d._model import Rod
+from planner.rod3d._newton import Problem
+from planner.rod3d._sampling import refine
 from planner.types import FloatArray
 
+#: Stability threshold on the dimensionless margin μ L²/EI_z (as GNB's): stable needs
+#: margin − error above it, unstable margin + error below its negative.
+STABILITY_THRESHOLD = 1e-6
+#: The stability grids: this many parts of every integration step (the fine grid has half as
+#: many intervals, the coarse one a quarter).
+REFINE = 4
 #: The search stops when the bracket is this narrow relative to max(1, |μ|).
 TOLERANCE = 1e-10
 #: Most counting passes per eigenvalue.
@@ -354,3 +363,11 @@ def margin(
     fine = grid_margin(R, m, n, stiffness, 1, guess)
     coarse = grid_margin(R, m, n, stiffness, 2, fine)
     return (4.0 * fine - coarse) / 3.0, abs(fine - coarse) / 3.0
+
+
+def stability_of(samples: FloatArray, prob: Problem, rod: Rod, prior: float = math.nan) -> tuple[float, float]:
+    """Margin and error estimate of an equilibrium from its nondimensional samples (the
+    states at every integration step, :mod:`planner.rod3d._flow`'s NODE layout), the states
+    between them by :func:`planner.rod3d._sampling.refine`; ``prior``: a nearby margin."""
+    Rf, mf, nf = refine(samples, prob.kinv, prob.u0, REFINE)
+    return margin(Rf, mf, nf, rod.stiffness / rod.EI_ref, prior)
