@@ -29,8 +29,7 @@ from scipy.integrate import solve_bvp
 from scipy.spatial.transform import Rotation
 
 from planner import rod3d
-from planner.rod3d import Pose3
-from planner.rod3d import _guess  # the planar lift, solve_bvp's cold start
+from planner.rod3d import Pose3, _guess  # _guess: the planar lift, solve_bvp's cold start
 from planner.rod3d._model import rod_of
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
@@ -40,6 +39,7 @@ TOL = 1e-9
 REPEAT = 51
 COLD_MS, WARM_MS, BVP_RATIO = 5.0, 1.0, 10.0
 
+GRAVITY = (0.0, 0.0, -0.005)
 # label, base rotation vector, costates, length, (EI_y, EI_z, GJ), gravity
 PROBLEMS = [
     ("round wire, twisted arc", (0.0, 0.0, 0.3), (0.5, 1.0, 3.0, 2.0, -1.0, 0.5), 100.0, (1e3, 1e3, 0.77e3), None),
