@@ -16,14 +16,11 @@ problem, cold (where solve_bvp converges) and warm.
 from __future__ import annotations
 
 import math
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import interleaved_medians, median_time  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import solve_bvp
 
 from planner import gnb
@@ -46,21 +43,6 @@ TOL = 1e-9
 #: Timed calls per GNB median (a GNB solve takes about a millisecond; the medians of 101
 #: calls move less with the load of a shared machine than those of 31).
 GNB_REPEAT = 101
-
-
-def _interleaved_medians(fns: list[Callable[[], object]], repeat: int) -> list[float]:
-    """Median wall times (s) of ``repeat`` calls of each of ``fns``, called in turn (one
-    round calls each once, after one warm-up round), so that a spell of load on a shared
-    machine falls on all of them alike."""
-    for fn in fns:
-        fn()
-    times: list[list[float]] = [[] for _ in fns]
-    for _ in range(repeat):
-        for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
 
 
 def _rhs(_s: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -112,7 +94,7 @@ def main() -> None:
         rs.RTOL = rs.ATOL = 1e-10
         neighbour = gnb.solve(s, e, L - 1.0, tol=TOL)
 
-        t_cold, t_warm, t_cold_ns, t_warm_ns = _interleaved_medians(
+        t_cold, t_warm, t_cold_ns, t_warm_ns = interleaved_medians(
             [
                 lambda: gnb.solve(s, e, L, tol=TOL),
                 lambda: gnb.solve(s, e, L, tol=TOL, guess=neighbour),

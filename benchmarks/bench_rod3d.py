@@ -19,12 +19,10 @@ from __future__ import annotations
 
 import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from benchtools import median_time  # run as a script, benchmarks/ is on sys.path
+from benchtools import interleaved_medians, median_time  # run as a script, benchmarks/ is on sys.path
 from scipy.integrate import solve_bvp
 from scipy.spatial.transform import Rotation
 
@@ -55,19 +53,6 @@ PROBLEMS = [
     ("near-planar", (0.0, 0.0, 0.0), (0.1, -0.2, 4.0, 3.0, 2.0, 0.3), 100.0, (1e3, 1e3, 0.77e3), None),
     ("out-of-plane loop", (0.3, 0.3, 0.3), (2.0, 0.3, 6.0, 1.0, 1.0, -6.0), 100.0, (1e3, 1e3, 0.7e3), None),
 ]
-
-
-def _interleaved_medians(fns: list[Callable[[], object]], repeat: int) -> list[float]:
-    """Median wall times (s) of ``repeat`` calls of each of ``fns``, called in turn after a warm-up round."""
-    for fn in fns:
-        fn()
-    times: list[list[float]] = [[] for _ in fns]
-    for _ in range(repeat):
-        for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
 
 
 def _matrices(q: np.ndarray) -> np.ndarray:
@@ -136,7 +121,7 @@ def main() -> None:
         end = rod3d.from_costates(start, a, L, **stiff).end
         near = _neighbour(end, L)
         prev = rod3d.solve(start, near, L, tol=TOL, **stiff)
-        t_cold, t_warm = _interleaved_medians(
+        t_cold, t_warm = interleaved_medians(
             [
                 lambda: rod3d.solve(start, end, L, tol=TOL, **stiff),
                 lambda: rod3d.solve(start, end, L, tol=TOL, guess=prev, **stiff),

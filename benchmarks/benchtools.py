@@ -18,6 +18,21 @@ def median_time(fn: Callable[[], object], repeat: int = 15) -> float:
     return statistics.median(times)
 
 
+def interleaved_medians(fns: list[Callable[[], object]], repeat: int) -> list[float]:
+    """Median wall times (s) of ``repeat`` calls of each of ``fns``, called in turn (one
+    round calls each once, after one warm-up round), so that a spell of load on a shared
+    machine falls on all of them alike."""
+    for fn in fns:
+        fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
+
+
 def print_side_by_side(rows: list[tuple[str, float, str, float, float | str]], first: str = "case") -> None:
     """A Markdown table of (name, wireplan s, peer name, peer s, difference) rows: times in ms
     and their ratio wireplan / peer; a float difference printed as %.1e, a string as is."""

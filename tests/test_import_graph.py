@@ -35,6 +35,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "planner.polyline",
             "planner.banded",
             "planner.crossings",
+            "planner.verdicts",
         ),
     ),
     ("configuration", ("planner.servos", "planner.calibration", "planner.config", "planner.configs")),

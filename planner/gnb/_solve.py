@@ -37,7 +37,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import crossings, validate
+from planner import crossings, validate, verdicts
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import _twins
@@ -60,8 +60,8 @@ SWEEP_STAGE = "GNB sweep"
 #: short against the tightest bend; see docs/gnb.md).
 DEFAULT_ELEMENTS = 128
 #: Stability threshold on the dimensionless criterion μ L²/EI: stable needs
-#: margin − error > threshold, unstable margin + error < −threshold.
-STABILITY_THRESHOLD = 1e-6
+#: margin − error > threshold, unstable margin + error < −threshold (:mod:`planner.verdicts`).
+STABILITY_THRESHOLD = verdicts.STABILITY_THRESHOLD
 #: A cold start that fails on a wire shorter than EASY_SLACK × gripper distance is retried
 #: by continuation from that length.
 EASY_SLACK = 1.5
@@ -134,22 +134,15 @@ class GNBResult(Curve):
     @property
     def stability_verdict(self) -> str:
         """``"stable"`` (margin above its error), ``"unstable"`` (margin below minus its
-        error), ``"not verified stable"`` (within its error of zero) or ``"not checked"``."""
-        if self.stable is None:
-            return "not checked"
-        if self.stable:
-            return "stable"
-        if self.stability_margin + self.stability_error < -STABILITY_THRESHOLD:
-            return "unstable"
-        return "not verified stable"
+        error), ``"not verified stable"`` (within its error of zero) or ``"not checked"``
+        (:func:`planner.verdicts.verdict`)."""
+        return verdicts.verdict(self.stable, self.stability_margin, self.stability_error)
 
     @property
     def stability_report(self) -> str:
         """The verdict with the margin and its error, e.g. ``"not verified stable: margin
         0.0123 ± 2.27"``."""
-        if self.stable is None:
-            return "stability not checked"
-        return f"{self.stability_verdict}: margin {self.stability_margin:.4g} ± {self.stability_error:.2g}"
+        return verdicts.report(self.stable, self.stability_margin, self.stability_error)
 
     @functools.cached_property
     def contact_at(self) -> tuple[float, float] | None:
@@ -583,7 +576,7 @@ def _result(
     stable = None
     if stability:
         margin, error = _stability(X, el, samples, spe, L, EIr, start, ends, prior)
-        stable = bool(margin - error > STABILITY_THRESHOLD)
+        stable = verdicts.is_stable(margin, error)
     kmax = float(np.abs(kap_d).max())
     max_strain = None if radius is None else kmax * float(radius)
     # radius and yield_strain come together (checked by solve)

@@ -20,11 +20,11 @@ from planner.rod3d._solve import (
     MAX_SEGMENTS,
     MAX_STEPS,
     MIN_ACCURACY,
-    STABILITY_THRESHOLD,
     Rod3DResult,
     solve,
     sweep,
 )
+from planner.verdicts import STABILITY_THRESHOLD
 
 __all__ = [
     "DEFAULT_CHART_STEPS",

@@ -18,14 +18,14 @@ import math
 
 import numpy as np
 
-from planner import ties
+from planner import ties, verdicts
 from planner.errors import ConvergenceError
 from planner.rod3d import _guess
 from planner.rod3d._follow import follow
 from planner.rod3d._model import Rod, slerp
 from planner.rod3d._newton import Evaluation, Factor, Problem, newton
 from planner.rod3d._pose3 import Pose3
-from planner.rod3d._stability import STABILITY_THRESHOLD, stability_of
+from planner.rod3d._stability import stability_of
 from planner.types import FloatArray
 
 
@@ -89,13 +89,13 @@ def cold_start(
             continue
         total += it
         mu, err = stability_of(ev.samples, prob, rod)
-        if index == 0 and mu - err > STABILITY_THRESHOLD:
+        if index == 0 and verdicts.is_stable(mu, err):
             return ev, total, factor, mu, err
         found.append((ev, factor, mu, err))
     if found:
         energies = [float(ev.ends[:, 13].sum()) for ev, *_ in found]
         tie = 1e-9 * max(energies)
-        stable = [i for i, (_, _, mu, err) in enumerate(found) if mu - err > STABILITY_THRESHOLD]
+        stable = [i for i, (_, _, mu, err) in enumerate(found) if verdicts.is_stable(mu, err)]
         pool = stable or list(range(len(found)))
         best = pool[ties.rank([energies[i] for i in pool], tie)[0]]
         ev, factor, mu, err = found[best]

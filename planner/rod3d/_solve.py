@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner import gnb, validate
+from planner import gnb, validate, verdicts
 from planner.errors import ConvergenceError, InputError, InputTypeError
 from planner.progress import Progress, as_callback
 from planner.rod3d import _contact, _guess
@@ -45,7 +45,7 @@ from planner.rod3d._newton import Evaluation, Factor, Problem, newton
 from planner.rod3d._pose3 import Pose3, require_pose3
 from planner.rod3d._rotation import matrices, quaternions
 from planner.rod3d._sampling import dimensional
-from planner.rod3d._stability import STABILITY_THRESHOLD, stability_of
+from planner.rod3d._stability import stability_of
 from planner.types import FloatArray
 
 #: Default segments (multiple shooting) and integration steps per segment.
@@ -147,21 +147,13 @@ class Rod3DResult:
     @property
     def stability_verdict(self) -> str:
         """``"stable"``, ``"unstable"``, ``"not verified stable"`` (the margin within its
-        error of zero) or ``"not checked"`` — as :attr:`planner.gnb.GNBResult.stability_verdict`."""
-        if self.stable is None:
-            return "not checked"
-        if self.stable:
-            return "stable"
-        if self.stability_margin + self.stability_error < -STABILITY_THRESHOLD:
-            return "unstable"
-        return "not verified stable"
+        error of zero) or ``"not checked"``: GNB's rule, :func:`planner.verdicts.verdict`."""
+        return verdicts.verdict(self.stable, self.stability_margin, self.stability_error)
 
     @property
     def stability_report(self) -> str:
         """The verdict with the margin and its error."""
-        if self.stable is None:
-            return "stability not checked"
-        return f"{self.stability_verdict}: margin {self.stability_margin:.4g} ± {self.stability_error:.2g}"
+        return verdicts.report(self.stable, self.stability_margin, self.stability_error)
 
     @functools.cached_property
     def _contact(self) -> tuple[float, int, int]:
@@ -242,7 +234,7 @@ def _result(
     stable = None
     if stability:
         margin_, error = known if known is not None else stability_of(ev.samples, prob, rod, prior)
-        stable = bool(margin_ - error > STABILITY_THRESHOLD)
+        stable = verdicts.is_stable(margin_, error)
     eb = et = eq = None
     elastic = None
     if radius is not None:

@@ -43,9 +43,6 @@ from planner.rod3d._newton import Problem
 from planner.rod3d._sampling import refine
 from planner.types import FloatArray
 
-#: Stability threshold on the dimensionless margin μ L²/EI_z (as GNB's): stable needs
-#: margin − error above it, unstable margin + error below its negative.
-STABILITY_THRESHOLD = 1e-6
 #: The stability grids: this many parts of every integration step (the fine grid has half as
 #: many intervals, the coarse one a quarter).
 REFINE = 4
