@@ -364,7 +364,7 @@ def solve(
         X[0, 3:7] = start.quaternion
         factor = getattr(guess, "_factor", None)
         ev, iterations, factor = newton(X, prob, tol, max_iterations, factor, polish=_POLISH.get())
-        prior = float(getattr(guess, "stability_margin", math.nan))
+        prior = guess.stability_margin if isinstance(guess, Rod3DResult) else math.nan
     return _result(ev, start, end, rod, prob, iterations, factor, stability, radius, yield_strain, label, prior, known)
 
 
