@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import trimesh
 from matplotlib.axes import Axes
 from scipy.interpolate import CubicSpline
 
@@ -117,7 +118,7 @@ def evaluation(plan: HotBladePlan, samples: Sequence[SimSample], errs: dict[str,
     return out
 
 
-def simulated_cut(plan: HotBladePlan, samples: Sequence[SimSample]) -> Any:
+def simulated_cut(plan: HotBladePlan, samples: Sequence[SimSample]) -> trimesh.Trimesh:
     """The simulated cut surface (a mesh in the block frame, mm) lofted through the kept sections."""
     sections = simulated_sections(plan, samples)
     return cut_surface(np.array([f for _, f, _ in sections]), [face for _, _, face in sections])

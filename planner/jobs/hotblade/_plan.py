@@ -135,7 +135,7 @@ def _waste_side(block: BlockSpec) -> str:
     return "left" if block.part_side == "right" else "right"
 
 
-def targets(cell: _Cell, profiles: Sequence[Curve]) -> list[Curve]:
+def _targets(cell: _Cell, profiles: Sequence[Curve]) -> list[Curve]:
     """The curves the blade's centre line must follow (world frame): each design section offset
     by half the kerf toward the waste."""
     return [
@@ -182,7 +182,7 @@ def _collision(cell: _Cell, ql: FloatArray, qr: FloatArray, shapes: Sequence[GNB
     return None
 
 
-def joint_path(cell: _Cell, shapes: Sequence[GNBResult], feeds: FloatArray, names: Sequence[str]) -> FloatArray:
+def _joint_path(cell: _Cell, shapes: Sequence[GNBResult], feeds: FloatArray, names: Sequence[str]) -> FloatArray:
     """Joint waypoints (N, 7): both arms holding the blades ``shapes`` (on elbow branches free of
     collisions, tried +1 before −1 for each arm), then the feed at ``feeds`` mm (motor rad).
     ``names`` the waypoints in errors. Raises :class:`InfeasibleError`."""
@@ -212,7 +212,7 @@ def joint_path(cell: _Cell, shapes: Sequence[GNBResult], feeds: FloatArray, name
 
 
 # --------------------------------------------------------------------------- the cut
-def blade_cut(cell: _Cell, w: GNBResult, fit: StationFit | None = None) -> FloatArray:
+def _blade_cut(cell: _Cell, w: GNBResult, fit: StationFit | None = None) -> FloatArray:
     """The part's face cut by the blade ``w`` (world frame): its part inside the footprint offset
     by half the kerf toward the part, in the block frame ((n, 2), mm, from its end of smaller x).
     ``fit``: the station fit whose entry and exit arc lengths are known (else found here)."""
@@ -269,7 +269,7 @@ def _between(
             q = spline(a + (b - a) * j / (BETWEEN + 1))[-7:]
             left, right = _gripper_poses(cell, q)
             near = _held(cell, left, right, near, f"between {names[first + i]} and {names[first + i + 1]}")
-            out.append((float(cell.feed.to_slide(q[-1])), blade_cut(cell, near), i))
+            out.append((float(cell.feed.to_slide(q[-1])), _blade_cut(cell, near), i))
     return out
 
 
@@ -350,7 +350,7 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     design = _design(cell)
     feeds = station_feeds(cell.block.size[2], job.feed_step)
     profiles = section_profiles(design, feeds, cell.block.size[:2])
-    goals = targets(cell, profiles)
+    goals = _targets(cell, profiles)
     clock["sections"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     with kernels.compiling(say, kernels.GNB_MODULES + kernels.ROD_MODULES + kernels.HOTBLADE_MODULES):
@@ -375,7 +375,7 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
         + [f"station {k} (feed {f:g} mm)" for k, f in enumerate(feeds)]
         + [f"the exit (feed {f:g} mm)" for f in after]
     )
-    q_cut = joint_path(cell, shapes, feeds, names[len(before) : len(before) + len(feeds)])
+    q_cut = _joint_path(cell, shapes, feeds, names[len(before) : len(before) + len(feeds)])
     q_in, held_in = _extended(cell, q_cut[:3], feeds[:3], before, shapes[0], names[: len(before)])
     q_out, held_out = _extended(
         cell, q_cut[::-1][:3], feeds[::-1][:3], after, shapes[-1], names[len(before) + len(feeds) :]
@@ -459,7 +459,7 @@ def _cut_sections(
     of the cut mesh). Raises :class:`InfeasibleError` naming the stations where the cut is off the
     design by more than the tolerance."""
     rows: list[tuple[float, FloatArray, int | None, int]] = [
-        (float(f), blade_cut(cell, fit.shape, fit), k, k)
+        (float(f), _blade_cut(cell, fit.shape, fit), k, k)
         for k, (fit, f) in enumerate(zip(fits, station_feeds(cell.block.size[2], cell.job.feed_step)))
     ]
     rows += [(f, pts, None, k) for f, pts, k in between]
@@ -487,3 +487,6 @@ def _cut_sections(
             f"{_ranges(bad)} (of 0–{len(fits) - 1}, every {cell.job.feed_step:g} mm of feed) are off by more"
         )
     return cut, dev, faces
+
+
+__all__ = ["BETWEEN", "LINK_CLEARANCE", "MAX_JUMP", "SECTION_SPACING", "plan_hotblade", "station_feeds"]
