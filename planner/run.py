@@ -123,10 +123,11 @@ def _connect(config: CellConfig, port: str | None) -> _ServoBus:
     emu = servo_emulator.emulator_for(config).start() if port == EMULATOR_PORT else None
     try:
         name = "dynamixel" if emu is None else "dynamixel (emulator)"
-        driver = (
-            DynamixelDriver.from_config(config, port, name=name)
-            if emu is None
-            else DynamixelDriver.from_config(config, emu.port, name=name, timeout_ms=EMULATOR_TIMEOUT_MS)
+        driver = DynamixelDriver.from_config(
+            config,
+            port if emu is None else emu.port,
+            name=name,
+            timeout_ms=None if emu is None else EMULATOR_TIMEOUT_MS,  # None: the port's own allowance
         )
         bus = _ServoBus(driver, emu)
     except BaseException:

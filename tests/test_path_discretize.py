@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
+from planner.errors import InputTypeError
 from planner.geometry import Curve, arc_length_parametric, curve_from_parametric
 from planner.motion.path import discretize
 
@@ -177,7 +178,5 @@ def test_bad_tolerance_is_rejected(bad):
 @pytest.mark.parametrize("not_a_curve", [None, "curve", [[0.0, 0.0], [1.0, 1.0]], 3.0])
 def test_a_curve_of_the_wrong_kind_is_a_type_error(not_a_curve):
     """Like every entry point: a value of the wrong kind is an InputTypeError (also a TypeError)."""
-    from planner.errors import InputTypeError
-
     with pytest.raises(InputTypeError, match="curve must be a planner.geometry.Curve"):
         discretize(not_a_curve, 0.1)

@@ -79,7 +79,7 @@ def test_approach_move_joins_at_rest_within_scaled_limits():
 
 
 @pytest.mark.emulator
-def test_the_emulated_bus_waits_for_replies_the_scheduler_delays(tmp_path):
+def test_the_emulated_bus_waits_for_replies_the_scheduler_delays():
     # The emulator answers from a thread of this process; on a loaded machine that thread can
     # wait for the CPU for hundreds of milliseconds. A 240 ms stall (one reply that late, the
     # emulator answering nothing meanwhile) is three failed cycles on a serial port's allowance
