@@ -84,6 +84,14 @@ print(" ".join(sorted({{name for name, module in list(sys.modules.items()) if na
             "GJ=0.7)",
             "ROD3D_MODULES",
         ),
+        (
+            "jobs",
+            "import numpy as np, trimesh; from planner.jobs.hotblade import _fit, _surface; "
+            "_surface.surface_distance(trimesh.creation.box(), [[0.0, 0.0, 2.0]]); "
+            "c = _fit._Hermite(np.arange(3.0), np.eye(3)[:, :2], np.ones((3, 2))); c(np.zeros(2), 2); "
+            "c.feet(np.zeros((2, 2)))",
+            "HOTBLADE_MODULES",
+        ),
     ],
 )
 def test_module_lists_name_every_module_whose_kernels_a_solve_compiles(module: str, call: str, listed: str) -> None:

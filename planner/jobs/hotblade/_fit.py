@@ -30,7 +30,9 @@ along its own (infinitely continued) elastica changes no foot distance. That dir
 fixed by one more residual, ``g = (s_1 − (L − s_m)) / 2``: the target is centred on the blade
 (equal margins at both ends; ``∂g/∂p`` by implicit differentiation of the foot-point
 condition). Because the slide is an exact symmetry of the distances, ``g`` is met exactly and
-biases nothing. ``scipy.optimize.least_squares`` (Levenberg–Marquardt) solves the problem.
+biases nothing. MINPACK's Levenberg–Marquardt (``lmder``, through :func:`scipy.optimize.leastsq`)
+solves the problem. The foot points, the residuals and their Jacobian are compiled
+(:mod:`planner.jobs.hotblade._hermite`), as are the blade's crossings of the footprint.
 
 *Start.* A first station starts from the target's own elastica: the heading of an elastica
 satisfies ``θ(s) = θ_a + c1 s + c2 ∫(y − y_a) − c3 ∫(x − x_a)`` (curvature linear in position),
@@ -70,13 +72,13 @@ from typing import Any
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
-from scipy.optimize import OptimizeResult, brentq, least_squares
-from scipy.spatial import cKDTree
+from scipy.optimize import OptimizeResult, leastsq
 
 from planner import validate
 from planner.errors import ConvergenceError, InfeasibleError, InputError, InputTypeError
 from planner.geometry import Curve, Pose
 from planner.gnb import GNBResult
+from planner.jobs.hotblade._hermite import box_crossing, box_distances, foot_distances, foot_points, hermite
 from planner.progress import Progress, as_callback
 from planner.rod import RodShapes, integrate, place, resolve
 from planner.types import FloatArray
@@ -93,6 +95,8 @@ FOOT_TOL = 1e-10
 #: Tolerances of the least squares (MINPACK's xtol, ftol, gtol): the fit's residual floor is
 #: GNB's and the chart's discretisation (~1e-7·L), reached in 3 to 5 evaluations from a warm start.
 LSQ_TOL = 1e-10
+#: MINPACK's lmder results that are failures: improper input, the evaluations exhausted.
+_LM_FAILED = (0, 5)
 #: Largest deviation (fraction of L) of GNB's re-solved shape from the chart's fit.
 BRANCH_TOL = 1e-4
 #: Precision (mm) of the arc lengths where the blade enters and leaves the footprint.
@@ -129,11 +133,13 @@ class Footprint:
     def signed_distance(self, points: FloatArray) -> FloatArray:
         """Distance (mm) of each point (M, 2) from the rectangle's boundary: positive
         outside, negative inside."""
-        p = np.atleast_2d(points)
-        centre = np.array([self.x_min + self.x_max, self.y_min + self.y_max]) / 2.0
-        half = np.array([self.x_max - self.x_min, self.y_max - self.y_min]) / 2.0
-        q = np.abs(p - centre) - half
-        return np.hypot(*np.maximum(q, 0.0).T) + np.minimum(np.max(q, axis=1), 0.0)
+        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+        return box_distances(p, *self.box)
+
+    @property
+    def box(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max), mm."""
+        return (self.x_min, self.y_min, self.x_max, self.y_max)
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,44 +175,31 @@ class StationFit:
 
 class _Hermite:
     """The piecewise cubic Hermite interpolant of ``values`` with ``slopes`` (d/ds) at the
-    increasing ``knots`` (values and slopes (N, ...)), in power form per interval."""
+    increasing ``knots`` (values and slopes (N, ...)): :mod:`planner.jobs.hotblade._hermite`."""
 
     def __init__(self, knots: FloatArray, values: FloatArray, slopes: FloatArray):
-        h = np.diff(knots).reshape((-1,) + (1,) * (values.ndim - 1))
-        v0, v1, t0, t1 = values[:-1], values[1:], h * slopes[:-1], h * slopes[1:]
-        self.knots, self.h = knots, h
-        self.coeffs = (v0, t0, 3.0 * (v1 - v0) - 2.0 * t0 - t1, 2.0 * (v0 - v1) + t0 + t1)
+        self.knots, self.shape = np.ascontiguousarray(knots, dtype=np.float64), values.shape[1:]
+        self.values = np.ascontiguousarray(values, dtype=np.float64).reshape(len(knots), -1)
+        self.slopes = np.ascontiguousarray(slopes, dtype=np.float64).reshape(len(knots), -1)
 
     def __call__(self, s: FloatArray, order: int) -> list[FloatArray]:
         """The interpolant and its first ``order`` derivatives in s, at ``s`` (M,)."""
-        i = np.clip(np.searchsorted(self.knots, s, side="right") - 1, 0, len(self.knots) - 2)
-        h = self.h[i]
-        u = (s - self.knots[i]).reshape(h.shape) / h
-        c0, c1, c2, c3 = (c[i] for c in self.coeffs)
-        out = [c0 + u * (c1 + u * (c2 + u * c3))]
-        if order >= 1:
-            out.append((c1 + u * (2.0 * c2 + 3.0 * u * c3)) / h)
-        if order >= 2:
-            out.append((2.0 * c2 + 6.0 * u * c3) / (h * h))
-        return out
+        out = hermite(self.knots, self.values, self.slopes, np.ascontiguousarray(s, dtype=np.float64), order)
+        return [v.reshape((len(s),) + self.shape) for v in out]
 
+    def feet(self, goal: FloatArray) -> FloatArray:
+        """Arc lengths of the foot points of ``goal`` (M, 2) on this planar curve (values the
+        points, slopes the unit tangents): Newton on B'(s)·(B(s) − t) = 0 from the nearest knot
+        (within half a knot spacing of the foot point: in Newton's quadratic range), kept on the
+        curve (:func:`~planner.jobs.hotblade._hermite.foot_points`)."""
+        tol = FOOT_TOL * (self.knots[-1] - self.knots[0])
+        return foot_points(self.knots, self.values, self.slopes, np.ascontiguousarray(goal), tol, FOOT_NEWTON)
 
-def _foot_points(curve: _Hermite, points: FloatArray, goal: FloatArray) -> FloatArray:
-    """Arc lengths of the foot points of ``goal`` (M, 2) on the Hermite ``curve`` through
-    ``points`` (at its knots): Newton on B'(s)·(B(s) − t) = 0 from the nearest knot (within
-    half a knot spacing of the foot point: in Newton's quadratic range), kept on the curve."""
-    knots = curve.knots
-    s = knots[cKDTree(points).query(goal)[1]]
-    tol = FOOT_TOL * (knots[-1] - knots[0])
-    for _ in range(FOOT_NEWTON):
-        q, q1, q2 = curve(s, 2)
-        r = q - goal
-        slope = np.einsum("ij,ij->i", q2, r) + np.einsum("ij,ij->i", q1, q1)
-        step = np.einsum("ij,ij->i", q1, r) / np.maximum(slope, 0.5)
-        s = np.clip(s - step, knots[0], knots[-1])
-        if np.max(np.abs(step)) < tol:
-            break
-    return s
+    def crossing(self, lo: float, hi: float, footprint: Footprint) -> float:
+        """An arc length in [lo, hi] where this planar curve crosses the boundary of ``footprint``,
+        given one end inside and the other not: bisection to ``CROSSING_TOL``
+        (:func:`~planner.jobs.hotblade._hermite.box_crossing`)."""
+        return float(box_crossing(self.knots, self.values, self.slopes, lo, hi, footprint.box, CROSSING_TOL))
 
 
 def _tangents(heading: FloatArray) -> FloatArray:
@@ -216,7 +209,7 @@ def _tangents(heading: FloatArray) -> FloatArray:
 def _deviations(shape: Curve, goal: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Distances (M,) from ``goal`` (M, 2) to ``shape`` and the arc lengths of the foot points."""
     curve = _Hermite(shape.s, shape.points, _tangents(shape.heading))
-    s = _foot_points(curve, shape.points, goal)
+    s = curve.feet(goal)
     return np.hypot(*(curve(s, 0)[0] - goal).T), s
 
 
@@ -226,25 +219,20 @@ def _model(p: FloatArray, length: float, goal: FloatArray) -> tuple[FloatArray, 
     chart = place(p, length, steps=FIT_STEPS)
     knots = chart.u * length
     c, sn = np.cos(chart.heading), np.sin(chart.heading)
-    curve = _Hermite(knots, chart.points, np.column_stack([c, sn]))
     # ∂B/∂p at the knots and its s-slope ∂B'/∂p = (−sin θ, cos θ) ∂θ/∂p: interpolated alike
-    d_curve = _Hermite(
-        knots, chart.jacobian[:, :2, :], np.column_stack([-sn, c])[:, :, None] * chart.jacobian[:, None, 2, :]
+    d_slopes = np.column_stack([-sn, c])[:, :, None] * chart.jacobian[:, None, 2, :]
+    s, dist, j_dist, ds = foot_distances(
+        knots,
+        chart.points,
+        np.column_stack([c, sn]),
+        np.ascontiguousarray(chart.jacobian[:, :2, :]),
+        d_slopes,
+        goal,
+        FOOT_TOL * length,
+        FOOT_NEWTON,
     )
-    s = _foot_points(curve, chart.points, goal)
-    q, q1, q2 = curve(s, 2)
-    dq, dq1 = d_curve(s, 1)
-    r = q - goal
-    normal = np.column_stack([-q1[:, 1], q1[:, 0]]) / np.hypot(*q1.T)[:, None]
-    dist = np.einsum("ij,ij->i", normal, r)
-    j_dist = np.einsum("mi,mik->mk", normal, dq)
-    # foot-point condition F(s, p) = B'·(B − t) = 0: ds/dp = −F_p / F_s at the two end samples
-    ends = [0, len(goal) - 1]
-    f_s = np.einsum("ij,ij->i", q2[ends], r[ends]) + np.einsum("ij,ij->i", q1[ends], q1[ends])
-    f_p = np.einsum("mi,mik->mk", r[ends], dq1[ends]) + np.einsum("mi,mik->mk", q1[ends], dq[ends])
-    ds = -f_p / f_s[:, None]
-    gauge = 0.5 * (s[0] + s[-1] - length)
-    return np.append(dist, gauge), np.vstack([j_dist, 0.5 * (ds[0] + ds[1])])
+    gauge = 0.5 * (s[0] + s[-1] - length)  # its derivative from the end samples' ds/dp
+    return np.append(dist, gauge), np.vstack([j_dist, 0.5 * (ds[0] + ds[-1])])
 
 
 def _cold_start(target: Curve, length: float) -> FloatArray:
@@ -298,7 +286,10 @@ def _check_inputs(
 def _least_squares(
     target: Curve, length: float, samples: int, start: FloatArray, max_evaluations: int, station: str
 ) -> OptimizeResult:
-    """Levenberg–Marquardt on the reduced problem (:func:`_model`) from the parameters ``start``."""
+    """Levenberg–Marquardt on the reduced problem (:func:`_model`) from the parameters ``start``:
+    MINPACK's ``lmder`` (:func:`scipy.optimize.leastsq`, the routine and settings
+    ``least_squares(method="lm", x_scale="jac")`` runs, without its per-call wrapping), the
+    variables scaled by the Jacobian's column norms. ``optimality``: the gradient's largest entry."""
     goal = np.column_stack(target.at(np.linspace(target.s[0], target.s[-1], samples))[:2])
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
@@ -310,24 +301,24 @@ def _least_squares(
             cache[key] = _model(p, length, goal)
         return cache[key]
 
-    sol = least_squares(
+    x, _, info, message, status = leastsq(
         lambda p: model(p)[0],
         start,
-        jac=lambda p: model(p)[1],
-        method="lm",
-        x_scale="jac",
+        Dfun=lambda p: model(p)[1],
+        full_output=True,
         xtol=LSQ_TOL,
         ftol=LSQ_TOL,
         gtol=LSQ_TOL,
-        max_nfev=max_evaluations,
+        maxfev=max_evaluations,
     )
-    if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
+    f, nfev = info["fvec"], int(info["nfev"])
+    if status in _LM_FAILED or not np.all(np.isfinite(x)):
         raise ConvergenceError(
-            f"{station}: the blade fit failed: {sol.message}",
-            iterations=int(sol.nfev),
-            residual=float(np.max(np.abs(sol.fun))) if np.all(np.isfinite(sol.fun)) else math.inf,
+            f"{station}: the blade fit failed: {message}",
+            iterations=nfev,
+            residual=float(np.max(np.abs(f))) if np.all(np.isfinite(f)) else math.inf,
         )
-    return sol
+    return OptimizeResult(x=x, fun=f, nfev=nfev, optimality=float(np.max(np.abs(model(x)[1].T @ f))))
 
 
 def _held_blade(
@@ -398,7 +389,7 @@ def _station_fit(
     p0 = _cold_start(target, L) if start is None else start
     sol = _least_squares(target, L, samples, p0, max_evaluations, station)
     p = sol.x
-    chart = integrate(Pose(float(p[0]), float(p[1]), float(p[2])), p[3:6], L, steps=FIT_STEPS)
+    chart = integrate(Pose(float(p[0]), float(p[1]), float(p[2])), p[3:6], L, steps=FIT_STEPS, jacobian=False)
     w, branch_dev = _held_blade(chart, EI, radius, yield_strain, previous, station)
     s_t = np.linspace(0.0, target.length, DENSE_SAMPLES)
     dist, foot = _deviations(w, np.column_stack(target.at(target.s[0] + s_t)[:2]))
@@ -411,7 +402,8 @@ def _station_fit(
     s_in, s_out = crossings_of(w, footprint, station)
     jump = math.nan
     if previous is not None:
-        px, py, _, _ = previous.shape.at(w.s)
+        same = np.array_equal(previous.shape.s, w.s)  # the same samples: at() would return its points exactly
+        px, py = (previous.shape.x, previous.shape.y) if same else previous.shape.at(w.s)[:2]
         jump = float(np.max(np.hypot(w.x - px, w.y - py)))
         bound = JUMP_FRACTION * L if max_jump is None else max_jump
         if jump > bound:
@@ -445,7 +437,8 @@ def _station_fit(
 
 
 def crossings_of(w: GNBResult, footprint: Footprint, station: str) -> tuple[float, float]:
-    """Arc lengths where the blade first enters and last leaves the footprint; its ends must be outside."""
+    """Arc lengths where the blade first enters and last leaves the footprint (to ``CROSSING_TOL``, on
+    the Hermite interpolant of its samples); its ends must be outside."""
     sd = footprint.signed_distance(w.points)
     if sd[0] <= 0 or sd[-1] <= 0:
         which = "start" if sd[0] <= 0 else "end"
@@ -454,14 +447,8 @@ def crossings_of(w: GNBResult, footprint: Footprint, station: str) -> tuple[floa
     if not len(inside):
         raise InfeasibleError(f"{station}: the blade does not pass through the block's footprint")
     curve = _Hermite(w.s, w.points, _tangents(w.heading))
-
-    def f(s: float) -> float:
-        return float(footprint.signed_distance(curve(np.array([s]), 0)[0])[0])
-
     first, last = inside[0], inside[-1]
-    s_in = brentq(f, w.s[first - 1], w.s[first], xtol=CROSSING_TOL)
-    s_out = brentq(f, w.s[last], w.s[last + 1], xtol=CROSSING_TOL)
-    return float(s_in), float(s_out)
+    return curve.crossing(w.s[first - 1], w.s[first], footprint), curve.crossing(w.s[last], w.s[last + 1], footprint)
 
 
 def fit_station(
