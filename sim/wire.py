@@ -27,9 +27,17 @@ returns positions — the planner's unit):
 * **Rest shape.** Vertices bent in ``qpos0`` keep their bend as rest curvature, so the
   wire is laid out *straight* in the model (``qpos0``) and the curved shape is set through
   ``qpos`` (:func:`set_wire_shape`).
-* **Plane and gravity.** ``dof="2d"``: each free vertex has two slide joints, x and y of the
-  world — the wire moves in the table plane, as if supported on a frictionless surface.
-  Gravity (−z) then does no work on it; the GNB comparison is without in-plane load.
+* **Torsion.** MuJoCo's 1D flex is a discrete elastic rod with twist: every unclamped edge
+  has a hinge (``<name>_twist_<i>``) about its tangent, a vertex stores the twist energy
+  ``G J Δθ² / (ℓ₀ + ℓ₁)`` with ``J = π r⁴/2``, and a clamped end edge (both its points
+  pinned) takes the clamp body's material frame — so the clamps prescribe the end tangents
+  *and* the twist, as the Kirchhoff rod's grippers do. ``G`` is the rod's
+  :attr:`FlexRod.shear_modulus` (MuJoCo's ``E / (2 (1 + ν))`` with :data:`POISSON` if unset).
+* **Plane and gravity.** ``dof="2d"`` (the cell): each free vertex has two slide joints, x
+  and y of the world — the wire moves in the table plane, as if supported on a frictionless
+  surface. Gravity (−z) then does no work on it; the GNB comparison is without in-plane load.
+  ``dof="full"`` (a wire between two :class:`~planner.rod3d.Pose3` grippers,
+  :func:`build_clamped_wire`): three slides per vertex, the wire free in space.
 * **Integrator.** ``discrete`` with the Newton solver: rod elasticity and the edge
   constraints are implicit in position, so a wire laid near its equilibrium settles in
   tens to hundreds of steps (at 0.5 ms: 62 for the seed's Task 1, ~640 for Task 4). The
@@ -50,6 +58,7 @@ from scipy.optimize import brentq
 from planner.config import WireSpec
 from planner.errors import ConvergenceError, InfeasibleError
 from planner.geometry import Curve, Pose
+from planner.rod3d import Pose3
 from planner.types import FloatArray
 
 MM = 1e-3  # metres per millimetre
@@ -73,7 +82,9 @@ DEFAULT_TIMESTEP = 5e-4
 #: Solver iterations; MuJoCo's default 100 is too few for the effective-metric solve of a
 #: wire of more than ~40 edges (MuJoCo then warns that the M + h²K solve is under-converged).
 SOLVER_ITERATIONS = 1000
-POISSON = 0.3  # steel; enters only the torsional stiffness, which a planar wire does not load
+POISSON = 0.3  # steel; enters only the torsional stiffness (a planar wire does not load it)
+#: The flex's vertex degrees of freedom: ``"2d"`` (x, y slides: the table plane) or ``"full"`` (x, y, z).
+DOFS = {"2d": 2, "full": 3}
 
 
 @dataclass(frozen=True)
@@ -114,16 +125,21 @@ class WireMesh:
 class FlexRod:
     """The elastic rod a flexcomp models: ``length`` (mm), ``radius`` (mm) of the flex, whose
     ``π r⁴/4`` is the rod's second moment of area about its bending axis, Young's modulus
-    ``youngs_modulus`` (MPa = N/mm²) and ``mass`` (kg)."""
+    ``youngs_modulus`` (MPa = N/mm²), ``mass`` (kg) and the shear modulus ``shear_modulus``
+    (MPa) of its torsional stiffness ``G π r⁴/2`` (None: MuJoCo's ``E / (2 (1 + ν))`` with
+    :data:`POISSON`)."""
 
     length: float
     radius: float
     youngs_modulus: float
     mass: float
+    shear_modulus: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("length", "radius", "youngs_modulus", "mass"):
+        for name in ("length", "radius", "youngs_modulus", "mass", "shear_modulus"):
             value = getattr(self, name)
+            if value is None and name == "shear_modulus":
+                continue
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"rod {name} must be positive and finite, got {value!r}")
 
@@ -131,6 +147,12 @@ class FlexRod:
     def bending_stiffness(self) -> float:
         """EI (N·mm²) of the flex: ``E π r⁴/4``."""
         return self.youngs_modulus * math.pi * self.radius**4 / 4.0
+
+    @property
+    def torsional_stiffness(self) -> float:
+        """GJ (N·mm²) of the flex: ``G π r⁴/2`` (a round section's torsion constant, J = 2I)."""
+        g = self.youngs_modulus / (2.0 * (1.0 + POISSON)) if self.shear_modulus is None else self.shear_modulus
+        return g * math.pi * self.radius**4 / 2.0
 
 
 def wire_rod(wire: WireSpec) -> FlexRod:
@@ -142,8 +164,9 @@ def wire_rod(wire: WireSpec) -> FlexRod:
 @dataclass(frozen=True)
 class WireHandles:
     """Indices of the compiled wire: flex ``flex_id`` with ``nvert`` vertices from
-    ``vert_adr``; free vertex i (2 ≤ i ≤ n−2) has its x, y slides at ``qpos_adr[i-2]`` and
-    ``qpos_adr[i-2] + 1``, measured from ``rest_xy[i-2]`` (m); ``mesh`` gives the arc lengths."""
+    ``vert_adr``; free vertex i (2 ≤ i ≤ n−2) has its ``dims`` slides (x, y and, for
+    ``dof="full"``, z) at ``qpos_adr[i-2]``, ``qpos_adr[i-2] + 1``, …, measured from
+    ``rest[i-2]`` (m); ``mesh`` gives the arc lengths."""
 
     name: str
     flex_id: int
@@ -151,9 +174,14 @@ class WireHandles:
     nvert: int
     qpos_adr: NDArray[np.int64]
     dof_adr: NDArray[np.int64]
-    rest_xy: FloatArray
+    rest: FloatArray
     clamp_bodies: tuple[int, int]
     mesh: WireMesh
+
+    @property
+    def dims(self) -> int:
+        """2 for a wire in the table plane (``dof="2d"``), 3 for a wire in space (``dof="full"``)."""
+        return int(self.rest.shape[1])
 
 
 def add_flexcomp(
@@ -164,15 +192,19 @@ def add_flexcomp(
     rest: Pose,
     height: float,
     damping: float = DEFAULT_WIRE_DAMPING,
+    dof: str = "2d",
 ) -> ET.Element:
     """Append the rod's ``flexcomp`` to the MJCF body element ``parent`` (the world body).
 
     The rod is laid straight from ``rest`` (mm, rad) along its heading at ``height`` (m);
     its end points are pinned here and moved to the clamps by :func:`clamp_ends`. Every
-    vertex gets the mass ``μ h`` of an interior edge (see the module docstring).
+    vertex gets the mass ``μ h`` of an interior edge (see the module docstring). ``dof``:
+    a key of :data:`DOFS`.
     """
     if not math.isclose(rod.length, mesh.length, rel_tol=1e-12):
         raise ValueError(f"the rod is {rod.length!r} mm long, its mesh {mesh.length!r} mm")
+    if dof not in DOFS:
+        raise ValueError(f"dof must be one of {sorted(DOFS)}, got {dof!r}")
     s = mesh.s * MM
     c, sn = math.cos(rest.heading), math.sin(rest.heading)
     pts = np.column_stack([rest.x * MM + c * s, rest.y * MM + sn * s, np.full_like(s, height)])
@@ -185,7 +217,7 @@ def add_flexcomp(
             "name": name,
             "type": "direct",
             "dim": "1",
-            "dof": "2d",
+            "dof": dof,
             "point": " ".join(f"{v:.12g}" for v in pts.ravel()),
             "element": " ".join(f"{i} {i + 1}" for i in range(n)),
             "radius": f"{rod.radius * MM:.12g}",
@@ -194,11 +226,10 @@ def add_flexcomp(
         },
     )
     ET.SubElement(fc, "edge", {"equality": "true", "solref": f"{EDGE_SOLREF[0]:g} {EDGE_SOLREF[1]:g}"})
-    ET.SubElement(
-        fc,
-        "elasticity",
-        {"young": f"{rod.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}", "damping": f"{damping:g}"},
-    )
+    elasticity = {"young": f"{rod.youngs_modulus * 1e6:.12g}", "poisson": f"{POISSON:g}", "damping": f"{damping:g}"}
+    if rod.shear_modulus is not None:
+        elasticity["shear"] = f"{rod.shear_modulus * 1e6:.12g}"
+    ET.SubElement(fc, "elasticity", elasticity)
     ET.SubElement(fc, "pin", {"id": f"0 1 {n - 1} {n}"})
     ET.SubElement(fc, "contact", {"contype": "0", "conaffinity": "0", "selfcollide": "none"})
     return fc
@@ -232,14 +263,15 @@ def wire_handles(model: mujoco.MjModel, name: str, mesh: WireMesh, clamp_a: str,
     if fid < 0:
         raise ValueError(f"the model has no flex named {name!r}")
     qadr, dadr, rest = [], [], []
+    dims = int(model.body(f"{name}_2").jntnum[0])
     for i in range(2, mesh.edges - 1):
         body = model.body(f"{name}_{i}")
         j = body.jntadr[0]
-        if body.jntnum[0] != 2:
-            raise ValueError(f"vertex body {name}_{i} has {body.jntnum[0]} joints, expected 2 (dof='2d')")
+        if body.jntnum[0] != dims or dims not in DOFS.values():
+            raise ValueError(f"vertex body {name}_{i} has {body.jntnum[0]} joints, expected 2 or 3 (dof='2d', 'full')")
         qadr.append(model.jnt_qposadr[j])
         dadr.append(model.jnt_dofadr[j])
-        rest.append(model.body_pos[body.id][:2].copy())
+        rest.append(model.body_pos[body.id][:dims].copy())
     return WireHandles(
         name=name,
         flex_id=fid,
@@ -247,33 +279,33 @@ def wire_handles(model: mujoco.MjModel, name: str, mesh: WireMesh, clamp_a: str,
         nvert=int(model.flex_vertnum[fid]),
         qpos_adr=np.array(qadr),
         dof_adr=np.array(dadr),
-        rest_xy=np.array(rest),
+        rest=np.array(rest),
         clamp_bodies=(model.body(clamp_a).id, model.body(clamp_b).id),
         mesh=mesh,
     )
 
 
 def wire_centreline(data: mujoco.MjData, wire: WireHandles) -> FloatArray:
-    """The wire's points (mm, shape (edges + 1, 2)) at arc lengths ``wire.mesh.s``.
+    """The wire's points (mm, shape (edges + 1, ``wire.dims``): x, y in the plane, x, y, z in
+    space) at arc lengths ``wire.mesh.s``.
 
     Valid after ``mj_forward``/``mj_step`` (reads ``flexvert_xpos``).
     """
     xyz = data.flexvert_xpos[wire.vert_adr : wire.vert_adr + wire.nvert]
-    return xyz[:, :2] / MM
+    return xyz[:, : wire.dims] / MM
 
 
 def set_wire_shape(model: mujoco.MjModel, data: mujoco.MjData, wire: WireHandles, xy: FloatArray) -> None:
-    """Place the free vertices at ``xy`` (mm, shape (edges + 1, 2), one row per mesh point;
-    the four clamped rows are ignored: the clamps place them), zero their velocities and
-    run ``mj_forward``."""
+    """Place the free vertices at ``xy`` (mm, shape (edges + 1, ``wire.dims``), one row per
+    mesh point; the four clamped rows are ignored: the clamps place them), zero their
+    velocities and run ``mj_forward``."""
     xy = np.asarray(xy, dtype=float)
-    if xy.shape != (wire.nvert, 2) or not np.all(np.isfinite(xy)):
-        raise ValueError(f"wire shape must be finite with shape ({wire.nvert}, 2), got {xy.shape}")
-    free = xy[2:-2] * MM - wire.rest_xy
-    data.qpos[wire.qpos_adr] = free[:, 0]
-    data.qpos[wire.qpos_adr + 1] = free[:, 1]
-    data.qvel[wire.dof_adr] = 0.0
-    data.qvel[wire.dof_adr + 1] = 0.0
+    if xy.shape != (wire.nvert, wire.dims) or not np.all(np.isfinite(xy)):
+        raise ValueError(f"wire shape must be finite with shape ({wire.nvert}, {wire.dims}), got {xy.shape}")
+    free = xy[2:-2] * MM - wire.rest
+    for k in range(wire.dims):
+        data.qpos[wire.qpos_adr + k] = free[:, k]
+        data.qvel[wire.dof_adr + k] = 0.0
     mujoco.mj_forward(model, data)
 
 
@@ -284,27 +316,31 @@ def sample_curve(curve: Curve, mesh: WireMesh) -> FloatArray:
     return np.column_stack([x, y])
 
 
-def hermite_shape(start: Pose, end: Pose, length: float, s: FloatArray) -> FloatArray:
+def hermite_shape(start: Pose | Pose3, end: Pose | Pose3, length: float, s: FloatArray) -> FloatArray:
     """An initial wire shape independent of any rod model: the cubic Hermite curve between
     the two clamp poses whose end-tangent magnitude makes its arc length ``length`` (mm),
     sampled by arc length at ``s`` (mm). Raises ``InfeasibleError`` when the clamps are
-    farther apart than ``length``."""
-    p0, p1 = start.xy, end.xy
-    chord = float(np.hypot(*(p1 - p0)))
+    farther apart than ``length``. A :class:`~planner.rod3d.Pose3` pair gives the curve in
+    space (shape (len(s), 3)), a planar pair in the plane (shape (len(s), 2))."""
+    if isinstance(start, Pose3) and isinstance(end, Pose3):
+        p0, t0, p1, t1 = start.position, start.tangent, end.position, end.tangent
+    else:
+        p0, t0, p1, t1 = start.xy, start.tangent, end.xy, end.tangent
+    chord = float(np.linalg.norm(p1 - p0))
     if not chord < length:
         raise InfeasibleError(f"the clamps are {chord:.6g} mm apart, not less than the wire length {length:.6g} mm")
     u = np.linspace(0.0, 1.0, 4001)[:, None]
     basis = (2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2)
 
     def points(d: float) -> FloatArray:
-        return basis[0] * p0 + basis[1] * d * start.tangent + basis[2] * p1 + basis[3] * d * end.tangent
+        return basis[0] * p0 + basis[1] * d * t0 + basis[2] * p1 + basis[3] * d * t1
 
     def arc(d: float) -> FloatArray:
-        return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points(d), axis=0).T))])
+        return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points(d), axis=0), axis=1))])
 
     d = brentq(lambda d: arc(d)[-1] - length, 1e-9 * length, 20.0 * length, xtol=1e-12 * length)
     pts, sc = points(d), arc(d)
-    return np.column_stack([np.interp(s, sc, pts[:, 0]), np.interp(s, sc, pts[:, 1])])
+    return np.column_stack([np.interp(s, sc, pts[:, k]) for k in range(pts.shape[1])])
 
 
 def settle(
@@ -339,26 +375,31 @@ def max_deviation(points: FloatArray, curve: Curve) -> float:
     return float(best.max())
 
 
-def _pose_quat(heading: float) -> FloatArray:
-    return np.array([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)])
-
-
 def build_clamped_wire(
     wire: WireSpec | FlexRod,
-    start: Pose,
-    end: Pose,
+    start: Pose | Pose3,
+    end: Pose | Pose3,
     *,
     edges: int = DEFAULT_EDGES,
     end_fraction: float = DEFAULT_END_FRACTION,
     timestep: float = DEFAULT_TIMESTEP,
+    gravity: bool = False,
 ) -> tuple[mujoco.MjModel, mujoco.MjData, WireHandles]:
-    """A wire (or any :class:`FlexRod`) between two fixed clamps at ``start`` and ``end`` (mm,
-    rad), for checking the simulated shape against the GNB: the clamps are mocap bodies, so the wire is compiled
-    straight and the clamps are then moved to their poses. The returned data has the
-    clamps in place and the free vertices on :func:`hermite_shape` (not yet settled).
+    """A wire (or any :class:`FlexRod`) between two fixed clamps at ``start`` and ``end``, for
+    checking the simulated shape against the GNB (planar :class:`~planner.geometry.Pose`
+    clamps, mm and rad: the wire in the table plane, ``dof="2d"``) or against
+    :mod:`planner.rod3d` (:class:`~planner.rod3d.Pose3` clamps: the wire in space,
+    ``dof="full"``; the wire leaves each clamp along its x-axis, the clamp frames are the
+    wire's material frame). The clamps are mocap bodies, so the wire is compiled straight and
+    the clamps are then moved to their poses. The returned data has the clamps in place and
+    the free vertices on :func:`hermite_shape` (not yet settled). ``gravity``: MuJoCo's
+    −9.81 m/s² along world z on the vertex masses (in the plane it does no work).
     MuJoCo supports mocap clamps of an elastic rod only without elastic damping, so the rod
     here is undamped; the ``discrete`` integrator's own dissipation settles it.
     """
+    spatial = isinstance(start, Pose3) and isinstance(end, Pose3)
+    if not spatial and not (isinstance(start, Pose) and isinstance(end, Pose)):
+        raise TypeError(f"start and end must both be Pose or both Pose3, got {type(start).__name__}, {type(end).__name__}")
     rod = wire if isinstance(wire, FlexRod) else wire_rod(wire)
     mesh = WireMesh(rod.length, edges, end_fraction)
     root = ET.Element("mujoco", {"model": "clamped_wire"})
@@ -370,20 +411,22 @@ def build_clamped_wire(
             "integrator": "discrete",
             "solver": "Newton",
             "iterations": str(SOLVER_ITERATIONS),
+            "gravity": "0 0 -9.81" if gravity else "0 0 0",
         },
     )
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "body", {"name": "clamp_a", "mocap": "true"})
     ET.SubElement(world, "body", {"name": "clamp_b", "mocap": "true", "pos": f"{rod.length * MM:.12g} 0 0"})
-    add_flexcomp(world, "wire", rod, mesh, Pose(0.0, 0.0, 0.0), 0.0, damping=0.0)
+    add_flexcomp(world, "wire", rod, mesh, Pose(0.0, 0.0, 0.0), 0.0, damping=0.0, dof="full" if spatial else "2d")
     spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
     clamp_ends(spec, "wire", mesh, "clamp_a", "clamp_b")
     model = spec.compile()
     data = mujoco.MjData(model)
     handles = wire_handles(model, "wire", mesh, "clamp_a", "clamp_b")
     for body, pose in zip(handles.clamp_bodies, (start, end)):
+        pose3 = pose if isinstance(pose, Pose3) else Pose3.from_planar(pose)
         mocap = model.body_mocapid[body]
-        data.mocap_pos[mocap] = (pose.x * MM, pose.y * MM, 0.0)
-        data.mocap_quat[mocap] = _pose_quat(pose.heading)
+        data.mocap_pos[mocap] = pose3.position * MM
+        data.mocap_quat[mocap] = pose3.quaternion
     set_wire_shape(model, data, handles, hermite_shape(start, end, rod.length, mesh.s))
     return model, data, handles
