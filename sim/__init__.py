@@ -1,8 +1,10 @@
 """wireplan sim: MuJoCo models of the cell (arms, grippers, blade, wire) built from the configs.
 
 * :mod:`sim.cell` — ``build_model(config) -> (model, data, handles)``, joint/tool/clamp getters.
-* :mod:`sim.wire` — the wire (any :class:`~sim.wire.FlexRod`) as a 1D flexcomp clamped to two
-  bodies; its centreline; a fixture with two fixed clamps; settling; deviation from a curve.
+* :mod:`sim.wire` — the wire (any :class:`~sim.wire.FlexRod`) as a 1D flexcomp (a discrete elastic
+  rod with twist) clamped to two bodies; its centreline; a fixture with two fixed clamps, in the
+  plane or in space (``settle_between`` two :class:`~planner.rod3d.Pose3`); settling; deviation
+  from a curve.
 * :mod:`sim.hotblade` — the hot-blade cell's parts: the blade as a flex rod (weak-axis EI, the
   out-of-plane mode held), the foam block on the feed slide and its servo.
 * :mod:`sim.mjcf` — number formatting for the MJCF text.

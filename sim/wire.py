@@ -316,16 +316,23 @@ def sample_curve(curve: Curve, mesh: WireMesh) -> FloatArray:
     return np.column_stack([x, y])
 
 
+def _clamp_vectors(start: Pose | Pose3, end: Pose | Pose3) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Positions and tangents of two clamps, both planar (2-vectors) or both spatial (3-vectors)."""
+    if isinstance(start, Pose3) and isinstance(end, Pose3):
+        return start.position, start.tangent, end.position, end.tangent
+    if isinstance(start, Pose) and isinstance(end, Pose):
+        return start.xy, start.tangent, end.xy, end.tangent
+    kinds = f"{type(start).__name__}, {type(end).__name__}"
+    raise TypeError(f"start and end must both be Pose or both Pose3, got {kinds}")
+
+
 def hermite_shape(start: Pose | Pose3, end: Pose | Pose3, length: float, s: FloatArray) -> FloatArray:
     """An initial wire shape independent of any rod model: the cubic Hermite curve between
     the two clamp poses whose end-tangent magnitude makes its arc length ``length`` (mm),
     sampled by arc length at ``s`` (mm). Raises ``InfeasibleError`` when the clamps are
     farther apart than ``length``. A :class:`~planner.rod3d.Pose3` pair gives the curve in
     space (shape (len(s), 3)), a planar pair in the plane (shape (len(s), 2))."""
-    if isinstance(start, Pose3) and isinstance(end, Pose3):
-        p0, t0, p1, t1 = start.position, start.tangent, end.position, end.tangent
-    else:
-        p0, t0, p1, t1 = start.xy, start.tangent, end.xy, end.tangent
+    p0, t0, p1, t1 = _clamp_vectors(start, end)
     chord = float(np.linalg.norm(p1 - p0))
     if not chord < length:
         raise InfeasibleError(f"the clamps are {chord:.6g} mm apart, not less than the wire length {length:.6g} mm")
@@ -397,9 +404,7 @@ def build_clamped_wire(
     MuJoCo supports mocap clamps of an elastic rod only without elastic damping, so the rod
     here is undamped; the ``discrete`` integrator's own dissipation settles it.
     """
-    spatial = isinstance(start, Pose3) and isinstance(end, Pose3)
-    if not spatial and not (isinstance(start, Pose) and isinstance(end, Pose)):
-        raise TypeError(f"start and end must both be Pose or both Pose3, got {type(start).__name__}, {type(end).__name__}")
+    spatial = len(_clamp_vectors(start, end)[0]) == 3
     rod = wire if isinstance(wire, FlexRod) else wire_rod(wire)
     mesh = WireMesh(rod.length, edges, end_fraction)
     root = ET.Element("mujoco", {"model": "clamped_wire"})
@@ -428,5 +433,69 @@ def build_clamped_wire(
         mocap = model.body_mocapid[body]
         data.mocap_pos[mocap] = pose3.position * MM
         data.mocap_quat[mocap] = pose3.quaternion
+    _damp_twist(model, "wire", rod, mesh)
     set_wire_shape(model, data, handles, hermite_shape(start, end, rod.length, mesh.s))
     return model, data, handles
+
+
+def _damp_twist(model: mujoco.MjModel, name: str, rod: FlexRod, mesh: WireMesh) -> None:
+    """Damp the flex's twist hinges critically in their slowest mode (the equilibrium does
+    not depend on it): m hinges of polar inertia I coupled by the vertices' twist springs
+    k = GJ / 2h, both ends clamped, have ω₁ = 2 √(k/I) sin(π / 2(m + 1)); the hinges get
+    c = 2 I ω₁. Without it a soft wire (small GJ) twists to and fro for minutes: the
+    ``discrete`` integrator's own dissipation acts only on modes faster than the step."""
+    dofs = [model.jnt_dofadr[j] for j in range(model.njnt) if model.joint(j).name.startswith(f"{name}_twist")]
+    if not dofs:
+        return
+    inertia = float(np.max(model.dof_M0[dofs] + model.dof_armature[dofs]))
+    k = rod.torsional_stiffness * MM**3 / (2.0 * mesh.interior_edge * MM)  # N·m per rad
+    omega = 2.0 * math.sqrt(k / inertia) * math.sin(math.pi / (2.0 * (len(dofs) + 1)))
+    model.dof_damping[dofs] = 2.0 * inertia * omega
+
+
+@dataclass(frozen=True)
+class SettledWire:
+    """A flex settled between two :class:`~planner.rod3d.Pose3` clamps: its points
+    ``positions`` (mm, (edges + 1, 3)) at arc lengths ``s`` (mm), its bending stiffness
+    ``EI`` (N·mm²) and the simulation ``steps`` it took."""
+
+    s: FloatArray
+    positions: FloatArray
+    EI: float
+    steps: int
+
+    @property
+    def bending_energy(self) -> float:
+        """The flex's bending energy (N·mm), MuJoCo's discrete elastic rod's: Σ EI |κb|² / (ℓ₀ + ℓ₁)
+        over the interior vertices, κb = 2 e₀ × e₁ / (|e₀||e₁| + e₀·e₁) (rest lengths ℓ₀, ℓ₁ of the
+        edges e₀, e₁ at the vertex; a straight rest shape). MuJoCo's ``mjData.energy`` leaves it out."""
+        e = np.diff(self.positions, axis=0)
+        rest = np.diff(self.s)
+        dot = np.linalg.norm(e[:-1], axis=1) * np.linalg.norm(e[1:], axis=1) + np.sum(e[:-1] * e[1:], axis=1)
+        kb = 2.0 * np.cross(e[:-1], e[1:]) / dot[:, None]
+        return float(np.sum(self.EI * np.sum(kb * kb, axis=1) / (rest[:-1] + rest[1:])))
+
+
+def settle_between(
+    start: Pose3,
+    end: Pose3,
+    rod: FlexRod,
+    *,
+    gravity: bool = False,
+    edges: int = DEFAULT_EDGES,
+    end_fraction: float = DEFAULT_END_FRACTION,
+    timestep: float = DEFAULT_TIMESTEP,
+    max_steps: int = 100_000,
+) -> SettledWire:
+    """The flex ``rod`` settled in space between grippers at ``start`` and ``end`` (positions
+    mm; the wire leaves each along its x-axis, the gripper frames are its material frame at
+    the clamps, as in :mod:`planner.rod3d`): :func:`build_clamped_wire` + :func:`settle`.
+    Raises ``ConvergenceError`` if it does not settle, ``RuntimeError`` on a MuJoCo warning."""
+    model, data, handles = build_clamped_wire(
+        rod, start, end, edges=edges, end_fraction=end_fraction, timestep=timestep, gravity=gravity
+    )
+    steps = settle(model, data, max_steps=max_steps)
+    warned = [int(w.number) for w in data.warning]
+    if any(warned):
+        raise RuntimeError(f"MuJoCo warned while the wire settled (mjData.warning counts {warned})")
+    return SettledWire(handles.mesh.s, wire_centreline(data, handles).copy(), rod.bending_stiffness, steps)
