@@ -149,6 +149,25 @@ def test_flex_matches_rod3d_as_GJ_goes_to_zero(name):
     assert distance(at(equilibrium(name, flex().torsional_stiffness), s), rod_limit) > 10 * TOL
 
 
+def test_flex_under_gravity_matches_rod3d_with_the_same_dead_load():
+    """MuJoCo's gravity on the vertex masses μh against rod3d's dead load μg per length: a wire
+    30 times as heavy as the music wire (q L³/EI = 4; the real one sags by 0.1 mm, below the
+    flex's error) sags by 3 mm, and the two agree as without load."""
+    name = "tilted"
+    start, end = CASES[name]
+    heavy = sw.FlexRod(LENGTH, RADIUS, E, 30.0 * MASS)
+    load = np.array([0.0, 0.0, -heavy.mass * 9.81 / LENGTH])  # N/mm
+    assert load[2] * LENGTH**3 / EI == pytest.approx(-4.0, rel=0.01)
+    wire = sw.settle_between(start, end, heavy, gravity=True)
+    unloaded = equilibrium(name, heavy.torsional_stiffness)
+    ref = rod3d.solve(
+        start, end, LENGTH, EI_y=EI, EI_z=EI, GJ=heavy.torsional_stiffness, gravity=load, guess=unloaded, segments=32
+    )
+    assert distance(at(ref, wire.s), at(unloaded, wire.s)) > 5 * TOL
+    dev = distance(wire.positions, at(ref, wire.s))
+    assert dev < TOL, f"{dev:.4f} mm = {100 * dev / LENGTH:.4f} % of L"
+
+
 def test_flex_rod_torsion_and_bad_input():
     assert flex().torsional_stiffness == pytest.approx(EI / (1.0 + sw.POISSON), rel=1e-12)
     assert flex(0.01 * EI).torsional_stiffness == pytest.approx(0.01 * EI, rel=1e-12)
