@@ -130,11 +130,13 @@ def _emit(args: argparse.Namespace, summary: dict[str, Any], human: Callable[[],
 
 
 def _readable(value: Any) -> str:
-    """Numbers to 10 significant digits (lists element-wise) for the human summaries."""
+    """Numbers to 10 significant digits (lists and dicts element-wise) for the human summaries."""
     if isinstance(value, float):
         return f"{value:.10g}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_readable(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_readable(v)}" for k, v in value.items()) + "}"
     if hasattr(value, "shape") and getattr(value, "size", 1) > 4:  # numpy arrays: their shape, not a dump
         return f"array of shape {tuple(value.shape)} (see --json)"
     if hasattr(value, "tolist"):
@@ -327,15 +329,116 @@ def _finish_curve(args: argparse.Namespace, curve: Any, fairness: Any, extra: di
         "files": [str(f) for f in files],
     }
 
-    def human() -> None:
-        for key in ("label", "length", "bending_energy", "curvature_variation"):
-            print(f"{key:>20}: {_readable(summary[key])}")
-        for key, value in [*summary["report"].items(), *(extra or {}).items()]:
-            print(f"{key:>20}: {_readable(value)}")
-        for f in files:
-            print(f"{'wrote':>20}: {f}")
+    rows = [(key, summary[key]) for key in ("label", "length", "bending_energy", "curvature_variation")]
+    _emit(args, summary, lambda: _print_rows([*rows, *summary["report"].items(), *(extra or {}).items()], files))
 
-    _emit(args, summary, human)
+
+def _print_rows(rows: Sequence[tuple[str, Any]], files: Sequence[Path]) -> None:
+    """The human summary of one shape: ``key: value`` lines (:func:`_readable`), then the files written."""
+    for key, value in rows:
+        print(f"{key:>20}: {_readable(value)}")
+    for f in files:
+        print(f"{'wrote':>20}: {f}")
+
+
+# --------------------------------------------------------------------------- rod3d
+def pose3_arg(text: str) -> Any:
+    """Parse ``X,Y,Z,QW,QX,QY,QZ`` (a position and a unit quaternion w, x, y, z: normalised when
+    its length is within ``planner.rod3d.ORTHONORMAL_TOL`` of 1, refused otherwise) or, as
+    ``wireplan gnb`` takes it, the planar ``X,Y,DEG`` (the pose at z = 0 turned by DEG degrees
+    about z) into a :class:`planner.rod3d.Pose3`."""
+    from planner.rod3d import Pose3
+
+    values = _numbers(text, (7, 3), "a pose X,Y,Z,QW,QX,QY,QZ (or planar X,Y,DEG)")
+    if len(values) == 3:
+        return Pose3.from_planar(Pose.from_degrees(*values))
+    try:
+        return Pose3.from_quaternion(values[:3], values[3:])
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def vector_arg(text: str) -> list[float]:
+    """Parse ``A,B,C`` into three finite numbers."""
+    return _numbers(text, (3,), "a vector A,B,C")
+
+
+#: The sampled shape in ``wireplan rod3d --json`` (arrays, one entry per sample).
+ROD3D_SAMPLES = ("s", "x", "y", "z", "quaternion", "curvature")
+
+
+def _cmd_rod3d(args: argparse.Namespace) -> None:
+    from planner import rod3d
+
+    result = rod3d.solve(
+        args.start,
+        args.end,
+        args.length,
+        EI_y=args.ei_z if args.ei_y is None else args.ei_y,
+        EI_z=args.ei_z,
+        GJ=args.gj,
+        gravity=args.gravity,
+        natural_curvature=args.natural_curvature,
+        radius=args.radius,
+        yield_strain=args.yield_strain,
+        accuracy=args.accuracy,
+    )
+    files = [rod3d.plot_rod3d(result, args.plot)] if args.plot else []
+    facts = _rod3d_facts(result)
+    summary = {**facts, **_rod3d_samples(result), "files": [str(f) for f in files]}
+    rows = [(k, v) for k, v in facts.items() if k != "report"]
+    rows[2:2] = facts["report"].items()
+    rows.append(("samples", f"{len(result.s)} ({', '.join(ROD3D_SAMPLES)}: see --json)"))
+    _emit(args, summary, lambda: _print_rows(rows, files))
+
+
+def _pose3_dict(p: Any) -> dict[str, Any]:
+    return {"x": float(p.position[0]), "y": float(p.position[1]), "z": float(p.position[2]), "quaternion": p.quaternion.tolist()}
+
+
+def _rod3d_facts(r: Any) -> dict[str, Any]:
+    """What the grippers hold and whether the wire is safe, from a ``Rod3DResult``: the keys of
+    :func:`_gnb_facts` (forces and moments as 3-vectors, world components) and the twist."""
+    facts: dict[str, Any] = {
+        "label": r.label,
+        "length": r.length,
+        "report": {**r.info, "segments": r.segments, "steps": r.steps},
+        "start": _pose3_dict(r.start),
+        "end": _pose3_dict(r.end),
+        "start_force": r.start_force,
+        "start_moment": r.start_moment,
+        "end_force": r.end_force,
+        "end_moment": r.end_moment,
+        "elastic_energy": r.elastic_energy,
+        "max_curvature": r.max_curvature,
+        "max_twist": r.max_twist,
+        "stable": r.stable,
+        "stability_margin": r.stability_margin,
+        "stability_margin_error": r.stability_error,
+        "stability": r.stability_verdict,
+        "self_contact": r.self_contact,
+        "contact_at": r.contact_at,
+    }
+    if "error_estimate" in r.info:
+        facts["error_estimate"] = r.info["error_estimate"]
+    if r.max_strain is not None:
+        facts.update(
+            max_bending_strain=r.max_bending_strain,
+            max_torsional_strain=r.max_torsional_strain,
+            max_strain=r.max_strain,
+            elastic=r.elastic,
+        )
+    return facts
+
+
+def _rod3d_samples(r: Any) -> dict[str, Any]:
+    """The sampled shape: arc length, position, the material frame as unit quaternions
+    (w, x, y, z; columns d1, d2, d3 of the rotation) and the body curvature (u_x twist rate,
+    u_y, u_z bending; 1/length)."""
+    from planner.rod3d import Pose3
+
+    quaternions = [Pose3(p, R).quaternion for p, R in zip(r.positions, r.rotations)]
+    return {"s": r.s, "x": r.x, "y": r.y, "z": r.z, "quaternion": quaternions, "curvature": r.curvature}
 
 
 def _cmd_fit(args: argparse.Namespace) -> None:
@@ -543,6 +646,46 @@ def build_parser() -> argparse.ArgumentParser:
         "shape is at most A (relative; e.g. 1e-9)",
     )
     outputs(p)
+
+    p = add(
+        "rod3d",
+        _cmd_rod3d,
+        "Equilibrium of a wire in space (twist, two bending stiffnesses) held at two gripper poses, "
+        "with its reactions and its stability in space.",
+    )
+    pose = "X,Y,Z,QW,QX,QY,QZ"
+    for flag, which in (("--start", "start"), ("--end", "end")):
+        p.add_argument(
+            flag,
+            type=pose3_arg,
+            required=True,
+            metavar=pose,
+            help=f"{which} gripper pose: position and unit quaternion (w, x, y, z); the wire leaves along the "
+            "frame's x-axis, the material frame is the gripper frame; or planar X,Y,DEG (z = 0, turned about z)",
+        )
+    p.add_argument("--length", type=float, required=True, metavar="L", help="wire length")
+    p.add_argument("--ei-z", type=float, default=1.0, metavar="EI", help="bending stiffness about z (default 1)")
+    p.add_argument("--ei-y", type=float, metavar="EI", help="bending stiffness about y (default: --ei-z, a round wire)")
+    p.add_argument("--gj", type=float, required=True, metavar="GJ", help="torsional stiffness about x")
+    p.add_argument("--gravity", type=vector_arg, metavar="GX,GY,GZ", help="dead load per length (world)")
+    p.add_argument(
+        "--natural-curvature",
+        type=vector_arg,
+        metavar="UX,UY,UZ",
+        help="curvature of the unloaded wire (body: twist, about y, about z; 1/length)",
+    )
+    p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the bending and torsional strains")
+    p.add_argument(
+        "--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic"
+    )
+    p.add_argument(
+        "--accuracy",
+        type=float,
+        metavar="A",
+        help="refine the integration steps until the estimated error of the energy and the shape is at most A "
+        "(relative; e.g. 1e-9)",
+    )
+    outputs(p, csv=False)
 
     p = add(
         "fit",

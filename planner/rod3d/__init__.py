@@ -6,13 +6,15 @@ equilibrium between two clamped poses, with reactions, energy, strain, self-cont
 stability margin), :func:`sweep` (continuation along a path of end poses),
 :class:`Rod3DResult`, :func:`from_costates` and :class:`Rod3DChart` (the base-costate chart
 of Bretl & McCarthy: the equilibrium of six costates at a base pose, with the Jacobian of its
-poses and the conjugate-point test), and the limits and defaults below. The method (multiple shooting with
+poses and the conjugate-point test), :func:`plot_rod3d` (the figure of one equilibrium), and
+the limits and defaults below. The method (multiple shooting with
 exact transfer matrices and a banded Newton, the 3D form of :mod:`planner.gnb`) is private;
 its derivation is in ``docs/rod3d.md``.
 """
 
 from planner.errors import ConvergenceError
 from planner.rod3d._chart import DEFAULT_CHART_STEPS, Rod3DChart, from_costates
+from planner.rod3d._plots import plot_rod3d
 from planner.rod3d._pose3 import ORTHONORMAL_TOL, Pose3
 from planner.rod3d._solve import (
     DEFAULT_SEGMENTS,
@@ -40,6 +42,7 @@ __all__ = [
     "Rod3DChart",
     "Rod3DResult",
     "from_costates",
+    "plot_rod3d",
     "solve",
     "sweep",
 ]
