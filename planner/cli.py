@@ -393,7 +393,12 @@ def _cmd_rod3d(args: argparse.Namespace) -> None:
 
 
 def _pose3_dict(p: Any) -> dict[str, Any]:
-    return {"x": float(p.position[0]), "y": float(p.position[1]), "z": float(p.position[2]), "quaternion": p.quaternion.tolist()}
+    return {
+        "x": float(p.position[0]),
+        "y": float(p.position[1]),
+        "z": float(p.position[2]),
+        "quaternion": p.quaternion.tolist(),
+    }
 
 
 def _rod3d_facts(r: Any) -> dict[str, Any]:

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d import Axes3D
 
 from planner.errors import InputTypeError
 from planner.plots import save_figure
@@ -31,7 +33,7 @@ TRIAD_LENGTH = 0.12
 AXIS_COLOURS = ("C3", "C2", "C0")
 
 
-def _triad(ax: Axes, origin: FloatArray, rotation: FloatArray, size: float, label: str) -> FloatArray:
+def _triad(ax: Axes3D, origin: FloatArray, rotation: FloatArray, size: float, label: str) -> FloatArray:
     """Draw a gripper frame's axes from ``origin``; returns their tips (3, 3)."""
     tips = origin + size * rotation.T
     for tip, colour in zip(tips, AXIS_COLOURS):
@@ -40,7 +42,7 @@ def _triad(ax: Axes, origin: FloatArray, rotation: FloatArray, size: float, labe
     return tips
 
 
-def _equal_axes(ax: Axes, points: FloatArray) -> None:
+def _equal_axes(ax: Axes3D, points: FloatArray) -> None:
     """A cube around ``points``, so that lengths are drawn alike on all three axes."""
     low, high = points.min(axis=0), points.max(axis=0)
     centre, half = 0.5 * (low + high), 0.5 * float((high - low).max()) or 1.0
@@ -50,7 +52,7 @@ def _equal_axes(ax: Axes, points: FloatArray) -> None:
     ax.set_box_aspect((1.0, 1.0, 1.0))
 
 
-def _draw_shape(ax: Axes, r: Rod3DResult) -> None:
+def _draw_shape(ax: Axes3D, r: Rod3DResult) -> None:
     L = r.length
     ax.plot(r.x, r.y, r.z, color="k", lw=1.6, label="centre line")
     picks = np.unique(np.linspace(0, len(r.s) - 1, FRAME_TICKS).round().astype(int))
@@ -88,7 +90,7 @@ def plot_rod3d(result: Rod3DResult, path: str | os.PathLike[str], *, title: str 
     if not isinstance(result, Rod3DResult):
         raise InputTypeError(f"result must be a Rod3DResult, got {type(result).__name__}")
     fig = Figure(figsize=(12.0, 5.4), layout="constrained")
-    _draw_shape(fig.add_subplot(1, 2, 1, projection="3d"), result)
+    _draw_shape(cast(Axes3D, fig.add_subplot(1, 2, 1, projection="3d")), result)
     _draw_curvature(fig.add_subplot(1, 2, 2), result)
     fig.suptitle(title or f"{result.label}: elastic energy {result.elastic_energy:.6g}, {result.stability_report}")
     return save_figure(fig, path, dpi=120)
