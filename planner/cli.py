@@ -1,7 +1,8 @@
 """The ``wireplan`` command.
 
 Angles on the command line are in **degrees** (counter-clockwise from +x); lengths are in
-the user's unit (the configs use millimetres). ``--json`` prints a machine-readable
+the user's unit (the configs use millimetres). ``wireplan rod3d`` takes a gripper's
+orientation in space as a unit quaternion (w, x, y, z) of its frame. ``--json`` prints a machine-readable
 summary on stdout.
 
 Errors: a user error (bad value, impossible request, solver failure, hardware fault, an
@@ -386,9 +387,13 @@ def _cmd_rod3d(args: argparse.Namespace) -> None:
     files = [rod3d.plot_rod3d(result, args.plot)] if args.plot else []
     facts = _rod3d_facts(result)
     summary = {**facts, **_rod3d_samples(result), "files": [str(f) for f in files]}
-    rows = [(k, v) for k, v in facts.items() if k != "report"]
-    rows[2:2] = facts["report"].items()
-    rows.append(("samples", f"{len(result.s)} ({', '.join(ROD3D_SAMPLES)}: see --json)"))
+    first = ("label", "length", "report")
+    rows = [
+        *((key, facts[key]) for key in first[:2]),
+        *facts["report"].items(),
+        *((key, value) for key, value in facts.items() if key not in first),
+        ("samples", f"{len(result.s)} ({', '.join(ROD3D_SAMPLES)}: see --json)"),
+    ]
     _emit(args, summary, lambda: _print_rows(rows, files))
 
 
@@ -658,13 +663,12 @@ def build_parser() -> argparse.ArgumentParser:
         "Equilibrium of a wire in space (twist, two bending stiffnesses) held at two gripper poses, "
         "with its reactions and its stability in space.",
     )
-    pose = "X,Y,Z,QW,QX,QY,QZ"
     for flag, which in (("--start", "start"), ("--end", "end")):
         p.add_argument(
             flag,
             type=pose3_arg,
             required=True,
-            metavar=pose,
+            metavar="X,Y,Z,QW,QX,QY,QZ",
             help=f"{which} gripper pose: position and unit quaternion (w, x, y, z); the wire leaves along the "
             "frame's x-axis, the material frame is the gripper frame; or planar X,Y,DEG (z = 0, turned about z)",
         )
