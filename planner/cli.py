@@ -601,6 +601,20 @@ def build_parser() -> argparse.ArgumentParser:
             _output(p, "--csv", "file", metavar="FILE", help="write the sampled curve (s, x, y, heading, curvature)")
         p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
+    def wire_options(p: argparse.ArgumentParser, strains: str, refined: str) -> None:
+        """--radius (reporting ``strains``), --yield-strain and --accuracy (refining ``refined``)."""
+        p.add_argument("--radius", type=float, metavar="R", help=f"wire radius: report {strains}")
+        p.add_argument(
+            "--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic"
+        )
+        p.add_argument(
+            "--accuracy",
+            type=float,
+            metavar="A",
+            help=f"refine the {refined} until the estimated discretisation error of the energy and the "
+            "shape is at most A (relative; e.g. 1e-9)",
+        )
+
     p = add("fairness", _cmd_fairness, "Compare the fairness (bending energy) of curves between two poses.")
     p.add_argument("--start", type=pose_arg, required=True, metavar="X,Y,DEG", help="start pose (heading in degrees)")
     p.add_argument("--end", type=pose_arg, required=True, metavar="X,Y,DEG", help="end pose (heading in degrees)")
@@ -644,17 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
         "with --plot, the seed's figure 5)",
     )
     p.add_argument("--ei", type=float, default=1.0, metavar="EI", help="bending stiffness (default 1)")
-    p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the maximum bending strain κ·r")
-    p.add_argument(
-        "--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic"
-    )
-    p.add_argument(
-        "--accuracy",
-        type=float,
-        metavar="A",
-        help="refine the elements until the estimated discretisation error of the energy and the "
-        "shape is at most A (relative; e.g. 1e-9)",
-    )
+    wire_options(p, "the maximum bending strain κ·r", "elements")
     outputs(p)
 
     p = add(
@@ -683,17 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="UX,UY,UZ",
         help="curvature of the unloaded wire (body: twist, about y, about z; 1/length)",
     )
-    p.add_argument("--radius", type=float, metavar="R", help="wire radius: report the bending and torsional strains")
-    p.add_argument(
-        "--yield-strain", type=float, metavar="E", help="elastic limit strain: say whether the wire stays elastic"
-    )
-    p.add_argument(
-        "--accuracy",
-        type=float,
-        metavar="A",
-        help="refine the integration steps until the estimated error of the energy and the shape is at most A "
-        "(relative; e.g. 1e-9)",
-    )
+    wire_options(p, "the bending and torsional strains", "integration steps")
     outputs(p, csv=False)
 
     p = add(
