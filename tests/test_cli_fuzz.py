@@ -208,6 +208,23 @@ COMMANDS = {
             "--csv": "file",
         },
     ),
+    "rod3d": (
+        ["rod3d", "--start", "0,0,0,1,0,0,0", "--end", "80,20,30,0.8,0.2,0.4,0.4", "--length", "150", "--gj", "0.8"],
+        {
+            "--start": "pose3",
+            "--end": "pose3",
+            "--length": "number",
+            "--ei-z": "number",
+            "--ei-y": "number",
+            "--gj": "number",
+            "--gravity": "vector",
+            "--natural-curvature": "vector",
+            "--radius": "number",
+            "--yield-strain": "number",
+            "--accuracy": "slow-number",
+            "--plot": "figure",
+        },
+    ),
     # a fit runs for seconds: only values that can never be valid
     "fit": (
         ["fit", "--point", "0,0,60", "--point", "60,40", "--point", "150,0,-70"],
@@ -232,8 +249,9 @@ def bad_command(draw) -> tuple[list[str], bool]:
     argv = list(base)
     if kind in ("number", "slow-number"):
         value, must_fail = draw(number_value(extreme=kind == "number"))
-    elif kind in ("pose", "point", "slow-point"):
-        value, must_fail = draw(tuple_value((3,) if kind == "pose" else (2, 3), extreme=kind != "slow-point"))
+    elif kind in ("pose", "point", "slow-point", "pose3", "vector"):
+        counts = {"pose": (3,), "pose3": (7, 3), "vector": (3,)}.get(kind, (2, 3))
+        value, must_fail = draw(tuple_value(counts, extreme=kind != "slow-point"))
     elif kind == "ids":
         value, must_fail = draw(st.sampled_from(IDS)), True
     elif kind == "baud":
