@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -232,3 +233,44 @@ def test_plot_rod3d_refuses_what_is_not_a_result(tmp_path):
     with pytest.raises(InputTypeError, match="must be a Rod3DResult"):
         rod3d.plot_rod3d("not a result", tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_figure_draws_the_shape_the_material_frame_and_the_grippers(tmp_path, monkeypatch):
+    """What the figure holds (captured before it is saved): the centre line; short ticks along
+    it, each the material frame's d2 (across the tangent: a twist turns them); the grippers'
+    axis triads; equal axes; the curvature components; energy and verdict in the title."""
+    from planner.rod3d import _plots
+
+    drawn = []
+    monkeypatch.setattr(_plots, "save_figure", lambda fig, path, dpi: drawn.append(fig) or Path(path))
+    r = rod3d.solve(
+        rod3d.Pose3.from_quaternion([0, 0, 0], [1, 0, 0, 0]),
+        rod3d.Pose3.from_quaternion([0, 60, 30], [0.5, -0.5, -0.5, -0.5]),
+        200.0,
+        EI_y=1.0,
+        EI_z=1.0,
+        GJ=0.77,
+    )
+    rod3d.plot_rod3d(r, tmp_path / "f.png")
+    (fig,) = drawn
+    space, profile = fig.axes
+    assert space.name == "3d"
+    lines = [np.array(line.get_data_3d()).T for line in space.lines if len(line.get_xdata()) > 0]
+    assert any(len(p) == len(r.s) and np.allclose(p, r.positions) for p in lines)
+    short = [p for p in lines if len(p) == 2]
+    ticks = [p for p in short if np.isclose(np.linalg.norm(p[1] - p[0]), _plots.TICK_LENGTH * r.length)]
+    assert len(ticks) == _plots.FRAME_TICKS
+    for a, b in ticks:
+        i = int(np.argmin(np.linalg.norm(r.positions - a, axis=1)))
+        assert np.allclose(a, r.positions[i]) and np.allclose((b - a) / np.linalg.norm(b - a), r.rotations[i, :, 1])
+    for pose in (r.start, r.end):
+        size = _plots.TRIAD_LENGTH * r.length
+        triad = [p for p in short if np.allclose(p[0], pose.position) and np.isclose(np.linalg.norm(p[1] - p[0]), size)]
+        axes = np.array([(b - a) / size for a, b in triad])
+        assert np.allclose(axes, pose.rotation.T)
+    widths = [np.ptp(lim) for lim in (space.get_xlim(), space.get_ylim(), space.get_zlim())]
+    assert widths == pytest.approx([widths[0]] * 3)
+    twist, bend_y, bend_z = (line.get_ydata() for line in profile.lines[:3])
+    assert np.array([twist, bend_y, bend_z]).T == pytest.approx(r.curvature)
+    title = fig.get_suptitle()
+    assert f"{r.elastic_energy:.6g}" in title and r.stability_report in title
