@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from planner import rod, rod3d
+from planner import gnb, rod, rod3d
 from planner.errors import InfeasibleError, InputError, InputTypeError
 from planner.geometry import Pose
 from planner.rod3d import Pose3
@@ -72,6 +72,7 @@ B = Pose3(np.array([60.0, 20.0, 10.0]), Rotation.from_rotvec([0.2, 0.4, 1.0]).as
     "kwargs, error, words",
     [
         (dict(EI_y=-1.0), InputError, "EI_y"),
+        (dict(EI_y=1e30), InputError, "differ by a factor"),
         (dict(GJ="1"), InputTypeError, "GJ"),
         (dict(gravity=(0, 1)), InputError, "gravity"),
         (dict(natural_curvature=(0, 0, math.inf)), InputError, "natural_curvature"),
@@ -86,6 +87,22 @@ B = Pose3(np.array([60.0, 20.0, 10.0]), Rotation.from_rotvec([0.2, 0.4, 1.0]).as
 def test_solve_refuses_bad_input(kwargs: dict, error, words: str) -> None:
     with pytest.raises(error, match=words):
         rod3d.solve(A, B, 100.0, **{**STIFF, **kwargs})
+
+
+def test_a_strip_at_the_largest_stiffness_ratio_keeps_its_margin() -> None:
+    """A strip bent into a U (the planar wire of the semicircle task), its stiff axis 1e4 times
+    its weak one and then MAX_STIFFNESS_RATIO times its softest stiffness, GJ: the margin (the
+    twist mode's) stays within 0.1 %. Beyond the ratio the check loses its digits: refused."""
+    start, end = Pose(0.0, 0.0, math.pi / 2), Pose(150.0, 0.0, -math.pi / 2)
+    planar = gnb.solve(start, end, 240.0)
+    margins = [
+        rod3d.solve(
+            Pose3.from_planar(start), Pose3.from_planar(end), 240.0, EI_y=ratio, EI_z=1.0, GJ=0.77, guess=planar
+        ).stability_margin
+        for ratio in (1e4, 0.77 * rod3d.MAX_STIFFNESS_RATIO)
+    ]
+    assert margins[0] > 0.0
+    assert margins[1] == pytest.approx(margins[0], rel=1e-3)
 
 
 def test_solve_refuses_poses_that_are_not_pose3() -> None:

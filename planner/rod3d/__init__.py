@@ -14,6 +14,7 @@ its derivation is in ``docs/rod3d.md``.
 
 from planner.errors import ConvergenceError
 from planner.rod3d._chart import DEFAULT_CHART_STEPS, Rod3DChart, from_costates
+from planner.rod3d._model import MAX_STIFFNESS_RATIO
 from planner.rod3d._plots import plot_rod3d
 from planner.rod3d._pose3 import ORTHONORMAL_TOL, Pose3
 from planner.rod3d._solve import (
@@ -34,6 +35,7 @@ __all__ = [
     "DEFAULT_STEPS",
     "MAX_SEGMENTS",
     "MAX_STEPS",
+    "MAX_STIFFNESS_RATIO",
     "MIN_ACCURACY",
     "ORTHONORMAL_TOL",
     "STABILITY_THRESHOLD",

@@ -16,10 +16,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner import validate
+from planner.errors import InputError
 from planner.rod3d._newton import Problem
 from planner.rod3d._pose3 import Pose3
 from planner.rod3d._rotation import from_rotvec, multiply, rotvec
 from planner.types import FloatArray
+
+#: The largest ratio of two of the stiffnesses GJ, EI_y, EI_z. The second variation's
+#: smallest eigenvalue is found to its error estimate up to about 1e6 (a strip 1000 times wider
+#: than thick; the margin of a bent strip changes by 0.04 % from 1e4 to 1e6) and loses its
+#: digits beyond (its error grows 15-fold from 1e6 to 1e7, and at 1e8 the verdict flips).
+MAX_STIFFNESS_RATIO = 1e6
 
 
 @dataclass(frozen=True)
@@ -71,6 +78,13 @@ def rod_of(
             validate.number("EI_z", EI_z, positive=True, kind="stiffness"),
         ]
     )
+    ratio = float(stiffness.max() / stiffness.min())
+    if ratio > MAX_STIFFNESS_RATIO:
+        raise InputError(
+            f"the stiffnesses GJ, EI_y, EI_z = {stiffness[0]:.4g}, {stiffness[1]:.4g}, {stiffness[2]:.4g} "
+            f"differ by a factor {ratio:.3g}, more than {MAX_STIFFNESS_RATIO:g} (the stability check "
+            "loses its digits beyond)"
+        )
     L = validate.number("length", length, positive=True, kind="length")
     return Rod(L, stiffness, vector("gravity", gravity), vector("natural_curvature", natural_curvature))
 
