@@ -36,3 +36,18 @@ def test_cli_examples_parse(line):
 def test_cheap_cli_examples_run(line, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(shlex.split(line)[1:]) == 0
+
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCUMENTS = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+@pytest.mark.parametrize("document", DOCUMENTS, ids=lambda p: p.name)
+def test_local_links_and_figures_exist(document):
+    """Every relative link and image of the project's documents names a file of the checkout
+    (a figure left out of git, say by a *.png ignore rule, fails in a fresh clone)."""
+    targets = re.findall(r"\]\(([^)\s]+)\)", document.read_text(encoding="utf-8"))
+    local = [t.split("#")[0] for t in targets if not re.match(r"[a-z]+:", t) and not t.startswith("#")]
+    missing = [t for t in local if not (document.parent / t).exists()]
+    assert local or document.name != "README.md"
+    assert not missing, f"{document.name} links to missing files: {missing}"
