@@ -32,7 +32,7 @@ def test_cli_examples_parse(line):
     assert callable(args.handler)
 
 
-@pytest.mark.parametrize("line", [ln for ln in _cli_lines() if ln.split()[1] in ("fairness", "cbs", "gnb")])
+@pytest.mark.parametrize("line", [ln for ln in _cli_lines() if ln.split()[1] in ("fairness", "cbs", "gnb", "rod3d")])
 def test_cheap_cli_examples_run(line, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(shlex.split(line)[1:]) == 0
