@@ -193,18 +193,29 @@ class BusSpec:
 @dataclass(frozen=True)
 class WireSpec:
     """The elastic wire: length and radius (mm), Young's modulus (MPa = N/mm²),
-    yield strain (dimensionless), density (kg/m³)."""
+    yield strain (dimensionless), density (kg/m³) and, optionally, the shear modulus G (MPa;
+    ``[wire]`` gives it as ``shear_modulus`` or as ``poissons_ratio`` ν, G = E / (2(1 + ν))).
+    With G the wire job also checks every step's stability in space (a Kirchhoff rod);
+    without it, in the plane only."""
 
     length: float
     radius: float
     youngs_modulus: float
     yield_strain: float
     density: float
+    shear_modulus: float | None = None
 
     @property
     def bending_stiffness(self) -> float:
-        """EI in N·mm² for a solid round section, I = π r⁴ / 4."""
+        """EI in N·mm² for a solid round section, I = π r⁴ / 4 (about either axis)."""
         return self.youngs_modulus * math.pi * self.radius**4 / 4.0
+
+    @property
+    def torsional_stiffness(self) -> float | None:
+        """GJ in N·mm² for a solid round section, J = π r⁴ / 2; None without a shear modulus."""
+        if self.shear_modulus is None:
+            return None
+        return self.shear_modulus * math.pi * self.radius**4 / 2.0
 
 
 @dataclass(frozen=True)
@@ -637,14 +648,40 @@ def _bus(t: _Table) -> BusSpec:
 
 
 def _wire(t: _Table) -> WireSpec:
-    t.reject_unknown({"length", "radius", "youngs_modulus", "yield_strain", "density"})
+    t.reject_unknown(
+        {"length", "radius", "youngs_modulus", "yield_strain", "density", "shear_modulus", "poissons_ratio"}
+    )
+    E = t.number("youngs_modulus", positive=True)
     return WireSpec(
         length=t.number("length", positive=True),
         radius=t.number("radius", positive=True),
-        youngs_modulus=t.number("youngs_modulus", positive=True),
+        youngs_modulus=E,
         yield_strain=t.number("yield_strain", positive=True, high=0.2),
         density=t.number("density", 7850.0, positive=True),
+        shear_modulus=_shear_modulus(t, E),
     )
+
+
+def _shear_modulus(t: _Table, E: float) -> float | None:
+    """G (MPa) from ``shear_modulus`` or ``poissons_ratio`` (exactly one, or neither: None).
+    An isotropic material has −1 < ν < 1/2, i.e. G > E/3."""
+    if t.has("shear_modulus") and t.has("poissons_ratio"):
+        raise t.error("poissons_ratio", "give shear_modulus or poissons_ratio, not both (G = E / (2(1 + nu)))")
+    if t.has("poissons_ratio"):
+        nu = t.number("poissons_ratio")
+        if not -1.0 < nu < 0.5:
+            raise t.error("poissons_ratio", f"must be above -1 and below 0.5 (an isotropic solid), got {nu:g}")
+        return E / (2.0 * (1.0 + nu))
+    if not t.has("shear_modulus"):
+        return None
+    G = t.number("shear_modulus", positive=True)
+    if not G > E / 3.0:
+        raise t.error(
+            "shear_modulus",
+            f"{G:g} MPa with youngs_modulus {E:g} MPa means Poisson's ratio E/(2G) - 1 = {E / (2.0 * G) - 1.0:.3g}, "
+            "not below 0.5; an isotropic solid has G > E/3",
+        )
+    return G
 
 
 def _blade(t: _Table) -> BladeSpec:

@@ -8,8 +8,8 @@
   x_mm, y_mm, heading_rad, curvature_per_mm`` (one row per sample of each shape);
 * ``grippers.csv`` — per step: the wire poses at the left and right clamps (mm, rad), the
   joint positions where the arms are (``q_*``, rad) and the servo commands that hold them
-  there (``command_*``, rad), the elastic energy (N·mm), the max bending strain and GNB's
-  stability margin;
+  there (``command_*``, rad), the elastic energy (N·mm), the max bending strain, GNB's
+  stability margin and the spatial one (NaN when the check is planar only);
 * ``shapes.png``, ``curvature.png``, ``joints.png`` (see :mod:`planner.jobs.wire._plots`);
 * ``summary.json`` — :func:`summary` plus the planner's report.
 
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,7 @@ import numpy as np
 
 from planner.jobs._output import joint_peaks, shape_rows, trajectory_limits, write_csv
 from planner.jobs.wire._plots import plot_plan
+from planner.jobs.wire._spatial import stability_check
 from planner.jobs.wire._types import WirePlan
 from planner.outputs import Staging, staged
 from planner.types import FloatArray
@@ -37,7 +38,9 @@ from planner.types import FloatArray
 def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     """Duration, samples, per-joint peaks against the limits, files written, and the wire facts:
     steps, method, max bending strain against the yield strain, smallest stability margin
-    (GNB's μL²/EI, > 0 stable), largest elastic energy (N·mm) and the servo compensation
+    (GNB's μL²/EI, > 0 stable), which stability check held (``stability_check``: planar and
+    spatial, or planar only) and the smallest spatial margin (``min_spatial_stability_margin``,
+    μL²/EI of the Kirchhoff rod, None when planar only), largest elastic energy (N·mm) and the servo compensation
     (:mod:`planner.jobs._compensation`): on or off, the largest command correction
     ``servo_correction_max_deg`` and the commands' lead ``servo_lead_ms``."""
     traj = plan.trajectory
@@ -53,6 +56,8 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
         "yield_strain": wire.yield_strain,
         "strain_ratio": strain / wire.yield_strain,
         "min_stability_margin": min(s.stability_margin for s in plan.steps),
+        "stability_check": stability_check(wire),
+        "min_spatial_stability_margin": _least(s.spatial_stability_margin for s in plan.steps),
         "max_elastic_energy_Nmm": max(s.energy for s in plan.steps),
     }
     servo = plan.info["servo_compensation"]
@@ -71,6 +76,12 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
         "joints": joint_peaks(traj, trajectory_limits(plan.trajectory, plan.config)),
         "files": [str(f) for f in files],
     }
+
+
+def _least(values: Iterable[float]) -> float | None:
+    """The least of the values that are not NaN (not checked); None if none are."""
+    checked = [v for v in values if not math.isnan(v)]
+    return min(checked) if checked else None
 
 
 def shapes_table(plan: WirePlan) -> FloatArray:
@@ -96,6 +107,7 @@ def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
         "energy_Nmm",
         "max_strain",
         "stability_margin",
+        "spatial_stability_margin",
     ]
     rows = np.array(
         [
@@ -113,6 +125,7 @@ def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
                 st.energy,
                 st.max_strain,
                 st.stability_margin,
+                st.spatial_stability_margin,
             ]
             for st in plan.steps
         ]
@@ -155,6 +168,10 @@ def format_lines(s: dict[str, Any]) -> list[str]:
         f"{w['yield_strain']:g}; every step stable (smallest margin {w['min_stability_margin']:.3g}); "
         f"max elastic energy {w['max_elastic_energy_Nmm']:.4g} N·mm",
     ]
+    if w.get("stability_check"):
+        spatial = w.get("min_spatial_stability_margin")
+        held = "" if spatial is None else f"; smallest spatial margin {spatial:.3g}"
+        lines.append(f"  stability check: {w['stability_check']}{held}")
     if w.get("servo_compensation"):
         lines.append(
             f"  servo-load compensation on: commands up to {w['servo_correction_max_deg']:.2f} deg off the "

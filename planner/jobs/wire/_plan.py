@@ -1,10 +1,12 @@
 """The wire job's planner: two arms move an elastic wire quasi-statically from one shape to another.
 
 :func:`plan_wire` checks the start and goal, then takes ``job.steps`` quasi-static steps: each is a
-GNB equilibrium (:func:`planner.gnb.solve`, warm-started by continuation) verified stable, elastic,
-free of crossings and of snap-through jumps, with both tool poses reachable on a continuous elbow
-branch. When the straight interpolation of the gripper poses fails, it searches the chart of the
-wire's base costates (:mod:`planner.rod`). The joint path (with ``compensate_servo_load``, beside it
+GNB equilibrium (:func:`planner.gnb.solve`, warm-started by continuation) verified stable (in
+the plane and, with a shear modulus in ``[wire]``, in space: :mod:`planner.jobs.wire._spatial`),
+elastic, free of crossings and of snap-through jumps, with both tool poses reachable on a
+continuous elbow branch. When the straight interpolation of the gripper poses fails, it searches
+the chart of the wire's base costates (:mod:`planner.rod`); a candidate path with a step that is
+unstable in space is given up for the next one. The joint path (with ``compensate_servo_load``, beside it
 the servo commands of :mod:`planner.jobs._compensation`) is time-parametrised as one path by
 :func:`planner.motion.timing.parametrize`.
 
@@ -32,6 +34,7 @@ from planner.geometry import Pose, poses_to_array, wrap_angle
 from planner.gnb import GNBResult
 from planner.jobs import _compensation, _motion
 from planner.jobs.wire._reach import check_reach
+from planner.jobs.wire._spatial import spatial_margin
 from planner.jobs.wire._types import StepFailure, WirePlan, WireStep
 from planner.motion.kinematics import PlanarArm, UnreachableError
 from planner.progress import Progress
@@ -119,6 +122,8 @@ def _check_samples(w: GNBResult) -> NDArray[np.intp]:
 
 
 def _check_shape(cell: _Cell, w: GNBResult, prev: GNBResult | None, index: int) -> None:
+    """Raise :class:`StepFailure` if the step's planar equilibrium ``w`` is not admissible
+    (unstable in the plane, over-strained, crossing itself, or a jump from ``prev``)."""
     n = cell.steps
     if not w.stable:
         why = (
@@ -163,16 +168,18 @@ def follow(
     progress: Progress | None = None,
     label: str = "",
     expected: FloatArray | None = None,
-) -> tuple[list[GNBResult], FloatArray]:
+) -> tuple[list[GNBResult], FloatArray, list[float]]:
     """Continue the equilibrium along the gripper poses and check every step.
 
     ``expected`` (N, M, 2): the planned wire points at M equally spaced arc lengths (from
     the costate chart); each GNB shape must stay within ``BRANCH_TOL``·L of them, which
     proves the continuation stays on the planned equilibrium. Without it, a jump of more
-    than ``MAX_JUMP``·L between steps counts as a snap-through. Returns the shapes and the
-    joint path (N, 6); raises :class:`StepFailure` at the first inadmissible step.
+    than ``MAX_JUMP``·L between steps counts as a snap-through. Returns the shapes, the
+    joint path (N, 6) and the spatial stability margins (NaN when planar only); raises
+    :class:`StepFailure` at the first inadmissible step.
     """
     shapes: list[GNBResult] = []
+    margins: list[float] = []
     prev: GNBResult | None = None
     total = len(left)
     for k, (a, b) in enumerate(zip(left, right)):
@@ -180,12 +187,13 @@ def follow(
         _check_shape(cell, w, None if expected is not None else prev, k)
         if expected is not None:
             _check_planned(cell, w, expected[k], k)
+        margins.append(spatial_margin(cell.wire, w, k, cell.steps))  # the costly check last
         shapes.append(w)
         prev = w
         if progress is not None and (k % 20 == 0 or k == total - 1):
             progress(f"equilibria ({label})", (k + 1) / total)
     q = _joint_path(cell, left, right, shapes)
-    return shapes, q
+    return shapes, q, margins
 
 
 def _continue(cell: _Cell, left: Pose, right: Pose, shapes: Sequence[GNBResult], index: int) -> GNBResult:
@@ -345,15 +353,17 @@ def _attempt_order(via: Sequence[bool], motion: Sequence[float]) -> list[int]:
 
 def costate_search(
     cell: _Cell, ends: tuple[Pose, Pose], start: GNBResult, goal: GNBResult, progress: Progress | None = None
-) -> tuple[list[GNBResult], FloatArray, list[Pose], list[Pose], str]:
+) -> tuple[list[GNBResult], FloatArray, list[float], list[Pose], list[Pose], str]:
     """Plan in the base-costate chart from the start shape to the goal shape.
 
     ``ends``: the left gripper's start and goal wire poses (it moves straight between
     them). The straight costate path and ``VIA_CANDIDATES`` paths through random via
     points (seeded: plans are reproducible) are screened in one vectorised integration;
     the straight one, then the screened ones with the least gripper motion
-    (:func:`_attempt_order`), are followed with GNB (at most ``VIA_ATTEMPTS``). Returns
-    shapes, joint path, left and right gripper poses and a description of the path used;
+    (:func:`_attempt_order`), are followed with GNB (at most ``VIA_ATTEMPTS``; the chart is
+    planar, so a path unstable in space is found out by following it, and the next one tried).
+    Returns shapes, joint path, spatial stability margins, left and right gripper poses and a
+    description of the path used;
     raises :class:`InfeasibleError` listing why each candidate failed.
     """
     n = cell.steps
@@ -391,11 +401,11 @@ def costate_search(
         # the chart's end poses carry its integration error (~1e-8 L): use the exact requested ones
         right = [start.end] + [Pose(*p) for p in pr[1:-1]] + [goal.end]
         try:
-            shapes, q = follow(cell, left, right, progress, what, expected=planned)
+            shapes, q, margins = follow(cell, left, right, progress, what, expected=planned)
         except StepFailure as exc:
             reasons.append(f"{what}: {exc}")
             continue
-        return shapes, q, left, right, what
+        return shapes, q, margins, left, right, what
     raise InfeasibleError("; ".join(reasons))
 
 
@@ -427,7 +437,7 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
         start = _admissible_end(cell, left[0], right[0], None, 0, "start")
     attempts: tuple[str, ...] = ()
     try:
-        shapes, q = follow(cell, left, right, say, "straight gripper interpolation")
+        shapes, q, margins = follow(cell, left, right, say, "straight gripper interpolation")
         method = "straight interpolation of the gripper poses"
     except StepFailure as first:
         failed = f"the straight interpolation of the gripper poses fails at {first}"
@@ -435,7 +445,9 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
         goal = _admissible_end(cell, left[-1], right[-1], start, n, "goal", failed)
         try:
             with kernels.compiling(say, kernels.ROD_MODULES):  # the first chart integration
-                shapes, q, left, right, method = costate_search(cell, (left[0], left[-1]), start, goal, say)
+                shapes, q, margins, left, right, method = costate_search(
+                    cell, (left[0], left[-1]), start, goal, say
+                )
         except InfeasibleError as exc:
             raise InfeasibleError(
                 f"no admissible wire motion: {failed}; the search in the wire's base "
@@ -444,7 +456,7 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
     clock["equilibria"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     say("time parametrisation", 0.0)
-    plan = _assemble(config, cell, left, right, shapes, q, method, attempts)
+    plan = _assemble(config, cell, left, right, shapes, q, margins, method, attempts)
     clock["time_parametrisation"] = time.perf_counter() - t1
     clock["total"] = time.perf_counter() - t0
     say("done", 1.0)
@@ -483,6 +495,7 @@ def _admissible_end(
                 raise
             w = _solve(cell, left, right, other, index)
         _check_shape(cell, w, None, index)
+        spatial_margin(cell.wire, w, index, cell.steps)
     except StepFailure as exc:
         raise InfeasibleError(f"the {which} state is not admissible: {exc.reason}{extra}") from exc
     return w
@@ -495,6 +508,7 @@ def _assemble(
     right: Sequence[Pose],
     shapes: Sequence[GNBResult],
     q: FloatArray,
+    margins: Sequence[float],
     method: str,
     attempts: tuple[str, ...],
 ) -> WirePlan:
@@ -528,6 +542,7 @@ def _assemble(
             energy=float(w.elastic_energy),
             max_strain=float(w.max_strain or 0.0),
             stability_margin=float(w.stability_margin),
+            spatial_stability_margin=float(margins[k]),
         )
         for k, w in enumerate(shapes)
     )

@@ -3,7 +3,8 @@
 * ``shapes.png`` — wire shapes at a dozen steps over the cell, with both arms drawn at the
   start, middle and goal;
 * ``curvature.png`` — curvature profiles κ(s) of the same steps, with the yield curvature
-  ± yield_strain / radius;
+  ± yield_strain / radius, and below them the stability margins μL²/EI along the steps: in
+  the plane (GNB) and, beside it, in space (the Kirchhoff rod; absent when planar only);
 * ``joints.png`` — positions, velocities and accelerations of all joints against time, their
   limits dashed (:func:`planner.jobs._output.plot_joints`);
 * :func:`plot_target_fit` — a target curve beside its best GNB fit, and their curvatures.
@@ -77,8 +78,8 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     ax.legend(fontsize=8, loc="best")
     files = [save_figure(fig, out / "shapes.png")]
 
-    fig = Figure(figsize=(9, 4.5), layout="constrained")
-    ax = fig.add_subplot()
+    fig = Figure(figsize=(9, 7.5), layout="constrained")
+    ax, margins = fig.subplots(2, 1, height_ratios=(3, 2))
     for c, i in zip(cmap, shown):
         w = plan.steps[i].shape
         ax.plot(
@@ -96,6 +97,7 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
     ax.set_ylabel("curvature [1/mm]")
     ax.set_title("curvature profiles of the wire along the motion")
     ax.legend(fontsize=8)
+    _plot_margins(margins, plan)
     files.append(save_figure(fig, out / "curvature.png"))
     files.append(
         plot_joints(
@@ -106,6 +108,20 @@ def plot_plan(plan: WirePlan, out: Path) -> list[Path]:
         )
     )
     return files
+
+
+def _plot_margins(ax: Axes, plan: WirePlan) -> None:
+    """The planar and spatial stability margins (μL²/EI, > 0 stable) against the step."""
+    k = [st.index for st in plan.steps]
+    ax.plot(k, [st.stability_margin for st in plan.steps], "-", color="tab:blue", label="in the plane (GNB)")
+    spatial = [st.spatial_stability_margin for st in plan.steps]
+    if not all(math.isnan(m) for m in spatial):
+        ax.plot(k, spatial, "-", color="tab:red", label="in space (Kirchhoff rod: out-of-plane and twist modes)")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("step")
+    ax.set_ylabel("stability margin μL²/EI")
+    ax.set_title("stability margins along the motion (> 0: stable)")
+    ax.legend(fontsize=8)
 
 
 def plot_target_fit(fit: TargetFit, path: Path) -> Path:

@@ -6,6 +6,7 @@ Units: mm, rad, s; energies in N·mm (½∫EIκ²ds). Wire poses and tool poses 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -33,6 +34,9 @@ class WireStep:
     energy: float  # N·mm, ½∫EIκ²ds
     max_strain: float  # max |κ|·r
     stability_margin: float  # GNB's dimensionless criterion (> 0: stable)
+    #: μL²/EI of the equilibrium as a Kirchhoff rod in space, with the out-of-plane and twist
+    #: modes (> 0: stable; :mod:`planner.jobs.wire._spatial`); NaN when the check is planar only
+    spatial_stability_margin: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
