@@ -32,6 +32,9 @@ from planner.rod._costate_chart import costates_from_shape, integrate
 
 CONFIG = builtin_config_dir() / "wire_cell.toml"
 THIN = ("radius = 0.4 ", "radius = 0.15 ")  # a thinner wire: stability, not strain, limits the motion
+#: the planar check only (no shear modulus): the planar fold, not the flip out of the plane
+#: that the spatial check finds first on these motions (tests/test_wire_spatial.py)
+PLANAR = ("shear_modulus = ", "# shear_modulus = ")
 # Arch up to arch down (both tangents flipped): the straight interpolation reaches a fold.
 FLIP = ([[0, 0, 80], [180, 0, -80]], [[0, 0, -80], [180, 0, 80]])
 
@@ -57,7 +60,7 @@ def demo():
 
 @pytest.fixture(scope="module")
 def detour():
-    return wire.plan_wire(cell(*FLIP, steps=60, edits=[THIN]))
+    return wire.plan_wire(cell(*FLIP, steps=60, edits=[THIN, PLANAR]))
 
 
 def arms_of(config):
@@ -276,7 +279,7 @@ def test_no_alternative_is_reported_with_the_step_and_reason():
         (
             [[0, 0, 80], [200, 0, -80]],
             [[0, 0, -80], [200, 0, 80]],
-            [THIN],
+            [THIN, PLANAR],
             r"^no admissible wire motion: the straight interpolation of the gripper poses fails at step \d+ of 20: "
             r"(the wire equilibrium is unstable|no wire equilibrium near the previous step's \(a fold: the wire would "
             r"snap through\)).*found no alternative",

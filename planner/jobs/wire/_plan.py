@@ -445,9 +445,7 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
         goal = _admissible_end(cell, left[-1], right[-1], start, n, "goal", failed)
         try:
             with kernels.compiling(say, kernels.ROD_MODULES):  # the first chart integration
-                shapes, q, margins, left, right, method = costate_search(
-                    cell, (left[0], left[-1]), start, goal, say
-                )
+                shapes, q, margins, left, right, method = costate_search(cell, (left[0], left[-1]), start, goal, say)
         except InfeasibleError as exc:
             raise InfeasibleError(
                 f"no admissible wire motion: {failed}; the search in the wire's base "

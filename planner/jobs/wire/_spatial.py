@@ -6,7 +6,9 @@ still flip out of the plane (with a twist). With a shear modulus in ``[wire]``
 space (:func:`planner.rod3d.solve` warm-started from it: the planar equilibrium is an
 equilibrium in space, so the lift takes no Newton step) and its stability margin there —
 the second variation with the out-of-plane and twist modes, μL²/EI (> 0 stable) — must pass
-the shared verdict rule (:mod:`planner.verdicts`). Stiffnesses of a solid round section:
+the shared verdict rule (:mod:`planner.verdicts`). The planar spectrum is part of the spatial
+one; a spatial margin within the two error estimates of GNB's is the in-plane mode, which GNB
+has verified, so only a lower, out-of-plane mode refuses a step. Stiffnesses of a solid round section:
 EI_y = EI_z = E·πr⁴/4, GJ = G·πr⁴/2 (N·mm²). Without a shear modulus the check is planar only.
 """
 
@@ -65,9 +67,14 @@ def spatial_margin(wire: WireSpec, w: GNBResult, index: int, steps: int) -> floa
     lift = float(np.max(np.abs(r.z)))
     if lift > PLANE_TOL * wire.length:
         raise StepFailure(
-            index, steps, f"the planar equilibrium lifted into space leaves its plane by {lift:.3g} mm (not an equilibrium)"
+            index,
+            steps,
+            f"the planar equilibrium lifted into space leaves its plane by {lift:.3g} mm (not an equilibrium)",
         )
-    if not r.stable:
+    # the planar spectrum is part of the spatial one: a margin within the errors of GNB's is
+    # the in-plane mode, already verified stable by GNB (whose estimate is the finer one)
+    in_plane = abs(r.stability_margin - w.stability_margin) <= r.stability_error + w.stability_error
+    if not (r.stable or in_plane):
         why = (
             "it would flip out of its plane"
             if r.stability_verdict == "unstable"
