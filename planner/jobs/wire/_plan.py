@@ -433,7 +433,8 @@ def plan_wire(config: CellConfig, progress: Progress | None = None) -> WirePlan:
     say("end states", 0.0)
     for which, a, b in (("start", left[0], right[0]), ("goal", left[-1], right[-1])):
         _check_end_poses(cell, a, b, which)
-    with kernels.compiling(say, kernels.GNB_MODULES):  # the first GNB solve
+    spatial = cell.wire.torsional_stiffness is not None
+    with kernels.compiling(say, kernels.ROD3D_MODULES if spatial else kernels.GNB_MODULES):  # the first solves
         start = _admissible_end(cell, left[0], right[0], None, 0, "start")
     attempts: tuple[str, ...] = ()
     try:
