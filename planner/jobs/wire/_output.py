@@ -40,8 +40,8 @@ def summary(plan: WirePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     steps, method, max bending strain against the yield strain, smallest stability margin
     (GNB's μL²/EI, > 0 stable), which stability check held (``stability_check``: planar and
     spatial, or planar only) and the smallest spatial margin (``min_spatial_stability_margin``,
-    μL²/EI of the Kirchhoff rod, None when planar only), largest elastic energy (N·mm) and the servo compensation
-    (:mod:`planner.jobs._compensation`): on or off, the largest command correction
+    μL²/EI of the Kirchhoff rod, None when planar only), largest elastic energy (N·mm) and
+    the servo compensation (:mod:`planner.jobs._compensation`): on or off, the largest command correction
     ``servo_correction_max_deg`` and the commands' lead ``servo_lead_ms``."""
     traj = plan.trajectory
     wire = plan.config.wire

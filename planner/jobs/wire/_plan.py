@@ -6,9 +6,9 @@ the plane and, with a shear modulus in ``[wire]``, in space: :mod:`planner.jobs.
 elastic, free of crossings and of snap-through jumps, with both tool poses reachable on a
 continuous elbow branch. When the straight interpolation of the gripper poses fails, it searches
 the chart of the wire's base costates (:mod:`planner.rod`); a candidate path with a step that is
-unstable in space is given up for the next one. The joint path (with ``compensate_servo_load``, beside it
-the servo commands of :mod:`planner.jobs._compensation`) is time-parametrised as one path by
-:func:`planner.motion.timing.parametrize`.
+unstable in space is given up for the next one. The joint path (with ``compensate_servo_load``,
+beside it the servo commands of :mod:`planner.jobs._compensation`) is time-parametrised as one
+path by :func:`planner.motion.timing.parametrize`.
 
 Conventions: a wire pose is the clamp position and the wire's tangent there, pointing from the left
 (start) gripper to the right (end) one; the tool's x-axis points into the wire at both grippers, so
