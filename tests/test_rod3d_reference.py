@@ -1,16 +1,21 @@
 """rod3d against the independent shooting reference (tests/rod3d_shooting.py: body-frame
 Kirchhoff equations, Euler parameters, DOP853 at 1e-12, scipy root on the six start costates)
-on 24 random non-planar clamped–clamped configurations.
+on 40 random non-planar clamped–clamped configurations.
 
 Each configuration is made by the reference: a random start pose, random stiffnesses
 (round or anisotropic), random start costates, some with a dead load or a natural curvature;
 the end pose is where its shot ends. rod3d solves between the two poses cold. The reference
 then solves the same problem by its own root finding, started from rod3d's start reactions
 (it converges to the equilibrium nearest them, to 1e-13): energy to 1e-7 relative, shape to
-1e-6·L, all four reactions to 1e-6 of their scale. In space one pair of poses often has
-several stable equilibria; rod3d's cold start finds the shot's own, or a stable one of lower
-energy, on all but a few (checked below). The stability verdict is checked against the
-reference's conjugate-point test.
+1e-6·L, all four reactions to 1e-6 of their scale. The stability verdict is checked against
+the reference's conjugate-point test.
+
+In space one pair of poses often has several stable equilibria; the cold start must return
+the one of least potential (``docs/rod3d.md``, §4). The reference's equilibria of each
+configuration: the shot's own, the root from rod3d's cold reactions, and the roots from the
+reactions of every other equilibrium rod3d's search reaches whose potential is within 1 % of
+the cold one's (each re-solved and its energy and stability measured by the reference alone).
+No stable one of them may have a lower potential than the cold result (1e-7 relative).
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ import rod3d_shooting as rs
 from scipy.spatial.transform import Rotation
 
 from planner import rod3d
-from planner.rod3d import Pose3
+from planner.rod3d import Pose3, _cold, _guess
+from planner.rod3d._model import rod_of
 
 
 @dataclass(frozen=True)
@@ -54,8 +60,11 @@ def _cases(count: int, seed: int = 20261217) -> list[Case]:
     return out
 
 
-CASES = _cases(24)
+CASES = _cases(40)
 FAST = (3, 9, 14)
+#: Configurations where the first lift does not converge and the search finds the shot's own
+#: equilibrium (before the search: a stable one of 4.7 and 1.4 times its energy).
+SEARCHED = (4, 10)
 
 
 def _solve(case: Case) -> rod3d.Rod3DResult:
@@ -99,27 +108,71 @@ def _check(case: Case) -> tuple[bool, rod3d.Rod3DResult, rs.Shot]:
     return same, r, shot
 
 
+def _potential(ref: rs.Rod, shot: rs.Shot) -> float:
+    """E − ∫ f·r ds of a shot sampled at 201 points (Simpson's rule)."""
+    work = shot.positions @ ref.gravity
+    h = ref.length / (len(work) - 1)
+    return shot.energy - h / 3.0 * (work[0] + work[-1] + 4.0 * work[1:-1:2].sum() + 2.0 * work[2:-1:2].sum())
+
+
+def _own(case: Case) -> rs.Shot:
+    return case.ref.shoot(case.p0, case.R0, case.a, np.linspace(0.0, 1.0, 201))
+
+
 @pytest.mark.parametrize("index", FAST)
 def test_random_spatial_configurations_match_the_reference(index: int) -> None:
     _check(CASES[index])
 
 
+@pytest.mark.parametrize("index", SEARCHED)
+def test_the_cold_start_finds_the_least_energy_equilibrium_where_the_first_lift_fails(index: int) -> None:
+    case = CASES[index]
+    _, r, shot = _check(case)
+    own = _own(case)
+    assert r.stable is True
+    assert r.elastic_energy <= own.energy * (1.0 + 1e-7)
+    assert case.ref.stable(case.p0, case.R0, shot.a)
+
+
+def _search(case: Case) -> tuple[list[_cold.Candidate], float]:
+    """The distinct equilibria rod3d's cold search reaches, and the scale EI_z/L of their
+    (nondimensional) potentials."""
+    ref = case.ref
+    rod = rod_of(ref.length, ref.stiffness[1], ref.stiffness[2], ref.stiffness[0], ref.gravity, ref.u0)
+    start, end = Pose3(case.p0, case.R0), Pose3(case.p1, case.R1)
+    prob = rod.problem(start, end, rod3d.DEFAULT_SEGMENTS, rod3d.DEFAULT_STEPS)
+    first = _guess.planar_start(start, end, rod, _cold.planar_elements(prob.segments))
+    found, _ = _cold.search(first, None, start, end, rod, prob, 1e-9, 60, False)
+    return found, rod.EI_ref / rod.length
+
+
 @pytest.mark.slow
 def test_all_random_configurations_match_the_reference_and_its_stability() -> None:
-    """All 24: the equilibrium; the verdict against the conjugate-point test where the margin
-    is clear of its error; and the cold start's choice: the shot's own equilibrium, or a
-    stable one of lower energy, on at least 20 (measured: 13 the shot's own, 8 of lower
-    energy, 3 stable or not of higher energy)."""
-    as_good = same = 0
+    """All 40: the equilibrium and the verdict against the conjugate-point test where the
+    margin is clear of its error; the cold result is stable and of least potential among the
+    reference's equilibria (see the module; measured: the shot's own on 28, one of lower
+    potential on 12)."""
     verdicts = []
-    for case in CASES:
+    same = 0
+    for index, case in enumerate(CASES):
         found, r, shot = _check(case)
-        own_energy = case.ref.shoot(case.p0, case.R0, case.a).energy
         same += found
-        as_good += found or (r.stable is True and r.elastic_energy < own_energy)
+        ref = case.ref
+        cold = _potential(ref, shot)
+        assert r.stable is True, index
+        assert ref.stable(case.p0, case.R0, shot.a), index
+        pool = [_own(case)]
+        candidates, scale = _search(case)
+        for c in candidates:
+            if c.potential * scale <= cold * 1.01 and np.abs(c.potential * scale - cold) > 1e-6 * abs(cold):
+                costates = np.concatenate([case.R0.T @ c.ev.X[0, 10:13], case.R0.T @ c.ev.X[0, 7:10]])
+                pool.append(ref.solve(case.p0, case.R0, case.p1, case.R1, costates))
+        for other in pool:
+            lower = _potential(ref, other) < cold - 1e-7 * abs(cold)
+            assert not (lower and ref.stable(case.p0, case.R0, other.a)), index
         if r.stability_verdict in ("stable", "unstable"):
-            stable = case.ref.stable(case.p0, case.R0, shot.a)
+            stable = ref.stable(case.p0, case.R0, shot.a)
             verdicts.append(stable)
             assert stable == (r.stability_verdict == "stable")
-    assert as_good >= 20 and same >= 10
-    assert len(verdicts) >= 20 and not all(verdicts)
+    assert same >= 20
+    assert len(verdicts) >= 30

@@ -42,7 +42,7 @@ from planner.pose import wrap_angle
 from planner.rod3d._flow import NODE
 from planner.rod3d._model import Rod
 from planner.rod3d._pose3 import Pose3
-from planner.rod3d._rotation import quaternions
+from planner.rod3d._rotation import matrices, quaternions
 from planner.types import FloatArray
 
 #: Eigenvalues of the tangents' matrix within this (relative) tie, and the plane is chosen
@@ -50,9 +50,6 @@ from planner.types import FloatArray
 PLANE_TIE = 1e-9
 #: About this many GNB elements in the planar start (a multiple of the segments).
 PLANAR_ELEMENTS = 128
-#: The cold start's lifts, in order: (extra planar turns of GNB's ``winding``, extra full
-#: turns of twist). The first is the default planar equilibrium with the least twist.
-CANDIDATES = ((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1), (-1, -1), (-1, 1), (1, -1), (1, 1))
 
 
 @dataclass(frozen=True)
@@ -99,6 +96,28 @@ def best_plane(start: Pose3, end: Pose3, length: float) -> Plane:
     if float(normal @ (za + zb)) < 0.0:
         normal = -normal
     return Plane(start.position, ex, np.cross(normal, ex), normal)
+
+
+def turned_plane(plane: Plane, turn: float) -> Plane:
+    """``plane`` turned about its chord axis ``ex`` by ``turn`` (rad, right-handed)."""
+    c, s = math.cos(turn), math.sin(turn)
+    normal = c * plane.normal - s * plane.ey  # ey = ν × ex, so ex × ν = −ey
+    return Plane(plane.origin, plane.ex, np.cross(normal, plane.ex), normal)
+
+
+def about_chord(X: FloatArray, plane: Plane, turn: float) -> FloatArray:
+    """Nondimensional node states (positions from the start) turned rigidly by ``turn``
+    (rad) about the chord axis ``plane.ex`` through the start: positions, frames, forces and
+    moments alike."""
+    k = plane.ex
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    Q = np.eye(3) + math.sin(turn) * K + (1.0 - math.cos(turn)) * (K @ K)
+    out = X.copy()
+    for j in (0, 7, 10):
+        out[:, j : j + 3] = X[:, j : j + 3] @ Q.T
+    frames = np.einsum("ab,ibc->iac", Q, matrices(np.ascontiguousarray(X[:, 3:7])))
+    out[:, 3:7] = quaternions(np.ascontiguousarray(frames))
+    return out
 
 
 def _heading(plane: Plane, t: FloatArray) -> float:
@@ -157,11 +176,13 @@ def _with_rolls(plane: Plane, nodes: FloatArray, EI: float, start: Pose3, end: P
     return PlanarStart(plane, nodes, EI, (_roll(Fa, start.rotation), _roll(Fb, end.rotation)))
 
 
-def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int = 0) -> PlanarStart:
-    """GNB's equilibrium in :func:`best_plane`, with ``winding`` extra turns (raises what
-    :func:`planner.gnb.solve` raises: an :class:`~planner.errors.InfeasibleError` when the
-    grippers are the length apart)."""
+def planar_start(start: Pose3, end: Pose3, rod: Rod, elements: int, winding: int = 0, turn: float = 0.0) -> PlanarStart:
+    """GNB's equilibrium in :func:`best_plane` turned by ``turn`` (rad) about the chord, with
+    ``winding`` extra turns (raises what :func:`planner.gnb.solve` raises: an
+    :class:`~planner.errors.InfeasibleError` when the grippers are the length apart)."""
     plane = best_plane(start, end, rod.length)
+    if turn:
+        plane = turned_plane(plane, turn)
     ha, hb = _heading(plane, start.rotation[:, 0]), _heading(plane, end.rotation[:, 0])
     chord = float((end.position - start.position) @ plane.ex)
     EI = _bending_stiffness(start, plane, rod)
