@@ -8,14 +8,15 @@ axis): on the reference configurations no start ever found a lower equilibrium t
 (``docs/rod3d.md``, §4); beyond it (a wire bent or twisted through more than a turn) other
 numbers of loops and turns of twist compete.
 
-*Search.* Otherwise Newton from every start of :func:`starts`, in this order:
+*Search.* Otherwise Newton (at most :data:`SEARCH_ITERATIONS` iterations) from every start of
+:func:`starts`, in this order:
 
-1. the first start's lift turned rigidly about the chord by k·π/4, k = 0 … 7, each with the
-   twist of the lift and with one full turn more and less (24 starts);
+1. the first start's lift turned rigidly about the chord by k·π/4, k = 0 … 7, and for even k
+   (the quarter turns) also with one full turn of twist more and one less (16 starts);
 2. GNB's equilibria in the best plane turned about the chord by π/4, π/2, 3π/4 (the grippers'
    tangents projected into each), lifted, each with the three twists (9);
-3. GNB's equilibria in the best plane with one more and one fewer planar turn (``winding``
-   ±1), each with the three twists (6).
+3. only if none of those is verified stable: GNB's equilibria in the best plane with one
+   more and one fewer planar turn (``winding`` ±1), each with the three twists (6).
 
 Of the equilibria that converge, the verified-stable one of least potential Π = E − ∫ f·r ds
 (the elastic energy when there is no load) wins, or, when none is verified stable, the one of
@@ -48,17 +49,18 @@ from planner.types import FloatArray
 
 #: The fast path's energy bound, in EI_min/L: 2π², a full circular loop.
 FAST_ENERGY = 2.0 * math.pi**2
-#: Extra full turns of twist tried with every lift, in order.
+#: Extra full turns of twist of a lift, in order (the first only for odd k of ROTATIONS).
 TWISTS = (0, 1, -1)
-#: The lift of the first start turned about the chord by k·π/ROTATIONS·2, k < ROTATIONS.
+#: The first start's lift is turned about the chord by 2πk/ROTATIONS, k < ROTATIONS.
 ROTATIONS = 8
 #: The best plane turned about the chord by these (rad) for GNB's planar equilibrium.
 PLANES = (math.pi / 4, math.pi / 2, 3 * math.pi / 4)
 #: The extra planar turns (GNB's ``winding``) of the last starts.
 WINDINGS = (1, -1)
-#: Most Newton iterations of one start of the search (the winners on the reference
-#: configurations converge in 6–24; a start that has not converged by then is wandering).
-SEARCH_ITERATIONS = 25
+#: Most Newton iterations of one start of the search (on the reference configurations each
+#: least-potential equilibrium is reached from some start in 6–16; the starts that fail
+#: cost most of the search).
+SEARCH_ITERATIONS = 16
 #: Potentials within this (relative to the least) tie.
 ENERGY_TIE = 1e-9
 #: Tolerance (relative to L) of the tie rule's geometric keys; also: two tied shapes whose
@@ -101,22 +103,23 @@ def _lifted(planar: _guess.PlanarStart, rod: Rod, segments: int, turns: int) -> 
 
 
 def starts(
-    first: _guess.PlanarStart, start: Pose3, end: Pose3, rod: Rod, segments: int, elements: int
+    first: _guess.PlanarStart, start: Pose3, end: Pose3, rod: Rod, segments: int, elements: int, fallback: bool
 ) -> Iterator[tuple[str, FloatArray]]:
-    """The search's starts in order (see the module): (label, node states). GNB problems
-    that fail are skipped."""
-    for k in range(ROTATIONS):
-        turn = 2.0 * math.pi * k / ROTATIONS
-        for turns in TWISTS:
-            yield (
-                f"chord {k}/{ROTATIONS} turn, twist {turns:+d}",
-                _guess.about_chord(_lifted(first, rod, segments, turns), first.plane, turn),
-            )
-    planes = [(f"plane {p:.4f} rad", dict(turn=p)) for p in PLANES]
-    windings = [(f"winding {w:+d}", dict(winding=w)) for w in WINDINGS]
-    for name, options in planes + windings:
+    """The search's starts in order (see the module), or with ``fallback`` the windings':
+    (label, node states). GNB problems that fail are skipped."""
+    planes: list[tuple[str, int, float]] = []  # (label, winding, turn)
+    if fallback:
+        planes = [(f"winding {w:+d}", w, 0.0) for w in WINDINGS]
+    else:
+        for k in range(ROTATIONS):
+            for turns in TWISTS if k % 2 == 0 else TWISTS[:1]:
+                turn = 2.0 * math.pi * k / ROTATIONS
+                X = _guess.about_chord(_lifted(first, rod, segments, turns), first.plane, turn)
+                yield f"chord {k}/{ROTATIONS} turn, twist {turns:+d}", X
+        planes = [(f"plane {p:.4f} rad", 0, p) for p in PLANES]
+    for name, winding, turn in planes:
         try:
-            planar = _guess.planar_start(start, end, rod, elements, **options)
+            planar = _guess.planar_start(start, end, rod, elements, winding, turn)
         except ConvergenceError:
             continue
         for turns in TWISTS:
@@ -234,14 +237,16 @@ def search(
     tol: float,
     its: int,
     polish: bool,
+    fallback: bool = False,
 ) -> tuple[list[Candidate], int]:
     """The distinct equilibria reached from all :func:`starts` (the first start's already
-    ``known``, or None if it did not converge), in the order first found, and the
-    iterations of all solves."""
+    ``known``, or None if it did not converge; with ``fallback`` the windings' starts), in
+    the order first found, and the iterations of all solves."""
     found: list[Candidate] = []
     total = 0
-    for index, (label, X) in enumerate(starts(first, start, end, rod, prob.segments, planar_elements(prob.segments))):
-        if index == 0:
+    elements = planar_elements(prob.segments)
+    for index, (label, X) in enumerate(starts(first, start, end, rod, prob.segments, elements, fallback)):
+        if index == 0 and not fallback:
             c = known
         else:
             c, it = _solved(label, X, start, prob, tol, min(its, SEARCH_ITERATIONS), polish)
@@ -271,8 +276,13 @@ def cold_start(
                 return c.ev, total, c.factor, c.margin, c.error
         found, more = search(first, c, start, end, rod, prob, tol, its, polish)
         total += more
-        if found:
-            best = choose(found, prob, rod, first.plane)
+        best = choose(found, prob, rod, first.plane) if found else None
+        if best is None or not verdicts.is_stable(best.margin, best.error):
+            windings, more = search(first, None, start, end, rod, prob, tol, its, polish, fallback=True)
+            total += more
+            found += [w for w in windings if not any(_same(w, d) for d in found)]
+            best = choose(found, prob, rod, first.plane) if found else None
+        if best is not None:
             return best.ev, total, best.factor, best.margin, best.error
         ev, it, factor = _homotopy(first, start, end, rod, segments, steps, tol, its)
         if polish:
