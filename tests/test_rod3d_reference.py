@@ -158,13 +158,18 @@ def test_all_random_configurations_match_the_reference_and_its_stability() -> No
         found, r, shot = _check(case)
         same += found
         ref = case.ref
+        L = ref.length
         cold = _potential(ref, shot)
         assert r.stable is True, index
         assert ref.stable(case.p0, case.R0, shot.a), index
         pool = [_own(case)]
         candidates, scale = _search(case)
+        # rod3d's potentials take the start as the origin of r (the reference's the world's)
+        work = (r.positions - case.p0) @ ref.gravity
+        h = L / (len(work) - 1)
+        mine = r.elastic_energy - h / 3.0 * (work[0] + work[-1] + 4.0 * work[1:-1:2].sum() + 2.0 * work[2:-1:2].sum())
         for c in candidates:
-            if c.potential * scale <= cold * 1.01 and np.abs(c.potential * scale - cold) > 1e-6 * abs(cold):
+            if c.potential * scale <= mine + 0.01 * abs(mine) and abs(c.potential * scale - mine) > 1e-6 * abs(mine):
                 costates = np.concatenate([case.R0.T @ c.ev.X[0, 10:13], case.R0.T @ c.ev.X[0, 7:10]])
                 pool.append(ref.solve(case.p0, case.R0, case.p1, case.R1, costates))
         for other in pool:
