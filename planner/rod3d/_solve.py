@@ -6,9 +6,10 @@ the gripper frame at both clamps), with stiffnesses GJ (about x), EI_y, EI_z, an
 dead load per length (gravity) and natural curvature. Method: multiple shooting with an
 exact (sixth-order Runge–Kutta) transfer matrix per segment and a banded Newton iteration on
 the segments' continuity (:mod:`planner.rod3d._newton`), the 3D form of GNB's
-transfer-matrix Newton; cold start from the planar GNB equilibrium in the best plane
-(:mod:`planner.rod3d._guess`); stability from the second variation
-(:mod:`planner.rod3d._stability`). Derivation and measured accuracy: ``docs/rod3d.md``.
+transfer-matrix Newton; cold start: the least-potential stable equilibrium reached from
+lifts of planar GNB equilibria (:mod:`planner.rod3d._cold`, :mod:`planner.rod3d._guess`);
+stability from the second variation (:mod:`planner.rod3d._stability`). Derivation and
+measured accuracy: ``docs/rod3d.md``.
 
 Units: the caller's length unit (mm), stiffness in force·length² (N·mm²), loads in
 force/length; forces N, moments N·mm, energies N·mm.
@@ -309,9 +310,11 @@ def solve(
     warm-start from (its branch is followed; it is turned rigidly onto ``start``), or a planar
     :class:`~planner.gnb.GNBResult` (lifted into the grippers' plane, as the cold start lifts
     its own; e.g. GNB's equilibrium of the planar poses, to follow its branch); without
-    it the cold start lifts the planar GNB equilibrium in the plane that best holds both
-    grippers and, if Newton does not converge from it, follows a homotopy from that planar
-    problem (``docs/rod3d.md``).
+    it the cold start returns the verified-stable equilibrium of least potential among those
+    Newton reaches from the lifted planar GNB equilibrium in the plane that best holds both
+    grippers and its turns about the chord, other planes and twists (at once if the first is
+    stable below a full loop's energy; ties between twins by a geometric rule;
+    :mod:`planner.rod3d._cold`, ``docs/rod3d.md`` §4).
     ``radius`` (and ``yield_strain``, which needs it): the strains and the elastic check of
     a round wire. ``segments`` (default 16) × ``steps`` (default 4): the multiple-shooting
     segments and the sixth-order Runge–Kutta steps in each. ``tol``: end residual (the
