@@ -77,8 +77,11 @@ class Rod3DChart:
     ``curvature`` (N, 3, body), ``jacobian`` (N, 6, 6) = J(s) and ``det_j`` its determinant,
     ``reduced_det`` det Ĵ(s) (see the module; det J unless the rod is straight at s₀), and
     ``conjugate_points``: the arc lengths (from 0.05 L) of the conjugate points, each as often
-    as its multiplicity, in order; ``margin``: :attr:`stability_margin`. ``states``: the
-    nondimensional samples (a warm start for :func:`planner.rod3d.solve`)."""
+    as its multiplicity, in order. ``stability_margin``: det Ĵ(L) over the product of Ĵ(L)'s
+    row norms, signed to be positive with det Ĵ's sign at 0.05 L (in [−1, 1]; 0 where a
+    conjugate point reaches the end) when there is no conjugate point on [0.05 L, L], −1 when
+    there is; positive: stable. ``states``: the nondimensional samples (a warm start for
+    :func:`planner.rod3d.solve`)."""
 
     start: Pose3
     length: float
@@ -94,20 +97,13 @@ class Rod3DChart:
     det_j: FloatArray
     reduced_det: FloatArray
     conjugate_points: FloatArray
-    margin: float
+    stability_margin: float
     states: FloatArray
 
     @property
     def end(self) -> Pose3:
         """The pose at s = L: where the end gripper must be to hold this equilibrium."""
         return Pose3(self.positions[-1], self.rotations[-1])
-
-    @property
-    def stability_margin(self) -> float:
-        """det Ĵ(L) over the product of Ĵ(L)'s row norms, signed to be positive with det Ĵ's
-        sign at 0.05 L (in [−1, 1]; 0 where a conjugate point reaches the end), when there is
-        no conjugate point on [0.05 L, L]; −1 when there is. Positive: stable."""
-        return self.margin
 
     @property
     def stable(self) -> bool:
@@ -282,6 +278,6 @@ def from_costates(
         det_j=np.linalg.det(jac),
         reduced_det=reduced_det,
         conjugate_points=points,
-        margin=margin,
+        stability_margin=margin,
         states=samples,
     )
