@@ -234,3 +234,14 @@ def test_sweep_refuses_bad_input() -> None:
         rod3d.sweep(A, B, 100.0, **STIFF)
     with pytest.raises(InputTypeError, match="progress"):
         rod3d.sweep(A, [B], 100.0, progress="yes", **STIFF)
+
+
+def test_an_exactly_singular_pivot_of_the_second_variation_is_a_point_of_its_spectrum() -> None:
+    """The Sturm count at a shift that makes a pivot block exactly singular reports it (no
+    determinant) instead of dividing by zero: the zero operator shifted by 0 (a compiled 1/0
+    raised ZeroDivisionError once in an exploratory solve)."""
+    from planner.rod3d._stability import count
+
+    negative, logdet = count(np.zeros((2, 3, 3)), np.zeros((1, 3, 3)), np.zeros((2, 3, 1)), 0, 0.0)
+    assert negative == 0
+    assert math.isnan(logdet)

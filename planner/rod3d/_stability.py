@@ -70,11 +70,14 @@ def _sign_changes(c0: float, c1: float, c2: float, c3: float) -> int:
 
 @numba.njit(cache=True)
 def _inverse(D: FloatArray, out: FloatArray) -> float:
-    """out = D⁻¹ (3 × 3 by cofactors); returns det D."""
+    """out = D⁻¹ (3 × 3 by cofactors); returns det D (out untouched when it is 0: the callers
+    treat a zero determinant as a point of the spectrum, and a compiled 1/0 would raise)."""
     c00 = D[1, 1] * D[2, 2] - D[1, 2] * D[2, 1]
     c01 = D[1, 2] * D[2, 0] - D[1, 0] * D[2, 2]
     c02 = D[1, 0] * D[2, 1] - D[1, 1] * D[2, 0]
     det = D[0, 0] * c00 + D[0, 1] * c01 + D[0, 2] * c02
+    if det == 0.0:
+        return det
     inv = 1.0 / det
     out[0, 0] = c00 * inv
     out[1, 0] = c01 * inv
