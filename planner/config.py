@@ -174,6 +174,11 @@ def _rad_per_mm(mm_per_revolution: float) -> float:
     return 2 * math.pi / mm_per_revolution
 
 
+#: Poisson's ratio of a hot blade whose ``[hotblade]`` table gives neither ``shear_modulus`` nor
+#: ``poissons_ratio``: spring steel's (the blade's default density is steel's too).
+DEFAULT_POISSONS_RATIO = 0.29
+#: Gravitational acceleration (m/s²) of the blade's weight, as the simulation's (``sim/cell.py``).
+GRAVITY = 9.81
 #: Baud rates a Dynamixel X-series bus can run at (bit/s).
 BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)
 
@@ -226,7 +231,11 @@ class HotBladeSpec:
     (:attr:`bending_stiffness`); its width is perpendicular to the plane, so its own weight
     loads its stiff axis, (w/t)² times stiffer (:attr:`stiff_axis_ratio`). The kerf is the
     width of foam the hot blade melts: the blade's centre line runs half a kerf from the cut
-    surface, on the waste side."""
+    surface, on the waste side.
+
+    In space (the lateral-torsional check) the strip also twists: ``shear_modulus`` G (MPa)
+    gives its St Venant torsional stiffness (:attr:`torsional_stiffness`); the config gives G
+    or Poisson's ratio ν (G = E/(2(1 + ν))), by default ν = :data:`DEFAULT_POISSONS_RATIO`."""
 
     length: float
     width: float
@@ -235,6 +244,7 @@ class HotBladeSpec:
     yield_strain: float
     density: float
     kerf: float
+    shear_modulus: float
 
     @property
     def bending_stiffness(self) -> float:
@@ -245,6 +255,28 @@ class HotBladeSpec:
     def stiff_axis_ratio(self) -> float:
         """Stiff-axis over weak-axis bending stiffness, (w/t)²."""
         return (self.width / self.thickness) ** 2
+
+    @property
+    def stiff_bending_stiffness(self) -> float:
+        """Stiff-axis EI (N·mm²) = E·t·w³/12: bending about the thickness direction, out of the
+        cutting plane."""
+        return self.youngs_modulus * self.thickness * self.width**3 / 12.0
+
+    @property
+    def torsional_stiffness(self) -> float:
+        """St Venant torsional stiffness GJ (N·mm²) of the thin rectangle,
+        G·w·t³/3·(1 − 0.630·t/w): the series solution of the rectangle's torsion (Timoshenko &
+        Goodier, *Theory of Elasticity*, 3rd ed. 1970, §109: J = w t³/3 (1 − (192/π⁵)(t/w)
+        Σ tanh(nπw/2t)/n⁵, n odd) with the tanh terms taken as 1, (192/π⁵)·Σ n⁻⁵ = 0.630;
+        within 1e-4 of the series for t/w ≤ 0.3, 0.15 % at t/w = 0.5 (for the shipped
+        0.5 × 13 mm strip 1 − 0.630 t/w = 0.976)."""
+        t, w = self.thickness, self.width
+        return self.shear_modulus * w * t**3 / 3.0 * (1.0 - 0.630 * t / w)
+
+    @property
+    def weight_per_length(self) -> float:
+        """The blade's weight per length (N/mm), ρ·w·t·g with g = :data:`GRAVITY`."""
+        return self.density * 1e-9 * self.width * self.thickness * GRAVITY
 
     @property
     def strain_radius(self) -> float:
@@ -810,19 +842,53 @@ def _hotblade_cell(
 
 
 def _hotblade(t: _Table) -> HotBladeSpec:
-    t.reject_unknown({"length", "width", "thickness", "youngs_modulus", "yield_strain", "density", "kerf"})
+    t.reject_unknown(
+        {
+            "length",
+            "width",
+            "thickness",
+            "youngs_modulus",
+            "shear_modulus",
+            "poissons_ratio",
+            "yield_strain",
+            "density",
+            "kerf",
+        }
+    )
     width, thickness = t.number("width", positive=True), t.number("thickness", positive=True)
     if not thickness < width:
         raise t.error("thickness", f"must be less than the width ({width:g} mm), got {thickness:g} mm")
+    youngs = t.number("youngs_modulus", positive=True)
     return HotBladeSpec(
         length=t.number("length", positive=True),
         width=width,
         thickness=thickness,
-        youngs_modulus=t.number("youngs_modulus", positive=True),
+        youngs_modulus=youngs,
         yield_strain=t.number("yield_strain", positive=True, high=0.2),
         density=t.number("density", 7850.0, positive=True),
         kerf=t.number("kerf", low=0.0),
+        shear_modulus=_shear_modulus(t, youngs),
     )
+
+
+def _shear_modulus(t: _Table, youngs: float) -> float:
+    """G (MPa) from ``shear_modulus`` or ``poissons_ratio`` (at most one; neither: ν =
+    DEFAULT_POISSONS_RATIO), an isotropic solid's: −1 < ν < 0.5, i.e. G > E/3."""
+    if t.has("shear_modulus") and t.has("poissons_ratio"):
+        raise t.error("poissons_ratio", "give shear_modulus or poissons_ratio, not both (G = E/(2(1 + ν)))")
+    if t.has("shear_modulus"):
+        g = t.number("shear_modulus", positive=True)
+        if not g > youngs / 3.0:
+            raise t.error(
+                "shear_modulus",
+                f"must exceed a third of youngs_modulus ({youngs / 3.0:.6g} MPa: Poisson's ratio below 0.5 for an "
+                f"isotropic solid), got {g:g} MPa",
+            )
+        return g
+    nu = t.number("poissons_ratio", DEFAULT_POISSONS_RATIO)
+    if not -1.0 < nu < 0.5:
+        raise t.error("poissons_ratio", f"must be in (-1, 0.5) for an isotropic solid, got {nu:g}")
+    return youngs / (2.0 * (1.0 + nu))
 
 
 def _block(t: _Table) -> BlockSpec:

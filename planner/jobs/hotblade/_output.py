@@ -9,8 +9,8 @@
 * ``stations.csv`` — per station: feed (mm), time (s), the blade's end poses (mm, rad), the
   joints where the arms are (``q_*``, rad) and the servo commands (``command_*``, rad), the
   cut's largest deviation from the design at that section (mm), the blade's deviation from its
-  target (max and RMS, mm), its largest bending strain, its stability margin, its elastic energy
-  (N·mm);
+  target (max and RMS, mm), its largest bending strain, its stability margins (GNB's in the
+  plane, and in space: :mod:`planner.jobs.hotblade._spatial`), its elastic energy (N·mm);
 * ``blade_shapes.csv`` — every station's blade: ``station, feed_mm, s_mm, x_mm, y_mm,
   heading_rad, curvature_per_mm`` (world frame);
 * ``cut_sections.csv`` — every checked section of the cut (stations and between):
@@ -46,7 +46,10 @@ def summary(plan: HotBladePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     """The plan in numbers (see the module docstring): ``hotblade`` holds the stations and
     feed step, the sections checked, the blade (length, EI, kerf), the largest deviation of
     the blade from its targets, strain against the yield, the smallest stability margin, the
-    peak feed speed against its cap and the servo-load compensation."""
+    blade in space (``min_spatial_stability_margin`` and its error, where, and
+    ``least_margin_mode``: whether the least spatial margin is lateral-torsional or GNB's
+    in-plane one; the stiff-axis and torsional stiffnesses, the weight), the peak feed speed
+    against its cap and the servo-load compensation."""
     traj = plan.trajectory
     blade, feed, job = plan.config.hotblade, plan.config.feed, plan.config.job
     assert blade is not None and feed is not None
@@ -68,6 +71,7 @@ def summary(plan: HotBladePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
         "yield_strain": blade.yield_strain,
         "strain_ratio": strain / blade.yield_strain,
         "min_stability_margin": min(st.stability_margin for st in plan.stations),
+        **_spatial_facts(plan),
         "peak_feed_speed_mm_s": float(np.max(np.abs(feed.to_slide(traj.qd[:, -1])))),
         "feed_speed_cap_mm_s": getattr(job, "feed_speed", None),
         "servo_compensation": servo["compensated"],
@@ -87,6 +91,26 @@ def summary(plan: HotBladePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
         "hotblade": facts,
         "joints": joint_peaks(traj, trajectory_limits(traj, plan.config)),
         "files": [str(f) for f in files],
+    }
+
+
+def _spatial_facts(plan: HotBladePlan) -> dict[str, Any]:
+    """The blade in space (:mod:`planner.jobs.hotblade._spatial`): its stiffnesses and weight,
+    the least spatial margin over every held blade, where, and which check held."""
+    blade, space = plan.config.hotblade, plan.spatial
+    assert blade is not None
+    k = space.least
+    return {
+        "stability_checks": "in the plane (GNB) and in space (rod3d, lateral-torsional)",
+        "min_spatial_stability_margin": float(space.margins[k]),
+        "spatial_stability_error": float(space.errors[k]),
+        "spatial_least_at": space.names[k],
+        "spatial_least_feed_mm": float(space.feeds[k]),
+        "least_margin_mode": space.mode,
+        "blades_checked_in_space": len(space.blades),
+        "stiff_bending_stiffness_Nmm2": blade.stiff_bending_stiffness,
+        "torsional_stiffness_Nmm2": blade.torsional_stiffness,
+        "weight_N_per_mm": blade.weight_per_length,
     }
 
 
@@ -110,6 +134,7 @@ def stations_table(plan: HotBladePlan) -> tuple[list[str], FloatArray]:
         "blade_vs_target_rms_mm",
         "max_strain",
         "stability_margin",
+        "spatial_stability_margin",
         "energy_Nmm",
     ]
     rows = np.array(
@@ -131,6 +156,7 @@ def stations_table(plan: HotBladePlan) -> tuple[list[str], FloatArray]:
                 st.fit.rms_deviation,
                 st.max_strain,
                 st.stability_margin,
+                st.spatial_margin,
                 st.shape.elastic_energy,
             ]
             for st in plan.stations
@@ -199,6 +225,9 @@ def format_lines(s: dict[str, Any]) -> list[str]:
         f"RMS {s['rms_deviation_mm']:.3f} mm; tolerance {h['tolerance_mm']:g} mm",
         f"  max bending strain {h['max_strain']:.5f} = {100.0 * h['strain_ratio']:.0f} % of the yield strain "
         f"{h['yield_strain']:g}; every station stable (smallest margin {h['min_stability_margin']:.3g})",
+        f"  in space (lateral-torsional too): every blade stable, smallest margin "
+        f"{h['min_spatial_stability_margin']:.3g} ± {h['spatial_stability_error']:.2g} at {h['spatial_least_at']} "
+        f"({h['least_margin_mode']} mode)",
         f"  feed up to {h['peak_feed_speed_mm_s']:.2f} mm/s (cap {h['feed_speed_cap_mm_s']:g} mm/s)",
     ]
     if h["servo_compensation"]:

@@ -52,6 +52,7 @@ from planner.gnb import GNBResult
 from planner.jobs import _compensation, _motion
 from planner.jobs.hotblade._design import Station, load_design_mesh, offset_profile, section_profiles, stations_mesh
 from planner.jobs.hotblade._fit import Footprint, StationFit, crossings_of, fit_stations
+from planner.jobs.hotblade._spatial import SpatialCheck, in_space, refusal, unstable
 from planner.jobs.hotblade._surface import Deviation, cut_surface, deviation
 from planner.jobs.hotblade._types import CutSection, HotBladePlan, HotBladeStation
 from planner.motion import timing
@@ -255,10 +256,10 @@ def _gripper_poses(cell: _Cell, q: FloatArray) -> tuple[Pose, Pose]:
 
 def _between(
     cell: _Cell, path: FloatArray, first: int, shapes: Sequence[GNBResult], names: Sequence[str]
-) -> list[tuple[float, FloatArray, int]]:
+) -> list[tuple[float, FloatArray, int, GNBResult]]:
     """The sections cut between consecutive stations (waypoints ``first`` … ``first + len(shapes)
-    − 1`` of ``path``): (feed mm, face points, index of the station before). The joints there are
-    the path spline's (the last 7 columns of ``path``: where the arms are)."""
+    − 1`` of ``path``): (feed mm, face points, index of the station before, the blade). The joints
+    there are the path spline's (the last 7 columns of ``path``: where the arms are)."""
     spline = timing.path_spline(path)
     knots = spline.x
     out = []
@@ -269,7 +270,7 @@ def _between(
             q = spline(a + (b - a) * j / (BETWEEN + 1))[-7:]
             left, right = _gripper_poses(cell, q)
             near = _held(cell, left, right, near, f"between {names[first + i]} and {names[first + i + 1]}")
-            out.append((float(cell.feed.to_slide(q[-1])), _blade_cut(cell, near), i))
+            out.append((float(cell.feed.to_slide(q[-1])), _blade_cut(cell, near), i, near))
     return out
 
 
@@ -320,6 +321,42 @@ def _ranges(indices: Sequence[int]) -> str:
         else:
             groups.append([k, k])
     return ", ".join(str(a) if a == b else f"{a}–{b}" for a, b in groups)
+
+
+def _in_space(
+    cell: _Cell,
+    approach: tuple[FloatArray, Sequence[GNBResult]],
+    cut: tuple[FloatArray, Sequence[GNBResult]],
+    between: Sequence[tuple[float, FloatArray, int, GNBResult]],
+    exit_: tuple[FloatArray, Sequence[GNBResult]],
+    names: Sequence[str],
+) -> SpatialCheck:
+    """Every blade the plan holds in space, in feed order (the approach, the stations and the
+    sections between them, the exit; :mod:`planner.jobs.hotblade._spatial`); each ``(feeds,
+    blades)``, ``names`` the waypoints'. Raises :class:`InfeasibleError` naming the stations
+    (and the approach or exit waypoints) whose blade, stable in the plane, is not verified
+    stable in space: a station itself, or both stations around a section between them."""
+    first = len(approach[0])
+    inner: list[tuple[float, GNBResult, str, int, tuple[int, ...]]] = [
+        (float(f), w, names[first + k], k, (k,)) for k, (f, w) in enumerate(zip(*cut))
+    ]
+    inner += [
+        (f, w, f"between {names[first + i]} and {names[first + i + 1]}", -1, (i, i + 1)) for f, _, i, w in between
+    ]
+    inner.sort(key=lambda r: r[0])
+    outer = [(f, w, n, -1, ()) for f, w, n in zip(approach[0], approach[1], names[:first])]
+    last = [(f, w, n, -1, ()) for f, w, n in zip(exit_[0], exit_[1], names[first + len(cut[0]) :])]
+    rows = outer + inner + last
+    check = in_space(cell.blade, [r[1] for r in rows], [r[2] for r in rows], [r[0] for r in rows], [r[3] for r in rows])
+    bad = unstable(check)
+    if bad:
+        stations = sorted({k for i in bad for k in rows[i][4]})
+        words = [rows[i][2] for i in bad if not rows[i][4]]
+        if stations:
+            n = len(cut[0])
+            words.insert(0, f"stations {_ranges(stations)} (of 0–{n - 1}, every {cell.job.feed_step:g} mm of feed)")
+        raise refusal(check, bad, "; ".join(words))
+    return check
 
 
 def _approach_feeds(cell: _Cell) -> tuple[FloatArray, FloatArray]:
@@ -392,10 +429,16 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     say("the cut between stations", 0.0)
     between = _between(cell, path, len(before), shapes, names)
     clock["joint_path_and_between"] = time.perf_counter() - t2
+    t_space = time.perf_counter()
+    say("the blade in space", 0.0)
+    with kernels.compiling(say, kernels.ROD3D_MODULES):
+        space = _in_space(cell, (before, held_in), (feeds, shapes), between, (after, held_out), names)
+    clock["spatial"] = time.perf_counter() - t_space
     t3 = time.perf_counter()
     say("cut surface", 0.0)
+    inside = slice(len(held_in), len(space.blades) - len(held_out))
     with kernels.compiling(say, kernels.HOTBLADE_MODULES):
-        sections = _cut_sections(cell, fits, between, design)
+        sections = _cut_sections(cell, fits, between, design, space.margins[inside])
     clock["cut_surface"] = time.perf_counter() - t3
     t4 = time.perf_counter()
     say("time parametrisation", 0.0)
@@ -412,6 +455,7 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     cut, dev, faces = sections
     station_max = {c.station: c.max_deviation for c in faces if c.station is not None}
     first = len(before)
+    spatial_index = {int(k): i for i, k in enumerate(space.stations) if k >= 0}
     stations = tuple(
         HotBladeStation(
             index=k,
@@ -425,6 +469,7 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
             q=q[first + k],
             command=command[first + k],
             max_deviation=station_max[k],
+            spatial=space.blades[spatial_index[k]],
         )
         for k, fit in enumerate(fits)
     )
@@ -437,10 +482,19 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
         design=design,
         deviation=dev,
         trajectory=trajectory,
+        spatial=space,
         info={
             "EI": cell.EI,
             "timing_s": clock,
             "between_stations": BETWEEN,
+            "spatial": {
+                "checked": len(space.blades),
+                "min_margin": float(space.margins[space.least]),
+                "error": float(space.errors[space.least]),
+                "at": space.names[space.least],
+                "feed_mm": float(space.feeds[space.least]),
+                "mode": space.mode,
+            },
             "approach_waypoints": (len(before), len(after)),
             "servo_compensation": {
                 "compensated": job.compensate_servo_load,
@@ -452,17 +506,21 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
 
 
 def _cut_sections(
-    cell: _Cell, fits: Sequence[StationFit], between: Sequence[tuple[float, FloatArray, int]], design: trimesh.Trimesh
+    cell: _Cell,
+    fits: Sequence[StationFit],
+    between: Sequence[tuple[float, FloatArray, int, GNBResult]],
+    design: trimesh.Trimesh,
+    spatial: FloatArray,
 ) -> tuple[trimesh.Trimesh, Deviation, tuple[CutSection, ...]]:
     """The predicted cut surface through the stations' and the between-stations' sections, its
     deviation from ``design``, and the sections with their largest deviation (at their vertices
-    of the cut mesh). Raises :class:`InfeasibleError` naming the stations where the cut is off the
+    of the cut mesh) and ``spatial`` margin (one per section, in feed order). Raises :class:`InfeasibleError` naming the stations where the cut is off the
     design by more than the tolerance."""
     rows: list[tuple[float, FloatArray, int | None, int]] = [
         (float(f), _blade_cut(cell, fit.shape, fit), k, k)
         for k, (fit, f) in enumerate(zip(fits, station_feeds(cell.block.size[2], cell.job.feed_step)))
     ]
-    rows += [(f, pts, None, k) for f, pts, k in between]
+    rows += [(f, pts, None, k) for f, pts, k, _ in between]
     rows.sort(key=lambda r: r[0])
     feeds = np.array([r[0] for r in rows])
     if (np.diff(feeds) <= 0.0).any():
@@ -475,7 +533,8 @@ def _cut_sections(
     dev = deviation(cut, design)
     per_section = dev.vertex_mm.reshape(len(rows), -1).max(axis=1)
     faces = tuple(
-        CutSection(feed=r[0], points=r[1], station=r[2], max_deviation=float(m)) for r, m in zip(rows, per_section)
+        CutSection(feed=r[0], points=r[1], station=r[2], max_deviation=float(m), spatial_margin=float(mu))
+        for r, m, mu in zip(rows, per_section, spatial, strict=True)
     )
     tol = cell.job.tolerance
     if dev.max_mm > tol:

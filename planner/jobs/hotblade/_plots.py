@@ -7,7 +7,9 @@
   the target at the same stations: where the cut leaves the design and by how much;
 * ``along_feed.png`` — along the feed: the cut's largest deviation from the design per section
   (stations and between) against the tolerance, the blade's largest bending strain against the
-  yield strain, and GNB's stability margin;
+  yield strain, and the stability margins: GNB's in the plane at the stations, and the blade's
+  in space (:mod:`planner.jobs.hotblade._spatial`: the lateral-torsional modes too) at every
+  section;
 * ``joints.png`` — the arms' six joints against time, their limits dashed
   (:func:`planner.jobs._output.plot_joints`), and ``feed.png`` — the slide's position, speed
   and acceleration (mm, mm/s, mm/s²) against time, with the slide's limits and the feed-speed cap.
@@ -119,9 +121,17 @@ def plot_along_feed(plan: HotBladePlan, path: Path) -> Path:
     ax_strain.set_ylim(bottom=0.0)
     ax_strain.set_ylabel("strain")
     ax_strain.legend(fontsize=8)
-    ax_margin.plot(feeds, [st.stability_margin for st in plan.stations], lw=1.2)
+    ax_margin.plot(feeds, [st.stability_margin for st in plan.stations], lw=1.2, label="in the plane (GNB)")
+    ax_margin.plot(
+        [c.feed for c in plan.sections],
+        [c.spatial_margin for c in plan.sections],
+        lw=1.2,
+        ls="--",
+        label="in space (rod3d: lateral-torsional too)",
+    )
     ax_margin.axhline(0.0, color="tab:red", ls="--", lw=1.0)
-    ax_margin.set_ylabel("stability margin\n(GNB, > 0 stable)")
+    ax_margin.set_ylabel("stability margin\n(μL²/EI, > 0 stable)")
+    ax_margin.legend(fontsize=8)
     ax_margin.set_xlabel("feed (block depth in the cutting plane) [mm]")
     for ax in (ax_dev, ax_strain, ax_margin):
         ax.grid(alpha=0.3)

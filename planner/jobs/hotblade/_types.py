@@ -18,9 +18,11 @@ from planner.config import CellConfig
 from planner.geometry import Curve
 from planner.gnb import GNBResult
 from planner.jobs.hotblade._fit import StationFit
+from planner.jobs.hotblade._spatial import SpatialCheck
 from planner.jobs.hotblade._surface import Deviation
 from planner.motion.trajectory import JointTrajectory
 from planner.pose import Pose
+from planner.rod3d import Rod3DResult
 from planner.types import FloatArray
 
 
@@ -34,7 +36,9 @@ class HotBladeStation:
     ``target``: the design section offset by half the kerf toward the waste (world frame);
     ``fit``: the station fit. ``q``: where the joints are (rad, 7); ``command``: the servo
     goals that hold them there against the blade's load (rad, 7). ``max_deviation`` (mm): the
-    largest distance from this station's cut section to the design.
+    largest distance from this station's cut section to the design. ``spatial``: the blade in
+    space under its weight, with its lateral-torsional margin
+    (:mod:`planner.jobs.hotblade._spatial`).
     """
 
     index: int
@@ -48,6 +52,7 @@ class HotBladeStation:
     q: FloatArray
     command: FloatArray
     max_deviation: float
+    spatial: Rod3DResult
 
     @property
     def max_strain(self) -> float:
@@ -59,6 +64,11 @@ class HotBladeStation:
         """GNB's dimensionless stability margin (> 0: stable)."""
         return float(self.shape.stability_margin)
 
+    @property
+    def spatial_margin(self) -> float:
+        """The spatial (lateral-torsional and in-plane) stability margin μL²/EI (> 0: stable)."""
+        return float(self.spatial.stability_margin)
+
 
 @dataclass(frozen=True, eq=False)
 class CutSection:
@@ -66,12 +76,14 @@ class CutSection:
     polyline ``points`` ((n, 2), block frame, mm: the blade inside the block offset by half the
     kerf toward the part); ``station``: the index of the station it is, or None for a section
     between stations (where the joints follow the planned path between their waypoints);
-    ``max_deviation`` (mm): its largest distance to the design."""
+    ``max_deviation`` (mm): its largest distance to the design; ``spatial_margin``: the
+    spatial stability margin of the blade cutting it (μL²/EI, > 0: stable)."""
 
     feed: float
     points: FloatArray
     station: int | None
     max_deviation: float
+    spatial_margin: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +94,8 @@ class HotBladePlan:
     (stations and the sections between them, increasing feed); ``cut``: the predicted cut
     surface lofted through ``sections`` (block frame), ``design``: the design mesh,
     ``deviation``: the cut's distance from the design. ``trajectory``: the servo commands of
-    all seven joints (see :mod:`planner.jobs.hotblade._plan`). ``info``: timings, servo
+    all seven joints (see :mod:`planner.jobs.hotblade._plan`). ``spatial``: every held blade
+    in space (:class:`~planner.jobs.hotblade._spatial.SpatialCheck`). ``info``: timings, servo
     compensation, feed and motion figures.
     """
 
@@ -93,6 +106,7 @@ class HotBladePlan:
     design: trimesh.Trimesh
     deviation: Deviation
     trajectory: JointTrajectory
+    spatial: SpatialCheck
     info: Mapping[str, Any] = field(default_factory=dict)
 
 
