@@ -82,12 +82,19 @@ def cuttable_rows(feeds: np.ndarray, points: int = 1001, overhang: float = 2.0) 
         a, b = cuttable_poses(float(f))
         w = gnb.solve(a, b, LENGTH, EI=EI, guess=guess)
         guess = w
-        s = np.linspace(0.0, LENGTH, 40001)
-        x, y, _, _ = w.at(s)
-        keep = np.flatnonzero(_inside(x, y, overhang))
-        x, y, h, _ = w.at(np.linspace(s[keep[0]], s[keep[-1]], points))
-        rows.append(np.column_stack([x + KERF / 2.0 * np.sin(h), y - KERF / 2.0 * np.cos(h)]))
+        rows.append(part_face(w, points, overhang))
     return np.array(rows)
+
+
+def part_face(w: gnb.GNBResult, points: int = 1001, overhang: float = 2.0) -> np.ndarray:
+    """(points, 2): the part's face cut by the blade ``w`` (world = block frame, the shipped
+    footprint): the blade from ``overhang`` mm before the footprint to as far after it, offset by
+    half the kerf to its right (the part side of the shipped cell), equally spaced in arc length."""
+    s = np.linspace(0.0, w.length, 40001)
+    x, y, _, _ = w.at(s)
+    keep = np.flatnonzero(_inside(x, y, overhang))
+    x, y, h, _ = w.at(np.linspace(s[keep[0]], s[keep[-1]], points))
+    return np.column_stack([x + KERF / 2.0 * np.sin(h), y - KERF / 2.0 * np.cos(h)])
 
 
 def grid_mesh(feeds: np.ndarray, rows: np.ndarray) -> trimesh.Trimesh:

@@ -26,7 +26,12 @@ the blades of a plan are checked instead in feed order as one continuation
 (:func:`in_space`): each from the previous blade in space (its nodes and Newton factor, and its
 margin as the start of the stability search), about 0.8 ms each, the same equilibrium to the
 same tolerance and the same margin. A warm solve that fails or lands off the blade's planar
-shape by more than :data:`BRANCH_TOL`·L is redone from the GNB blade.
+shape by more than :data:`BRANCH_TOL`·L is redone from the GNB blade. If that fails too, the
+weight has pushed the blade off its planar equilibrium: that equilibrium, lifted without the
+weight (exact, at once), is checked, and if it is not verified stable in space it is the
+blade refused as buckling sideways (the weight is the imperfection that starts the buckle; a
+blade unstable in space has no nearby equilibrium to settle in); if it is, the blade is
+refused because its weight moves it off its planar shape.
 
 Units: mm, N, N·mm² (stiffnesses), N/mm (the load); margins are rod3d's μL²/EI_z.
 """
@@ -102,25 +107,34 @@ def _off_branch(blade: Rod3DResult, planar: GNBResult) -> float:
 
 
 def _lifted(spec: HotBladeSpec, w: GNBResult, near: Rod3DResult | None, name: str) -> Rod3DResult:
-    """The blade ``w`` in space, warm from ``near`` (the blade before it in space) or lifted."""
+    """The blade ``w`` in space under its weight, warm from ``near`` (the blade before it in
+    space) or lifted from ``w``. When no equilibrium under the weight is found near the planar
+    shape, the blade without its weight (the planar equilibrium itself, lifted exactly) is
+    returned if it is not verified stable in space: the weight, out of the plane, has only
+    shown that it is not; otherwise the blade is refused."""
     start, end = Pose3.from_planar(w.start), Pose3.from_planar(w.end)
-    options = dict(**stiffnesses(spec), gravity=weight(spec))
+    options = stiffnesses(spec)
     limit = BRANCH_TOL * spec.length
     if near is not None:
         try:
-            out = rod3d.solve(start, end, spec.length, guess=near, **options)
+            out = rod3d.solve(start, end, spec.length, guess=near, gravity=weight(spec), **options)
             if _off_branch(out, w) <= limit:
                 return out
         except ConvergenceError:
             pass
+    why = ""
     try:
-        out = rod3d.solve(start, end, spec.length, guess=w, **options)
+        out = rod3d.solve(start, end, spec.length, guess=w, gravity=weight(spec), **options)
+        off = _off_branch(out, w)
+        if off <= limit:
+            return out
+        why = f"settles {off:.3g} mm (in the cutting plane) from its planar shape"
     except ConvergenceError as exc:
-        raise InfeasibleError(f"{name}: no equilibrium of the blade in space near its planar shape: {exc}") from exc
-    off = _off_branch(out, w)
-    if off > limit:
-        raise InfeasibleError(f"{name}: the blade in space settles {off:.3g} mm from its planar shape")
-    return out
+        why = f"has no equilibrium near its planar shape ({exc})"
+    planar = rod3d.solve(start, end, spec.length, guess=w, **options)
+    if not planar.stable:
+        return planar
+    raise InfeasibleError(f"{name}: under its weight the blade in space {why}")
 
 
 def in_space(
