@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import hotblade_cells as hc
 import numpy as np
@@ -19,9 +20,11 @@ from test_rod3d_closed_forms import _arc_critical
 
 from planner import gnb, rod3d
 from planner.config import HotBladeSpec, load_config, load_config_text
+from planner.errors import InfeasibleError
 from planner.geometry import Pose
 from planner.jobs.hotblade import plan_hotblade
 from planner.jobs.hotblade import summary as hotblade_summary
+from planner.jobs.hotblade._plan import _in_space
 from planner.jobs.hotblade._spatial import in_space, stiffnesses, weight
 from planner.rod3d import Pose3
 
@@ -142,3 +145,24 @@ def test_the_shear_modulus_is_given_or_from_poissons_ratio_default_spring_steel(
     for replacement, G in (("", E / 2.58), ("shear_modulus = 80000.0", 80000.0), ("poissons_ratio = 0.3", E / 2.6)):
         blade = load_config_text(text.replace(line, replacement), "cell.toml").hotblade
         assert blade.shear_modulus == pytest.approx(G, rel=1e-12)
+
+
+def test_blades_stable_in_the_plane_and_not_in_space_are_refused_naming_the_stations():
+    """The plan's check on a feed of arcs of the strip turning through the closed-form
+    threshold: the stations whose blade (or the blade between them) buckles sideways are named."""
+    spec = _strip(1.5, 1.0)
+    alpha = _arc_critical(2.25, spec.torsional_stiffness / spec.bending_stiffness)
+    stations = [_arc(spec, alpha * (0.91 + 0.04 * k)) for k in range(6)]
+    between = [(k + 0.5, np.zeros((2, 2)), k, _arc(spec, alpha * (0.93 + 0.04 * k))) for k in range(5)]
+    assert all(w.stable for w in stations) and all(b[3].stable for b in between)
+    cell = SimpleNamespace(blade=spec, job=SimpleNamespace(feed_step=1.0))
+    names = [f"station {k} (feed {k} mm)" for k in range(6)]
+    feeds = np.arange(6.0)
+    with pytest.raises(InfeasibleError) as info:
+        _in_space(cell, (np.zeros(0), []), (feeds, stations), between, (np.zeros(0), []), names)
+    message = str(info.value)
+    assert "buckles sideways" in message and "stations 2–5 (of 0–5, every 1 mm of feed)" in message
+    assert "unstable in space at station 5" in message and "\n" not in message
+    # the same feed stopping short of the threshold passes
+    check = _in_space(cell, (np.zeros(0), []), (feeds[:3], stations[:3]), between[:2], (np.zeros(0), []), names)
+    assert check.margins.min() > 0.0 and len(check.blades) == 5
