@@ -171,7 +171,11 @@ def test_stations_of_design_points_are_lofted_and_cut(tmp_path):
         (("approach = 2.0", "approach = 50.0"), "feed.min", "must cover the cut"),
         (("tolerance = 0.5", "tolerance = 0.0"), "job.tolerance", "positive"),
         (("feed_step = 1.0", "feed_step = 1.0\ncolour = 1"), "job.colour", "not a known key"),
-        (("poissons_ratio = 0.29", "poissons_ratio = 0.29\nshear_modulus = 77000.0"), "hotblade.poissons_ratio", "not both"),
+        (
+            ("poissons_ratio = 0.29", "poissons_ratio = 0.29\nshear_modulus = 77000.0"),
+            "hotblade.poissons_ratio",
+            "not both",
+        ),
         (("poissons_ratio = 0.29", "poissons_ratio = 0.5"), "hotblade.poissons_ratio", "(-1, 0.5)"),
         (("poissons_ratio = 0.29", "shear_modulus = 60000.0"), "hotblade.shear_modulus", "a third of youngs_modulus"),
         (("poissons_ratio = 0.29", "shear_modulus = -1.0"), "hotblade.shear_modulus", "positive"),

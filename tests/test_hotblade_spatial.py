@@ -48,7 +48,11 @@ def test_the_strip_stiffnesses_are_the_thin_rectangles():
         exact = spec.shear_modulus * w * spec.thickness**3 / 3.0 * _series_torsion(w, spec.thickness)
         assert spec.torsional_stiffness == pytest.approx(exact, rel=1e-4)
     assert b.weight_per_length == pytest.approx(7850.0 * 13e-3 * 0.5e-3 * 9.81 * 1e-3, rel=1e-12)  # N/mm
-    assert stiffnesses(b) == {"EI_y": b.stiff_bending_stiffness, "EI_z": b.bending_stiffness, "GJ": b.torsional_stiffness}
+    assert stiffnesses(b) == {
+        "EI_y": b.stiff_bending_stiffness,
+        "EI_z": b.bending_stiffness,
+        "GJ": b.torsional_stiffness,
+    }
     assert weight(b).tolist() == [0.0, 0.0, -b.weight_per_length]
 
 
@@ -109,7 +113,10 @@ def test_the_shipped_cell_is_stable_in_space_and_the_summary_says_so(shipped):
     # the spatial check contains the planar one: never above GNB's margin beyond their errors
     assert np.all(space.margins <= space.planar + space.errors + 1e-6)
     h = hotblade_summary(plan)["hotblade"]
-    assert h["min_spatial_stability_margin"] == pytest.approx(space.margins.min()) and h["min_spatial_stability_margin"] > 0
+    assert (
+        h["min_spatial_stability_margin"] == pytest.approx(space.margins.min())
+        and h["min_spatial_stability_margin"] > 0
+    )
     assert h["least_margin_mode"] in ("in-plane", "lateral-torsional") and h["blades_checked_in_space"] == 441
     assert h["spatial_least_at"] == space.names[space.least] and h["spatial_stability_error"] >= 0.0
     assert h["torsional_stiffness_Nmm2"] == pytest.approx(SHIPPED.hotblade.torsional_stiffness)

@@ -514,8 +514,9 @@ def _cut_sections(
 ) -> tuple[trimesh.Trimesh, Deviation, tuple[CutSection, ...]]:
     """The predicted cut surface through the stations' and the between-stations' sections, its
     deviation from ``design``, and the sections with their largest deviation (at their vertices
-    of the cut mesh) and ``spatial`` margin (one per section, in feed order). Raises :class:`InfeasibleError` naming the stations where the cut is off the
-    design by more than the tolerance."""
+    of the cut mesh) and ``spatial`` margin (one per section, in feed order). Raises
+    :class:`InfeasibleError` naming the stations where the cut is off the design by more than
+    the tolerance."""
     rows: list[tuple[float, FloatArray, int | None, int]] = [
         (float(f), _blade_cut(cell, fit.shape, fit), k, k)
         for k, (fit, f) in enumerate(zip(fits, station_feeds(cell.block.size[2], cell.job.feed_step)))

@@ -106,39 +106,54 @@ def _off_branch(blade: Rod3DResult, planar: GNBResult) -> float:
     return float(np.max(np.hypot(blade.x - x, blade.y - y)))
 
 
+def _solve(spec: HotBladeSpec, w: GNBResult, guess: Rod3DResult | GNBResult, loaded: bool) -> Rod3DResult:
+    """The blade between ``w``'s end poses in space (under its weight if ``loaded``), from ``guess``."""
+    return rod3d.solve(
+        Pose3.from_planar(w.start),
+        Pose3.from_planar(w.end),
+        spec.length,
+        EI_y=spec.stiff_bending_stiffness,
+        EI_z=spec.bending_stiffness,
+        GJ=spec.torsional_stiffness,
+        gravity=weight(spec) if loaded else None,
+        guess=guess,
+    )
+
+
 def _lifted(spec: HotBladeSpec, w: GNBResult, near: Rod3DResult | None, name: str) -> Rod3DResult:
     """The blade ``w`` in space under its weight, warm from ``near`` (the blade before it in
     space) or lifted from ``w``. When no equilibrium under the weight is found near the planar
     shape, the blade without its weight (the planar equilibrium itself, lifted exactly) is
     returned if it is not verified stable in space: the weight, out of the plane, has only
     shown that it is not; otherwise the blade is refused."""
-    start, end = Pose3.from_planar(w.start), Pose3.from_planar(w.end)
-    options = stiffnesses(spec)
     limit = BRANCH_TOL * spec.length
     if near is not None:
         try:
-            out = rod3d.solve(start, end, spec.length, guess=near, gravity=weight(spec), **options)
+            out = _solve(spec, w, near, True)
             if _off_branch(out, w) <= limit:
                 return out
         except ConvergenceError:
             pass
-    why = ""
     try:
-        out = rod3d.solve(start, end, spec.length, guess=w, gravity=weight(spec), **options)
+        out = _solve(spec, w, w, True)
         off = _off_branch(out, w)
         if off <= limit:
             return out
         why = f"settles {off:.3g} mm (in the cutting plane) from its planar shape"
     except ConvergenceError as exc:
         why = f"has no equilibrium near its planar shape ({exc})"
-    planar = rod3d.solve(start, end, spec.length, guess=w, **options)
+    planar = _solve(spec, w, w, False)
     if not planar.stable:
         return planar
     raise InfeasibleError(f"{name}: under its weight the blade in space {why}")
 
 
 def in_space(
-    spec: HotBladeSpec, shapes: Sequence[GNBResult], names: Sequence[str], feeds: Sequence[float], stations: Sequence[int]
+    spec: HotBladeSpec,
+    shapes: Sequence[GNBResult],
+    names: Sequence[str],
+    feeds: Sequence[float],
+    stations: Sequence[int],
 ) -> SpatialCheck:
     """Every blade of ``shapes`` (GNB, in feed order) in space, as one continuation (see the
     module); ``names``, ``feeds`` (mm) and ``stations`` (index or −1) as in :class:`SpatialCheck`."""
