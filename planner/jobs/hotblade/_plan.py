@@ -20,12 +20,16 @@ and, at stations every ``feed_step`` mm through the block:
    between two stations is GNB between the grippers' poses there (forward kinematics), warm
    from the station before: :data:`BETWEEN` sections between every two stations are cut and
    checked like the stations themselves.
-5. **The cut surface and design feedback.** The part's face at every checked section is the
+5. **In space.** Every held blade (approach, stations, between them, exit) is lifted into
+   space under its weight and must be verified stable there too: a blade that would buckle
+   sideways with a twist is refused, naming the stations
+   (:mod:`planner.jobs.hotblade._spatial`).
+6. **The cut surface and design feedback.** The part's face at every checked section is the
    blade inside the block offset by half the kerf toward the part; lofted, it is the predicted
    cut surface (:func:`~planner.jobs.hotblade._surface.cut_surface`), measured against the
    design mesh (:func:`~planner.jobs.hotblade._surface.deviation`). A cut off the design by more
    than ``tolerance`` is refused, naming the stations.
-6. **Motion.** The seven joints time-parametrised as one path (every joint's limits, the feed
+7. **Motion.** The seven joints time-parametrised as one path (every joint's limits, the feed
    at most ``feed_speed``, the grippers at most ``max_gripper_speed``), with the servo-load
    compensation of the wire job (:mod:`planner.jobs._compensation`: the blade's end loads on the
    arms; the feed carries none, the foam melting ahead of the blade).
@@ -375,8 +379,9 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
     ``progress(stage, fraction)`` is called now and then. Raises
     :class:`~planner.errors.ConfigError` (not a hot-blade cell), :class:`~planner.errors.InputError`
     (a design that cannot be read or sliced) and :class:`~planner.errors.InfeasibleError` (a station
-    the blade cannot fit or the arms cannot hold, a snap-through, a cut off the design by more than
-    the tolerance, the joints' limits); nothing is written in those cases.
+    the blade cannot fit or the arms cannot hold, a snap-through, a blade that would buckle sideways
+    in space, a cut off the design by more than the tolerance, the joints' limits); nothing is
+    written in those cases.
     """
     cell = _Cell.from_config(config)
     job, blade = cell.job, cell.blade
@@ -487,14 +492,6 @@ def plan_hotblade(config: CellConfig, progress: Progress | None = None) -> HotBl
             "EI": cell.EI,
             "timing_s": clock,
             "between_stations": BETWEEN,
-            "spatial": {
-                "checked": len(space.blades),
-                "min_margin": float(space.margins[space.least]),
-                "error": float(space.errors[space.least]),
-                "at": space.names[space.least],
-                "feed_mm": float(space.feeds[space.least]),
-                "mode": space.mode,
-            },
             "approach_waypoints": (len(before), len(after)),
             "servo_compensation": {
                 "compensated": job.compensate_servo_load,
