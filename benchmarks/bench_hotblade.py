@@ -15,10 +15,11 @@ target points. Prints the median per-station times, their ratio and the deviatio
 Target: the peer takes at least 20 x wireplan's time per station, at the same deviation.
 
 Then the whole plan of the shipped example (configs/hotblade_cell.toml: 201 stations 1 mm apart,
-the cut between them, the deviation of the predicted cut surface from the design, the joint path
-and its time parametrisation), :func:`planner.jobs.hotblade._plan.plan_hotblade`: wall time, median
-of PLAN_RUNS runs after a warm-up (which loads the compiled kernels), with the median of each
-stage (the plan's ``info["timing_s"]``). Target: at most 3 s.
+the cut between them, every held blade in space (the lateral-torsional check), the deviation of the
+predicted cut surface from the design, the joint path and its time parametrisation),
+:func:`planner.jobs.hotblade._plan.plan_hotblade`: wall time, median of PLAN_RUNS runs after a
+warm-up (which loads the compiled kernels), with the median of each stage (the plan's
+``info["timing_s"]``). Target: at most 3 s.
 """
 
 from __future__ import annotations
