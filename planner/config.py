@@ -904,28 +904,15 @@ def _hotblade(t: _Table) -> HotBladeSpec:
         yield_strain=t.number("yield_strain", positive=True, high=0.2),
         density=t.number("density", 7850.0, positive=True),
         kerf=t.number("kerf", low=0.0),
-        shear_modulus=_shear_modulus(t, youngs),
+        shear_modulus=_blade_shear_modulus(t, youngs),
     )
 
 
-def _shear_modulus(t: _Table, youngs: float) -> float:
-    """G (MPa) from ``shear_modulus`` or ``poissons_ratio`` (at most one; neither: ν =
-    DEFAULT_POISSONS_RATIO), an isotropic solid's: −1 < ν < 0.5, i.e. G > E/3."""
-    if t.has("shear_modulus") and t.has("poissons_ratio"):
-        raise t.error("poissons_ratio", "give shear_modulus or poissons_ratio, not both (G = E/(2(1 + ν)))")
-    if t.has("shear_modulus"):
-        g = t.number("shear_modulus", positive=True)
-        if not g > youngs / 3.0:
-            raise t.error(
-                "shear_modulus",
-                f"must exceed a third of youngs_modulus ({youngs / 3.0:.6g} MPa: Poisson's ratio below 0.5 for an "
-                f"isotropic solid), got {g:g} MPa",
-            )
-        return g
-    nu = t.number("poissons_ratio", DEFAULT_POISSONS_RATIO)
-    if not -1.0 < nu < 0.5:
-        raise t.error("poissons_ratio", f"must be in (-1, 0.5) for an isotropic solid, got {nu:g}")
-    return youngs / (2.0 * (1.0 + nu))
+def _blade_shear_modulus(t: _Table, youngs: float) -> float:
+    """The blade's G (MPa): :func:`_shear_modulus`'s, or spring steel's Poisson's ratio
+    DEFAULT_POISSONS_RATIO when the table gives neither key."""
+    g = _shear_modulus(t, youngs)
+    return youngs / (2.0 * (1.0 + DEFAULT_POISSONS_RATIO)) if g is None else g
 
 
 def _block(t: _Table) -> BlockSpec:

@@ -176,8 +176,8 @@ def test_stations_of_design_points_are_lofted_and_cut(tmp_path):
             "hotblade.poissons_ratio",
             "not both",
         ),
-        (("poissons_ratio = 0.29", "poissons_ratio = 0.5"), "hotblade.poissons_ratio", "(-1, 0.5)"),
-        (("poissons_ratio = 0.29", "shear_modulus = 60000.0"), "hotblade.shear_modulus", "a third of youngs_modulus"),
+        (("poissons_ratio = 0.29", "poissons_ratio = 0.5"), "hotblade.poissons_ratio", "below 0.5"),
+        (("poissons_ratio = 0.29", "shear_modulus = 60000.0"), "hotblade.shear_modulus", "G > E/3"),
         (("poissons_ratio = 0.29", "shear_modulus = -1.0"), "hotblade.shear_modulus", "positive"),
     ],
 )
