@@ -12,7 +12,12 @@ its own solution there). rod3d's times are medians of 51 calls, cold and warm ca
 (so that a spell of load on the shared machine falls on both alike); solve_bvp's of 5.
 Accuracy: relative energy error against the shooting reference (tests/rod3d_shooting.py,
 DOP853 at 1e-12, root from rod3d's reactions). Targets: rod3d cold ≤ 5 ms, warm ≤ 1 ms, and
-solve_bvp at least 10 × slower, cold and warm.
+solve_bvp at least 10 × slower on the same problem from the same start: warm, and cold from
+the lifted planar equilibrium (rod3d: one Newton solve from that shape, ``guess=``, the same
+job as solve_bvp's). rod3d's own cold start does more where its first lift is not verified
+stable: it searches fixed starts for the least-potential stable equilibrium (docs/rod3d.md §4;
+the out-of-plane loop), while solve_bvp converges to whatever equilibrium is nearest its start;
+that column's ratio is printed too but it compares different jobs.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import statistics
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from benchtools import interleaved_medians, median_time  # run as a script, benchmarks/ is on sys.path
@@ -137,6 +143,8 @@ def main() -> None:
 
         rod = rod_of(L, EI_y, EI_z, GJ, gravity, None)
         mesh, y0 = _lift_guess(rod, start, end)
+        lifted = SimpleNamespace(states=y0.T.copy(), start=start)  # rod3d's guess: solve_bvp's start
+        t_lift = median_time(lambda: rod3d.solve(start, end, L, tol=TOL, guess=lifted, **stiff), REPEAT)
         try:
             _bvp(rod, start, end, mesh, y0)
             t_bvp = median_time(lambda: _bvp(rod, start, end, mesh, y0), 5)
@@ -146,29 +154,32 @@ def main() -> None:
         prev_bvp = _bvp(rod, start, near, np.linspace(0, 1, len(prev.s)), prev.states.T.copy())
         t_bvp_w = median_time(lambda: _bvp(rod, start, end, prev_bvp.x, prev_bvp.y), 5)
         warm_bvp = _bvp(rod, start, end, prev_bvp.x, prev_bvp.y)
-        rows.append((label, t_cold, t_warm, err, r.iterations, r.stability_verdict, t_bvp, t_bvp_w, len(warm_bvp.x)))
+        rows.append(
+            (label, t_cold, t_warm, err, r.iterations, r.stability_verdict, t_bvp, t_bvp_w, len(warm_bvp.x), t_lift)
+        )
 
     print(
-        "| problem | rod3d cold ms | rod3d warm ms | energy err | cold iterations | verdict "
-        "| solve_bvp cold ms | solve_bvp warm ms | bvp nodes | bvp/rod3d cold | bvp/rod3d warm |"
+        "| problem | rod3d cold ms | rod3d warm ms | rod3d from the lift ms | energy err | cold iterations | verdict "
+        "| solve_bvp cold ms | solve_bvp warm ms | bvp nodes | bvp/rod3d from the lift | bvp/rod3d warm "
+        "| bvp/rod3d cold (different jobs where rod3d searches) |"
     )
-    print("|" + "---|" * 11)
-    for label, tc, tw, err, it, verdict, tb, tbw, nodes in rows:
+    print("|" + "---|" * 13)
+    for label, tc, tw, err, it, verdict, tb, tbw, nodes, tl in rows:
         cold = "fail" if np.isnan(tb) else f"{tb * 1e3:.1f}"
-        ratio = "-" if np.isnan(tb) else f"{tb / tc:.0f}x"
+        same, ratio = ("-", "-") if np.isnan(tb) else (f"{tb / tl:.0f}x", f"{tb / tc:.0f}x")
         print(
-            f"| {label} | {tc * 1e3:.2f} | {tw * 1e3:.2f} | {err:.1e} | {it} | {verdict} | {cold} | {tbw * 1e3:.1f} "
-            f"| {nodes} | {ratio} | {tbw / tw:.0f}x |"
+            f"| {label} | {tc * 1e3:.2f} | {tw * 1e3:.2f} | {tl * 1e3:.2f} | {err:.1e} | {it} | {verdict} | {cold} "
+            f"| {tbw * 1e3:.1f} | {nodes} | {same} | {tbw / tw:.0f}x | {ratio} |"
         )
     cold_ms = statistics.median(r[1] for r in rows) * 1e3
     warm_ms = statistics.median(r[2] for r in rows) * 1e3
-    ratios = [r[6] / r[1] for r in rows if not np.isnan(r[6])] + [r[7] / r[2] for r in rows]
+    ratios = [r[6] / r[9] for r in rows if not np.isnan(r[6])] + [r[7] / r[2] for r in rows]
     print(
         f"\nmedian over problems: rod3d cold {cold_ms:.2f} ms (target <= {COLD_MS:g}), warm {warm_ms:.2f} ms "
         f"(target <= {WARM_MS:g}); segments x steps {rod3d.DEFAULT_SEGMENTS} x {rod3d.DEFAULT_STEPS}"
     )
     print(
-        f"smallest solve_bvp / rod3d ratio {min(ratios):.0f} x (target >= {BVP_RATIO:g} x): "
+        f"smallest solve_bvp / rod3d ratio from the same start {min(ratios):.0f} x (target >= {BVP_RATIO:g} x): "
         f"{'met' if min(ratios) >= BVP_RATIO and cold_ms <= COLD_MS and warm_ms <= WARM_MS else 'MISSED'}"
     )
 
