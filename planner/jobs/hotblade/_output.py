@@ -226,7 +226,8 @@ def format_lines(s: dict[str, Any]) -> list[str]:
         f"  max bending strain {h['max_strain']:.5f} = {100.0 * h['strain_ratio']:.0f} % of the yield strain "
         f"{h['yield_strain']:g}; every station stable (smallest margin {h['min_stability_margin']:.3g})",
         f"  in space (lateral-torsional too): every blade stable, smallest margin "
-        f"{h['min_spatial_stability_margin']:.3g} ± {h['spatial_stability_error']:.2g} at {h['spatial_least_at']} "
+        f"{h['min_spatial_stability_margin']:.3g} ± {h['spatial_stability_error']:.2g} "
+        f"{'' if h['spatial_least_at'].startswith('between ') else 'at '}{h['spatial_least_at']} "
         f"({h['least_margin_mode']} mode)",
         f"  feed up to {h['peak_feed_speed_mm_s']:.2f} mm/s (cap {h['feed_speed_cap_mm_s']:g} mm/s)",
     ]
