@@ -43,6 +43,17 @@ CBS_MODULES = (
 )
 #: The modules whose kernels a chart integration (:func:`planner.rod.integrate`) runs.
 ROD_MODULES = ("planner.rod._costate_chart",)
+#: The modules whose kernels a 3D rod solve (:func:`planner.rod3d.solve`) runs, its planar
+#: cold start's GNB kernels included (``planner.rod3d._contact``'s runs on first use of the
+#: contact distance only).
+ROD3D_MODULES = (
+    *GNB_MODULES,
+    "planner.rod3d._rotation",
+    "planner.rod3d._flow",
+    "planner.rod3d._newton",
+    "planner.rod3d._sampling",
+    "planner.rod3d._stability",
+)
 #: The modules whose kernels the hot-blade job runs beside GNB's and the chart's: the blade fit's
 #: curves and foot points, the deviation of the cut from the design.
 HOTBLADE_MODULES = ("planner.jobs.hotblade._hermite", "planner.jobs.hotblade._closest")
