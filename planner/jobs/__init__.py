@@ -30,12 +30,13 @@ def plan(config: CellConfig, progress: bool | Progress | None = False) -> Any:
     return job_for(config).plan(config, as_callback(progress))
 
 
-def write_plan(config: CellConfig, job_plan: Any, out_dir: str | Path | Staging) -> list[Path]:
+def write_plan(config: CellConfig, job_plan: Any, out_dir: str | Path | Staging, *, figures: bool = True) -> list[Path]:
     """Write trajectory, shapes or contour, and plots into the folder ``out_dir``, whole or not
     at all (:func:`planner.outputs.staged`: a path is staged and replaces an older report
     folder; an open :class:`~planner.outputs.Staging` gets the files among its own); returns
-    the files' final paths."""
-    return list(job_for(config).write(job_plan, out_dir))
+    the files' final paths. ``figures=False`` leaves the figures (``*.png``) out: the tables,
+    trajectory and ``summary.json`` are the same."""
+    return list(job_for(config).write(job_plan, out_dir, figures))
 
 
 def summary(config: CellConfig, job_plan: Any, files: Sequence[Path] = ()) -> dict[str, Any]:

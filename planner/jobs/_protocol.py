@@ -44,8 +44,8 @@ class Job(Protocol):
     def plan(self, config: CellConfig, progress: Progress) -> Any:
         """The plan (a :class:`JobPlan`); raises ``InfeasibleError`` before anything is written."""
 
-    def write(self, plan: Any, out_dir: str | Path | Staging) -> list[Path]:
-        """Write the plan's files and figures into ``out_dir``, whole or not at all."""
+    def write(self, plan: Any, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
+        """Write the plan's files and (``figures``) its figures into ``out_dir``, whole or not at all."""
 
     def summary(self, plan: Any, files: Sequence[Path]) -> dict[str, Any]:
         """JSON-ready numbers of the plan (``job``, ``cell``, ``duration_s``, ``joints``, ...)."""

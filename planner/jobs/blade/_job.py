@@ -27,8 +27,8 @@ class BladeJobType:
     def plan(self, config: CellConfig, progress: Progress) -> BladePlan:
         return plan_blade(config, progress=progress)
 
-    def write(self, plan: BladePlan, out_dir: str | Path | Staging) -> list[Path]:
-        return _output.write_plan(plan, out_dir)
+    def write(self, plan: BladePlan, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
+        return _output.write_plan(plan, out_dir, figures)
 
     def summary(self, plan: BladePlan, files: Sequence[Path]) -> dict[str, Any]:
         return _output.summary(plan, files)

@@ -37,11 +37,12 @@ def summary(plan: BladePlan, files: Sequence[Path] = ()) -> dict[str, Any]:
     }
 
 
-def write_plan(plan: BladePlan, out_dir: str | Path | Staging) -> list[Path]:
+def write_plan(plan: BladePlan, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
     """Write the plan into the folder ``out_dir``, whole or not at all
     (:func:`planner.outputs.staged`); returns the final paths of the files written, which
     ``summary.json`` lists too: ``trajectory.csv``/``.json``, ``contour.csv``, ``poses.csv``,
-    ``path.png``, ``curvature.png``, ``joints.png`` and ``summary.json``."""
+    ``path.png``, ``curvature.png``, ``joints.png`` (not with ``figures=False``) and
+    ``summary.json``."""
     with staged(out_dir) as staging:
         out = staging.path
         files = [plan.trajectory.to_csv(out / "trajectory.csv"), plan.trajectory.to_json(out / "trajectory.json")]
@@ -62,7 +63,8 @@ def write_plan(plan: BladePlan, out_dir: str | Path | Staging) -> list[Path]:
                 np.column_stack([plan.segment, p.s, p.x, p.y, p.heading, plan.waypoints]),
             )
         )
-        files += plot_plan(plan, out)
+        if figures:
+            files += plot_plan(plan, out)
         summary_path = out / "summary.json"
         final = [staging.final(f) for f in [*files, summary_path]]
         summary_path.write_text(json.dumps({**summary(plan, final), "report": plan.report}, indent=2), encoding="utf-8")

@@ -187,10 +187,10 @@ def sections_table(plan: HotBladePlan) -> FloatArray:
     )
 
 
-def write_plan(plan: HotBladePlan, out_dir: str | Path | Staging) -> list[Path]:
+def write_plan(plan: HotBladePlan, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
     """Write the plan's files into the folder ``out_dir``, whole or not at all
     (:func:`planner.outputs.staged`); returns their final paths, which ``summary.json`` lists
-    too (see the module docstring)."""
+    too (see the module docstring); ``figures=False`` leaves the figures out."""
     with staged(out_dir) as staging:
         out = staging.path
         files = [
@@ -207,7 +207,8 @@ def write_plan(plan: HotBladePlan, out_dir: str | Path | Staging) -> list[Path]:
                 out / "cut_sections.csv", ["section", "feed_mm", "station", "x_mm", "y_mm"], sections_table(plan)
             ),
         ]
-        files += plot_plan(plan, out)
+        if figures:
+            files += plot_plan(plan, out)
         path = out / "summary.json"
         final = [staging.final(f) for f in [*files, path]]
         path.write_text(json.dumps({**summary(plan, final), "report": dict(plan.info)}, indent=2), encoding="utf-8")

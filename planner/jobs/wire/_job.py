@@ -27,8 +27,8 @@ class WireJobType:
     def plan(self, config: CellConfig, progress: Progress) -> WirePlan:
         return plan_wire(config, progress=progress)
 
-    def write(self, plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
-        return _output.write_plan(plan, out_dir)
+    def write(self, plan: WirePlan, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
+        return _output.write_plan(plan, out_dir, figures)
 
     def summary(self, plan: WirePlan, files: Sequence[Path]) -> dict[str, Any]:
         return _output.summary(plan, files)

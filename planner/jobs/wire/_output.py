@@ -133,11 +133,12 @@ def grippers_table(plan: WirePlan) -> tuple[list[str], FloatArray]:
     return header, rows
 
 
-def write_plan(plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
+def write_plan(plan: WirePlan, out_dir: str | Path | Staging, figures: bool = True) -> list[Path]:
     """Write the plan's files into the folder ``out_dir``, whole or not at all
     (:func:`planner.outputs.staged`: a path is staged and replaces an older report; an open
     :class:`~planner.outputs.Staging` gets the files among its own); returns their final
-    paths, which ``summary.json`` lists too (see the module docstring)."""
+    paths, which ``summary.json`` lists too (see the module docstring); ``figures=False``
+    leaves the figures out."""
 
     with staged(out_dir) as staging:
         out = staging.path
@@ -150,7 +151,8 @@ def write_plan(plan: WirePlan, out_dir: str | Path | Staging) -> list[Path]:
             )
         )
         files.append(write_csv(out / "grippers.csv", *grippers_table(plan)))
-        files += plot_plan(plan, out)
+        if figures:
+            files += plot_plan(plan, out)
         path = out / "summary.json"
         final = [staging.final(f) for f in [*files, path]]
         report = {"attempts": list(plan.attempts), **{k: v for k, v in plan.info.items()}}
