@@ -539,6 +539,7 @@ def _cmd_batch(args: argparse.Namespace) -> None:
             args.out,
             executor=client,
             workers=args.workers,
+            figures=not args.no_figures,
             progress=not args.json,
         )
     finally:
@@ -782,6 +783,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler",
         metavar="ADDRESS",
         help="plan on the Dask cluster of this scheduler, e.g. tcp://host:8786 (pip install 'wireplan[cluster]')",
+    )
+    p.add_argument(
+        "--no-figures",
+        action="store_true",
+        help="write the pieces' tables, trajectories and summaries, not their figures (*.png): faster",
     )
     p.add_argument("--json", action="store_true", help="print batch.json on stdout")
 

@@ -15,7 +15,7 @@ import os
 import signal
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -24,12 +24,17 @@ import hotblade_cells as hc
 import numpy as np
 import pytest
 
+import planner.batch._run as run_module
 from planner import jobs
 from planner.batch import (
     BATCH_MARKER,
     PIECE_FILE,
+    Piece,
+    PieceResult,
     PieceTask,
     content_hash,
+    default_workers,
+    hand_out_order,
     plan_batch,
     plan_piece,
     read_pieces,
@@ -82,6 +87,9 @@ def test_each_piece_is_the_plan_of_its_config(tmp_path: Path) -> None:
         summary = jobs.summary(config, plan)
         assert row["duration_s"] == summary["duration_s"] and row["job"] == "wire"
         assert row["peak_speeds_rad_s"] == {j["name"]: j["peak_velocity_rad_s"] for j in summary["joints"]}
+        assert row["min_stability_margin"] == summary["wire"]["min_stability_margin"]
+        spatial = summary["wire"]["min_spatial_stability_margin"]  # the shipped cell is checked in space
+        assert spatial is not None and row["min_spatial_stability_margin"] == spatial
         assert (folder / MARKER).is_file() and json.loads((folder / PIECE_FILE).read_text())["hash"] == row["hash"]
         assert folder.name == f"{design.stem}-{row['hash'][:12]}"
         # summary.json names the files where they are, not where the worker wrote them
@@ -96,6 +104,7 @@ def test_the_table_has_a_row_and_a_peak_speed_column_per_joint(tmp_path: Path) -
     joints = [j.name for j in load_config_text(bd.WIRE_CELL.read_text()).joints]
     columns = header.split(",")
     assert [c for c in columns if c.startswith("peak_")] == [f"peak_{j}_rad_s" for j in joints]
+    assert {"min_stability_margin", "min_spatial_stability_margin", "figures"} <= set(columns)
     values = dict(zip(columns, line.split(",")))
     row = result.rows[0]
     assert values["status"] == "planned" and values["error"] == ""
@@ -129,6 +138,112 @@ def test_a_rerun_plans_only_what_changed(tmp_path: Path) -> None:
     assert not {p.digest for p in new} & {r["hash"] for r in after.values()}
 
 
+def test_pieces_are_handed_out_the_longest_expected_first_and_tabled_in_their_order(tmp_path: Path) -> None:
+    folder = tmp_path / "designs"
+    (small,) = bd.write_wire_designs(folder, (60.0,))
+    large = folder / "large.toml"  # more bytes: handed out first
+    large.write_text(bd.wire_job(55.0) + "# a longer design\n", encoding="utf-8")
+    same = folder / "a_same.toml"  # as many bytes as wire_60: after it by name
+    same.write_text(bd.wire_job(65.0), encoding="utf-8")
+    result, handed = batch([small, large, same], tmp_path / "out")
+    assert handed == ["large", "a_same", "wire_60"]
+    assert [r["piece"] for r in result.rows] == ["wire_60", "large", "a_same"] and result.ok
+
+
+def test_the_hand_out_order_is_by_job_kind_then_size_then_name() -> None:
+    pieces = [
+        Piece(name, Path(f"{name}.toml"), kind=kind, size=size)
+        for name, kind, size in (
+            ("b", "blade", 900),
+            ("w_small", "wire", 10),
+            ("h2", "hotblade", 5),
+            ("x", "another", 10**6),
+            ("w_big", "wire", 500),
+            ("h1", "hotblade", 5),
+        )
+    ]
+    assert [p.name for p in hand_out_order(pieces)] == ["h1", "h2", "w_big", "w_small", "b", "x"]
+
+
+class OutstandingPool(ThreadPoolExecutor):
+    """A one-thread pool that records the most pieces it held at once (submitted, not done)."""
+
+    def __init__(self) -> None:
+        super().__init__(max_workers=1)
+        self.held = self.most = 0
+        self.lock = threading.Lock()
+
+    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> Any:
+        with self.lock:
+            self.held += 1
+            self.most = max(self.most, self.held)
+        future = super().submit(fn, *args, **kwargs)
+        future.add_done_callback(self._done)
+        return future
+
+    def _done(self, _: Any) -> None:
+        with self.lock:
+            self.held -= 1
+
+
+def test_an_engine_holds_twice_its_workers_pieces(tmp_path: Path) -> None:
+    """Beside the piece a worker plans, one waits for it: the worker need not wait for this
+    process to write the finished piece and hand it the next (an executor given: twice the cores)."""
+    window = 2 * default_workers()
+    designs = bd.write_wire_designs(tmp_path / "designs", tuple(50.0 + k for k in range(window + 1)))
+    with OutstandingPool() as pool:
+        result = plan_batch(bd.WIRE_CELL, designs, tmp_path / "out", executor=pool)
+    assert result.ok and pool.most == window
+
+
+class InstantEngine:
+    """An engine whose pieces are planned at once, each to an empty plan (the table's bookkeeping alone)."""
+
+    def submit(self, fn: Any, /, task: PieceTask) -> Future[PieceResult]:
+        future: Future[PieceResult] = Future()
+        future.set_result(PieceResult(task.name, "planned", summary={"job": "wire"}, files={"x.txt": b""}))
+        return future
+
+
+def test_the_table_is_written_at_most_once_a_second_while_pieces_come_back(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Rewriting the whole table after each of thousands of pieces would make the batch's own
+    process its bottleneck; it is written when the batch starts and ends, and between at most
+    once a second."""
+    designs = bd.write_wire_designs(tmp_path / "designs", tuple(40.0 + 0.5 * k for k in range(60)))
+    written: list[str] = []
+    real = run_module.replace_file
+    monkeypatch.setattr(run_module, "replace_file", lambda path, text: (written.append(path.name), real(path, text))[1])
+    start = time.monotonic()
+    result = plan_batch(bd.WIRE_CELL, designs, tmp_path / "out", executor=InstantEngine())
+    seconds = time.monotonic() - start
+    assert result.ok and len(result.rows) == 60 and rows(tmp_path / "out")["wire_69.5"]["status"] == "planned"
+    assert written[:2] == written[-2:] == ["batch.csv", "batch.json"]
+    assert len(written) <= 2 * (2 + seconds / run_module.TABLE_INTERVAL_S + 1)  # the start, the end, once a second
+
+
+def test_without_figures_a_piece_has_its_tables_and_a_batch_wanting_them_plans_it_again(tmp_path: Path) -> None:
+    (design,) = bd.write_wire_designs(tmp_path / "designs", (60.0,))
+    out = tmp_path / "out"
+    bare, _ = batch([design], out, figures=False)
+    (row,) = bare.rows
+    folder = Path(row["folder"])
+    names = {p.name for p in folder.iterdir()}
+    assert row["figures"] is False and not [n for n in names if n.endswith(".png")]
+    assert {"trajectory.csv", "trajectory.json", "wire_shapes.csv", "grippers.csv", "summary.json"} <= names
+    listed = {Path(f).name for f in json.loads((folder / "summary.json").read_text())["files"]}
+    assert listed == names - {PIECE_FILE, MARKER}
+    tables = {n: (folder / n).read_bytes() for n in ("trajectory.csv", "wire_shapes.csv", "grippers.csv")}
+
+    full, handed = batch([design], out)  # figures wanted: planned again, into the same folder
+    assert handed == ["wire_60"] and full.rows[0]["figures"] is True and full.rows[0]["folder"] == str(folder)
+    assert {p.name for p in folder.iterdir() if p.suffix == ".png"} == {"shapes.png", "curvature.png", "joints.png"}
+    assert {n: (folder / n).read_bytes() for n in tables} == tables  # the same plan
+    again, handed = batch([design], out, figures=False)  # a folder with figures serves a batch without
+    assert handed == [] and again.rows[0]["status"] == "reused"
+
+
 def test_the_hash_covers_the_version_the_cell_the_design_and_its_mesh() -> None:
     base = content_hash("0.1.0", b"cell", b"design", None)
     variants = [
@@ -156,6 +271,7 @@ def test_a_toml_design_that_names_a_mesh_is_hashed_with_the_mesh(tmp_path: Path)
     cell_bytes = cell.read_bytes()
     (piece,) = read_pieces(cell, cell_bytes, [design], tmp_path / "out")
     assert piece.error is None
+    assert piece.kind == "hotblade" and piece.size == len(design.read_bytes()) + len(mesh.read_bytes())
     task = piece.task()
     assert task.mesh_path == str(mesh.resolve()) and task.mesh == mesh.read_bytes()
     mesh.write_bytes(mesh.read_bytes()[:-50] + bytes(50))  # the mesh changed, the design did not
@@ -177,7 +293,7 @@ def test_pieces_that_cannot_be_planned_are_rows_not_the_end_of_the_batch(tmp_pat
     unknown.write_text("[job]\n")
     missing = folder / "missing.toml"
     result, handed = batch([good, unreachable, not_toml, mesh, unknown, missing], tmp_path / "out")
-    assert not result.ok and handed == ["wire_60", "unreachable"]  # the others fail before any work
+    assert not result.ok and handed == ["unreachable", "wire_60"]  # the others fail before any work
     r = rows(tmp_path / "out")
     assert r["wire_60"]["status"] == "planned"
     assert {n: r[n]["status"] for n in r if n != "wire_60"} == dict.fromkeys(
@@ -252,6 +368,11 @@ def test_the_command_plans_on_a_process_pool_and_says_whether_every_piece_planne
     assert report["ok"] and report["counts"]["reused"] == 1
     (row,) = report["pieces"]
     assert row["worker"].split(":")[1] != str(os.getpid())  # planned in another process
+    assert row["figures"] is True
+    other = bd.write_wire_designs(tmp_path / "other", (55.0,))
+    assert main(["batch", "wire_cell", str(other[0]), "--out", str(tmp_path / "bare"), "--no-figures", "--json"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)["pieces"]
+    assert row["figures"] is False and not list(Path(row["folder"]).glob("*.png"))
 
 
 def test_the_command_refuses_workers_with_a_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

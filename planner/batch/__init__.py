@@ -13,7 +13,16 @@ stop the batch (:mod:`planner.batch._run`). docs/batch.md has the formats and ru
 from __future__ import annotations
 
 from planner.batch._engines import BatchError, Engine, dask_client, default_workers, local_pool
-from planner.batch._pieces import HASH_DIGITS, MESH_SUFFIXES, Piece, PieceTask, content_hash, read_pieces
+from planner.batch._pieces import (
+    HASH_DIGITS,
+    KIND_ORDER,
+    MESH_SUFFIXES,
+    Piece,
+    PieceTask,
+    content_hash,
+    hand_out_order,
+    read_pieces,
+)
 from planner.batch._run import (
     BATCH_MARKER,
     CSV_FILE,
@@ -31,6 +40,7 @@ __all__ = [
     "CSV_FILE",
     "HASH_DIGITS",
     "JSON_FILE",
+    "KIND_ORDER",
     "MESH_SUFFIXES",
     "PIECE_FILE",
     "STATUSES",
@@ -46,6 +56,7 @@ __all__ = [
     "dask_client",
     "default_workers",
     "format_table",
+    "hand_out_order",
     "local_pool",
     "plan_alone",
     "plan_batch",

@@ -19,6 +19,10 @@ folder; the same bytes always give the same folder, wherever the files lie.
 
 Everything a worker needs travels in the task (the config as parsed TOML, the mesh's bytes), so
 a worker on another machine reads no file of the batch's machine.
+
+The pieces are handed to the engine the longest expected first (:func:`hand_out_order`), so
+that a long piece does not start last while the other workers idle; the table keeps the
+designs' order.
 """
 
 from __future__ import annotations
@@ -39,6 +43,10 @@ from planner.version import __version__
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 #: Hex digits of the content hash in a piece's folder name.
 HASH_DIGITS = 12
+#: The job kinds by a piece's expected cost, the costliest first (:func:`hand_out_order`; on this
+#: 2-core machine a shipped hot-blade piece plans and writes in about 13 s, a wire piece in
+#: about 1 s, a blade piece in about 0.5 s: benchmarks/bench_batch.py).
+KIND_ORDER = ("hotblade", "wire", "blade")
 
 
 @dataclass(frozen=True)
@@ -49,7 +57,8 @@ class PieceTask:
     path on the batch's machine, ``mesh_path``, whose bytes are ``mesh``); ``source`` names the
     piece's config in error messages; ``target`` is the piece's folder on the batch's machine,
     which the files written name (a plan's ``summary.json`` lists its files' final paths);
-    ``version`` is the wireplan version of the batch, which the worker's must equal.
+    ``version`` is the wireplan version of the batch, which the worker's must equal;
+    ``figures``: whether the plan's figures are written (the job's tables and summary always are).
     """
 
     name: str
@@ -59,6 +68,7 @@ class PieceTask:
     version: str
     mesh: bytes | None = None
     mesh_path: str | None = None
+    figures: bool = True
 
 
 @dataclass(frozen=True)
@@ -66,7 +76,8 @@ class Piece:
     """One design of a batch: its ``name`` and ``design`` file and, when it could be read and its
     config is valid, its content hash ``digest`` (64 hex digits), ``folder``, its config as parsed
     TOML (``data``, named ``source`` in errors) and the mesh its job reads (``mesh_path``), with
-    the cell config's bytes and the ``version`` it was hashed with; otherwise the one-line
+    the cell config's bytes and the ``version`` it was hashed with, its job's ``kind`` and
+    ``size``, the bytes of its design and mesh (:func:`hand_out_order`); otherwise the one-line
     ``error`` saying why it cannot be planned. The files' bytes are read again for the task
     (:meth:`task`), so that a batch of thousands of meshes holds only those in flight."""
 
@@ -79,11 +90,14 @@ class Piece:
     mesh_path: Path | None = None
     cell_bytes: bytes = field(default=b"", repr=False)
     version: str = __version__
+    kind: str = ""
+    size: int = 0
     error: str | None = None
 
-    def task(self) -> PieceTask:
-        """The worker's task, its files read again; :class:`~planner.errors.InputError` when they
-        cannot be read or changed since the piece was hashed (its folder would be another)."""
+    def task(self, figures: bool = True) -> PieceTask:
+        """The worker's task (writing the plan's figures or not), its files read again;
+        :class:`~planner.errors.InputError` when they cannot be read or changed since the piece
+        was hashed (its folder would be another)."""
         assert self.data is not None and self.folder is not None and self.digest is not None
         raw, mesh = _read(self.design, self.mesh_path)
         if content_hash(self.version, self.cell_bytes, raw, None if mesh is raw else mesh) != self.digest:
@@ -96,6 +110,7 @@ class Piece:
             version=self.version,
             mesh=mesh,
             mesh_path=None if self.mesh_path is None else str(self.mesh_path),
+            figures=figures,
         )
 
 
@@ -174,9 +189,24 @@ def _piece(
         raw, mesh = _read(design, mesh_path)
     except WireplanError as exc:
         return Piece(name, design, error=one_line(str(exc)))
-    digest = content_hash(version, cell_bytes, raw, None if mesh is raw else mesh)
+    referenced = None if mesh is raw else mesh
+    digest = content_hash(version, cell_bytes, raw, referenced)
     folder = out / f"{name}-{digest[:HASH_DIGITS]}"
-    return Piece(name, design, digest, folder, data, source, mesh_path, cell_bytes, version)
+    size = len(raw) + (0 if referenced is None else len(referenced))
+    return Piece(name, design, digest, folder, data, source, mesh_path, cell_bytes, version, config.job_kind, size)
+
+
+def hand_out_order(pieces: Sequence[Piece]) -> list[Piece]:
+    """``pieces`` in the order a batch hands them to its engine, the longest expected first: by
+    job kind (:data:`KIND_ORDER`; another kind after these), then by :attr:`Piece.size`, the
+    larger first (a larger mesh: more triangles to cut and check), then by name. A long piece
+    handed out last would run alone at the end while the other workers idle."""
+
+    def key(piece: Piece) -> tuple[int, int, str]:
+        rank = KIND_ORDER.index(piece.kind) if piece.kind in KIND_ORDER else len(KIND_ORDER)
+        return rank, -piece.size, piece.name
+
+    return sorted(pieces, key=key)
 
 
 def _piece_data(cell_data: dict[str, Any], design: Path, raw: bytes) -> dict[str, Any]:

@@ -1,14 +1,20 @@
 """Run a batch: :func:`plan_batch` plans the pieces that are not finished on an engine, writes each
-piece's folder whole as it comes back, and keeps the table (``batch.csv``, ``batch.json``) current.
+piece's folder whole as it comes back, and keeps the table (``batch.csv``, ``batch.json``) current:
+written when the batch starts, at most every :data:`TABLE_INTERVAL_S` while pieces come back
+(rewriting a table of thousands of rows after every piece would make this process the batch's
+bottleneck), and when it ends, however it ends.
 
 **Engines.** Anything with ``submit(fn, *args)`` returning a future with ``result()`` and
 ``add_done_callback(fn)``: a :class:`concurrent.futures.ProcessPoolExecutor` (the default, the
 batch's own, ``workers`` processes started by ``spawn``: a forked child would inherit numba's
 and BLAS's threads in whatever state the parent left them), a ``dask.distributed`` ``Client``,
 any other ``concurrent.futures`` executor. At most ``in_flight`` pieces are handed to the engine
-at once (default: the own pool's ``workers``; twice a Dask cluster's threads; else the machine's
-cores), their files read as they are handed over, so a batch of thousands holds only a few
-pieces' meshes in memory, and a pool that breaks had only those in flight.
+at once (default: twice the workers: the own pool's ``workers``, a Dask cluster's threads, else
+the machine's cores; so that a worker that finishes a piece starts the next at once, while this
+process writes the finished one), their files read as they are handed over, so a batch of
+thousands holds only a few pieces' meshes in memory, and a pool that breaks had only those in
+flight. The pieces are handed over the longest expected first
+(:func:`~planner.batch._pieces.hand_out_order`).
 
 **A process that dies** (a segfault, ``os._exit``, the out-of-memory killer) breaks a
 ``concurrent.futures`` process pool: every piece then in flight fails with it. Each of those is
@@ -39,7 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.batch._engines import Engine, default_workers, local_pool
-from planner.batch._pieces import Piece, one_line, read_pieces
+from planner.batch._pieces import Piece, hand_out_order, one_line, read_pieces
 from planner.batch._table import SUCCEEDED, counts, csv_text, json_text, replace_file, result_row
 from planner.batch._worker import PieceResult, plan_alone, plan_piece
 from planner.config import load_config
@@ -56,6 +62,8 @@ BATCH_MARKER = ".wireplan-batch"
 PIECE_FILE = "piece.json"
 #: The table, in the batch folder.
 CSV_FILE, JSON_FILE = "batch.csv", "batch.json"
+#: Seconds between two writes of the table while pieces come back (module docstring).
+TABLE_INTERVAL_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -127,6 +135,7 @@ def plan_batch(
     executor: Engine | None = None,
     workers: int | None = None,
     in_flight: int | None = None,
+    figures: bool = True,
     progress: bool | Progress | None = False,
 ) -> BatchResult:
     """Plan every design of ``designs`` on the cell config ``cell`` into the batch folder ``out``.
@@ -135,7 +144,9 @@ def plan_batch(
     ``out/<name>-<hash12>/`` (:mod:`planner.batch._pieces`), written whole; a piece whose folder is
     there from an earlier run is ``"reused"``, not planned again. ``executor``: the engine (see the
     module docstring; default: a pool of ``workers`` processes, made and shut down here);
-    ``in_flight``: how many pieces the engine holds at once. ``progress``: ``True`` prints
+    ``in_flight``: how many pieces the engine holds at once. ``figures=False``: the pieces' figures
+    (``*.png``) are not written (a folder planned so is planned again by a batch that wants them;
+    one with figures is reused either way). ``progress``: ``True`` prints
     ``wireplan: pieces <percent> %`` on stderr, a callable ``(stage, fraction)`` gets it.
 
     Raises, before any piece is planned: :class:`~planner.errors.OutputError` (``out`` cannot be a
@@ -156,11 +167,11 @@ def plan_batch(
         raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(cell_path)) from exc
     pieces = read_pieces(cell_path, cell_bytes, [Path(d) for d in designs], path)
     _open_batch_dir(path)
-    table = _Table(path, cell_path, pieces, as_callback(progress))
-    todo = [p for p in pieces if table.status(p.name) == "pending"]
+    table = _Table(path, cell_path, pieces, figures, as_callback(progress))
+    todo = hand_out_order([p for p in pieces if table.status(p.name) == "pending"])
     try:
         if todo:
-            engine = _Engine(executor or local_pool(workers), executor is None, workers, in_flight)
+            engine = _Engine(executor or local_pool(workers), executor is None, workers, in_flight, figures)
             engine.run(todo, table.finish)
     finally:
         table.write()
@@ -170,11 +181,12 @@ def plan_batch(
 class _Table:
     """The rows of a batch, kept current on disk as pieces finish."""
 
-    def __init__(self, out: Path, cell: Path, pieces: Sequence[Piece], progress: Progress):
-        self.out, self.cell, self.progress = out, cell, progress
+    def __init__(self, out: Path, cell: Path, pieces: Sequence[Piece], figures: bool, progress: Progress):
+        self.out, self.cell, self.figures, self.progress = out, cell, figures, progress
         self.pieces = {p.name: p for p in pieces}
         self.rows: dict[str, dict[str, Any]] = {p.name: self._first_row(p) for p in pieces}
         self.files = [out / CSV_FILE, out / JSON_FILE]
+        self._written = 0.0
         self._report_progress()
         self.write()
 
@@ -190,7 +202,7 @@ class _Table:
     def _first_row(self, piece: Piece) -> dict[str, Any]:
         if piece.error is not None:
             return result_row(self._base(piece), PieceResult(piece.name, "failed", error=piece.error), None)
-        done = _finished(piece)
+        done = _finished(piece, self.figures)
         if done is not None:
             return {**done, **self._base(piece), "status": "reused"}
         return {**self._base(piece), "status": "pending"}
@@ -209,7 +221,8 @@ class _Table:
                 row = result_row(self._base(piece), PieceResult(piece.name, "failed", error=one_line(str(exc))), wall_s)
         self.rows[piece.name] = row
         self._report_progress()
-        self.write()
+        if time.monotonic() - self._written >= TABLE_INTERVAL_S:
+            self.write()
 
     def _report_progress(self) -> None:
         finished = sum(row["status"] != "pending" for row in self.rows.values())
@@ -223,17 +236,19 @@ class _Table:
         result = self.result()
         replace_file(self.files[0], csv_text(result.rows))
         replace_file(self.files[1], json_text(result.report()))
+        self._written = time.monotonic()
 
 
-def _finished(piece: Piece) -> dict[str, Any] | None:
-    """The row recorded in ``piece``'s folder when the folder holds this very piece, else None."""
+def _finished(piece: Piece, figures: bool) -> dict[str, Any] | None:
+    """The row recorded in ``piece``'s folder when the folder holds this very piece (with its
+    figures, when ``figures`` are wanted), else None."""
     assert piece.folder is not None
     try:
         row = json.loads((piece.folder / PIECE_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
     whole = isinstance(row, dict) and row.get("hash") == piece.digest and (piece.folder / MARKER).is_file()
-    return row if whole else None
+    return row if whole and (row.get("figures", True) or not figures) else None
 
 
 def _write_piece(piece: Piece, result: PieceResult, row: dict[str, Any]) -> None:
@@ -255,20 +270,22 @@ def _is_killed_worker(exc: BaseException) -> bool:
 class _Engine:
     """Hands tasks to an executor, at most ``window`` at once, and recovers from a broken pool."""
 
-    def __init__(self, executor: Engine, own: bool, workers: int | None, in_flight: int | None):
-        self.executor, self.own = executor, own
+    def __init__(self, executor: Engine, own: bool, workers: int | None, in_flight: int | None, figures: bool):
+        self.executor, self.own, self.figures = executor, own, figures
         self.workers = default_workers() if workers is None else workers
+        self.in_flight = in_flight
         self.window = in_flight if in_flight is not None else self._window()
         self.done: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self.flying: dict[int, tuple[Any, Piece, float]] = {}
 
     def _window(self) -> int:
+        """Twice the engine's workers (the module docstring)."""
         if self.own:
-            return self.workers
+            return 2 * self.workers
         nthreads = getattr(self.executor, "nthreads", None)  # a dask.distributed Client
         if callable(nthreads):
             return max(2, 2 * sum(nthreads().values()))
-        return default_workers()
+        return 2 * default_workers()
 
     def run(self, pieces: Sequence[Piece], finish: Callable[[Piece, PieceResult, float], None]) -> None:
         """Plan ``pieces``; ``finish(piece, result, wall_s)`` is called for each, in this thread."""
@@ -294,7 +311,7 @@ class _Engine:
 
     def _submit(self, piece: Piece, finish: Callable[[Piece, PieceResult, float], None]) -> None:
         try:
-            task = piece.task()
+            task = piece.task(self.figures)
         except WireplanError as exc:  # its files went, or changed
             finish(piece, PieceResult(piece.name, "failed", error=one_line(str(exc))), 0.0)
             return
@@ -339,7 +356,9 @@ class _Engine:
         except Exception as exc:
             if _is_killed_worker(exc):
                 return PieceResult(
-                    piece.name, "crashed", error=f"the worker process died planning this piece: {one_line(str(exc))}"
+                    piece.name,
+                    "crashed",
+                    error=f"the worker process died planning this piece: {type(exc).__name__}: {one_line(str(exc))}",
                 )
             return PieceResult(
                 piece.name,
@@ -352,12 +371,12 @@ class _Engine:
         self.executor_shutdown()
         for piece, started in broken:
             try:
-                result = plan_alone(piece.task())
+                result = plan_alone(piece.task(self.figures))
             except WireplanError as exc:
                 result = PieceResult(piece.name, "failed", error=one_line(str(exc)))
             finish(piece, result, time.perf_counter() - started)
         self.executor, self.own = local_pool(self.workers), True
-        self.window = self.workers
+        self.window = self.in_flight if self.in_flight is not None else self._window()
 
     def executor_shutdown(self) -> None:
         """Shut the batch's own pool down (an executor given is left to its owner)."""

@@ -4,12 +4,17 @@ A row (a dict; ``batch.json``'s ``pieces``) holds ``piece``, ``status`` (:data:`
 ``design``, ``folder`` and ``hash`` (the content hash, 64 hex digits), the job's key figures from
 its summary (``job``, ``duration_s`` of motion, ``samples``, ``max_deviation_mm`` and
 ``rms_deviation_mm`` where the job reports them: the hot-blade job's cut against its design, the
-blade job's followed path; ``peak_speeds_rad_s``: each joint's peak speed, rad/s, the hot-blade
-feed in motor rad/s), the worker's ``plan_time_s`` and ``write_time_s``, the batch's ``wall_s``
-(from handing the piece to the engine to its folder written), the ``worker`` (``host:pid``) and,
-for a piece that did not plan, its one-line ``error`` (a bug's ``traceback`` in ``batch.json``).
-``batch.csv`` has the same columns, the peak speeds one per joint (``peak_<joint>_rad_s``).
-Both files are replaced whole (written beside, then renamed) every time a piece finishes.
+blade job's followed path; ``min_stability_margin`` and ``min_spatial_stability_margin``, the
+smallest stability margins (μL²/EI, > 0 stable) in the plane and in space of the wire and
+hot-blade jobs, the spatial one empty where the wire job's check is planar only;
+``peak_speeds_rad_s``: each joint's peak speed, rad/s, the hot-blade feed in motor rad/s),
+whether its ``figures`` were written, the worker's ``plan_time_s`` and ``write_time_s``, the
+batch's ``wall_s`` (from handing the piece to the engine to its folder written, its wait in the
+engine's queue included), the ``worker`` (``host:pid``) and, for a piece that did not plan, its
+one-line ``error`` (a bug's ``traceback`` in ``batch.json``). ``batch.csv`` has the same
+columns, the peak speeds one per joint (``peak_<joint>_rad_s``).
+Both files are replaced whole (written beside, then renamed): when a batch starts, at most once a
+second while its pieces finish, and when it ends (:mod:`planner.batch._run`).
 """
 
 from __future__ import annotations
@@ -33,29 +38,43 @@ STATUSES = ("planned", "reused", "failed", "crashed", "pending")
 #: The statuses of a finished piece.
 SUCCEEDED = ("planned", "reused")
 
-_FIRST = ("piece", "status", "job", "duration_s", "max_deviation_mm", "rms_deviation_mm")
-_LAST = ("plan_time_s", "write_time_s", "wall_s", "worker", "folder", "hash", "design", "error")
+_FIRST = (
+    "piece",
+    "status",
+    "job",
+    "duration_s",
+    "max_deviation_mm",
+    "rms_deviation_mm",
+    "min_stability_margin",
+    "min_spatial_stability_margin",
+)
+_LAST = ("figures", "plan_time_s", "write_time_s", "wall_s", "worker", "folder", "hash", "design", "error")
 
 
 def result_row(base: dict[str, Any], result: PieceResult, wall_s: float | None) -> dict[str, Any]:
     """The row of a piece (``base``: its ``piece``, ``design``, ``folder``, ``hash``) planned or
     not by ``result``, ``wall_s`` seconds after it was handed to the engine."""
     s = result.summary
-    figures: dict[str, Any] = {}
+    key_figures: dict[str, Any] = {}
     if result.status == "planned":
-        figures = {
+        facts = s.get(str(s.get("job")), {})  # the job's own facts: the wire job's "wire", ...
+        facts = facts if isinstance(facts, dict) else {}
+        key_figures = {
             "job": s.get("job"),
             "duration_s": s.get("duration_s"),
             "samples": s.get("samples"),
             "max_deviation_mm": s.get("max_deviation_mm"),
             "rms_deviation_mm": s.get("rms_deviation_mm"),
+            "min_stability_margin": facts.get("min_stability_margin"),
+            "min_spatial_stability_margin": facts.get("min_spatial_stability_margin"),
             "peak_speeds_rad_s": {j["name"]: j["peak_velocity_rad_s"] for j in s.get("joints", [])},
+            "figures": result.figures,
         }
     row = {
         **base,
         "folder": base["folder"] if result.status == "planned" else None,  # only a planned piece has one
         "status": result.status,
-        **figures,
+        **key_figures,
         "plan_time_s": result.plan_time_s,
         "write_time_s": result.write_time_s,
         "wall_s": wall_s,

@@ -45,8 +45,9 @@ Status = Literal["planned", "failed", "crashed"]
 class PieceResult:
     """What planning one piece gave: ``status``; for a planned piece its job's ``summary`` and
     ``files`` (path inside the piece's folder → bytes); the worker's seconds planning
-    (``plan_time_s``) and writing (``write_time_s``); the ``worker`` (``host:pid``); for a piece
-    that did not plan, the one-line ``error`` (and the ``traceback`` of a bug)."""
+    (``plan_time_s``) and writing (``write_time_s``); whether its ``figures`` were written; the
+    ``worker`` (``host:pid``); for a piece that did not plan, the one-line ``error`` (and the
+    ``traceback`` of a bug)."""
 
     name: str
     status: Status
@@ -54,6 +55,7 @@ class PieceResult:
     files: dict[str, bytes] = field(default_factory=dict)
     plan_time_s: float | None = None
     write_time_s: float | None = None
+    figures: bool = True
     worker: str = ""
     error: str | None = None
     traceback: str | None = None
@@ -114,7 +116,7 @@ def _plan(task: PieceTask, mesh: Path | None, out: Path) -> PieceResult:
     plan = jobs.plan(config)
     planned = time.perf_counter()
     out.mkdir()
-    files = jobs.write_plan(config, plan, Staging(out, Path(task.target)))
+    files = jobs.write_plan(config, plan, Staging(out, Path(task.target)), figures=task.figures)
     summary = jobs.summary(config, plan, files)
     contents = {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
     return PieceResult(
@@ -124,6 +126,7 @@ def _plan(task: PieceTask, mesh: Path | None, out: Path) -> PieceResult:
         files=contents,
         plan_time_s=planned - start,
         write_time_s=time.perf_counter() - planned,
+        figures=task.figures,
         worker=worker_name(),
     )
 
