@@ -1,20 +1,25 @@
 """Production batches: 40 pieces of the shipped examples on 1 and on 2 workers, on both engines.
 
-Run: python benchmarks/bench_batch.py [--quick] [--repeat R]
+Run: python benchmarks/bench_batch.py [--quick] [--repeat R] [--no-figures] [--dask-profile]
 The pieces: 16 wire jobs (the shipped wire cell's job, the goal's headings 50 … 65 degrees),
 16 blade jobs (the shipped blade contour, its middle point raised 0 … 15 mm) as TOML ``[job]``
 tables, and 8 hot-blade designs (the shipped design mesh shifted −3 … 3 mm across the block and
 stretched ±3 %): three batches (one per cell) run back to back on one engine. Engines: the local
 process pool (:func:`planner.batch.local_pool`, spawned) and a ``distributed.LocalCluster`` of
-worker processes (one thread each), each with 1 and with 2 workers, started anew for every
+worker processes (one thread each; the workers' statistical profiler off, as docs/batch.md
+advises for batches, or, with ``--dask-profile``, on, Dask's default), each with 1 and with 2
+workers, started anew for every
 measurement (their start-up, the imports and the kernels' cache load in every worker, counted).
+The batches run as ``wireplan batch`` runs them (``plan_batch``'s defaults: the pieces handed out
+the longest expected first, twice the workers in flight), with the pieces' figures or, with
+``--no-figures``, without.
 Prints per engine and worker count the wall time (median of R runs), the speed-up of 2 workers
-over 1, and the overhead per piece: the batch's wall time from handing a piece to the engine to
-its folder written, less the worker's own planning and writing time (median over the pieces,
-and the largest: a worker's first piece carries its start-up); the work (the workers' planning
-and writing, summed); the machine's load while measuring: the share of its CPU time busy and
-the share the hypervisor gave to other machines (steal, ``/proc/stat``), the load average after.
-Target: a speed-up of at least 1.8 on 2 cores, both engines.
+over 1, and the overhead per piece: the workers' time not planning or writing a piece
+(workers × wall time − work, over the pieces: the engine's start-up, the imports and kernel
+loads, the hand-over of tasks and results, workers idle at a batch's end); the work (the
+workers' planning and writing, summed); the machine's load while measuring: the share of its
+CPU time busy and the share the hypervisor gave to other machines (steal, ``/proc/stat``), the
+load average after. Target: a speed-up of at least 1.8 on 2 cores, both engines.
 
 Then the compiled kernels' first-use cost in a new worker process: its imports, and each job's
 first plan less its second (the kernels' load from the numba cache next to the sources); and the
@@ -98,15 +103,20 @@ def pool_engine(workers: int) -> Iterator[Any]:
         yield pool
 
 
-@contextmanager
-def dask_engine(workers: int) -> Iterator[Any]:
-    from distributed import Client, LocalCluster
+def dask_engine(profile: bool) -> Callable[[int], Any]:
+    """A LocalCluster engine, its workers' profiler on or off."""
 
-    with (
-        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
-        Client(cluster) as client,
-    ):
-        yield client
+    @contextmanager
+    def engine(workers: int) -> Iterator[Any]:
+        import dask
+        from distributed import Client, LocalCluster
+
+        with dask.config.set({"distributed.worker.profile.enabled": profile}):  # the workers' config
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        with cluster, Client(cluster) as client:
+            yield client
+
+    return engine
 
 
 def cpu_times() -> list[int] | None:
@@ -128,7 +138,9 @@ def busy_and_steal(before: list[int] | None, after: list[int] | None) -> tuple[f
     return (total - d[3] - d[4]) / total, d[7] / total
 
 
-def run(engine: Callable[[int], Any], workers: int, batches: list[tuple[Path, list[Path]]]) -> dict[str, Any]:
+def run(
+    engine: Callable[[int], Any], workers: int, batches: list[tuple[Path, list[Path]]], figures: bool
+) -> dict[str, Any]:
     """One measurement: a new engine, the three batches into a new folder; wall time and rows."""
     counters = cpu_times()
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as out:
@@ -136,16 +148,24 @@ def run(engine: Callable[[int], Any], workers: int, batches: list[tuple[Path, li
         with engine(workers) as executor:
             rows = []
             for cell, designs in batches:
-                result = plan_batch(cell, designs, Path(out) / cell.stem, executor=executor, in_flight=workers)
+                result = plan_batch(cell, designs, Path(out) / cell.stem, executor=executor, figures=figures)
                 rows += result.rows
         wall = time.perf_counter() - start
     failed = [r for r in rows if r["status"] != "planned"]
     if failed:
         raise SystemExit(f"pieces did not plan: {[(r['piece'], r['error']) for r in failed]}")
-    overhead = [r["wall_s"] - r["plan_time_s"] - r["write_time_s"] for r in rows]
     work = sum(r["plan_time_s"] + r["write_time_s"] for r in rows)
+    writing = sum(r["write_time_s"] for r in rows)
     busy, steal = busy_and_steal(counters, cpu_times())
-    return {"wall": wall, "overhead": overhead, "work": work, "busy": busy, "steal": steal, "load": os.getloadavg()[0]}
+    return {
+        "wall": wall,
+        "overhead": (workers * wall - work) / len(rows),
+        "work": work,
+        "writing": writing,
+        "busy": busy,
+        "steal": steal,
+        "load": os.getloadavg()[0],
+    }
 
 
 FIRST_USE = r"""
@@ -184,23 +204,31 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="8 pieces (4 wire, 2 blade, 2 hot-blade), one run")
     parser.add_argument("--repeat", type=int, default=1, help="runs per measurement (median; default 1)")
     parser.add_argument("--no-first-use", action="store_true", help="skip the kernels' first-use measurement")
+    parser.add_argument("--no-figures", action="store_true", help="the pieces without their figures")
+    parser.add_argument("--dask-profile", action="store_true", help="the Dask workers' profiler on (Dask's default)")
     args = parser.parse_args()
     counts = (4, 2, 2) if args.quick else (16, 16, 8)
     with tempfile.TemporaryDirectory(prefix="bench-batch-designs-") as folder:
         batches = make_pieces(Path(folder), counts)
         n = sum(len(d) for _, d in batches)
-        print(f"{n} pieces: {counts[0]} wire, {counts[1]} blade, {counts[2]} hot-blade; {os.cpu_count()} cores")
+        print(
+            f"{n} pieces: {counts[0]} wire, {counts[1]} blade, {counts[2]} hot-blade; {os.cpu_count()} cores; "
+            f"figures {'off' if args.no_figures else 'on'}; "
+            f"the Dask workers' profiler {'on' if args.dask_profile else 'off'}"
+        )
         print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
         results: dict[tuple[str, int], list[dict[str, Any]]] = {}
-        for name, engine in (("local pool", pool_engine), ("dask LocalCluster", dask_engine)):
+        for name, engine in (("local pool", pool_engine), ("dask LocalCluster", dask_engine(args.dask_profile))):
             for workers in (1, 2):
-                results[name, workers] = [run(engine, workers, batches) for _ in range(args.repeat)]
+                results[name, workers] = [
+                    run(engine, workers, batches, not args.no_figures) for _ in range(args.repeat)
+                ]
                 wall = statistics.median(r["wall"] for r in results[name, workers])
                 print(f"  {name}, {workers} worker(s): {wall:.1f} s", flush=True)
         print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print()
     print(
-        "| engine | workers | wall [s] | speed-up | overhead per piece, median [s] | largest [s] | work [s] "
+        "| engine | workers | wall [s] | speed-up | overhead per piece [s] | work [s] | of it writing [s] "
         "| CPU busy | steal | load (1 min) |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
@@ -209,14 +237,13 @@ def main() -> None:
         one = statistics.median(r["wall"] for r in results[name, 1])
         for workers in (1, 2):
             runs = results[name, workers]
-            wall = statistics.median(r["wall"] for r in runs)
-            overhead = [o for r in runs for o in r["overhead"]]
-            work = statistics.median(r["work"] for r in runs)
-            speedup = one / wall
-            busy, steal, load = (statistics.median(r[k] for r in runs) for k in ("busy", "steal", "load"))
+            wall, overhead, work, writing, busy, steal, load = (
+                statistics.median(r[k] for r in runs)
+                for k in ("wall", "overhead", "work", "writing", "busy", "steal", "load")
+            )
             print(
-                f"| {name} | {workers} | {wall:.1f} | {speedup:.2f} | {statistics.median(overhead):.3f} | "
-                f"{max(overhead):.2f} | {work:.1f} | {100 * busy:.0f} % | {100 * steal:.1f} % | {load:.2f} |"
+                f"| {name} | {workers} | {wall:.1f} | {one / wall:.2f} | {overhead:.3f} | {work:.1f} | "
+                f"{writing:.1f} | {100 * busy:.0f} % | {100 * steal:.1f} % | {load:.2f} |"
             )
         verdicts.append((name, one / statistics.median(r["wall"] for r in results[name, 2])))
     for name, speedup in verdicts:
