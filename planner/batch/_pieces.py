@@ -44,8 +44,9 @@ MESH_SUFFIXES = (".stl", ".obj", ".ply")
 #: Hex digits of the content hash in a piece's folder name.
 HASH_DIGITS = 12
 #: The job kinds by a piece's expected cost, the costliest first (:func:`hand_out_order`; on this
-#: 2-core machine a shipped hot-blade piece plans and writes in about 13 s, a wire piece in
-#: about 1 s, a blade piece in about 0.5 s: benchmarks/bench_batch.py).
+#: 2-core machine a shipped hot-blade piece plans and writes in about 10 s, a wire piece in
+#: about 2 s, a blade piece in about 1 s; their planning alone takes about 3, 0.4 and 0.06 s,
+#: the rest is their figures: benchmarks/bench_batch.py).
 KIND_ORDER = ("hotblade", "wire", "blade")
 
 
